@@ -1,0 +1,231 @@
+//! Targets as one triangle mesh with its BVH, the ground plane and the domain bounds, and the
+//! query the flight loop asks of them: where does a segment first cross something?
+//!
+//! Geometry knows nothing of droplets: it answers for segments.
+
+mod plate;
+
+use crate::Vec3;
+use parry3d_f64::query::{Ray, RayCast};
+use parry3d_f64::shape::TriMesh;
+use std::ops::Range;
+
+/// An axis-aligned box, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl Aabb {
+    pub fn contains(&self, p: Vec3) -> bool {
+        p.cmpge(self.min).all() && p.cmple(self.max).all()
+    }
+}
+
+/// The shape of a target, as a scene describes it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TargetShape {
+    /// Horizontal plate, front face up; `size_m` is [along X, along Y].
+    Plate { center: Vec3, size_m: [f64; 2], cell_m: f64 },
+}
+
+impl TargetShape {
+    /// The box the shape occupies.
+    pub fn bounds(&self) -> Aabb {
+        match *self {
+            TargetShape::Plate { center, size_m, .. } => {
+                let half = Vec3::new(0.5 * size_m[0], 0.5 * size_m[1], 0.0);
+                Aabb { min: center - half, max: center + half }
+            }
+        }
+    }
+
+    fn mesh(&self) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        match *self {
+            TargetShape::Plate { center, size_m, cell_m } => plate::plate_mesh(center, size_m, cell_m),
+        }
+    }
+}
+
+/// A named target surface.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Target {
+    pub name: String,
+    pub shape: TargetShape,
+}
+
+/// The first thing a segment crosses, as the fraction of the segment travelled to it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Crossing {
+    Surface { triangle: u32, fraction: f64, backface: bool },
+    Ground { fraction: f64 },
+    Exit { fraction: f64 },
+}
+
+/// All targets of a scene merged into one mesh (one BVH, one cast per step), with the
+/// triangle-to-target map and the triangle areas the deposit books need.
+pub struct Targets {
+    mesh: Option<TriMesh>,
+    triangle_target: Vec<u32>,
+    areas_m2: Vec<f64>,
+    ranges: Vec<Range<u32>>,
+    names: Vec<String>,
+    ground_z: f64,
+    domain: Aabb,
+}
+
+impl Targets {
+    /// Merges the targets' meshes. `ground_z` is the ground's height, or -inf without ground.
+    pub fn build(targets: &[Target], ground_z: f64, domain: Aabb) -> Self {
+        let (mut vertices, mut indices) = (Vec::new(), Vec::new());
+        let (mut triangle_target, mut ranges) = (Vec::new(), Vec::new());
+        for (t, target) in targets.iter().enumerate() {
+            let (v, tri) = target.shape.mesh();
+            let offset = vertices.len() as u32;
+            let first = indices.len() as u32;
+            vertices.extend(v);
+            indices.extend(tri.iter().map(|f| f.map(|i| i + offset)));
+            triangle_target.resize(indices.len(), t as u32);
+            ranges.push(first..indices.len() as u32);
+        }
+        let areas_m2 = indices
+            .iter()
+            .map(|&[a, b, c]: &[u32; 3]| {
+                let (a, b, c) = (vertices[a as usize], vertices[b as usize], vertices[c as usize]);
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .collect();
+        let mesh = (!indices.is_empty())
+            .then(|| TriMesh::new(vertices, indices).expect("non-empty mesh with valid indices"));
+        Self {
+            mesh,
+            triangle_target,
+            areas_m2,
+            ranges,
+            names: targets.iter().map(|t| t.name.clone()).collect(),
+            ground_z,
+            domain,
+        }
+    }
+
+    /// The first crossing of the segment `from -> to`: a target surface, the ground, or the
+    /// domain boundary; `None` when the segment stays clear. On a tie the surface wins.
+    #[inline]
+    pub fn first_crossing(&self, from: Vec3, to: Vec3) -> Option<Crossing> {
+        let step = to - from;
+        let mut first: Option<Crossing> = None;
+        let mut best = f64::INFINITY;
+        if !self.domain.contains(to) {
+            best = exit_fraction(&self.domain, from, step);
+            first = Some(Crossing::Exit { fraction: best });
+        }
+        if to.z <= self.ground_z {
+            let fraction = ((from.z - self.ground_z) / (from.z - to.z)).clamp(0.0, 1.0);
+            if fraction <= best {
+                best = fraction;
+                first = Some(Crossing::Ground { fraction });
+            }
+        }
+        if let Some(mesh) = &self.mesh {
+            let ray = Ray::new(from, step);
+            if let Some(hit) = mesh.cast_local_ray_and_get_normal(&ray, best.min(1.0), false) {
+                first = Some(Crossing::Surface {
+                    triangle: hit.subshape,
+                    fraction: hit.time_of_impact,
+                    backface: mesh.is_backface(hit.feature),
+                });
+            }
+        }
+        first
+    }
+
+    pub fn target_of(&self, triangle: u32) -> u32 {
+        self.triangle_target[triangle as usize]
+    }
+
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The triangles of target `t`, as a range of triangle indices.
+    pub fn triangles_of(&self, t: usize) -> Range<u32> {
+        self.ranges[t].clone()
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.areas_m2.len()
+    }
+
+    pub fn area_m2(&self, triangle: u32) -> f64 {
+        self.areas_m2[triangle as usize]
+    }
+
+    /// Corner positions of a triangle.
+    pub fn triangle(&self, triangle: u32) -> [Vec3; 3] {
+        let mesh = self.mesh.as_ref().expect("a triangle index implies a mesh");
+        let t = mesh.triangle(triangle);
+        [t.a, t.b, t.c]
+    }
+}
+
+/// Fraction of `step` at which a segment starting inside `domain` leaves it.
+fn exit_fraction(domain: &Aabb, from: Vec3, step: Vec3) -> f64 {
+    let mut fraction: f64 = 1.0;
+    for axis in 0..3 {
+        let (p, d) = (from[axis], step[axis]);
+        let bound = if d > 0.0 { domain.max[axis] } else { domain.min[axis] };
+        if d != 0.0 {
+            fraction = fraction.min(((bound - p) / d).max(0.0));
+        }
+    }
+    fraction
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene() -> Targets {
+        let plate = Target {
+            name: "plate".into(),
+            shape: TargetShape::Plate { center: Vec3::new(0.0, 0.0, 0.5), size_m: [1.0, 2.0], cell_m: 0.1 },
+        };
+        let domain = Aabb { min: Vec3::new(-2.0, -2.0, 0.0), max: Vec3::new(2.0, 2.0, 2.0) };
+        Targets::build(&[plate], 0.0, domain)
+    }
+
+    #[test]
+    fn plate_area_is_its_size_and_every_triangle_belongs_to_it() {
+        let t = scene();
+        let area: f64 = (0..t.triangle_count() as u32).map(|i| t.area_m2(i)).sum();
+        assert!((area - 2.0).abs() < 1e-12);
+        assert_eq!(t.triangles_of(0), 0..400);
+        assert!((0..400).all(|i| t.target_of(i) == 0));
+    }
+
+    #[test]
+    fn a_segment_through_the_plate_hits_its_front_at_the_right_fraction() {
+        let t = scene();
+        let c = t.first_crossing(Vec3::new(0.03, 0.01, 0.6), Vec3::new(0.03, 0.01, 0.1));
+        match c {
+            Some(Crossing::Surface { fraction, backface, .. }) => {
+                assert!((fraction - 0.2).abs() < 1e-12);
+                assert!(!backface);
+            }
+            other => panic!("{other:?}"),
+        }
+        let up = t.first_crossing(Vec3::new(0.03, 0.01, 0.4), Vec3::new(0.03, 0.01, 0.6));
+        assert!(matches!(up, Some(Crossing::Surface { backface: true, .. })));
+    }
+
+    #[test]
+    fn beside_the_plate_the_ground_or_the_boundary_comes_first() {
+        let t = scene();
+        let g = t.first_crossing(Vec3::new(1.5, 0.0, 0.2), Vec3::new(1.5, 0.0, -0.2));
+        assert_eq!(g, Some(Crossing::Ground { fraction: 0.5 }));
+        let e = t.first_crossing(Vec3::new(1.5, 0.0, 0.2), Vec3::new(2.5, 0.0, 0.2));
+        assert_eq!(e, Some(Crossing::Exit { fraction: 0.5 }));
+        assert_eq!(t.first_crossing(Vec3::new(1.5, 0.0, 0.2), Vec3::new(1.6, 0.0, 0.2)), None);
+    }
+}

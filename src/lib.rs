@@ -1,0 +1,24 @@
+//! dropcast: a simulator of crop-protection spraying.
+//!
+//! Droplets born from a nozzle model fly under drag, wind and gravity through a BVH of target
+//! meshes; on impact a droplet's volume becomes equivalent film thickness on the triangle it
+//! hit. ARCHITECTURE.md gives the bird's-eye view; the modules, in the order data flows:
+//!
+//! - [`scene`]: scene and nozzle files, parsed and validated once into plain typed structs;
+//! - [`nozzle`]: the generic nozzle model that gives birth to droplets;
+//! - [`physics`]: air, drag law and the droplet's equation of motion with its integrator;
+//! - [`geometry`]: targets as one triangle mesh with its BVH, ground and domain bounds;
+//! - [`spray`]: a run: births, flights, fates, and the deposit books;
+//! - [`report`]: the figures users read off a run (fates, spectra, transverse distribution);
+//! - [`output`]: writers for the report and the film meshes.
+
+pub mod geometry;
+pub mod nozzle;
+pub mod output;
+pub mod physics;
+pub mod report;
+pub mod scene;
+pub mod spray;
+
+/// The crate's vector type: parry 0.31 is built on glam, so we use its `DVec3` throughout.
+pub use parry3d_f64::glamx::DVec3 as Vec3;

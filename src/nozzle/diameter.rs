@@ -1,0 +1,194 @@
+//! Droplet diameter distributions and the sampler that draws diameters by number.
+
+use std::f64::consts::PI;
+
+/// Which measure a distribution describes. Catalogue percentiles (DV10/DV50/DV90) and fits to
+/// them describe the volume distribution; droplets are drawn by number, whose density is the
+/// volume density divided by d^3 and renormalised.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Measure {
+    Number,
+    Volume,
+}
+
+/// A family of diameter distributions with its parameters, SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Family {
+    /// ln d is normal with median `median_m` and standard deviation `sigma_ln`.
+    LogNormal { median_m: f64, sigma_ln: f64 },
+    /// Rosin-Rammler (Weibull): F(d) = 1 - exp(-(d / scale)^shape).
+    RosinRammler { scale_m: f64, shape: f64 },
+}
+
+impl Family {
+    /// Probability density in d, 1/m.
+    fn density(&self, d: f64) -> f64 {
+        match *self {
+            Family::LogNormal { median_m, sigma_ln } => {
+                let z = (d / median_m).ln() / sigma_ln;
+                (-0.5 * z * z).exp() / (d * sigma_ln * (2.0 * PI).sqrt())
+            }
+            Family::RosinRammler { scale_m, shape } => {
+                let r = d / scale_m;
+                shape / scale_m * r.powf(shape - 1.0) * (-r.powf(shape)).exp()
+            }
+        }
+    }
+
+    /// Fits the family to volume percentiles DV10, DV50, DV90 (m) by least squares in the
+    /// coordinates where the family's CDF is a straight line.
+    pub fn fit_volume_percentiles(kind: FamilyKind, dv: [f64; 3]) -> Self {
+        const P: [f64; 3] = [0.1, 0.5, 0.9];
+        let x = dv.map(f64::ln);
+        let y = match kind {
+            FamilyKind::LogNormal => P.map(standard_normal_quantile),
+            FamilyKind::RosinRammler => P.map(|p| (-(1.0 - p).ln()).ln()),
+        };
+        let (xm, ym) = (mean(&x), mean(&y));
+        let sxy: f64 = x.iter().zip(&y).map(|(a, b)| (a - xm) * (b - ym)).sum();
+        let sxx: f64 = x.iter().map(|a| (a - xm) * (a - xm)).sum();
+        let slope = sxy / sxx;
+        let ln_scale = xm - ym / slope;
+        match kind {
+            FamilyKind::LogNormal => {
+                Family::LogNormal { median_m: ln_scale.exp(), sigma_ln: 1.0 / slope }
+            }
+            FamilyKind::RosinRammler => Family::RosinRammler { scale_m: ln_scale.exp(), shape: slope },
+        }
+    }
+}
+
+/// The family names a parametric nozzle can be fitted with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FamilyKind {
+    LogNormal,
+    RosinRammler,
+}
+
+fn mean(v: &[f64; 3]) -> f64 {
+    v.iter().sum::<f64>() / 3.0
+}
+
+fn standard_normal_quantile(p: f64) -> f64 {
+    let dist = statrs::distribution::Normal::standard();
+    statrs::distribution::ContinuousCDF::inverse_cdf(&dist, p)
+}
+
+/// Draws diameters by number from a distribution restricted to [d_min, d_max].
+///
+/// The number CDF is tabulated once on a logarithmic grid and inverted by interpolation, so
+/// every family and measure costs the same per draw, and a volume distribution whose number
+/// density diverges at d -> 0 (Rosin-Rammler with shape < 3) is well defined on its range.
+#[derive(Clone, Debug)]
+pub struct DiameterSampler {
+    ln_d: Vec<f64>,
+    cdf: Vec<f64>,
+}
+
+const GRID: usize = 2048;
+
+impl DiameterSampler {
+    /// `None` when the distribution carries no probability on [d_min, d_max].
+    pub fn new(family: Family, measure: Measure, d_min: f64, d_max: f64) -> Option<Self> {
+        let (a, b) = (d_min.ln(), d_max.ln());
+        let ln_d: Vec<f64> = (0..GRID).map(|i| a + (b - a) * i as f64 / (GRID - 1) as f64).collect();
+        // Density per unit ln d, by number.
+        let per_ln_d = |ln: f64| {
+            let d = ln.exp();
+            let p = family.density(d) * d;
+            match measure {
+                Measure::Number => p,
+                Measure::Volume => p / (d * d * d),
+            }
+        };
+        let dens: Vec<f64> = ln_d.iter().map(|&l| per_ln_d(l)).collect();
+        let mut cdf = vec![0.0; GRID];
+        for i in 1..GRID {
+            cdf[i] = cdf[i - 1] + 0.5 * (dens[i] + dens[i - 1]) * (ln_d[i] - ln_d[i - 1]);
+        }
+        let total = cdf[GRID - 1];
+        if !(total.is_finite() && total > 0.0) {
+            return None;
+        }
+        cdf.iter_mut().for_each(|c| *c /= total);
+        Some(Self { ln_d, cdf })
+    }
+
+    /// The diameter (m) at number quantile `u` in [0, 1).
+    #[inline]
+    pub fn quantile(&self, u: f64) -> f64 {
+        let i = self.cdf.partition_point(|&c| c <= u).clamp(1, GRID - 1);
+        let (c0, c1) = (self.cdf[i - 1], self.cdf[i]);
+        let t = if c1 > c0 { (u - c0) / (c1 - c0) } else { 0.0 };
+        (self.ln_d[i - 1] + t * (self.ln_d[i] - self.ln_d[i - 1])).exp()
+    }
+}
+
+/// Diameter at volume fraction `p` of a set of droplets given by diameter: DV10 is p = 0.1.
+/// `sorted` must be ascending. Interpolates the cumulative volume linearly.
+pub fn volume_percentile(sorted: &[f64], p: f64) -> f64 {
+    let total: f64 = sorted.iter().map(|d| d * d * d).sum();
+    let target = p * total;
+    let mut acc = 0.0;
+    for (i, &d) in sorted.iter().enumerate() {
+        let v = d * d * d;
+        if acc + v >= target {
+            let prev = if i == 0 { d } else { sorted[i - 1] };
+            let t = (target - acc) / v;
+            return prev + t * (d - prev);
+        }
+        acc += v;
+    }
+    sorted.last().copied().unwrap_or(f64::NAN)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sampled_dv(family: Family, measure: Measure) -> [f64; 3] {
+        let s = DiameterSampler::new(family, measure, 5e-6, 2e-3).unwrap();
+        let n = 200_000;
+        let mut d: Vec<f64> = (0..n).map(|i| s.quantile((i as f64 + 0.5) / n as f64)).collect();
+        d.sort_by(f64::total_cmp);
+        [0.1, 0.5, 0.9].map(|p| volume_percentile(&d, p))
+    }
+
+    #[test]
+    fn drawing_by_number_from_a_volume_fit_keeps_its_volume_percentiles() {
+        let dv = [100e-6, 220e-6, 400e-6];
+        for kind in [FamilyKind::LogNormal, FamilyKind::RosinRammler] {
+            let fam = Family::fit_volume_percentiles(kind, dv);
+            let got = sampled_dv(fam, Measure::Volume);
+            // A two-parameter family cannot pass through three arbitrary percentiles: the
+            // least-squares fit of these misses each by up to about 6 %, hence 8 %.
+            for (g, w) in got.iter().zip(dv) {
+                assert!((g / w - 1.0).abs() < 0.08, "{kind:?}: {got:?} vs {dv:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn volume_fit_drawn_as_number_would_be_far_too_coarse() {
+        // The trap MODEL.md warns about: reading a volume fit as a number distribution.
+        let fam = Family::LogNormal { median_m: 250e-6, sigma_ln: 0.55 };
+        let wrong = sampled_dv(fam, Measure::Number)[1];
+        let right = sampled_dv(fam, Measure::Volume)[1];
+        assert!((right / 250e-6 - 1.0).abs() < 0.01, "{right}");
+        assert!(wrong > 1.5 * right, "{wrong} vs {right}");
+    }
+
+    #[test]
+    fn lognormal_fit_recovers_exact_percentiles() {
+        let z = standard_normal_quantile(0.9);
+        let (m, s) = (200e-6f64, 0.6f64);
+        let dv = [m * (-s * z).exp(), m, m * (s * z).exp()];
+        match Family::fit_volume_percentiles(FamilyKind::LogNormal, dv) {
+            Family::LogNormal { median_m, sigma_ln } => {
+                assert!((median_m / m - 1.0).abs() < 1e-9 && (sigma_ln / s - 1.0).abs() < 1e-9);
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+}

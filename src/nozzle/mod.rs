@@ -1,0 +1,237 @@
+//! The generic nozzle model of seed 000: droplets born in a generation plane below the
+//! nozzle, with diameter, speed and flight angle drawn from supporting points.
+
+mod diameter;
+mod parametric;
+
+pub use diameter::{DiameterSampler, Family, FamilyKind, Measure, volume_percentile};
+pub use parametric::Parametric;
+
+use crate::Vec3;
+use parry3d_f64::glamx::DMat3;
+use rand::{Rng, RngExt};
+use rand_distr::StandardNormal;
+
+/// Mean and standard deviation of a normal quantity as a function of droplet diameter,
+/// tabulated at increasing diameters and interpolated linearly (held constant beyond).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DiameterTable {
+    diameters_m: Vec<f64>,
+    mean: Vec<f64>,
+    sd: Vec<f64>,
+}
+
+impl DiameterTable {
+    /// Rows must be non-empty, of equal length, with strictly increasing diameters and sd >= 0
+    /// (the scene reader checks this and names the key).
+    pub fn new(diameters_m: Vec<f64>, mean: Vec<f64>, sd: Vec<f64>) -> Self {
+        debug_assert!(!diameters_m.is_empty() && diameters_m.len() == mean.len());
+        debug_assert!(diameters_m.len() == sd.len());
+        Self { diameters_m, mean, sd }
+    }
+
+    /// A value drawn for diameter `d` at standard normal deviate `z`.
+    #[inline]
+    fn at(&self, d: f64, z: f64) -> f64 {
+        let x = &self.diameters_m;
+        let i = x.partition_point(|&xi| xi <= d);
+        let (mean, sd) = if i == 0 {
+            (self.mean[0], self.sd[0])
+        } else if i == x.len() {
+            (self.mean[i - 1], self.sd[i - 1])
+        } else {
+            let t = (d - x[i - 1]) / (x[i] - x[i - 1]);
+            let lerp = |v: &[f64]| v[i - 1] + t * (v[i] - v[i - 1]);
+            (lerp(&self.mean), lerp(&self.sd))
+        };
+        mean + sd * z
+    }
+}
+
+/// A measuring point of the generation plane with its droplet statistics.
+#[derive(Clone, Debug)]
+pub struct SupportingPoint {
+    /// (x, y) in the generation plane, nozzle frame, m.
+    pub position_m: [f64; 2],
+    pub diameter: DiameterSampler,
+    /// Speed, m/s.
+    pub speed: DiameterTable,
+    /// Flight angle from the downward vertical, rad, positive away from the fan centre, in
+    /// the vertical plane through the orifice and the droplet's position.
+    pub angle: DiameterTable,
+}
+
+/// Where in the generation plane droplets are born: a normal of `sigma_y0` truncated at
+/// `y_max` along the fan, and across it a normal of sigma_x0 sqrt(1 - y^2/y_max^2) (the
+/// elliptic footprint, seed Eq. 2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Footprint {
+    pub sigma_y0_m: f64,
+    pub y_max_m: f64,
+    pub sigma_x0_m: f64,
+}
+
+/// A nozzle's spray as measured (or assumed) at its generation plane, in the nozzle frame:
+/// the fan spreads along Y, is thin along X, and sprays along -Z.
+#[derive(Clone, Debug)]
+pub struct NozzleModel {
+    pub name: String,
+    pub flow_rate_m3_s: f64,
+    pub pressure_pa: f64,
+    /// Distance of the generation plane below the orifice, m.
+    pub generation_depth_m: f64,
+    pub footprint: Footprint,
+    pub points: Vec<SupportingPoint>,
+}
+
+/// A droplet as born, in the nozzle frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalBirth {
+    pub position: Vec3,
+    pub velocity: Vec3,
+    pub diameter_m: f64,
+}
+
+impl NozzleModel {
+    /// Draws one droplet. The two nearest supporting points are blended with inverse-distance
+    /// weights. Both points are read at the same random quantile (and the same normal
+    /// deviates for speed and angle): blending two independent draws would narrow the
+    /// spectrum, even between two identical points.
+    pub fn sample<R: Rng>(&self, rng: &mut R) -> LocalBirth {
+        let f = &self.footprint;
+        let y = loop {
+            let y: f64 = f.sigma_y0_m * rng.sample::<f64, _>(StandardNormal);
+            if y.abs() <= f.y_max_m {
+                break y;
+            }
+        };
+        let sigma_x = f.sigma_x0_m * (1.0 - (y / f.y_max_m).powi(2)).max(0.0).sqrt();
+        let x = sigma_x * rng.sample::<f64, _>(StandardNormal);
+        let u: f64 = rng.random();
+        let (z_speed, z_angle): (f64, f64) = (rng.sample(StandardNormal), rng.sample(StandardNormal));
+
+        let ((p1, w1), (p2, w2)) = self.nearest_two(x, y);
+        let blend = |a: f64, b: f64| w1 * a + w2 * b;
+        let d = blend(p1.diameter.quantile(u), p2.diameter.quantile(u));
+        let speed = blend(p1.speed.at(d, z_speed), p2.speed.at(d, z_speed)).max(0.0);
+        let angle = blend(p1.angle.at(d, z_angle), p2.angle.at(d, z_angle));
+
+        let r = x.hypot(y);
+        let outward = if r > 0.0 { Vec3::new(x / r, y / r, 0.0) } else { Vec3::Y };
+        let direction = outward * angle.sin() - Vec3::Z * angle.cos();
+        LocalBirth {
+            position: Vec3::new(x, y, -self.generation_depth_m),
+            velocity: direction * speed,
+            diameter_m: d,
+        }
+    }
+
+    /// The two supporting points nearest to (x, y) with their normalised inverse-distance
+    /// weights; one point twice with weights summing to one when the model has one point.
+    fn nearest_two(&self, x: f64, y: f64) -> ((&SupportingPoint, f64), (&SupportingPoint, f64)) {
+        let dist = |p: &SupportingPoint| (p.position_m[0] - x).hypot(p.position_m[1] - y);
+        let (mut i1, mut i2) = (0, 0);
+        let (mut l1, mut l2) = (f64::INFINITY, f64::INFINITY);
+        for (i, p) in self.points.iter().enumerate() {
+            let l = dist(p);
+            if l < l1 {
+                (i2, l2) = (i1, l1);
+                (i1, l1) = (i, l);
+            } else if l < l2 {
+                (i2, l2) = (i, l);
+            }
+        }
+        let (p1, p2) = (&self.points[i1], &self.points[i2]);
+        if l2.is_infinite() || l1 == 0.0 {
+            return ((p1, 1.0), (p2, 0.0));
+        }
+        let (w1, w2) = (1.0 / l1, 1.0 / l2);
+        ((p1, w1 / (w1 + w2)), (p2, w2 / (w1 + w2)))
+    }
+}
+
+/// A nozzle placed in the world.
+#[derive(Clone, Debug)]
+pub struct Nozzle {
+    pub name: String,
+    pub model: NozzleModel,
+    /// Orifice position, m.
+    pub position: Vec3,
+    /// Rotation from the nozzle frame into the world frame.
+    pub orientation: DMat3,
+    pub flow_rate_m3_s: f64,
+}
+
+impl Nozzle {
+    /// Rotation that first tilts the spray about the fan's long axis (Y) by `tilt`, then turns
+    /// the fan about the vertical by `yaw` (both rad).
+    pub fn orientation(yaw: f64, tilt: f64) -> DMat3 {
+        DMat3::from_rotation_z(yaw) * DMat3::from_rotation_y(tilt)
+    }
+
+    /// Draws one droplet in world coordinates.
+    pub fn sample<R: Rng>(&self, rng: &mut R) -> LocalBirth {
+        let local = self.model.sample(rng);
+        LocalBirth {
+            position: self.position + self.orientation * local.position,
+            velocity: self.orientation * local.velocity,
+            diameter_m: local.diameter_m,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn point(y: f64, dv50: f64) -> SupportingPoint {
+        let fam = Family::LogNormal { median_m: dv50, sigma_ln: 0.5 };
+        let flat = |v: f64| DiameterTable::new(vec![1e-4], vec![v], vec![0.0]);
+        SupportingPoint {
+            position_m: [0.0, y],
+            diameter: DiameterSampler::new(fam, Measure::Volume, 10e-6, 1e-3).unwrap(),
+            speed: flat(10.0),
+            angle: flat(0.0),
+        }
+    }
+
+    fn model(points: Vec<SupportingPoint>) -> NozzleModel {
+        NozzleModel {
+            name: "test".into(),
+            flow_rate_m3_s: 2e-5,
+            pressure_pa: 3e5,
+            generation_depth_m: 0.1,
+            footprint: Footprint { sigma_y0_m: 0.07, y_max_m: 0.14, sigma_x0_m: 0.005 },
+            points,
+        }
+    }
+
+    #[test]
+    fn births_stay_in_the_footprint_and_the_plane() {
+        let m = model(vec![point(-0.1, 200e-6), point(0.1, 200e-6)]);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..10_000 {
+            let b = m.sample(&mut rng);
+            assert!(b.position.y.abs() <= 0.14 && b.position.z == -0.1);
+            assert!((b.velocity.length() - 10.0).abs() < 1e-9 && b.velocity.z < 0.0);
+        }
+    }
+
+    #[test]
+    fn blending_identical_points_keeps_their_spectrum() {
+        let m = model(vec![point(-0.05, 200e-6), point(0.05, 200e-6), point(0.0, 200e-6)]);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let mut d: Vec<f64> = (0..100_000).map(|_| m.sample(&mut rng).diameter_m).collect();
+        d.sort_by(f64::total_cmp);
+        let dv50 = volume_percentile(&d, 0.5);
+        assert!((dv50 / 200e-6 - 1.0).abs() < 0.03, "{dv50}");
+    }
+
+    #[test]
+    fn orientation_tilts_then_yaws() {
+        let r = Nozzle::orientation(std::f64::consts::FRAC_PI_2, 0.0);
+        assert!((r * Vec3::Y - Vec3::new(-1.0, 0.0, 0.0)).length() < 1e-12);
+        assert!((r * -Vec3::Z - -Vec3::Z).length() < 1e-12);
+    }
+}

@@ -1,0 +1,49 @@
+//! The physics of a droplet in flight: air, drag law, equation of motion and its integrator.
+//!
+//! Everything here is SI and knows nothing of files, targets or fates.
+
+mod drag;
+mod motion;
+
+pub use drag::{DragLaw, terminal_velocity};
+pub use motion::{Advance, Ballistic, DragFlight, FlightModel, Motion, State, UniformWind, Wind};
+
+/// Standard gravity, m/s2, acting along -Z.
+pub const STANDARD_GRAVITY_M_S2: f64 = 9.806_65;
+
+/// Properties of the air the droplets fly through.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Air {
+    pub density_kg_m3: f64,
+    pub viscosity_pa_s: f64,
+}
+
+impl Default for Air {
+    /// Air at 20 C and 1013 hPa.
+    fn default() -> Self {
+        Self { density_kg_m3: 1.204, viscosity_pa_s: 1.818e-5 }
+    }
+}
+
+/// Properties of the sprayed liquid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Liquid {
+    pub density_kg_m3: f64,
+}
+
+impl Default for Liquid {
+    /// Water at 20 C.
+    fn default() -> Self {
+        Self { density_kg_m3: 998.0 }
+    }
+}
+
+/// The effects a scene may ask for. Each one left out costs nothing in the flight loop: the
+/// [`FlightModel`] built from this set contains only the terms that were asked for.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Effects {
+    pub gravity: bool,
+    pub drag: bool,
+    /// Archimedes' force of the displaced air (a 0.12 % correction to gravity for water).
+    pub buoyancy: bool,
+}
