@@ -125,34 +125,16 @@ impl DiameterSampler {
     }
 }
 
-/// Diameter at volume fraction `p` of a set of droplets given by diameter: DV10 is p = 0.1.
-/// `sorted` must be ascending. Interpolates the cumulative volume linearly.
-pub fn volume_percentile(sorted: &[f64], p: f64) -> f64 {
-    let total: f64 = sorted.iter().map(|d| d * d * d).sum();
-    let target = p * total;
-    let mut acc = 0.0;
-    for (i, &d) in sorted.iter().enumerate() {
-        let v = d * d * d;
-        if acc + v >= target {
-            let prev = if i == 0 { d } else { sorted[i - 1] };
-            let t = (target - acc) / v;
-            return prev + t * (d - prev);
-        }
-        acc += v;
-    }
-    sorted.last().copied().unwrap_or(f64::NAN)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::report::Spectrum;
 
     fn sampled_dv(family: Family, measure: Measure) -> [f64; 3] {
         let s = DiameterSampler::new(family, measure, 5e-6, 2e-3).unwrap();
         let n = 200_000;
-        let mut d: Vec<f64> = (0..n).map(|i| s.quantile((i as f64 + 0.5) / n as f64)).collect();
-        d.sort_by(f64::total_cmp);
-        [0.1, 0.5, 0.9].map(|p| volume_percentile(&d, p))
+        let spectrum = Spectrum::by_diameter((0..n).map(|i| s.quantile((i as f64 + 0.5) / n as f64)));
+        [0.1, 0.5, 0.9].map(|p| spectrum.dv(p))
     }
 
     #[test]

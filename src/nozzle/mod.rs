@@ -4,7 +4,7 @@
 mod diameter;
 mod parametric;
 
-pub use diameter::{DiameterSampler, Family, FamilyKind, Measure, volume_percentile};
+pub use diameter::{DiameterSampler, Family, FamilyKind, Measure};
 pub use parametric::Parametric;
 
 use crate::Vec3;
@@ -76,6 +76,8 @@ pub struct Footprint {
 #[derive(Clone, Debug)]
 pub struct NozzleModel {
     pub name: String,
+    /// Where the model's values come from (measurement, fit, catalogue).
+    pub provenance: String,
     pub flow_rate_m3_s: f64,
     pub pressure_pa: f64,
     /// Distance of the generation plane below the orifice, m.
@@ -183,6 +185,7 @@ impl Nozzle {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::report::Spectrum;
     use rand::SeedableRng;
 
     fn point(y: f64, dv50: f64) -> SupportingPoint {
@@ -199,6 +202,7 @@ mod tests {
     fn model(points: Vec<SupportingPoint>) -> NozzleModel {
         NozzleModel {
             name: "test".into(),
+            provenance: "test".into(),
             flow_rate_m3_s: 2e-5,
             pressure_pa: 3e5,
             generation_depth_m: 0.1,
@@ -222,9 +226,7 @@ mod tests {
     fn blending_identical_points_keeps_their_spectrum() {
         let m = model(vec![point(-0.05, 200e-6), point(0.05, 200e-6), point(0.0, 200e-6)]);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let mut d: Vec<f64> = (0..100_000).map(|_| m.sample(&mut rng).diameter_m).collect();
-        d.sort_by(f64::total_cmp);
-        let dv50 = volume_percentile(&d, 0.5);
+        let dv50 = Spectrum::by_diameter((0..100_000).map(|_| m.sample(&mut rng).diameter_m)).dv(0.5);
         assert!((dv50 / 200e-6 - 1.0).abs() < 0.03, "{dv50}");
     }
 

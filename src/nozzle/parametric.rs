@@ -56,6 +56,7 @@ impl Parametric {
             .collect();
         Some(NozzleModel {
             name: self.name.clone(),
+            provenance: "parametric: catalogue flow and DV10/DV50/DV90, assumed speeds and angles".into(),
             flow_rate_m3_s: self.flow_rate_m3_s,
             pressure_pa: self.pressure_pa,
             generation_depth_m: h,

@@ -1,1 +1,161 @@
-//! output
+//! Writers for a run's outputs. The directory appears only when every file in it has been
+//! written: files go to a staging directory beside it, which is renamed at the end.
+
+mod plots;
+mod vtk;
+
+use crate::report::{Report, film};
+use crate::spray::Run;
+use serde::Serialize;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Width of the diameter classes of spectrum.csv and spectrum.svg.
+const SPECTRUM_BIN_M: f64 = 25e-6;
+
+/// A file could not be written: check that the output directory's parent exists and is
+/// writable, and that the disk is not full.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: cannot write: {message}")]
+pub struct OutputError {
+    pub path: PathBuf,
+    pub message: String,
+}
+
+fn fail(path: &Path, e: impl std::fmt::Display) -> OutputError {
+    OutputError { path: path.into(), message: e.to_string() }
+}
+
+/// Writes every output of a run into `dir`, replacing what a previous run left there.
+pub fn write_run(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputError> {
+    let name = dir.file_name().ok_or_else(|| fail(dir, "not a directory name"))?;
+    let staging = dir.with_file_name(format!("{}.partial", name.to_string_lossy()));
+    if staging.exists() {
+        std::fs::remove_dir_all(&staging).map_err(|e| fail(&staging, e))?;
+    }
+    std::fs::create_dir_all(&staging).map_err(|e| fail(&staging, e))?;
+    let written = write_all(&staging, run, report);
+    if let Err(e) = written {
+        let _ = std::fs::remove_dir_all(&staging);
+        return Err(e);
+    }
+    if dir.exists() {
+        std::fs::remove_dir_all(dir).map_err(|e| fail(dir, e))?;
+    }
+    std::fs::rename(&staging, dir).map_err(|e| fail(dir, e))
+}
+
+fn write_all(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputError> {
+    let path = dir.join("summary.json");
+    let mut json = serde_json::to_string_pretty(&report.summary).map_err(|e| fail(&path, e))?;
+    json.push('\n');
+    std::fs::write(&path, json).map_err(|e| fail(&path, e))?;
+
+    if let Some(profile) = &report.transverse {
+        write_csv(&dir.join("transverse.csv"), &profile.gutters)?;
+        let path = dir.join("transverse.svg");
+        plots::transverse(&path, profile, &report.summary.scene).map_err(|e| fail(&path, e))?;
+    }
+
+    let largest = report.spectra.iter().map(|(_, s)| s.max_diameter()).filter(|d| d.is_finite()).fold(0.0, f64::max);
+    let bins = ((largest / SPECTRUM_BIN_M).floor() as usize + 1).max(1);
+    write_csv(&dir.join("spectrum.csv"), &spectrum_rows(report, bins))?;
+    let path = dir.join("spectrum.svg");
+    plots::spectra(&path, &report.spectra, SPECTRUM_BIN_M, bins).map_err(|e| fail(&path, e))?;
+
+    for (t, name) in run.targets.names().iter().enumerate() {
+        write_film(dir, run, t, name)?;
+    }
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct SpectrumRow<'a> {
+    plane: &'a str,
+    diameter_lo_um: f64,
+    diameter_hi_um: f64,
+    number_fraction: f64,
+    volume_fraction: f64,
+}
+
+fn spectrum_rows(report: &Report, bins: usize) -> Vec<SpectrumRow<'_>> {
+    let mut rows = Vec::new();
+    for (plane, s) in report.spectra.iter().filter(|(_, s)| !s.is_empty()) {
+        for (k, (n, v)) in s.histogram(SPECTRUM_BIN_M, bins).into_iter().enumerate() {
+            rows.push(SpectrumRow {
+                plane: plane.as_str(),
+                diameter_lo_um: 1e6 * SPECTRUM_BIN_M * k as f64,
+                diameter_hi_um: 1e6 * SPECTRUM_BIN_M * (k + 1) as f64,
+                number_fraction: n,
+                volume_fraction: v,
+            });
+        }
+    }
+    rows
+}
+
+#[derive(Serialize)]
+struct FilmRow {
+    triangle: u32,
+    centroid_x_m: f64,
+    centroid_y_m: f64,
+    centroid_z_m: f64,
+    area_m2: f64,
+    volume_m3: f64,
+    film_um: f64,
+    deposit_ul_per_cm2: f64,
+    droplets: u64,
+    front_volume_m3: f64,
+    back_volume_m3: f64,
+}
+
+/// film_<target>.csv and film_<target>.vtk: per-triangle film of one target.
+fn write_film(dir: &Path, run: &Run, t: usize, name: &str) -> Result<(), OutputError> {
+    let tri = run.targets.triangles_of(t);
+    let rows: Vec<FilmRow> = tri
+        .clone()
+        .map(|i| {
+            let d = run.books.triangles[i as usize];
+            let [a, b, c] = run.targets.triangle(i);
+            let centroid = (a + b + c) / 3.0;
+            let area = run.targets.area_m2(i);
+            let total = d.total();
+            let (film_um, deposit) = film(total.volume.m3(), area);
+            FilmRow {
+                triangle: i - tri.start,
+                centroid_x_m: centroid.x,
+                centroid_y_m: centroid.y,
+                centroid_z_m: centroid.z,
+                area_m2: area,
+                volume_m3: total.volume.m3(),
+                film_um,
+                deposit_ul_per_cm2: deposit,
+                droplets: total.droplets,
+                front_volume_m3: d.front.volume.m3(),
+                back_volume_m3: d.back.volume.m3(),
+            }
+        })
+        .collect();
+    write_csv(&dir.join(format!("film_{name}.csv")), &rows)?;
+
+    let triangles: Vec<_> = tri.map(|i| run.targets.triangle(i)).collect();
+    let fields = [
+        ("film_um", rows.iter().map(|r| r.film_um).collect()),
+        ("deposit_ul_per_cm2", rows.iter().map(|r| r.deposit_ul_per_cm2).collect()),
+        ("droplets", rows.iter().map(|r| r.droplets as f64).collect()),
+    ];
+    let path = dir.join(format!("film_{name}.vtk"));
+    let mesh = vtk::CellMesh { title: &format!("dropcast film on {name}"), triangles: &triangles, fields: &fields };
+    let file = File::create(&path).map_err(|e| fail(&path, e))?;
+    let mut w = BufWriter::new(file);
+    vtk::write(&mut w, &mesh).and_then(|_| w.flush()).map_err(|e| fail(&path, e))
+}
+
+fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), OutputError> {
+    let mut w = csv::Writer::from_path(path).map_err(|e| fail(path, e))?;
+    for r in rows {
+        w.serialize(r).map_err(|e| fail(path, e))?;
+    }
+    w.flush().map_err(|e| fail(path, e))
+}

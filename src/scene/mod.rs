@@ -1,1 +1,57 @@
-//! scene
+//! Scenes: the plain typed description of a run, read and validated once from a scene file.
+//!
+//! Only this module knows the scene and nozzle file formats; everything downstream works on
+//! [`Scene`], whose values are already checked (finite, in range, inside the domain).
+
+mod error;
+mod nozzle_file;
+mod scene_file;
+
+pub use error::SceneError;
+pub use nozzle_file::read_nozzle_file;
+pub use scene_file::read_scene;
+
+use crate::Vec3;
+use crate::geometry::{Aabb, Target};
+use crate::nozzle::Nozzle;
+use crate::physics::{Air, Effects, Liquid};
+use crate::spray::Accuracy;
+
+/// A validated scene.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub name: String,
+    pub seed: u64,
+    pub droplets: usize,
+    /// Droplets are created uniformly over [0, spray_time_s].
+    pub spray_time_s: f64,
+    /// Droplets still in the air then are booked as airborne.
+    pub end_time_s: f64,
+    pub air: Air,
+    pub wind_m_s: Vec3,
+    pub liquid: Liquid,
+    pub effects: Effects,
+    pub accuracy: Accuracy,
+    pub domain: Aabb,
+    /// Height of the ground plane, if the scene has one; without it droplets leave through the
+    /// domain's floor.
+    pub ground_z_m: Option<f64>,
+    pub nozzles: Vec<Nozzle>,
+    pub targets: Vec<Target>,
+    pub transverse: Option<Transverse>,
+}
+
+/// Where and how finely the transverse distribution is collected, as on a patternator.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Transverse {
+    /// Index into [`Scene::targets`] of the plate that collects.
+    pub target: usize,
+    pub gutter_width_m: f64,
+}
+
+impl Scene {
+    /// The ground's height for the geometry: -inf when there is no ground.
+    pub fn ground_z_m(&self) -> f64 {
+        self.ground_z_m.unwrap_or(f64::NEG_INFINITY)
+    }
+}

@@ -1,0 +1,93 @@
+//! One droplet's flight: adaptive steps of the motion, each step's segment cast against the
+//! targets, until the droplet meets its fate.
+
+use super::{Birth, Fate, Outcome};
+use crate::geometry::{Crossing, Targets};
+use crate::physics::{Motion, State};
+
+/// How accurately flights are integrated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Accuracy {
+    /// Position error allowed per step, m.
+    pub tolerance_m: f64,
+    /// Longest step, s: bounds the chord a step's segment cuts from the curved path.
+    pub max_step_s: f64,
+    /// Steps after which a droplet is stopped and booked as airborne (counted as stopped).
+    pub max_steps: u32,
+}
+
+impl Accuracy {
+    /// The loosest tolerance and longest step a scene may ask for.
+    pub const LOOSEST_TOLERANCE_M: f64 = 1e-2;
+    pub const LONGEST_STEP_S: f64 = 1.0;
+}
+
+/// Steps shorter than this are accepted whatever their error estimate. The integrator is
+/// stable for any step, so this only bounds the work a pathological case can cost.
+const SHORTEST_STEP_S: f64 = 1e-9;
+
+/// Flies one droplet from its birth to its fate, or to `end_time_s`.
+pub fn fly<M: Motion>(
+    motion: &M,
+    targets: &Targets,
+    accuracy: &Accuracy,
+    birth: &Birth,
+    end_time_s: f64,
+) -> Outcome {
+    let droplet = motion.droplet(birth.diameter_m);
+    let mut state = State { position: birth.position, velocity: birth.velocity };
+    let mut t = birth.time_s;
+    let mut h = accuracy.max_step_s;
+    let (mut steps, mut rejected) = (0u32, 0u32);
+    let outcome = |fate, time_s, position, steps, rejected, stopped| Outcome {
+        fate,
+        time_s,
+        position,
+        steps,
+        rejected_steps: rejected,
+        stopped,
+    };
+    loop {
+        let remaining = end_time_s - t;
+        if remaining <= 0.0 || steps >= accuracy.max_steps {
+            let stopped = remaining > 0.0;
+            return outcome(Fate::Airborne, t, state.position, steps, rejected, stopped);
+        }
+        let step = h.min(remaining);
+        let advance = motion.advance(&droplet, &state, step);
+        let growth = step_growth(advance.error_m, accuracy.tolerance_m);
+        if growth < 1.0 && step > SHORTEST_STEP_S {
+            h = step * growth;
+            rejected += 1;
+            continue;
+        }
+        steps += 1;
+        let (from, to) = (state.position, advance.state.position);
+        if let Some(crossing) = targets.first_crossing(from, to) {
+            let (fate, fraction) = match crossing {
+                Crossing::Surface { triangle, fraction, backface } => {
+                    let target = targets.target_of(triangle);
+                    (Fate::Deposited { target, triangle, backface }, fraction)
+                }
+                Crossing::Ground { fraction } => (Fate::Ground, fraction),
+                Crossing::Exit { fraction } => (Fate::LeftDomain, fraction),
+            };
+            let at = from + (to - from) * fraction;
+            return outcome(fate, t + fraction * step, at, steps, rejected, false);
+        }
+        state = advance.state;
+        t += step;
+        h = (step * growth).min(accuracy.max_step_s);
+    }
+}
+
+/// Factor for the next step from this step's error: below 1 rejects the step. The position
+/// error of the embedded pair scales as h^3.
+#[inline]
+fn step_growth(error_m: f64, tolerance_m: f64) -> f64 {
+    if error_m <= tolerance_m {
+        if error_m == 0.0 { 4.0 } else { (0.9 * (tolerance_m / error_m).cbrt()).clamp(1.0, 4.0) }
+    } else {
+        (0.9 * (tolerance_m / error_m).cbrt()).clamp(0.1, 0.9)
+    }
+}
