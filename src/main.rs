@@ -3,7 +3,9 @@
 use clap::{Parser, Subcommand};
 use dropcast::Vec3;
 use dropcast::geometry::{Aabb, Targets};
-use dropcast::physics::{Air, DragLaw, Effects, FlightModel, Liquid, STANDARD_GRAVITY_M_S2, terminal_velocity};
+use dropcast::physics::{
+    Air, DragLaw, Effects, FlightModel, Liquid, STANDARD_GRAVITY_M_S2, terminal_velocity,
+};
 use dropcast::scene::{Scene, read_scene};
 use dropcast::spray::{self, Accuracy, Birth, Fate, Volume};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -12,7 +14,11 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(name = "dropcast", version, about = "Simulator of crop-protection spraying")]
+#[command(
+    name = "dropcast",
+    version,
+    about = "Simulator of crop-protection spraying"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -67,17 +73,28 @@ struct TraceArgs {
 }
 
 fn parse_vector(s: &str) -> Result<Vec3, String> {
-    let v: Vec<f64> = s.split(',').map(|c| c.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|e| e.to_string())?;
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|c| c.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| e.to_string())?;
     match v.as_slice() {
         [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3::new(*x, *y, *z)),
-        _ => Err(format!("expected three finite numbers \"vx,vy,vz\", got \"{s}\"")),
+        _ => Err(format!(
+            "expected three finite numbers \"vx,vy,vz\", got \"{s}\""
+        )),
     }
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { scene, out, droplets, seed } => run(&scene, &out, droplets, seed),
+        Command::Run {
+            scene,
+            out,
+            droplets,
+            seed,
+        } => run(&scene, &out, droplets, seed),
         Command::Check { scene } => check(&scene),
         Command::Trace(args) => trace(&args),
     };
@@ -104,7 +121,10 @@ fn load(path: &Path, droplets: Option<usize>, seed: Option<u64>) -> Result<Scene
     let mut scene = read_scene(path).map_err(|e| Failure::Input(e.to_string()))?;
     if let Some(n) = droplets {
         if n == 0 || n > u32::MAX as usize {
-            return Err(Failure::Input(format!("--droplets must lie in [1, {}], got {n}", u32::MAX)));
+            return Err(Failure::Input(format!(
+                "--droplets must lie in [1, {}], got {n}",
+                u32::MAX
+            )));
         }
         scene.droplets = n;
     }
@@ -117,9 +137,11 @@ fn load(path: &Path, droplets: Option<usize>, seed: Option<u64>) -> Result<Scene
 fn run(path: &Path, out: &Path, droplets: Option<usize>, seed: Option<u64>) -> Result<(), Failure> {
     let scene = load(path, droplets, seed)?;
     let bar = ProgressBar::new(scene.droplets as u64).with_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} droplets ({per_sec}, eta {eta})")
-            .expect("valid template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} droplets ({per_sec}, eta {eta})",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
     );
     let start = Instant::now();
     let run = spray::simulate(&scene, &|n| bar.inc(n as u64));
@@ -149,18 +171,40 @@ fn run(path: &Path, out: &Path, droplets: Option<usize>, seed: Option<u64>) -> R
 fn check(path: &Path) -> Result<(), Failure> {
     let scene = load(path, None, None)?;
     let e = scene.effects;
-    let effects: Vec<&str> = [(e.gravity, "gravity"), (e.drag, "drag"), (e.buoyancy, "buoyancy")]
-        .iter()
-        .filter_map(|(on, name)| on.then_some(*name))
-        .collect();
+    let effects: Vec<&str> = [
+        (e.gravity, "gravity"),
+        (e.drag, "drag"),
+        (e.buoyancy, "buoyancy"),
+    ]
+    .iter()
+    .filter_map(|(on, name)| on.then_some(*name))
+    .collect();
     println!("scene `{}` ({}) is valid", scene.name, path.display());
-    println!("  {} droplets, seed {}, spray {} s, end {} s", scene.droplets, scene.seed, scene.spray_time_s, scene.end_time_s);
-    println!("  effects: {}", if effects.is_empty() { "none".to_string() } else { effects.join(", ") });
+    println!(
+        "  {} droplets, seed {}, spray {} s, end {} s",
+        scene.droplets, scene.seed, scene.spray_time_s, scene.end_time_s
+    );
+    println!(
+        "  effects: {}",
+        if effects.is_empty() {
+            "none".to_string()
+        } else {
+            effects.join(", ")
+        }
+    );
     if !e.drag && scene.wind_m_s != Vec3::ZERO {
         println!("  note: without drag the wind does not act on droplets");
     }
-    println!("  air {} kg/m3, {} Pa s, wind {:?} m/s", scene.air.density_kg_m3, scene.air.viscosity_pa_s, scene.wind_m_s.to_array());
-    println!("  accuracy: tolerance {} m, max step {} s", scene.accuracy.tolerance_m, scene.accuracy.max_step_s);
+    println!(
+        "  air {} kg/m3, {} Pa s, wind {:?} m/s",
+        scene.air.density_kg_m3,
+        scene.air.viscosity_pa_s,
+        scene.wind_m_s.to_array()
+    );
+    println!(
+        "  accuracy: tolerance {} m, max step {} s",
+        scene.accuracy.tolerance_m, scene.accuracy.max_step_s
+    );
     for n in &scene.nozzles {
         println!(
             "  nozzle `{}` at {:?} m: `{}` ({}), {:.3} L/min, {} bar, {} supporting points, generation plane {} m below",
@@ -176,21 +220,34 @@ fn check(path: &Path) -> Result<(), Failure> {
     }
     let targets = Targets::build(&scene.targets, scene.ground_z_m(), scene.domain);
     for (t, name) in targets.names().iter().enumerate() {
-        println!("  target `{name}`: {} triangles", targets.triangles_of(t).len());
+        println!(
+            "  target `{name}`: {} triangles",
+            targets.triangles_of(t).len()
+        );
     }
     match scene.ground_z_m {
         Some(z) => println!("  ground at z = {z} m"),
         None => println!("  no ground: droplets leave through the domain floor"),
     }
     if let Some(t) = &scene.transverse {
-        println!("  transverse distribution on `{}`, {} mm gutters", scene.targets[t.target].name, 1e3 * t.gutter_width_m);
+        println!(
+            "  transverse distribution on `{}`, {} mm gutters",
+            scene.targets[t.target].name,
+            1e3 * t.gutter_width_m
+        );
     }
     Ok(())
 }
 
 fn trace(a: &TraceArgs) -> Result<(), Failure> {
     let bad = |flag: &str, why: &str| Failure::Input(format!("--{flag} {why}"));
-    let positive = |flag: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(v) } else { Err(bad(flag, "must be a finite number > 0")) };
+    let positive = |flag: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(bad(flag, "must be a finite number > 0"))
+        }
+    };
     let diameter_m = 1e-6 * positive("diameter-um", a.diameter_um)?;
     let height_m = positive("height-m", a.height_m)?;
     if !a.wind_m_s.is_finite() {
@@ -200,20 +257,35 @@ fn trace(a: &TraceArgs) -> Result<(), Failure> {
         density_kg_m3: positive("air-density-kg-m3", a.air_density_kg_m3)?,
         viscosity_pa_s: positive("air-viscosity-pa-s", a.air_viscosity_pa_s)?,
     };
-    let liquid = Liquid { density_kg_m3: positive("liquid-density-kg-m3", a.liquid_density_kg_m3)? };
+    let liquid = Liquid {
+        density_kg_m3: positive("liquid-density-kg-m3", a.liquid_density_kg_m3)?,
+    };
     let tolerance_m = positive("tolerance-m", a.tolerance_m)?;
     if tolerance_m > Accuracy::LOOSEST_TOLERANCE_M {
-        return Err(bad("tolerance-m", &format!("must be at most {}", Accuracy::LOOSEST_TOLERANCE_M)));
+        return Err(bad(
+            "tolerance-m",
+            &format!("must be at most {}", Accuracy::LOOSEST_TOLERANCE_M),
+        ));
     }
     let max_step_s = positive("max-step-s", a.max_step_s)?;
     if max_step_s > Accuracy::LONGEST_STEP_S {
-        return Err(bad("max-step-s", &format!("must be at most {}", Accuracy::LONGEST_STEP_S)));
+        return Err(bad(
+            "max-step-s",
+            &format!("must be at most {}", Accuracy::LONGEST_STEP_S),
+        ));
     }
-    let effects = Effects { gravity: true, drag: true, buoyancy: false };
+    let effects = Effects {
+        gravity: true,
+        drag: true,
+        buoyancy: false,
+    };
     let wind = Vec3::new(a.wind_m_s, 0.0, 0.0);
     let model = FlightModel::new(effects, air, liquid, wind);
     let far = 1e9;
-    let domain = Aabb { min: Vec3::new(-far, -far, 0.0), max: Vec3::new(far, far, far) };
+    let domain = Aabb {
+        min: Vec3::new(-far, -far, 0.0),
+        max: Vec3::new(far, far, far),
+    };
     let targets = Targets::build(&[], 0.0, domain);
     let velocity = a.velocity_m_s.unwrap_or(Vec3::ZERO);
     let birth = Birth {
@@ -224,10 +296,17 @@ fn trace(a: &TraceArgs) -> Result<(), Failure> {
         diameter_m,
         volume: Volume::default(),
     };
-    let accuracy = Accuracy { tolerance_m, max_step_s, max_steps: u32::MAX };
+    let accuracy = Accuracy {
+        tolerance_m,
+        max_step_s,
+        max_steps: u32::MAX,
+    };
     let outcome = spray::fly_one(&model, &targets, &accuracy, &birth, 1e9);
     let landed = outcome.fate == Fate::Ground;
-    let vt = terminal_velocity(&DragLaw::new(diameter_m, &air, &liquid), STANDARD_GRAVITY_M_S2);
+    let vt = terminal_velocity(
+        &DragLaw::new(diameter_m, &air, &liquid),
+        STANDARD_GRAVITY_M_S2,
+    );
     let json = serde_json::json!({
         "diameter_um": a.diameter_um,
         "height_m": height_m,
@@ -243,6 +322,9 @@ fn trace(a: &TraceArgs) -> Result<(), Failure> {
         "tolerance_m": tolerance_m,
         "max_step_s": max_step_s,
     });
-    println!("{}", serde_json::to_string_pretty(&json).expect("plain JSON"));
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&json).expect("plain JSON")
+    );
     Ok(())
 }

@@ -50,10 +50,14 @@ impl Family {
         let slope = sxy / sxx;
         let ln_scale = xm - ym / slope;
         match kind {
-            FamilyKind::LogNormal => {
-                Family::LogNormal { median_m: ln_scale.exp(), sigma_ln: 1.0 / slope }
-            }
-            FamilyKind::RosinRammler => Family::RosinRammler { scale_m: ln_scale.exp(), shape: slope },
+            FamilyKind::LogNormal => Family::LogNormal {
+                median_m: ln_scale.exp(),
+                sigma_ln: 1.0 / slope,
+            },
+            FamilyKind::RosinRammler => Family::RosinRammler {
+                scale_m: ln_scale.exp(),
+                shape: slope,
+            },
         }
     }
 }
@@ -92,7 +96,9 @@ impl DiameterSampler {
     /// `None` when the distribution carries no probability on [d_min, d_max].
     pub fn new(family: Family, measure: Measure, d_min: f64, d_max: f64) -> Option<Self> {
         let (a, b) = (d_min.ln(), d_max.ln());
-        let ln_d: Vec<f64> = (0..GRID).map(|i| a + (b - a) * i as f64 / (GRID - 1) as f64).collect();
+        let ln_d: Vec<f64> = (0..GRID)
+            .map(|i| a + (b - a) * i as f64 / (GRID - 1) as f64)
+            .collect();
         // Density per unit ln d, by number.
         let per_ln_d = |ln: f64| {
             let d = ln.exp();
@@ -133,7 +139,8 @@ mod tests {
     fn sampled_dv(family: Family, measure: Measure) -> [f64; 3] {
         let s = DiameterSampler::new(family, measure, 5e-6, 2e-3).unwrap();
         let n = 200_000;
-        let spectrum = Spectrum::by_diameter((0..n).map(|i| s.quantile((i as f64 + 0.5) / n as f64)));
+        let spectrum =
+            Spectrum::by_diameter((0..n).map(|i| s.quantile((i as f64 + 0.5) / n as f64)));
         [0.1, 0.5, 0.9].map(|p| spectrum.dv(p))
     }
 
@@ -154,7 +161,10 @@ mod tests {
     #[test]
     fn volume_fit_drawn_as_number_would_be_far_too_coarse() {
         // The trap MODEL.md warns about: reading a volume fit as a number distribution.
-        let fam = Family::LogNormal { median_m: 250e-6, sigma_ln: 0.55 };
+        let fam = Family::LogNormal {
+            median_m: 250e-6,
+            sigma_ln: 0.55,
+        };
         let wrong = sampled_dv(fam, Measure::Number)[1];
         let right = sampled_dv(fam, Measure::Volume)[1];
         assert!((right / 250e-6 - 1.0).abs() < 0.01, "{right}");

@@ -27,7 +27,11 @@ impl DiameterTable {
     pub fn new(diameters_m: Vec<f64>, mean: Vec<f64>, sd: Vec<f64>) -> Self {
         debug_assert!(!diameters_m.is_empty() && diameters_m.len() == mean.len());
         debug_assert!(diameters_m.len() == sd.len());
-        Self { diameters_m, mean, sd }
+        Self {
+            diameters_m,
+            mean,
+            sd,
+        }
     }
 
     /// A value drawn for diameter `d` at standard normal deviate `z`.
@@ -110,7 +114,8 @@ impl NozzleModel {
         let sigma_x = f.sigma_x0_m * (1.0 - (y / f.y_max_m).powi(2)).max(0.0).sqrt();
         let x = sigma_x * rng.sample::<f64, _>(StandardNormal);
         let u: f64 = rng.random();
-        let (z_speed, z_angle): (f64, f64) = (rng.sample(StandardNormal), rng.sample(StandardNormal));
+        let (z_speed, z_angle): (f64, f64) =
+            (rng.sample(StandardNormal), rng.sample(StandardNormal));
 
         let ((p1, w1), (p2, w2)) = self.nearest_two(x, y);
         let blend = |a: f64, b: f64| w1 * a + w2 * b;
@@ -119,7 +124,11 @@ impl NozzleModel {
         let angle = blend(p1.angle.at(d, z_angle), p2.angle.at(d, z_angle));
 
         let r = x.hypot(y);
-        let outward = if r > 0.0 { Vec3::new(x / r, y / r, 0.0) } else { Vec3::Y };
+        let outward = if r > 0.0 {
+            Vec3::new(x / r, y / r, 0.0)
+        } else {
+            Vec3::Y
+        };
         let direction = outward * angle.sin() - Vec3::Z * angle.cos();
         LocalBirth {
             position: Vec3::new(x, y, -self.generation_depth_m),
@@ -189,7 +198,10 @@ mod tests {
     use rand::SeedableRng;
 
     fn point(y: f64, dv50: f64) -> SupportingPoint {
-        let fam = Family::LogNormal { median_m: dv50, sigma_ln: 0.5 };
+        let fam = Family::LogNormal {
+            median_m: dv50,
+            sigma_ln: 0.5,
+        };
         let flat = |v: f64| DiameterTable::new(vec![1e-4], vec![v], vec![0.0]);
         SupportingPoint {
             position_m: [0.0, y],
@@ -206,7 +218,11 @@ mod tests {
             flow_rate_m3_s: 2e-5,
             pressure_pa: 3e5,
             generation_depth_m: 0.1,
-            footprint: Footprint { sigma_y0_m: 0.07, y_max_m: 0.14, sigma_x0_m: 0.005 },
+            footprint: Footprint {
+                sigma_y0_m: 0.07,
+                y_max_m: 0.14,
+                sigma_x0_m: 0.005,
+            },
             points,
         }
     }
@@ -224,9 +240,14 @@ mod tests {
 
     #[test]
     fn blending_identical_points_keeps_their_spectrum() {
-        let m = model(vec![point(-0.05, 200e-6), point(0.05, 200e-6), point(0.0, 200e-6)]);
+        let m = model(vec![
+            point(-0.05, 200e-6),
+            point(0.05, 200e-6),
+            point(0.0, 200e-6),
+        ]);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let dv50 = Spectrum::by_diameter((0..100_000).map(|_| m.sample(&mut rng).diameter_m)).dv(0.5);
+        let dv50 =
+            Spectrum::by_diameter((0..100_000).map(|_| m.sample(&mut rng).diameter_m)).dv(0.5);
         assert!((dv50 / 200e-6 - 1.0).abs() < 0.03, "{dv50}");
     }
 

@@ -1,8 +1,8 @@
 //! The fallback nozzle when no measurements exist: fan angle, flow rate, pressure and
 //! catalogue percentiles DV10/DV50/DV90.
 
-use super::{DiameterSampler, DiameterTable, Family, FamilyKind, Footprint, Measure, NozzleModel};
 use super::SupportingPoint;
+use super::{DiameterSampler, DiameterTable, Family, FamilyKind, Footprint, Measure, NozzleModel};
 
 /// A flat-fan nozzle described by catalogue values. The assumptions that turn them into a
 /// generic model are stated on each field; they are a fallback, not a measurement.
@@ -41,7 +41,8 @@ impl Parametric {
         let family = Family::fit_volume_percentiles(self.family, self.dv_m);
         let [d_min, d_max] = self.diameter_range_m;
         let diameter = DiameterSampler::new(family, Measure::Volume, d_min, d_max)?;
-        let speed = self.velocity_coefficient * (2.0 * self.pressure_pa / liquid_density_kg_m3).sqrt();
+        let speed =
+            self.velocity_coefficient * (2.0 * self.pressure_pa / liquid_density_kg_m3).sqrt();
         let points = (0..POINTS)
             .map(|i| {
                 let y = y_max * (2.0 * i as f64 / (POINTS - 1) as f64 - 1.0);
@@ -56,7 +57,8 @@ impl Parametric {
             .collect();
         Some(NozzleModel {
             name: self.name.clone(),
-            provenance: "parametric: catalogue flow and DV10/DV50/DV90, assumed speeds and angles".into(),
+            provenance: "parametric: catalogue flow and DV10/DV50/DV90, assumed speeds and angles"
+                .into(),
             flow_rate_m3_s: self.flow_rate_m3_s,
             pressure_pa: self.pressure_pa,
             generation_depth_m: h,

@@ -24,12 +24,17 @@ pub struct OutputError {
 }
 
 fn fail(path: &Path, e: impl std::fmt::Display) -> OutputError {
-    OutputError { path: path.into(), message: e.to_string() }
+    OutputError {
+        path: path.into(),
+        message: e.to_string(),
+    }
 }
 
 /// Writes every output of a run into `dir`, replacing what a previous run left there.
 pub fn write_run(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputError> {
-    let name = dir.file_name().ok_or_else(|| fail(dir, "not a directory name"))?;
+    let name = dir
+        .file_name()
+        .ok_or_else(|| fail(dir, "not a directory name"))?;
     let staging = dir.with_file_name(format!("{}.partial", name.to_string_lossy()));
     if staging.exists() {
         std::fs::remove_dir_all(&staging).map_err(|e| fail(&staging, e))?;
@@ -58,7 +63,12 @@ fn write_all(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputError> 
         plots::transverse(&path, profile, &report.summary.scene).map_err(|e| fail(&path, e))?;
     }
 
-    let largest = report.spectra.iter().map(|(_, s)| s.max_diameter()).filter(|d| d.is_finite()).fold(0.0, f64::max);
+    let largest = report
+        .spectra
+        .iter()
+        .map(|(_, s)| s.max_diameter())
+        .filter(|d| d.is_finite())
+        .fold(0.0, f64::max);
     let bins = ((largest / SPECTRUM_BIN_M).floor() as usize + 1).max(1);
     write_csv(&dir.join("spectrum.csv"), &spectrum_rows(report, bins))?;
     let path = dir.join("spectrum.svg");
@@ -142,14 +152,23 @@ fn write_film(dir: &Path, run: &Run, t: usize, name: &str) -> Result<(), OutputE
     let triangles: Vec<_> = tri.map(|i| run.targets.triangle(i)).collect();
     let fields = [
         ("film_um", rows.iter().map(|r| r.film_um).collect()),
-        ("deposit_ul_per_cm2", rows.iter().map(|r| r.deposit_ul_per_cm2).collect()),
+        (
+            "deposit_ul_per_cm2",
+            rows.iter().map(|r| r.deposit_ul_per_cm2).collect(),
+        ),
         ("droplets", rows.iter().map(|r| r.droplets as f64).collect()),
     ];
     let path = dir.join(format!("film_{name}.vtk"));
-    let mesh = vtk::CellMesh { title: &format!("dropcast film on {name}"), triangles: &triangles, fields: &fields };
+    let mesh = vtk::CellMesh {
+        title: &format!("dropcast film on {name}"),
+        triangles: &triangles,
+        fields: &fields,
+    };
     let file = File::create(&path).map_err(|e| fail(&path, e))?;
     let mut w = BufWriter::new(file);
-    vtk::write(&mut w, &mesh).and_then(|_| w.flush()).map_err(|e| fail(&path, e))
+    vtk::write(&mut w, &mesh)
+        .and_then(|_| w.flush())
+        .map_err(|e| fail(&path, e))
 }
 
 fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), OutputError> {

@@ -6,18 +6,40 @@ use std::path::Path;
 
 type PlotResult = Result<(), Box<dyn std::error::Error>>;
 
-const PALETTE: [RGBColor; 5] = [BLUE, RED, RGBColor(0, 140, 0), MAGENTA, RGBColor(200, 120, 0)];
+const PALETTE: [RGBColor; 5] = [
+    BLUE,
+    RED,
+    RGBColor(0, 140, 0),
+    MAGENTA,
+    RGBColor(200, 120, 0),
+];
 
 /// Deposit per gutter across the fan, as the step line a patternator shows.
 pub fn transverse(path: &Path, profile: &TransverseProfile, scene: &str) -> PlotResult {
     let root = SVGBackend::new(path, (900, 520)).into_drawing_area();
     root.fill(&WHITE)?;
     let w = 1e3 * profile.gutter_width_m;
-    let xs: Vec<f64> = profile.gutters.iter().map(|g| 1e3 * g.center_m).collect();
-    let (x0, x1) = (xs.first().copied().unwrap_or(0.0) - w, xs.last().copied().unwrap_or(0.0) + w);
-    let y1 = profile.gutters.iter().map(|g| g.deposit_ul_per_cm2).fold(0.0, f64::max).max(1e-12) * 1.1;
+    let xs: Vec<f64> = profile
+        .gutters
+        .iter()
+        .map(|g| 1e3 * g.gutter_center_m)
+        .collect();
+    let (x0, x1) = (
+        xs.first().copied().unwrap_or(0.0) - w,
+        xs.last().copied().unwrap_or(0.0) + w,
+    );
+    let y1 = profile
+        .gutters
+        .iter()
+        .map(|g| g.deposit_ul_per_cm2)
+        .fold(0.0, f64::max)
+        .max(1e-12)
+        * 1.1;
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("Transverse distribution on `{}` ({scene})", profile.target), ("sans-serif", 20))
+        .caption(
+            format!("Transverse distribution on `{}` ({scene})", profile.target),
+            ("sans-serif", 20),
+        )
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(75)
@@ -28,14 +50,22 @@ pub fn transverse(path: &Path, profile: &TransverseProfile, scene: &str) -> Plot
         .y_desc("deposit, uL/cm2")
         .draw()?;
     let steps = profile.gutters.iter().flat_map(|g| {
-        let c = 1e3 * g.center_m;
-        [(c - 0.5 * w, g.deposit_ul_per_cm2), (c + 0.5 * w, g.deposit_ul_per_cm2)]
+        let c = 1e3 * g.gutter_center_m;
+        [
+            (c - 0.5 * w, g.deposit_ul_per_cm2),
+            (c + 0.5 * w, g.deposit_ul_per_cm2),
+        ]
     });
     chart
         .draw_series(LineSeries::new(steps, BLUE.stroke_width(2)))?
         .label(format!("simulated, {w:.0} mm gutters"))
         .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-    chart.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).draw()?;
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()?;
     root.present()?;
     Ok(())
 }
@@ -45,14 +75,22 @@ pub fn spectra(path: &Path, spectra: &[(String, Spectrum)], bin_m: f64, bins: us
     let root = SVGBackend::new(path, (1100, 480)).into_drawing_area();
     root.fill(&WHITE)?;
     let panels = root.split_evenly((1, 2));
-    let hist: Vec<(&str, Vec<(f64, f64)>)> =
-        spectra.iter().filter(|(_, s)| !s.is_empty()).map(|(n, s)| (n.as_str(), s.histogram(bin_m, bins))).collect();
+    let hist: Vec<(&str, Vec<(f64, f64)>)> = spectra
+        .iter()
+        .filter(|(_, s)| !s.is_empty())
+        .map(|(n, s)| (n.as_str(), s.histogram(bin_m, bins)))
+        .collect();
     let bin_um = 1e6 * bin_m;
     for (panel, (title, pick)) in panels.iter().zip([
         ("number", (|h: &(f64, f64)| h.0) as fn(&(f64, f64)) -> f64),
         ("volume", |h: &(f64, f64)| h.1),
     ]) {
-        let y1 = hist.iter().flat_map(|(_, h)| h.iter().map(pick)).fold(0.0, f64::max).max(1e-12) * 110.0;
+        let y1 = hist
+            .iter()
+            .flat_map(|(_, h)| h.iter().map(pick))
+            .fold(0.0, f64::max)
+            .max(1e-12)
+            * 110.0;
         let mut chart = ChartBuilder::on(panel)
             .caption(format!("Droplet spectrum by {title}"), ("sans-serif", 20))
             .margin(15)
@@ -73,9 +111,15 @@ pub fn spectra(path: &Path, spectra: &[(String, Spectrum)], bin_m: f64, bins: us
             chart
                 .draw_series(LineSeries::new(steps, color.stroke_width(2)))?
                 .label(*name)
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2))
+                });
         }
-        chart.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).draw()?;
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .draw()?;
     }
     root.present()?;
     Ok(())

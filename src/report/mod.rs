@@ -122,14 +122,22 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
     let emitted = books.emitted.volume.m3();
     let figures = |t: &Tally| FateFigures {
         volume_m3: t.volume.m3(),
-        fraction: if emitted > 0.0 { t.volume.m3() / emitted } else { 0.0 },
+        fraction: if emitted > 0.0 {
+            t.volume.m3() / emitted
+        } else {
+            0.0
+        },
         droplets: t.droplets,
     };
     let names = run.targets.names();
     let fates = Fates {
         deposited: Deposited {
             all: figures(&books.deposited()),
-            targets: names.iter().cloned().zip(books.targets.iter().map(figures)).collect(),
+            targets: names
+                .iter()
+                .cloned()
+                .zip(books.targets.iter().map(figures))
+                .collect(),
         },
         ground: figures(&books.ground),
         left_domain: figures(&books.left_domain),
@@ -138,7 +146,12 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
 
     let mut spectra = vec![(
         GENERATION.to_string(),
-        Spectrum::new(run.births.iter().map(|b| (b.diameter_m, b.volume.m3())).collect()),
+        Spectrum::new(
+            run.births
+                .iter()
+                .map(|b| (b.diameter_m, b.volume.m3()))
+                .collect(),
+        ),
     )];
     let mut arrival = BTreeMap::new();
     for (t, name) in names.iter().enumerate() {
@@ -146,16 +159,24 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
             .births
             .iter()
             .zip(&run.outcomes)
-            .filter(|(_, o)| matches!(o.fate, Fate::Deposited { target, .. } if target as usize == t))
+            .filter(
+                |(_, o)| matches!(o.fate, Fate::Deposited { target, .. } if target as usize == t),
+            )
             .map(|(b, o)| (b.diameter_m, b.volume.m3(), o.time_s - b.time_s))
             .collect();
         if let Some(a) = arrival_of(&hits) {
             arrival.insert(name.clone(), a);
         }
-        spectra.push((name.clone(), Spectrum::new(hits.iter().map(|h| (h.0, h.1)).collect())));
+        spectra.push((
+            name.clone(),
+            Spectrum::new(hits.iter().map(|h| (h.0, h.1)).collect()),
+        ));
     }
 
-    let transverse = scene.transverse.as_ref().map(|t| TransverseProfile::collect(scene, run, t));
+    let transverse = scene
+        .transverse
+        .as_ref()
+        .map(|t| TransverseProfile::collect(scene, run, t));
     let steps: u64 = run.outcomes.iter().map(|o| o.steps as u64).sum();
     let droplets = run.births.len() as u64;
     let summary = Summary {
@@ -179,13 +200,18 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
             steps,
             rejected_steps: run.outcomes.iter().map(|o| o.rejected_steps as u64).sum(),
             mean_steps_per_droplet: steps as f64 / droplets as f64,
-            droplets_stopped_at_step_limit: run.outcomes.iter().filter(|o| o.stopped).count() as u64,
+            droplets_stopped_at_step_limit: run.outcomes.iter().filter(|o| o.stopped).count()
+                as u64,
         },
         threads: timing.threads,
         wall_time_s: timing.wall_time_s,
         droplets_per_s: droplets as f64 / timing.wall_time_s,
     };
-    Report { summary, transverse, spectra }
+    Report {
+        summary,
+        transverse,
+        spectra,
+    }
 }
 
 fn spectrum_figures(s: &Spectrum) -> SpectrumFigures {

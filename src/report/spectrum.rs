@@ -48,7 +48,12 @@ impl Spectrum {
 
     /// Percent of the volume in droplets smaller than `d` (m).
     pub fn percent_volume_below(&self, d: f64) -> f64 {
-        let below: f64 = self.droplets.iter().take_while(|x| x.0 < d).map(|x| x.1).sum();
+        // fold from +0.0: an empty f64 sum is -0.0.
+        let below = self
+            .droplets
+            .iter()
+            .take_while(|x| x.0 < d)
+            .fold(0.0, |a, x| a + x.1);
         100.0 * below / self.total_m3
     }
 
@@ -64,7 +69,9 @@ impl Spectrum {
             h[i].1 += v;
             count += n;
         }
-        h.iter().map(|(n, v)| (n / count, v / self.total_m3)).collect()
+        h.iter()
+            .map(|(n, v)| (n / count, v / self.total_m3))
+            .collect()
     }
 
     /// Largest diameter, m (NaN when empty).

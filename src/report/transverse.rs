@@ -8,7 +8,7 @@ use crate::spray::{Fate, Run};
 /// One gutter of the patternator; a row of transverse.csv.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Gutter {
-    pub center_m: f64,
+    pub gutter_center_m: f64,
     pub volume_m3: f64,
     pub deposit_ul_per_cm2: f64,
     /// Of the target's deposit.
@@ -52,7 +52,7 @@ impl TransverseProfile {
                 let lo = center.y + (first + i as i64) as f64 * w;
                 let width = (lo + w).min(y_hi) - lo.max(y_lo);
                 Gutter {
-                    center_m: lo + 0.5 * w,
+                    gutter_center_m: lo + 0.5 * w,
                     volume_m3: v,
                     deposit_ul_per_cm2: super::film(v, width * size_m[0]).1,
                     fraction: if total > 0.0 { v / total } else { 0.0 },
@@ -62,11 +62,13 @@ impl TransverseProfile {
         deposits.sort_by(|a, b| a.0.total_cmp(&b.0));
         let quantile = |p: f64| {
             let mut acc = 0.0;
-            deposits.iter().find(|d| {
-                acc += d.1;
-                acc >= p * total
-            })
-            .map_or(f64::NAN, |d| d.0)
+            deposits
+                .iter()
+                .find(|d| {
+                    acc += d.1;
+                    acc >= p * total
+                })
+                .map_or(f64::NAN, |d| d.0)
         };
         Self {
             target: target.name.clone(),

@@ -23,7 +23,9 @@
 
 use super::SceneError;
 use super::error::Check;
-use crate::nozzle::{DiameterSampler, DiameterTable, Family, Footprint, Measure, NozzleModel, SupportingPoint};
+use crate::nozzle::{
+    DiameterSampler, DiameterTable, Family, Footprint, Measure, NozzleModel, SupportingPoint,
+};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -66,8 +68,16 @@ struct PointFile {
 #[derive(Deserialize)]
 #[serde(tag = "family", rename_all = "snake_case", deny_unknown_fields)]
 enum DiameterFile {
-    LogNormal { measure: MeasureFile, median_um: f64, sigma_ln: f64 },
-    RosinRammler { measure: MeasureFile, scale_um: f64, shape: f64 },
+    LogNormal {
+        measure: MeasureFile,
+        median_um: f64,
+        sigma_ln: f64,
+    },
+    RosinRammler {
+        measure: MeasureFile,
+        scale_um: f64,
+        shape: f64,
+    },
 }
 
 #[derive(Clone, Copy, Deserialize)]
@@ -94,11 +104,20 @@ struct AngleFile {
 }
 
 pub(super) fn read_text(path: &Path) -> Result<String, SceneError> {
-    std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })
+    std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        path: path.into(),
+        source,
+    })
 }
 
-pub(super) fn parse<T: for<'de> Deserialize<'de>>(path: &Path, text: &str) -> Result<T, SceneError> {
-    toml::from_str(text).map_err(|e| SceneError::Syntax { path: path.into(), message: e.to_string() })
+pub(super) fn parse<T: for<'de> Deserialize<'de>>(
+    path: &Path,
+    text: &str,
+) -> Result<T, SceneError> {
+    toml::from_str(text).map_err(|e| SceneError::Syntax {
+        path: path.into(),
+        message: e.to_string(),
+    })
 }
 
 /// Reads and validates a nozzle file.
@@ -106,12 +125,18 @@ pub fn read_nozzle_file(path: &Path) -> Result<NozzleModel, SceneError> {
     let file: NozzleFile = parse(path, &read_text(path)?)?;
     let c = Check { path };
     let h = &file.nozzle;
-    let depth = c.positive("nozzle.generation_plane_below_nozzle_m", h.generation_plane_below_nozzle_m)?;
+    let depth = c.positive(
+        "nozzle.generation_plane_below_nozzle_m",
+        h.generation_plane_below_nozzle_m,
+    )?;
     let [d_lo, d_hi] = h.diameter_range_um;
     c.positive("nozzle.diameter_range_um[0]", d_lo)?;
     c.positive("nozzle.diameter_range_um[1]", d_hi)?;
     if d_hi <= d_lo {
-        return Err(c.invalid("nozzle.diameter_range_um", "must be [smallest, largest] with smallest < largest"));
+        return Err(c.invalid(
+            "nozzle.diameter_range_um",
+            "must be [smallest, largest] with smallest < largest",
+        ));
     }
     let f = &file.footprint;
     let footprint = Footprint {
@@ -143,20 +168,33 @@ pub(super) fn l_min_to_m3_s(l_min: f64) -> f64 {
     l_min * 1e-3 / 60.0
 }
 
-fn point(c: &Check, key: &str, p: &PointFile, range_m: [f64; 2]) -> Result<SupportingPoint, SceneError> {
+fn point(
+    c: &Check,
+    key: &str,
+    p: &PointFile,
+    range_m: [f64; 2],
+) -> Result<SupportingPoint, SceneError> {
     let k = |s: &str| format!("{key}.{s}");
     for (i, v) in p.position_mm.iter().enumerate() {
         c.finite(&k(&format!("position_mm[{i}]")), *v)?;
     }
     let (family, measure) = match p.diameter {
-        DiameterFile::LogNormal { measure, median_um, sigma_ln } => (
+        DiameterFile::LogNormal {
+            measure,
+            median_um,
+            sigma_ln,
+        } => (
             Family::LogNormal {
                 median_m: 1e-6 * c.positive(&k("diameter.median_um"), median_um)?,
                 sigma_ln: c.positive(&k("diameter.sigma_ln"), sigma_ln)?,
             },
             measure,
         ),
-        DiameterFile::RosinRammler { measure, scale_um, shape } => (
+        DiameterFile::RosinRammler {
+            measure,
+            scale_um,
+            shape,
+        } => (
             Family::RosinRammler {
                 scale_m: 1e-6 * c.positive(&k("diameter.scale_um"), scale_um)?,
                 shape: c.positive(&k("diameter.shape"), shape)?,
@@ -168,13 +206,35 @@ fn point(c: &Check, key: &str, p: &PointFile, range_m: [f64; 2]) -> Result<Suppo
         MeasureFile::Number => Measure::Number,
         MeasureFile::Volume => Measure::Volume,
     };
-    let diameter = DiameterSampler::new(family, measure, range_m[0], range_m[1])
-        .ok_or_else(|| c.invalid(k("diameter"), "puts no droplets inside nozzle.diameter_range_um"))?;
+    let diameter =
+        DiameterSampler::new(family, measure, range_m[0], range_m[1]).ok_or_else(|| {
+            c.invalid(
+                k("diameter"),
+                "puts no droplets inside nozzle.diameter_range_um",
+            )
+        })?;
     let s = &p.speed;
-    let speed = table(c, &k("speed"), &s.diameter_um, [("mean_m_s", &s.mean_m_s), ("sd_m_s", &s.sd_m_s)], 1.0)?;
+    let speed = table(
+        c,
+        &k("speed"),
+        &s.diameter_um,
+        [("mean_m_s", &s.mean_m_s), ("sd_m_s", &s.sd_m_s)],
+        1.0,
+    )?;
     let a = &p.angle;
-    let angle = table(c, &k("angle"), &a.diameter_um, [("mean_deg", &a.mean_deg), ("sd_deg", &a.sd_deg)], 1f64.to_radians())?;
-    Ok(SupportingPoint { position_m: p.position_mm.map(|v| 1e-3 * v), diameter, speed, angle })
+    let angle = table(
+        c,
+        &k("angle"),
+        &a.diameter_um,
+        [("mean_deg", &a.mean_deg), ("sd_deg", &a.sd_deg)],
+        1f64.to_radians(),
+    )?;
+    Ok(SupportingPoint {
+        position_m: p.position_mm.map(|v| 1e-3 * v),
+        diameter,
+        speed,
+        angle,
+    })
 }
 
 /// A diameter table from its columns; `scale` converts the user's unit to SI.
@@ -190,7 +250,11 @@ fn table(
         if col.len() != diameter_um.len() {
             return Err(c.invalid(
                 format!("{key}.{name}"),
-                format!("has {} values but diameter_um has {}", col.len(), diameter_um.len()),
+                format!(
+                    "has {} values but diameter_um has {}",
+                    col.len(),
+                    diameter_um.len()
+                ),
             ));
         }
     }

@@ -99,10 +99,18 @@ impl Books {
         let v = birth.volume;
         self.emitted.add(v);
         match outcome.fate {
-            Fate::Deposited { target, triangle, backface } => {
+            Fate::Deposited {
+                target,
+                triangle,
+                backface,
+            } => {
                 self.targets[target as usize].add(v);
                 let t = &mut self.triangles[triangle as usize];
-                if backface { t.back.add(v) } else { t.front.add(v) }
+                if backface {
+                    t.back.add(v)
+                } else {
+                    t.front.add(v)
+                }
             }
             Fate::Ground => self.ground.add(v),
             Fate::LeftDomain => self.left_domain.add(v),
@@ -116,7 +124,10 @@ impl Books {
         self.ground.merge(&other.ground);
         self.left_domain.merge(&other.left_domain);
         self.airborne.merge(&other.airborne);
-        self.targets.iter_mut().zip(&other.targets).for_each(|(a, b)| a.merge(b));
+        self.targets
+            .iter_mut()
+            .zip(&other.targets)
+            .for_each(|(a, b)| a.merge(b));
         for (a, b) in self.triangles.iter_mut().zip(&other.triangles) {
             a.front.merge(&b.front);
             a.back.merge(&b.back);
@@ -133,9 +144,66 @@ impl Books {
 
     /// |emitted - sum of fates| / emitted, from the exact books converted once to f64.
     pub fn mass_balance_rel_error(&self) -> f64 {
-        let fates = self.deposited().volume + self.ground.volume + self.left_domain.volume
+        let fates = self.deposited().volume
+            + self.ground.volume
+            + self.left_domain.volume
             + self.airborne.volume;
         let (e, f) = (self.emitted.volume.m3(), fates.m3());
         if e == 0.0 { 0.0 } else { (e - f).abs() / e }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Vec3;
+
+    fn droplet(i: u32) -> (Birth, Outcome) {
+        let fate = match i % 4 {
+            0 => Fate::Deposited {
+                target: i % 2,
+                triangle: i % 7,
+                backface: i.is_multiple_of(3),
+            },
+            1 => Fate::Ground,
+            2 => Fate::LeftDomain,
+            _ => Fate::Airborne,
+        };
+        let birth = Birth {
+            nozzle: 0,
+            time_s: 0.0,
+            position: Vec3::ZERO,
+            velocity: Vec3::ZERO,
+            diameter_m: 1e-4,
+            volume: Volume::from_m3(1e-12 * (1.0 + (i as f64).sin().abs())),
+        };
+        let outcome = Outcome {
+            fate,
+            time_s: 1.0,
+            position: Vec3::ZERO,
+            steps: 1,
+            rejected_steps: 0,
+            stopped: false,
+        };
+        (birth, outcome)
+    }
+
+    fn book(range: impl Iterator<Item = u32>) -> Books {
+        let mut b = Books::new(2, 7);
+        for i in range {
+            let (birth, outcome) = droplet(i);
+            b.record(&birth, &outcome);
+        }
+        b
+    }
+
+    #[test]
+    fn shards_merge_to_the_same_books_in_any_order() {
+        let whole = book(0..1000);
+        let (a, b, c) = (book(0..137), book(137..600), book(600..1000));
+        assert_eq!(a.clone().merge(&b).merge(&c), whole);
+        assert_eq!(c.merge(&a).merge(&b), whole);
+        assert_eq!(whole.emitted.droplets, 1000);
+        assert_eq!(whole.mass_balance_rel_error(), 0.0);
     }
 }

@@ -35,7 +35,10 @@ pub fn fly<M: Motion>(
     end_time_s: f64,
 ) -> Outcome {
     let droplet = motion.droplet(birth.diameter_m);
-    let mut state = State { position: birth.position, velocity: birth.velocity };
+    let mut state = State {
+        position: birth.position,
+        velocity: birth.velocity,
+    };
     let mut t = birth.time_s;
     let mut h = accuracy.max_step_s;
     let (mut steps, mut rejected) = (0u32, 0u32);
@@ -65,9 +68,20 @@ pub fn fly<M: Motion>(
         let (from, to) = (state.position, advance.state.position);
         if let Some(crossing) = targets.first_crossing(from, to) {
             let (fate, fraction) = match crossing {
-                Crossing::Surface { triangle, fraction, backface } => {
+                Crossing::Surface {
+                    triangle,
+                    fraction,
+                    backface,
+                } => {
                     let target = targets.target_of(triangle);
-                    (Fate::Deposited { target, triangle, backface }, fraction)
+                    (
+                        Fate::Deposited {
+                            target,
+                            triangle,
+                            backface,
+                        },
+                        fraction,
+                    )
                 }
                 Crossing::Ground { fraction } => (Fate::Ground, fraction),
                 Crossing::Exit { fraction } => (Fate::LeftDomain, fraction),
@@ -86,8 +100,68 @@ pub fn fly<M: Motion>(
 #[inline]
 fn step_growth(error_m: f64, tolerance_m: f64) -> f64 {
     if error_m <= tolerance_m {
-        if error_m == 0.0 { 4.0 } else { (0.9 * (tolerance_m / error_m).cbrt()).clamp(1.0, 4.0) }
+        if error_m == 0.0 {
+            4.0
+        } else {
+            (0.9 * (tolerance_m / error_m).cbrt()).clamp(1.0, 4.0)
+        }
     } else {
         (0.9 * (tolerance_m / error_m).cbrt()).clamp(0.1, 0.9)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Vec3;
+    use crate::geometry::{Aabb, Target, TargetShape};
+    use crate::physics::Ballistic;
+    use crate::spray::Volume;
+
+    #[test]
+    fn a_fast_droplet_does_not_tunnel_through_a_thin_plate_on_a_long_step() {
+        let plate = Target {
+            name: "plate".into(),
+            shape: TargetShape::Plate {
+                center: Vec3::new(0.0, 0.0, 0.5),
+                size_m: [0.2, 0.2],
+                cell_m: 0.05,
+            },
+        };
+        let domain = Aabb {
+            min: Vec3::splat(-100.0),
+            max: Vec3::splat(100.0),
+        };
+        let targets = Targets::build(&[plate], 0.0, domain);
+        let birth = Birth {
+            nozzle: 0,
+            time_s: 0.0,
+            position: Vec3::new(0.01, 0.02, 1.0),
+            velocity: Vec3::new(0.0, 0.0, -30.0),
+            diameter_m: 2e-3,
+            volume: Volume::from_m3(1e-9),
+        };
+        let accuracy = Accuracy {
+            tolerance_m: 1e-2,
+            max_step_s: 1.0,
+            max_steps: 10,
+        };
+        let motion = Ballistic {
+            acceleration: Vec3::ZERO,
+        };
+        let o = fly(&motion, &targets, &accuracy, &birth, 10.0);
+        assert!(
+            matches!(
+                o.fate,
+                Fate::Deposited {
+                    target: 0,
+                    backface: false,
+                    ..
+                }
+            ),
+            "{o:?}"
+        );
+        assert_eq!(o.steps, 1);
+        assert!((o.time_s - 0.5 / 30.0).abs() < 1e-12 && (o.position.z - 0.5).abs() < 1e-12);
     }
 }

@@ -31,7 +31,11 @@ pub struct Birth {
 /// Where a droplet ended. Every droplet has exactly one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Fate {
-    Deposited { target: u32, triangle: u32, backface: bool },
+    Deposited {
+        target: u32,
+        triangle: u32,
+        backface: bool,
+    },
     Ground,
     LeftDomain,
     /// Still in the air at the end time (or stopped at the step limit).
@@ -80,11 +84,22 @@ pub fn simulate(scene: &Scene, progress: &(dyn Fn(usize) + Sync)) -> Run {
             b
         })
         .reduce(empty, |a, b| a.merge(&b));
-    Run { births, outcomes, books, targets }
+    Run {
+        births,
+        outcomes,
+        books,
+        targets,
+    }
 }
 
 /// Flies one droplet with whichever motion `model` holds.
-pub fn fly_one(model: &FlightModel, targets: &Targets, accuracy: &Accuracy, birth: &Birth, end_time_s: f64) -> Outcome {
+pub fn fly_one(
+    model: &FlightModel,
+    targets: &Targets,
+    accuracy: &Accuracy,
+    birth: &Birth,
+    end_time_s: f64,
+) -> Outcome {
     match model {
         FlightModel::Ballistic(m) => fly(m, targets, accuracy, birth, end_time_s),
         FlightModel::Drag(m) => fly(m, targets, accuracy, birth, end_time_s),
@@ -132,7 +147,10 @@ fn droplets_per_nozzle(scene: &Scene) -> Vec<usize> {
 /// births do not depend on how the work is split.
 fn births(scene: &Scene) -> Vec<Birth> {
     let counts = droplets_per_nozzle(scene);
-    let starts: Vec<usize> = counts.iter().scan(0, |s, &c| Some(std::mem::replace(s, *s + c))).collect();
+    let starts: Vec<usize> = counts
+        .iter()
+        .scan(0, |s, &c| Some(std::mem::replace(s, *s + c)))
+        .collect();
     let drawn: Vec<(u32, f64, crate::nozzle::LocalBirth)> = (0..scene.droplets)
         .into_par_iter()
         .map(|i| {

@@ -1,0 +1,183 @@
+//! The seed's validation case run as a user runs it: `dropcast run` on the committed scenes.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn scene(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+}
+
+fn run(scene: &Path, out: &Path, threads: &str) {
+    let status = Command::new(env!("CARGO_BIN_EXE_dropcast"))
+        .args([
+            "run".as_ref(),
+            scene.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ])
+        .env("RAYON_NUM_THREADS", threads)
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+}
+
+fn summary(out: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+fn csv_column(path: &Path, column: &str) -> Vec<f64> {
+    let mut r = csv::Reader::from_path(path).unwrap();
+    let i = r
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|h| h == column)
+        .unwrap();
+    r.records()
+        .map(|rec| rec.unwrap()[i].parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn flat_plate_writes_every_output_balances_and_spreads_like_the_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("flat-plate");
+    run(&scene("flat-plate-500mm.toml"), &out, "2");
+    for file in [
+        "summary.json",
+        "transverse.csv",
+        "transverse.svg",
+        "spectrum.csv",
+        "spectrum.svg",
+        "film_plate.csv",
+        "film_plate.vtk",
+    ] {
+        assert!(out.join(file).is_file(), "missing {file}");
+    }
+    assert!(!dir.path().join("flat-plate.partial").exists());
+
+    let s = summary(&out);
+    assert_eq!(s["droplets_emitted"], 20_000);
+    assert!(f(&s["mass_balance_rel_error"]) <= 1e-9);
+    let fates = &s["fates"];
+    let total: f64 = ["deposited", "ground", "left_domain", "airborne"]
+        .iter()
+        .map(|k| f(&fates[k]["fraction"]))
+        .sum();
+    assert!((total - 1.0).abs() < 1e-12);
+    let droplets: u64 = ["deposited", "ground", "left_domain", "airborne"]
+        .iter()
+        .map(|k| fates[k]["droplets"].as_u64().unwrap())
+        .sum();
+    assert_eq!(droplets, 20_000);
+    // 1.18 L/min for 10 s.
+    assert!((f(&s["volume_emitted_m3"]) / (1.18e-3 / 60.0 * 10.0) - 1.0).abs() < 1e-12);
+
+    // The seed measured about 750 mm; geometry gives 714 mm. Done-when range: 650-850 mm.
+    let half = f(&s["transverse"]["half_spread_width_m"]);
+    assert!((0.65..=0.85).contains(&half), "half spread width {half} m");
+    for key in ["generation", "plate"] {
+        let sp = &s["spectra"][key];
+        let (d10, d50, d90) = (f(&sp["dv10_um"]), f(&sp["dv50_um"]), f(&sp["dv90_um"]));
+        assert!(
+            10.0 < d10 && d10 < d50 && d50 < d90 && d90 < 1000.0,
+            "{key}: {sp}"
+        );
+        assert!((f(&sp["relative_span"]) - (d90 - d10) / d50).abs() < 1e-12);
+    }
+    // Large droplets arrive within about 0.1 s, the finest need 40 s or more (seed).
+    let arrival = &s["arrival"]["plate"];
+    assert!(f(&arrival["largest_droplet_flight_s"]) < 0.1, "{arrival}");
+    assert!(f(&arrival["smallest_droplet_flight_s"]) > 40.0, "{arrival}");
+
+    let plate_m3 = f(&fates["deposited"]["targets"]["plate"]["volume_m3"]);
+    let gutters = csv_column(&out.join("transverse.csv"), "volume_m3");
+    assert!((gutters.iter().sum::<f64>() / plate_m3 - 1.0).abs() < 1e-9);
+    let fraction: f64 = csv_column(&out.join("transverse.csv"), "fraction")
+        .iter()
+        .sum();
+    assert!((fraction - 1.0).abs() < 1e-9);
+    let header = std::fs::read_to_string(out.join("transverse.csv")).unwrap();
+    assert!(header.starts_with("gutter_center_m,volume_m3,deposit_ul_per_cm2,fraction\n"));
+    let film = csv_column(&out.join("film_plate.csv"), "volume_m3");
+    assert_eq!(film.len(), 2 * 40 * 96);
+    assert!((film.iter().sum::<f64>() / plate_m3 - 1.0).abs() < 1e-9);
+    // Film thickness is volume over area: 1 uL/cm2 is a 10 um film.
+    let (um, ul) = (
+        csv_column(&out.join("film_plate.csv"), "film_um"),
+        csv_column(&out.join("film_plate.csv"), "deposit_ul_per_cm2"),
+    );
+    assert!(
+        um.iter()
+            .zip(&ul)
+            .all(|(a, b)| (a - 10.0 * b).abs() <= 1e-9 * a.max(1e-30))
+    );
+    let vtk = std::fs::read_to_string(out.join("film_plate.vtk")).unwrap();
+    assert!(vtk.contains("CELL_DATA 7680") && vtk.contains("SCALARS film_um double 1"));
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let (one, two) = (dir.path().join("one"), dir.path().join("two"));
+    let headwind = scene("flat-plate-500mm-headwind.toml");
+    run(&headwind, &one, "1");
+    run(&headwind, &two, "2");
+    let mut files: Vec<_> = std::fs::read_dir(&one)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 7);
+    for name in files {
+        let (a, b) = (
+            std::fs::read(one.join(&name)).unwrap(),
+            std::fs::read(two.join(&name)).unwrap(),
+        );
+        if name == "summary.json" {
+            // Everything but the timing fields must agree to the bit.
+            let strip = |bytes: &[u8]| {
+                let mut v: Value = serde_json::from_slice(bytes).unwrap();
+                for key in ["wall_time_s", "droplets_per_s", "threads"] {
+                    v.as_object_mut().unwrap().remove(key);
+                }
+                v
+            };
+            assert_eq!(strip(&a), strip(&b));
+        } else {
+            assert!(a == b, "{name:?} differs between 1 and 2 threads");
+        }
+    }
+}
+
+#[test]
+fn a_headwind_moves_deposit_off_the_plate_and_downwind() {
+    let dir = tempfile::tempdir().unwrap();
+    let (still, wind) = (dir.path().join("still"), dir.path().join("wind"));
+    run(&scene("flat-plate-500mm.toml"), &still, "2");
+    run(&scene("flat-plate-500mm-headwind.toml"), &wind, "2");
+    let (s, w) = (summary(&still), summary(&wind));
+    assert!(f(&w["mass_balance_rel_error"]) <= 1e-9);
+    let plate = |v: &Value| f(&v["fates"]["deposited"]["fraction"]);
+    assert!(
+        plate(&w) < plate(&s) - 0.1,
+        "still {} vs wind {}",
+        plate(&s),
+        plate(&w)
+    );
+    assert!(f(&w["fates"]["ground"]["fraction"]) > 0.1);
+    // The fines are the ones blown away: what reaches the plate is coarser.
+    let fines = |v: &Value| f(&v["spectra"]["plate"]["percent_volume_below_100um"]);
+    assert!(fines(&w) < 0.5 * fines(&s));
+}
