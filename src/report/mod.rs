@@ -153,18 +153,16 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
                 .collect(),
         ),
     )];
+    // Each target's deposits as (diameter, volume, flight time), gathered in one pass.
+    let mut hits: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); names.len()];
+    for (b, o) in run.births.iter().zip(&run.outcomes) {
+        if let Fate::Deposited { target, .. } = o.fate {
+            hits[target as usize].push((b.diameter_m, b.volume.m3(), o.time_s - b.time_s));
+        }
+    }
     let mut arrival = BTreeMap::new();
-    for (t, name) in names.iter().enumerate() {
-        let hits: Vec<(f64, f64, f64)> = run
-            .births
-            .iter()
-            .zip(&run.outcomes)
-            .filter(
-                |(_, o)| matches!(o.fate, Fate::Deposited { target, .. } if target as usize == t),
-            )
-            .map(|(b, o)| (b.diameter_m, b.volume.m3(), o.time_s - b.time_s))
-            .collect();
-        if let Some(a) = arrival_of(&hits) {
+    for (name, hits) in names.iter().zip(&hits) {
+        if let Some(a) = arrival_of(hits) {
             arrival.insert(name.clone(), a);
         }
         spectra.push((

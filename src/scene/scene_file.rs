@@ -276,6 +276,12 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
             size_m,
             cell_mm,
         } = t;
+        if name == crate::report::GENERATION {
+            return Err(c.invalid(
+                key("name"),
+                format!("`{name}` is reserved for the generation plane's spectrum"),
+            ));
+        }
         if targets.iter().any(|o| &o.name == name) {
             return Err(c.invalid(key("name"), format!("`{name}` is used by another target")));
         }
@@ -314,6 +320,12 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         .collect::<Result<Vec<_>, _>>()?;
     if nozzles.is_empty() {
         return Err(c.invalid("nozzles", "needs at least one nozzle ([[nozzles]])"));
+    }
+    if droplets < nozzles.len() {
+        return Err(c.invalid(
+            "droplets",
+            format!("must be at least the number of nozzles ({})", nozzles.len()),
+        ));
     }
 
     let transverse = match &file.outputs.transverse {

@@ -41,27 +41,27 @@ pub fn fly<M: Motion>(
     };
     let mut t = birth.time_s;
     let mut h = accuracy.max_step_s;
-    let (mut steps, mut rejected) = (0u32, 0u32);
-    let outcome = |fate, time_s, position, steps, rejected, stopped| Outcome {
-        fate,
-        time_s,
-        position,
-        steps,
-        rejected_steps: rejected,
-        stopped,
-    };
+    let (mut steps, mut rejected_steps) = (0u32, 0u32);
     loop {
         let remaining = end_time_s - t;
         if remaining <= 0.0 || steps >= accuracy.max_steps {
-            let stopped = remaining > 0.0;
-            return outcome(Fate::Airborne, t, state.position, steps, rejected, stopped);
+            let (fate, time_s, position, stopped) =
+                (Fate::Airborne, t, state.position, remaining > 0.0);
+            return Outcome {
+                fate,
+                time_s,
+                position,
+                steps,
+                rejected_steps,
+                stopped,
+            };
         }
         let step = h.min(remaining);
         let advance = motion.advance(&droplet, &state, step);
         let growth = step_growth(advance.error_m, accuracy.tolerance_m);
         if growth < 1.0 && step > SHORTEST_STEP_S {
             h = step * growth;
-            rejected += 1;
+            rejected_steps += 1;
             continue;
         }
         steps += 1;
@@ -86,8 +86,15 @@ pub fn fly<M: Motion>(
                 Crossing::Ground { fraction } => (Fate::Ground, fraction),
                 Crossing::Exit { fraction } => (Fate::LeftDomain, fraction),
             };
-            let at = from + (to - from) * fraction;
-            return outcome(fate, t + fraction * step, at, steps, rejected, false);
+            let (time_s, position) = (t + fraction * step, from + (to - from) * fraction);
+            return Outcome {
+                fate,
+                time_s,
+                position,
+                steps,
+                rejected_steps,
+                stopped: false,
+            };
         }
         state = advance.state;
         t += step;

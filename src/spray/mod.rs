@@ -75,13 +75,19 @@ pub fn simulate(scene: &Scene, progress: &(dyn Fn(usize) + Sync)) -> Run {
         FlightModel::Ballistic(m) => fly_all(m, scene, &targets, &births, progress),
         FlightModel::Drag(m) => fly_all(m, scene, &targets, &births, progress),
     };
+    // One book per thread, not per rayon task: a book holds every triangle. The books are
+    // exact integers, so how the droplets are split does not change the sum.
+    let per_book = births.len().div_ceil(rayon::current_num_threads());
     let empty = || Books::new(scene.targets.len(), targets.triangle_count());
     let books = births
-        .par_iter()
-        .zip(&outcomes)
-        .fold(empty, |mut b, (birth, outcome)| {
-            b.record(birth, outcome);
-            b
+        .par_chunks(per_book)
+        .zip(outcomes.par_chunks(per_book))
+        .map(|(b, o)| {
+            let mut book = empty();
+            b.iter()
+                .zip(o)
+                .for_each(|(birth, outcome)| book.record(birth, outcome));
+            book
         })
         .reduce(empty, |a, b| a.merge(&b));
     Run {
@@ -127,7 +133,8 @@ fn fly_all<M: Motion>(
 }
 
 /// Droplet counts per nozzle in proportion to flow rate (largest remainders), so that every
-/// simulated droplet stands for about the same liquid volume.
+/// simulated droplet stands for about the same liquid volume; at least one per nozzle (the
+/// scene has at least as many droplets as nozzles), so that every nozzle's flow is emitted.
 fn droplets_per_nozzle(scene: &Scene) -> Vec<usize> {
     let total_flow: f64 = scene.nozzles.iter().map(|n| n.flow_rate_m3_s).sum();
     let exact: Vec<f64> = scene
@@ -140,6 +147,13 @@ fn droplets_per_nozzle(scene: &Scene) -> Vec<usize> {
     order.sort_by(|&a, &b| (exact[b] - exact[b].floor()).total_cmp(&(exact[a] - exact[a].floor())));
     let short = scene.droplets - counts.iter().sum::<usize>();
     order.iter().take(short).for_each(|&i| counts[i] += 1);
+    while let Some(empty) = counts.iter().position(|&c| c == 0) {
+        let largest = (0..counts.len())
+            .max_by_key(|&i| counts[i])
+            .expect("a scene has nozzles");
+        counts[largest] -= 1;
+        counts[empty] = 1;
+    }
     counts
 }
 
