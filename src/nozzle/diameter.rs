@@ -18,19 +18,66 @@ pub enum Family {
     LogNormal { median_m: f64, sigma_ln: f64 },
     /// Rosin-Rammler (Weibull): F(d) = 1 - exp(-(d / scale)^shape).
     RosinRammler { scale_m: f64, shape: f64 },
+    /// f(d) proportional to d^(shape-1) exp(-d / scale).
+    Gamma { scale_m: f64, shape: f64 },
+    /// F(d) = 1 / (1 + (d / scale)^-shape).
+    LogLogistic { scale_m: f64, shape: f64 },
+    /// Nukiyama-Tanasawa: f(d) proportional to d^2 exp(-(d / scale)^shape).
+    NukiyamaTanasawa { scale_m: f64, shape: f64 },
+    /// Mugele-Evans upper-limit log-normal: z = delta ln(a d / (max - d)) is standard
+    /// normal, with a = max / median - 1 so that the median is `median_m`.
+    UpperLimitLogNormal {
+        median_m: f64,
+        max_m: f64,
+        delta: f64,
+    },
+    /// Stacy's generalised gamma: f(d) proportional to d^(p-1) exp(-(d / scale)^q); it holds
+    /// gamma (q = 1), Weibull (p = q) and Nukiyama-Tanasawa (p = 3).
+    GeneralizedGamma { scale_m: f64, p: f64, q: f64 },
 }
 
 impl Family {
     /// Probability density in d, 1/m.
-    fn density(&self, d: f64) -> f64 {
+    pub fn density(&self, d: f64) -> f64 {
+        self.ln_density(d).exp()
+    }
+
+    /// Natural log of the density; -inf outside the support.
+    pub fn ln_density(&self, d: f64) -> f64 {
+        use statrs::function::gamma::ln_gamma;
+        // Stacy's generalised gamma, which three of the families are.
+        let stacy = |scale: f64, p: f64, q: f64| {
+            let r = d / scale;
+            q.ln() - scale.ln() - ln_gamma(p / q) + (p - 1.0) * r.ln() - r.powf(q)
+        };
         match *self {
             Family::LogNormal { median_m, sigma_ln } => {
                 let z = (d / median_m).ln() / sigma_ln;
-                (-0.5 * z * z).exp() / (d * sigma_ln * (2.0 * PI).sqrt())
+                -0.5 * z * z - d.ln() - sigma_ln.ln() - 0.5 * (2.0 * PI).ln()
             }
-            Family::RosinRammler { scale_m, shape } => {
+            Family::RosinRammler { scale_m, shape } => stacy(scale_m, shape, shape),
+            Family::Gamma { scale_m, shape } => stacy(scale_m, shape, 1.0),
+            Family::NukiyamaTanasawa { scale_m, shape } => stacy(scale_m, 3.0, shape),
+            Family::GeneralizedGamma { scale_m, p, q } => stacy(scale_m, p, q),
+            Family::LogLogistic { scale_m, shape } => {
                 let r = d / scale_m;
-                shape / scale_m * r.powf(shape - 1.0) * (-r.powf(shape)).exp()
+                shape.ln() - scale_m.ln() + (shape - 1.0) * r.ln() - 2.0 * r.powf(shape).ln_1p()
+            }
+            Family::UpperLimitLogNormal {
+                median_m,
+                max_m,
+                delta,
+            } => {
+                if d >= max_m {
+                    return f64::NEG_INFINITY;
+                }
+                let a = max_m / median_m - 1.0;
+                let z = delta * (a * d / (max_m - d)).ln();
+                delta.ln() + max_m.ln()
+                    - d.ln()
+                    - (max_m - d).ln()
+                    - 0.5 * z * z
+                    - 0.5 * (2.0 * PI).ln()
             }
         }
     }

@@ -65,14 +65,76 @@ pub struct SupportingPoint {
     pub angle: DiameterTable,
 }
 
-/// Where in the generation plane droplets are born: a normal of `sigma_y0` truncated at
-/// `y_max` along the fan, and across it a normal of sigma_x0 sqrt(1 - y^2/y_max^2) (the
-/// elliptic footprint, seed Eq. 2).
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Where in the generation plane droplets are born: along the fan within |y| <= y_max, and
+/// across it a normal of sigma_x0 sqrt(1 - y^2/y_max^2) (the elliptic footprint, seed Eq. 2).
+#[derive(Clone, Debug, PartialEq)]
 pub struct Footprint {
-    pub sigma_y0_m: f64,
+    pub along: AlongFan,
     pub y_max_m: f64,
     pub sigma_x0_m: f64,
+}
+
+/// How droplets (by number) spread along the fan.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AlongFan {
+    /// The seed's model: a normal of standard deviation `sigma_m`, truncated at y_max.
+    TruncatedNormal { sigma_m: f64 },
+    /// A measured profile of droplet flux across the fan.
+    Profile(FluxProfile),
+}
+
+/// A piecewise-linear density through measured points, falling linearly to zero at
+/// +-y_max beyond the outermost ones.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FluxProfile {
+    y_m: Vec<f64>,
+    density: Vec<f64>,
+    cdf: Vec<f64>,
+}
+
+impl FluxProfile {
+    /// `y_m` strictly increasing inside (-y_max, y_max), `flux` >= 0 and not all zero (the
+    /// nozzle file reader checks both and names the key).
+    pub fn new(y_m: &[f64], flux: &[f64], y_max_m: f64) -> Self {
+        let mut y = vec![-y_max_m];
+        y.extend_from_slice(y_m);
+        y.push(y_max_m);
+        let mut density = vec![0.0];
+        density.extend_from_slice(flux);
+        density.push(0.0);
+        let mut cdf = vec![0.0];
+        for i in 1..y.len() {
+            cdf.push(cdf[i - 1] + 0.5 * (density[i] + density[i - 1]) * (y[i] - y[i - 1]));
+        }
+        let total = cdf[cdf.len() - 1];
+        cdf.iter_mut().for_each(|c| *c /= total);
+        density.iter_mut().for_each(|f| *f /= total);
+        Self {
+            y_m: y,
+            density,
+            cdf,
+        }
+    }
+
+    /// The position at probability `u`, inverting the piecewise-quadratic CDF exactly.
+    fn quantile(&self, u: f64) -> f64 {
+        let i = self
+            .cdf
+            .partition_point(|&c| c <= u)
+            .clamp(1, self.cdf.len() - 1);
+        let (y0, h) = (self.y_m[i - 1], self.y_m[i] - self.y_m[i - 1]);
+        let (f0, slope) = (
+            self.density[i - 1],
+            (self.density[i] - self.density[i - 1]) / h,
+        );
+        let m = u - self.cdf[i - 1];
+        let t = if slope.abs() * h < 1e-9 * f0.max(1e-300) {
+            m / f0
+        } else {
+            (-f0 + (f0 * f0 + 2.0 * slope * m).max(0.0).sqrt()) / slope
+        };
+        y0 + t.clamp(0.0, h)
+    }
 }
 
 /// A nozzle's spray as measured (or assumed) at its generation plane, in the nozzle frame:
@@ -105,11 +167,14 @@ impl NozzleModel {
     /// spectrum, even between two identical points.
     pub fn sample<R: Rng>(&self, rng: &mut R) -> LocalBirth {
         let f = &self.footprint;
-        let y = loop {
-            let y: f64 = f.sigma_y0_m * rng.sample::<f64, _>(StandardNormal);
-            if y.abs() <= f.y_max_m {
-                break y;
-            }
+        let y = match &f.along {
+            AlongFan::TruncatedNormal { sigma_m } => loop {
+                let y: f64 = sigma_m * rng.sample::<f64, _>(StandardNormal);
+                if y.abs() <= f.y_max_m {
+                    break y;
+                }
+            },
+            AlongFan::Profile(profile) => profile.quantile(rng.random()),
         };
         let sigma_x = f.sigma_x0_m * (1.0 - (y / f.y_max_m).powi(2)).max(0.0).sqrt();
         let x = sigma_x * rng.sample::<f64, _>(StandardNormal);
@@ -219,7 +284,7 @@ mod tests {
             pressure_pa: 3e5,
             generation_depth_m: 0.1,
             footprint: Footprint {
-                sigma_y0_m: 0.07,
+                along: AlongFan::TruncatedNormal { sigma_m: 0.07 },
                 y_max_m: 0.14,
                 sigma_x0_m: 0.005,
             },
@@ -249,6 +314,20 @@ mod tests {
         let dv50 =
             Spectrum::by_diameter((0..100_000).map(|_| m.sample(&mut rng).diameter_m)).dv(0.5);
         assert!((dv50 / 200e-6 - 1.0).abs() < 0.03, "{dv50}");
+    }
+
+    #[test]
+    fn a_flux_profile_is_drawn_in_proportion() {
+        // Flux 1 at y = 0, 3 at y = 0.1; zero at +-0.2.
+        let p = FluxProfile::new(&[0.0, 0.1], &[1.0, 3.0], 0.2);
+        let n = 100_000;
+        let ys: Vec<f64> = (0..n)
+            .map(|i| p.quantile((i as f64 + 0.5) / n as f64))
+            .collect();
+        let between = ys.iter().filter(|y| (0.0..0.1).contains(*y)).count() as f64 / n as f64;
+        // Areas: [-0.2, 0]: 0.1, [0, 0.1]: 0.2, [0.1, 0.2]: 0.15, total 0.45.
+        assert!((between - 0.2 / 0.45).abs() < 1e-3, "{between}");
+        assert!(ys.iter().all(|y| y.abs() <= 0.2));
     }
 
     #[test]

@@ -2,7 +2,9 @@
 //! catalogue percentiles DV10/DV50/DV90.
 
 use super::SupportingPoint;
-use super::{DiameterSampler, DiameterTable, Family, FamilyKind, Footprint, Measure, NozzleModel};
+use super::{
+    AlongFan, DiameterSampler, DiameterTable, Family, FamilyKind, Footprint, Measure, NozzleModel,
+};
 
 /// A flat-fan nozzle described by catalogue values. The assumptions that turn them into a
 /// generic model are stated on each field; they are a fallback, not a measurement.
@@ -63,7 +65,9 @@ impl Parametric {
             pressure_pa: self.pressure_pa,
             generation_depth_m: h,
             footprint: Footprint {
-                sigma_y0_m: 0.5 * y_max,
+                along: AlongFan::TruncatedNormal {
+                    sigma_m: 0.5 * y_max,
+                },
                 y_max_m: y_max,
                 sigma_x0_m: h * SHEET_HALF_ANGLE_RAD.tan(),
             },

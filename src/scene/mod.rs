@@ -8,7 +8,10 @@ mod nozzle_file;
 mod scene_file;
 
 pub use error::SceneError;
-pub use nozzle_file::read_nozzle_file;
+pub use nozzle_file::{
+    AngleFile, DiameterFile, FootprintFile, Header, MeasureFile, NozzleFile, PointFile, SpeedFile,
+    read_nozzle_file, write_nozzle_file,
+};
 pub use scene_file::read_scene;
 
 use crate::Vec3;

@@ -9,13 +9,16 @@
 //! generation_plane_below_nozzle_m = 0.1
 //! diameter_range_um = [10.0, 1000.0]   # diameters drawn
 //!
-//! [footprint]                           # truncated normal along the fan, elliptic across it
-//! sigma_y0_mm = 72.0
+//! [footprint]                           # along the fan, and elliptic across it
+//! sigma_y0_mm = 72.0                    # or profile_y_mm = [...] with profile_flux = [...]
 //! y_max_mm = 143.0
 //! sigma_x0_mm = 6.0
 //!
 //! [[points]]
 //! position_mm = [0.0, 0.0]              # x, y in the generation plane, nozzle frame
+//! # families: log_normal (median_um, sigma_ln); rosin_rammler, gamma, log_logistic,
+//! # nukiyama_tanasawa (scale_um, shape); upper_limit_log_normal (median_um, max_um, delta);
+//! # generalized_gamma (scale_um, p, q). measure = "volume" or "number".
 //! diameter = { family = "rosin_rammler", measure = "volume", scale_um = 210.0, shape = 2.4 }
 //! speed = { diameter_um = [50.0, 400.0], mean_m_s = [6.0, 14.0], sd_m_s = [1.0, 2.0] }
 //! angle = { diameter_um = [50.0, 400.0], mean_deg = [0.0, 0.0], sd_deg = [4.0, 2.0] }
@@ -24,50 +27,61 @@
 use super::SceneError;
 use super::error::Check;
 use crate::nozzle::{
-    DiameterSampler, DiameterTable, Family, Footprint, Measure, NozzleModel, SupportingPoint,
+    AlongFan, DiameterSampler, DiameterTable, Family, FluxProfile, Footprint, Measure, NozzleModel,
+    SupportingPoint,
 };
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-#[derive(Deserialize)]
+/// A nozzle file as it is on disk; `dropcast nozzle fit` writes one with
+/// [`write_nozzle_file`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct NozzleFile {
-    nozzle: Header,
-    footprint: FootprintFile,
-    points: Vec<PointFile>,
+pub struct NozzleFile {
+    pub nozzle: Header,
+    pub footprint: FootprintFile,
+    pub points: Vec<PointFile>,
 }
 
-#[derive(Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct Header {
-    name: String,
-    provenance: String,
-    pressure_bar: f64,
-    flow_rate_l_min: f64,
-    generation_plane_below_nozzle_m: f64,
-    diameter_range_um: [f64; 2],
+pub struct Header {
+    pub name: String,
+    pub provenance: String,
+    pub pressure_bar: f64,
+    pub flow_rate_l_min: f64,
+    pub generation_plane_below_nozzle_m: f64,
+    pub diameter_range_um: [f64; 2],
 }
 
-#[derive(Deserialize)]
+/// Along the fan give either `sigma_y0_mm` (the seed's truncated normal) or a measured
+/// profile of droplet number flux, `profile_y_mm` with `profile_flux` (relative units).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct FootprintFile {
-    sigma_y0_mm: f64,
-    y_max_mm: f64,
-    sigma_x0_mm: f64,
+pub struct FootprintFile {
+    pub y_max_mm: f64,
+    pub sigma_x0_mm: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_y0_mm: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile_y_mm: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile_flux: Option<Vec<f64>>,
 }
 
-#[derive(Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct PointFile {
-    position_mm: [f64; 2],
-    diameter: DiameterFile,
-    speed: SpeedFile,
-    angle: AngleFile,
+pub struct PointFile {
+    pub position_mm: [f64; 2],
+    pub diameter: DiameterFile,
+    pub speed: SpeedFile,
+    pub angle: AngleFile,
 }
 
-#[derive(Deserialize)]
+/// A diameter distribution; `measure` says whether it describes number or volume.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "family", rename_all = "snake_case", deny_unknown_fields)]
-enum DiameterFile {
+pub enum DiameterFile {
     LogNormal {
         measure: MeasureFile,
         median_um: f64,
@@ -78,29 +92,220 @@ enum DiameterFile {
         scale_um: f64,
         shape: f64,
     },
+    Gamma {
+        measure: MeasureFile,
+        scale_um: f64,
+        shape: f64,
+    },
+    LogLogistic {
+        measure: MeasureFile,
+        scale_um: f64,
+        shape: f64,
+    },
+    NukiyamaTanasawa {
+        measure: MeasureFile,
+        scale_um: f64,
+        shape: f64,
+    },
+    UpperLimitLogNormal {
+        measure: MeasureFile,
+        median_um: f64,
+        max_um: f64,
+        delta: f64,
+    },
+    GeneralizedGamma {
+        measure: MeasureFile,
+        scale_um: f64,
+        p: f64,
+        q: f64,
+    },
 }
 
-#[derive(Clone, Copy, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-enum MeasureFile {
+pub enum MeasureFile {
     Number,
     Volume,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SpeedFile {
-    diameter_um: Vec<f64>,
-    mean_m_s: Vec<f64>,
-    sd_m_s: Vec<f64>,
+impl DiameterFile {
+    /// The file form of a distribution, diameters in um.
+    pub fn new(family: Family, measure: Measure) -> Self {
+        use DiameterFile as F;
+        let measure = match measure {
+            Measure::Number => MeasureFile::Number,
+            Measure::Volume => MeasureFile::Volume,
+        };
+        let um = |m: f64| 1e6 * m;
+        match family {
+            Family::LogNormal { median_m, sigma_ln } => F::LogNormal {
+                measure,
+                median_um: um(median_m),
+                sigma_ln,
+            },
+            Family::RosinRammler { scale_m, shape } => F::RosinRammler {
+                measure,
+                scale_um: um(scale_m),
+                shape,
+            },
+            Family::Gamma { scale_m, shape } => F::Gamma {
+                measure,
+                scale_um: um(scale_m),
+                shape,
+            },
+            Family::LogLogistic { scale_m, shape } => F::LogLogistic {
+                measure,
+                scale_um: um(scale_m),
+                shape,
+            },
+            Family::NukiyamaTanasawa { scale_m, shape } => F::NukiyamaTanasawa {
+                measure,
+                scale_um: um(scale_m),
+                shape,
+            },
+            Family::UpperLimitLogNormal {
+                median_m,
+                max_m,
+                delta,
+            } => F::UpperLimitLogNormal {
+                measure,
+                median_um: um(median_m),
+                max_um: um(max_m),
+                delta,
+            },
+            Family::GeneralizedGamma { scale_m, p, q } => F::GeneralizedGamma {
+                measure,
+                scale_um: um(scale_m),
+                p,
+                q,
+            },
+        }
+    }
+
+    /// The distribution in SI, each parameter checked under `key`.
+    fn family(&self, c: &Check, key: &str) -> Result<(Family, Measure), SceneError> {
+        use DiameterFile as F;
+        let pos = |name: &str, v: f64| c.positive(&format!("{key}.{name}"), v);
+        let m = |name: &str, um: f64| pos(name, um).map(|v| 1e-6 * v);
+        let (family, measure) = match *self {
+            F::LogNormal {
+                measure,
+                median_um,
+                sigma_ln,
+            } => (
+                Family::LogNormal {
+                    median_m: m("median_um", median_um)?,
+                    sigma_ln: pos("sigma_ln", sigma_ln)?,
+                },
+                measure,
+            ),
+            F::RosinRammler {
+                measure,
+                scale_um,
+                shape,
+            } => (
+                Family::RosinRammler {
+                    scale_m: m("scale_um", scale_um)?,
+                    shape: pos("shape", shape)?,
+                },
+                measure,
+            ),
+            F::Gamma {
+                measure,
+                scale_um,
+                shape,
+            } => (
+                Family::Gamma {
+                    scale_m: m("scale_um", scale_um)?,
+                    shape: pos("shape", shape)?,
+                },
+                measure,
+            ),
+            F::LogLogistic {
+                measure,
+                scale_um,
+                shape,
+            } => (
+                Family::LogLogistic {
+                    scale_m: m("scale_um", scale_um)?,
+                    shape: pos("shape", shape)?,
+                },
+                measure,
+            ),
+            F::NukiyamaTanasawa {
+                measure,
+                scale_um,
+                shape,
+            } => (
+                Family::NukiyamaTanasawa {
+                    scale_m: m("scale_um", scale_um)?,
+                    shape: pos("shape", shape)?,
+                },
+                measure,
+            ),
+            F::UpperLimitLogNormal {
+                measure,
+                median_um,
+                max_um,
+                delta,
+            } => {
+                let (median_m, max_m) = (m("median_um", median_um)?, m("max_um", max_um)?);
+                if max_m <= median_m {
+                    return Err(c.invalid(format!("{key}.max_um"), "must exceed median_um"));
+                }
+                let delta = pos("delta", delta)?;
+                (
+                    Family::UpperLimitLogNormal {
+                        median_m,
+                        max_m,
+                        delta,
+                    },
+                    measure,
+                )
+            }
+            F::GeneralizedGamma {
+                measure,
+                scale_um,
+                p,
+                q,
+            } => (
+                Family::GeneralizedGamma {
+                    scale_m: m("scale_um", scale_um)?,
+                    p: pos("p", p)?,
+                    q: pos("q", q)?,
+                },
+                measure,
+            ),
+        };
+        let measure = match measure {
+            MeasureFile::Number => Measure::Number,
+            MeasureFile::Volume => Measure::Volume,
+        };
+        Ok((family, measure))
+    }
 }
 
-#[derive(Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct AngleFile {
-    diameter_um: Vec<f64>,
-    mean_deg: Vec<f64>,
-    sd_deg: Vec<f64>,
+pub struct SpeedFile {
+    pub diameter_um: Vec<f64>,
+    pub mean_m_s: Vec<f64>,
+    pub sd_m_s: Vec<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AngleFile {
+    pub diameter_um: Vec<f64>,
+    pub mean_deg: Vec<f64>,
+    pub sd_deg: Vec<f64>,
+}
+
+/// Writes a nozzle file with `comment` as its leading comment lines.
+pub fn write_nozzle_file(path: &Path, file: &NozzleFile, comment: &str) -> std::io::Result<()> {
+    let body = toml::to_string(file).map_err(std::io::Error::other)?;
+    let header: String = comment.lines().map(|l| format!("# {l}\n")).collect();
+    std::fs::write(path, format!("{header}\n{body}"))
 }
 
 pub(super) fn read_text(path: &Path) -> Result<String, SceneError> {
@@ -139,9 +344,22 @@ pub fn read_nozzle_file(path: &Path) -> Result<NozzleModel, SceneError> {
         ));
     }
     let f = &file.footprint;
+    let y_max_m = 1e-3 * c.positive("footprint.y_max_mm", f.y_max_mm)?;
+    let along = match (f.sigma_y0_mm, &f.profile_y_mm, &f.profile_flux) {
+        (Some(sigma), None, None) => AlongFan::TruncatedNormal {
+            sigma_m: 1e-3 * c.positive("footprint.sigma_y0_mm", sigma)?,
+        },
+        (None, Some(y_mm), Some(flux)) => AlongFan::Profile(profile(&c, y_mm, flux, y_max_m)?),
+        _ => {
+            return Err(c.invalid(
+                "footprint",
+                "needs either sigma_y0_mm or both profile_y_mm and profile_flux",
+            ));
+        }
+    };
     let footprint = Footprint {
-        sigma_y0_m: 1e-3 * c.positive("footprint.sigma_y0_mm", f.sigma_y0_mm)?,
-        y_max_m: 1e-3 * c.positive("footprint.y_max_mm", f.y_max_mm)?,
+        along,
+        y_max_m,
         sigma_x0_m: 1e-3 * c.non_negative("footprint.sigma_x0_mm", f.sigma_x0_mm)?,
     };
     if file.points.is_empty() {
@@ -168,6 +386,26 @@ pub(super) fn l_min_to_m3_s(l_min: f64) -> f64 {
     l_min * 1e-3 / 60.0
 }
 
+fn profile(c: &Check, y_mm: &[f64], flux: &[f64], y_max_m: f64) -> Result<FluxProfile, SceneError> {
+    if y_mm.len() != flux.len() || y_mm.is_empty() {
+        return Err(c.invalid("footprint.profile_flux", "needs one value per profile_y_mm"));
+    }
+    for (i, (y, f)) in y_mm.iter().zip(flux).enumerate() {
+        if !(y.is_finite() && (1e-3 * y).abs() < y_max_m) || (i > 0 && *y <= y_mm[i - 1]) {
+            return Err(c.invalid(
+                format!("footprint.profile_y_mm[{i}]"),
+                "must increase strictly within (-y_max_mm, y_max_mm)",
+            ));
+        }
+        c.non_negative(&format!("footprint.profile_flux[{i}]"), *f)?;
+    }
+    if flux.iter().all(|f| *f == 0.0) {
+        return Err(c.invalid("footprint.profile_flux", "must not be all zero"));
+    }
+    let y_m: Vec<f64> = y_mm.iter().map(|y| 1e-3 * y).collect();
+    Ok(FluxProfile::new(&y_m, flux, y_max_m))
+}
+
 fn point(
     c: &Check,
     key: &str,
@@ -178,34 +416,7 @@ fn point(
     for (i, v) in p.position_mm.iter().enumerate() {
         c.finite(&k(&format!("position_mm[{i}]")), *v)?;
     }
-    let (family, measure) = match p.diameter {
-        DiameterFile::LogNormal {
-            measure,
-            median_um,
-            sigma_ln,
-        } => (
-            Family::LogNormal {
-                median_m: 1e-6 * c.positive(&k("diameter.median_um"), median_um)?,
-                sigma_ln: c.positive(&k("diameter.sigma_ln"), sigma_ln)?,
-            },
-            measure,
-        ),
-        DiameterFile::RosinRammler {
-            measure,
-            scale_um,
-            shape,
-        } => (
-            Family::RosinRammler {
-                scale_m: 1e-6 * c.positive(&k("diameter.scale_um"), scale_um)?,
-                shape: c.positive(&k("diameter.shape"), shape)?,
-            },
-            measure,
-        ),
-    };
-    let measure = match measure {
-        MeasureFile::Number => Measure::Number,
-        MeasureFile::Volume => Measure::Volume,
-    };
+    let (family, measure) = p.diameter.family(c, &k("diameter"))?;
     let diameter =
         DiameterSampler::new(family, measure, range_m[0], range_m[1]).ok_or_else(|| {
             c.invalid(
