@@ -9,9 +9,11 @@
 //! - [`physics`]: air, drag law and the droplet's equation of motion with its integrator;
 //! - [`geometry`]: targets as one triangle mesh with its BVH, ground and domain bounds;
 //! - [`spray`]: a run: births, flights, fates, and the deposit books;
+//! - [`fit`]: nozzle models fitted from droplet measurements (`dropcast nozzle fit`);
 //! - [`report`]: the figures users read off a run (fates, spectra, transverse distribution);
 //! - [`output`]: writers for the report and the film meshes.
 
+pub mod fit;
 pub mod geometry;
 pub mod nozzle;
 pub mod output;

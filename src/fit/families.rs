@@ -1,0 +1,226 @@
+//! Weighted maximum-likelihood fits of diameter families on a truncated range.
+
+use crate::nozzle::Family;
+use argmin::core::{CostFunction, Error, Executor};
+use argmin::solver::neldermead::NelderMead;
+
+/// The families `dropcast nozzle fit` tries, in the order reports list them.
+pub const FAMILIES: [&str; 7] = [
+    "log_normal",
+    "rosin_rammler",
+    "gamma",
+    "log_logistic",
+    "nukiyama_tanasawa",
+    "upper_limit_log_normal",
+    "generalized_gamma",
+];
+
+/// A weighted sample of diameters (m) on the range [lo, hi] that the instrument covers.
+pub struct WeightedSample<'a> {
+    pub diameters_m: &'a [f64],
+    /// Normalised to sum to one.
+    pub weights: &'a [f64],
+    pub range_m: [f64; 2],
+}
+
+impl WeightedSample<'_> {
+    /// Kish's effective sample size of the weights.
+    pub fn effective_size(&self) -> f64 {
+        1.0 / self.weights.iter().map(|w| w * w).sum::<f64>()
+    }
+
+    fn log_mean_sd(&self) -> (f64, f64) {
+        let mu: f64 = self.diameters_m.iter().zip(self.weights).map(|(d, w)| w * d.ln()).sum();
+        let var: f64 =
+            self.diameters_m.iter().zip(self.weights).map(|(d, w)| w * (d.ln() - mu).powi(2)).sum();
+        (mu, var.sqrt().max(1e-3))
+    }
+}
+
+/// One family's fit: its parameters, mean log-likelihood per unit weight, and AIC on the
+/// effective sample size.
+#[derive(Clone, Debug)]
+pub struct FamilyFit {
+    pub name: &'static str,
+    pub family: Family,
+    pub mean_log_likelihood: f64,
+    pub aic: f64,
+}
+
+/// Points of the integration grid for the truncation constant.
+const GRID: usize = 240;
+
+/// ln of the integral of the density over the range (trapezoid in ln d).
+fn ln_mass(family: &Family, [lo, hi]: [f64; 2]) -> f64 {
+    let (a, b) = (lo.ln(), hi.ln());
+    let step = (b - a) / (GRID - 1) as f64;
+    let mut sum = 0.0;
+    for i in 0..GRID {
+        let d = (a + step * i as f64).exp();
+        let w = if i == 0 || i == GRID - 1 { 0.5 } else { 1.0 };
+        sum += w * family.density(d) * d;
+    }
+    (sum * step).ln()
+}
+
+/// The family named `name` from unconstrained parameters (logs of positive values).
+fn family_of(name: &str, p: &[f64], max_d: f64) -> Family {
+    let e = |i: usize| p[i].exp();
+    match name {
+        "log_normal" => Family::LogNormal { median_m: e(0), sigma_ln: e(1) },
+        "rosin_rammler" => Family::RosinRammler { scale_m: e(0), shape: e(1) },
+        "gamma" => Family::Gamma { scale_m: e(0), shape: e(1) },
+        "log_logistic" => Family::LogLogistic { scale_m: e(0), shape: e(1) },
+        "nukiyama_tanasawa" => Family::NukiyamaTanasawa { scale_m: e(0), shape: e(1) },
+        // The upper limit lies beyond the largest droplet: max = max_d (1 + e^p2).
+        "upper_limit_log_normal" => {
+            let max_m = max_d * (1.0 + e(2));
+            Family::UpperLimitLogNormal { median_m: e(0).min(0.99 * max_m), max_m, delta: e(1) }
+        }
+        "generalized_gamma" => Family::GeneralizedGamma { scale_m: e(0), p: e(1), q: e(2) },
+        _ => unreachable!("FAMILIES lists every name"),
+    }
+}
+
+/// Starting parameters from the weighted log-moments.
+fn start(name: &str, mu: f64, sigma: f64) -> Vec<f64> {
+    match name {
+        "log_normal" => vec![mu, sigma.ln()],
+        "rosin_rammler" => vec![mu + 0.3 * sigma, (1.28 / sigma).ln()],
+        "gamma" => vec![mu - (1.0 / sigma.powi(2)).ln(), (1.0 / sigma.powi(2)).ln()],
+        "log_logistic" => vec![mu, (1.8 / sigma).ln()],
+        "nukiyama_tanasawa" => vec![mu - 0.5, (1.0 / sigma).ln()],
+        "upper_limit_log_normal" => vec![mu, (1.0 / sigma).ln(), 0.5f64.ln()],
+        "generalized_gamma" => vec![mu, (1.28 / sigma).ln(), (1.28 / sigma).ln()],
+        _ => unreachable!("FAMILIES lists every name"),
+    }
+}
+
+struct NegLogLikelihood<'a> {
+    name: &'static str,
+    sample: &'a WeightedSample<'a>,
+    max_d: f64,
+}
+
+impl CostFunction for NegLogLikelihood<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, p: &Vec<f64>) -> Result<f64, Error> {
+        if p.iter().any(|v| !v.is_finite() || v.abs() > 60.0) {
+            return Ok(f64::MAX);
+        }
+        let family = family_of(self.name, p, self.max_d);
+        let s = self.sample;
+        let ll: f64 = s.diameters_m.iter().zip(s.weights).map(|(d, w)| w * family.ln_density(*d)).sum();
+        let value = -(ll - ln_mass(&family, s.range_m));
+        Ok(if value.is_finite() { value } else { f64::MAX })
+    }
+}
+
+/// Fits one family by Nelder-Mead on the truncated weighted log-likelihood.
+pub fn fit_family(name: &'static str, sample: &WeightedSample) -> Option<FamilyFit> {
+    let max_d = sample.diameters_m.iter().copied().fold(0.0, f64::max);
+    let (mu, sigma) = sample.log_mean_sd();
+    let x0 = start(name, mu, sigma);
+    let mut simplex = vec![x0.clone()];
+    for i in 0..x0.len() {
+        let mut x = x0.clone();
+        x[i] += 0.3;
+        simplex.push(x);
+    }
+    let problem = NegLogLikelihood { name, sample, max_d };
+    let solver = NelderMead::new(simplex).with_sd_tolerance(1e-10).ok()?;
+    let result = Executor::new(problem, solver).configure(|s| s.max_iters(3000)).run().ok()?;
+    let best = result.state.best_param?;
+    let cost = result.state.best_cost;
+    if !cost.is_finite() || cost == f64::MAX {
+        return None;
+    }
+    let k = best.len() as f64;
+    Some(FamilyFit {
+        name,
+        family: family_of(name, &best, max_d),
+        mean_log_likelihood: -cost,
+        aic: 2.0 * k + 2.0 * sample.effective_size() * cost,
+    })
+}
+
+/// Diameters (m) at volume fractions `p` of a volume density restricted to the range.
+pub fn volume_percentiles(family: &Family, [lo, hi]: [f64; 2], p: &[f64]) -> Vec<f64> {
+    let n = 4000;
+    let (a, b) = (lo.ln(), hi.ln());
+    let step = (b - a) / (n - 1) as f64;
+    let ln_d: Vec<f64> = (0..n).map(|i| a + step * i as f64).collect();
+    let dens: Vec<f64> = ln_d.iter().map(|l| family.density(l.exp()) * l.exp()).collect();
+    let mut cdf = vec![0.0; n];
+    for i in 1..n {
+        cdf[i] = cdf[i - 1] + 0.5 * (dens[i] + dens[i - 1]) * step;
+    }
+    let total = cdf[n - 1];
+    p.iter()
+        .map(|&q| {
+            let target = q * total;
+            let i = cdf.partition_point(|&c| c < target).clamp(1, n - 1);
+            let t = (target - cdf[i - 1]) / (cdf[i] - cdf[i - 1]).max(f64::MIN_POSITIVE);
+            (ln_d[i - 1] + t * step).exp()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nozzle::{DiameterSampler, Measure};
+
+    /// Draws a volume-weighted sample from a known family by number, as an instrument sees
+    /// it, then fits it back.
+    fn round_trip(truth: Family) -> Vec<FamilyFit> {
+        let range = [30e-6, 800e-6];
+        let sampler = DiameterSampler::new(truth, Measure::Volume, range[0], range[1]).unwrap();
+        let n = 6000;
+        let d: Vec<f64> = (0..n).map(|i| sampler.quantile((i as f64 + 0.5) / n as f64)).collect();
+        let v: Vec<f64> = d.iter().map(|x| x.powi(3)).collect();
+        let total: f64 = v.iter().sum();
+        let w: Vec<f64> = v.iter().map(|x| x / total).collect();
+        let sample = WeightedSample { diameters_m: &d, weights: &w, range_m: range };
+        FAMILIES.iter().filter_map(|name| fit_family(name, &sample)).collect()
+    }
+
+    #[test]
+    fn a_rosin_rammler_sample_is_recovered_and_preferred() {
+        let truth = Family::RosinRammler { scale_m: 220e-6, shape: 2.2 };
+        let fits = round_trip(truth);
+        let best = fits.iter().min_by(|a, b| a.aic.total_cmp(&b.aic)).unwrap();
+        let rr = fits.iter().find(|f| f.name == "rosin_rammler").unwrap();
+        match rr.family {
+            // Parameters within 3 %: the sample is a deterministic quantile grid of 6000.
+            Family::RosinRammler { scale_m, shape } => {
+                assert!((scale_m / 220e-6 - 1.0).abs() < 0.03 && (shape / 2.2 - 1.0).abs() < 0.03, "{rr:?}");
+            }
+            ref f => panic!("{f:?}"),
+        }
+        // Rosin-Rammler or the generalised gamma that contains it (p = q).
+        assert!(["rosin_rammler", "generalized_gamma"].contains(&best.name), "{best:?}");
+        let want = volume_percentiles(&truth, [30e-6, 800e-6], &[0.1, 0.5, 0.9]);
+        let got = volume_percentiles(&best.family, [30e-6, 800e-6], &[0.1, 0.5, 0.9]);
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g / w - 1.0).abs() < 0.01, "{got:?} vs {want:?}");
+        }
+    }
+
+    #[test]
+    fn a_log_normal_sample_is_recovered() {
+        let fits = round_trip(Family::LogNormal { median_m: 180e-6, sigma_ln: 0.5 });
+        let ln = fits.iter().find(|f| f.name == "log_normal").unwrap();
+        match ln.family {
+            Family::LogNormal { median_m, sigma_ln } => {
+                assert!((median_m / 180e-6 - 1.0).abs() < 0.03 && (sigma_ln / 0.5 - 1.0).abs() < 0.05, "{ln:?}");
+            }
+            ref f => panic!("{f:?}"),
+        }
+        let best = fits.iter().min_by(|a, b| a.aic.total_cmp(&b.aic)).unwrap();
+        // Log-normal, or a three-parameter family that nests it to within the sample's noise.
+        assert!(["log_normal", "upper_limit_log_normal", "generalized_gamma"].contains(&best.name), "{best:?}");
+    }
+}

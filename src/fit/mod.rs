@@ -1,0 +1,253 @@
+//! Nozzle models fitted from droplet measurements (`dropcast nozzle fit`).
+//!
+//! Each measuring point becomes a supporting point of the generic nozzle model: its diameter
+//! distribution is the best of several families fitted by weighted maximum likelihood, its
+//! speed and flight angle are normals whose mean and spread are tabulated over diameter
+//! classes, and the droplet flux across the fan becomes the model's footprint profile.
+
+mod error;
+mod families;
+mod plain_csv;
+mod visisize;
+
+pub use families::{FAMILIES, FamilyFit, WeightedSample, fit_family, volume_percentiles};
+pub use plain_csv::read_plain_csv;
+pub use error::MeasurementError;
+pub use visisize::{InstrumentReport, Layout, read_visisize_dir};
+
+use crate::nozzle::Measure;
+use crate::scene::{AngleFile, DiameterFile, FootprintFile, Header, NozzleFile, PointFile, SpeedFile};
+use rayon::prelude::*;
+use std::path::PathBuf;
+
+/// One droplet as an instrument saw it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeasuredDroplet {
+    pub diameter_m: f64,
+    pub speed_m_s: f64,
+    /// Flight angle from the downward vertical, rad, positive away from the fan centre.
+    pub angle_rad: f64,
+    /// Number weight: droplets per unit volume this one stands for (1 / probe volume).
+    pub weight: f64,
+}
+
+/// All droplets of one measuring point.
+#[derive(Clone, Debug)]
+pub struct MeasuredPoint {
+    pub source: PathBuf,
+    /// (x, y) in the measuring plane, nozzle frame, m.
+    pub position_m: [f64; 2],
+    pub droplets: Vec<MeasuredDroplet>,
+    /// Sampling duration in any fixed unit (video frames), to turn counts into flux.
+    pub duration: f64,
+    /// The instrument's own figures, where its report was read.
+    pub report: Option<InstrumentReport>,
+}
+
+/// Settings of a fit that the measurements do not carry.
+#[derive(Clone, Debug)]
+pub struct FitSettings {
+    pub name: String,
+    pub provenance: String,
+    pub pressure_bar: f64,
+    pub flow_rate_l_min: f64,
+    /// Depth of the measuring plane below the orifice: the model's generation plane, m.
+    pub generation_depth_m: f64,
+    /// Half-width of the fan in that plane; by default one point spacing beyond the
+    /// outermost point.
+    pub y_max_m: Option<f64>,
+    /// Spread across the fan at the centre (not measured by a traverse along the fan), m.
+    pub sigma_x0_m: f64,
+    /// Diameters covered by the instrument, m.
+    pub range_m: [f64; 2],
+}
+
+/// A fitted supporting point with what the report shows about it.
+#[derive(Clone, Debug)]
+pub struct PointFit {
+    pub source: PathBuf,
+    pub position_m: [f64; 2],
+    pub droplets: usize,
+    pub best: FamilyFit,
+    pub candidates: Vec<FamilyFit>,
+    /// DV10, DV50, DV90 (m) of the weighted sample, of the fit, and of the instrument.
+    pub sample_dv_m: [f64; 3],
+    pub fit_dv_m: [f64; 3],
+    pub instrument_dv_m: Option<[f64; 3]>,
+    /// Relative droplet number flux through the plane.
+    pub number_flux: f64,
+    pub speed: SpeedFile,
+    pub angle: AngleFile,
+    /// Measured cumulative volume fraction at each sample diameter (sorted), for plots.
+    pub cumulative: Vec<(f64, f64)>,
+}
+
+/// The fitted model as a nozzle file, with the per-point details.
+pub struct NozzleFit {
+    pub file: NozzleFile,
+    pub points: Vec<PointFit>,
+    /// The seed's sigma_Y0: the standard deviation of the flux profile along the fan, m.
+    pub sigma_y0_m: f64,
+    pub y_max_m: f64,
+    /// DV10, DV50, DV90 (m) of all measurements pooled, each point weighted by its flux.
+    pub pooled_dv_m: [f64; 3],
+}
+
+/// Diameter classes for the speed and angle tables, and the fewest droplets per class.
+const SPEED_CLASSES: usize = 10;
+const MIN_PER_CLASS: usize = 12;
+
+const DV: [f64; 3] = [0.1, 0.5, 0.9];
+
+/// Fits every point (in parallel) and assembles the nozzle model. Points must be sorted
+/// along the fan and hold droplets (the readers guarantee both).
+pub fn fit_nozzle(points: &[MeasuredPoint], settings: &FitSettings) -> NozzleFit {
+    let fits: Vec<PointFit> = points.par_iter().map(|p| fit_point(p, settings.range_m)).collect();
+    let ys: Vec<f64> = fits.iter().map(|f| f.position_m[1]).collect();
+    let spacing = median_spacing(&ys);
+    let outermost = ys.iter().fold(0.0f64, |m, y| m.max(y.abs()));
+    let y_max_m = settings.y_max_m.unwrap_or(outermost + spacing);
+    let total_flux: f64 = fits.iter().map(|f| f.number_flux).sum();
+    let sigma_y0_m =
+        (fits.iter().map(|f| f.number_flux * f.position_m[1].powi(2)).sum::<f64>() / total_flux).sqrt();
+
+    let mm = |m: f64| 1e3 * m;
+    let file = NozzleFile {
+        nozzle: Header {
+            name: settings.name.clone(),
+            provenance: settings.provenance.clone(),
+            pressure_bar: settings.pressure_bar,
+            flow_rate_l_min: settings.flow_rate_l_min,
+            generation_plane_below_nozzle_m: settings.generation_depth_m,
+            diameter_range_um: settings.range_m.map(|d| 1e6 * d),
+        },
+        footprint: FootprintFile {
+            y_max_mm: mm(y_max_m),
+            sigma_x0_mm: mm(settings.sigma_x0_m),
+            sigma_y0_mm: None,
+            profile_y_mm: Some(ys.iter().map(|y| mm(*y)).collect()),
+            profile_flux: Some(fits.iter().map(|f| f.number_flux / total_flux).collect()),
+        },
+        points: fits
+            .iter()
+            .map(|f| PointFile {
+                position_mm: f.position_m.map(mm),
+                diameter: DiameterFile::new(f.best.family, Measure::Volume),
+                speed: f.speed.clone(),
+                angle: f.angle.clone(),
+            })
+            .collect(),
+    };
+    let pooled_dv_m = pooled_percentiles(points, &fits);
+    NozzleFit { file, points: fits, sigma_y0_m, y_max_m, pooled_dv_m }
+}
+
+fn median_spacing(ys: &[f64]) -> f64 {
+    let mut gaps: Vec<f64> = ys.windows(2).map(|w| w[1] - w[0]).filter(|g| *g > 0.0).collect();
+    gaps.sort_by(f64::total_cmp);
+    gaps.get(gaps.len() / 2).copied().unwrap_or(0.0)
+}
+
+/// Volume percentiles of (diameter, volume weight) pairs.
+fn sample_percentiles(mut pairs: Vec<(f64, f64)>) -> [f64; 3] {
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let spectrum = crate::report::Spectrum::new(pairs);
+    DV.map(|p| spectrum.dv(p))
+}
+
+fn pooled_percentiles(points: &[MeasuredPoint], fits: &[PointFit]) -> [f64; 3] {
+    let mut pairs = Vec::new();
+    for (p, f) in points.iter().zip(fits) {
+        let number: f64 = p.droplets.iter().map(|d| d.weight).sum();
+        let scale = f.number_flux / number;
+        pairs.extend(p.droplets.iter().map(|d| (d.diameter_m, scale * d.weight * d.diameter_m.powi(3))));
+    }
+    sample_percentiles(pairs)
+}
+
+fn fit_point(p: &MeasuredPoint, range_m: [f64; 2]) -> PointFit {
+    // The instrument's percentiles describe volume: fit the volume distribution, each
+    // droplet weighted by its number weight times its volume.
+    let diameters: Vec<f64> = p.droplets.iter().map(|d| d.diameter_m).collect();
+    let volume: Vec<f64> = p.droplets.iter().map(|d| d.weight * d.diameter_m.powi(3)).collect();
+    let total: f64 = volume.iter().sum();
+    let weights: Vec<f64> = volume.iter().map(|v| v / total).collect();
+    let sample = WeightedSample { diameters_m: &diameters, weights: &weights, range_m };
+    let candidates: Vec<FamilyFit> = FAMILIES.iter().filter_map(|name| fit_family(name, &sample)).collect();
+    let best = candidates
+        .iter()
+        .min_by(|a, b| a.aic.total_cmp(&b.aic))
+        .cloned()
+        .expect("the log-normal fit always converges on a non-empty sample");
+    let fit_dv = volume_percentiles(&best.family, range_m, &DV);
+
+    let mut cumulative: Vec<(f64, f64)> = diameters.iter().copied().zip(weights.iter().copied()).collect();
+    cumulative.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let sample_dv_m = sample_percentiles(cumulative.clone());
+    let mut acc = 0.0;
+    cumulative.iter_mut().for_each(|c| {
+        acc += c.1;
+        c.1 = acc;
+    });
+
+    let number_flux = p
+        .droplets
+        .iter()
+        .map(|d| d.weight * d.speed_m_s * d.angle_rad.cos())
+        .sum::<f64>()
+        / p.duration;
+    let (speed, angle) = speed_and_angle_tables(&p.droplets);
+    PointFit {
+        source: p.source.clone(),
+        position_m: p.position_m,
+        droplets: p.droplets.len(),
+        best,
+        candidates,
+        sample_dv_m,
+        fit_dv_m: [fit_dv[0], fit_dv[1], fit_dv[2]],
+        instrument_dv_m: p.report.as_ref().map(|r| r.dv_m),
+        number_flux,
+        speed,
+        angle,
+        cumulative,
+    }
+}
+
+/// Weighted mean and standard deviation of speed and angle in diameter classes of equal
+/// droplet count (at least MIN_PER_CLASS each), placed at each class's mean diameter.
+fn speed_and_angle_tables(droplets: &[MeasuredDroplet]) -> (SpeedFile, AngleFile) {
+    let mut sorted = droplets.to_vec();
+    sorted.sort_by(|a, b| a.diameter_m.total_cmp(&b.diameter_m));
+    let classes = (sorted.len() / MIN_PER_CLASS).clamp(1, SPEED_CLASSES);
+    let (mut speed, mut angle) = (
+        SpeedFile { diameter_um: vec![], mean_m_s: vec![], sd_m_s: vec![] },
+        AngleFile { diameter_um: vec![], mean_deg: vec![], sd_deg: vec![] },
+    );
+    for k in 0..classes {
+        let class = &sorted[k * sorted.len() / classes..(k + 1) * sorted.len() / classes];
+        let w: f64 = class.iter().map(|d| d.weight).sum();
+        let mean = |f: &dyn Fn(&MeasuredDroplet) -> f64| class.iter().map(|d| d.weight * f(d)).sum::<f64>() / w;
+        let d_um = 1e6 * mean(&|d| d.diameter_m);
+        if speed.diameter_um.last().is_some_and(|&last| d_um <= last) {
+            continue;
+        }
+        let (v, a) = (mean(&|d| d.speed_m_s), mean(&|d| d.angle_rad.to_degrees()));
+        let sd_v = mean(&|d| (d.speed_m_s - v).powi(2)).sqrt();
+        let sd_a = mean(&|d| (d.angle_rad.to_degrees() - a).powi(2)).sqrt();
+        speed.diameter_um.push(d_um);
+        speed.mean_m_s.push(v);
+        speed.sd_m_s.push(sd_v);
+        angle.diameter_um.push(d_um);
+        angle.mean_deg.push(a);
+        angle.sd_deg.push(sd_a);
+    }
+    (speed, angle)
+}
+
+impl PointFit {
+    /// Largest relative difference of the fit's DV10/DV50/DV90 from the instrument's.
+    pub fn worst_dv_error(&self) -> Option<f64> {
+        let inst = self.instrument_dv_m?;
+        Some(self.fit_dv_m.iter().zip(inst).map(|(f, i)| (f / i - 1.0).abs()).fold(0.0, f64::max))
+    }
+}
