@@ -10,9 +10,7 @@ fn main() {
 }
 
 fn bench_scene(bencher: divan::Bencher, file: &str, droplets: Option<usize>) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenes")
-        .join(file);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(file);
     let mut scene = read_scene(&path).expect("the committed scene is valid");
     scene.droplets = droplets.unwrap_or(scene.droplets);
     bencher

@@ -14,11 +14,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(
-    name = "dropcast",
-    version,
-    about = "Simulator of crop-protection spraying"
-)]
+#[command(name = "dropcast", version, about = "Simulator of crop-protection spraying")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -43,6 +39,65 @@ enum Command {
     Check { scene: PathBuf },
     /// Fly one droplet in still or moving air down to the ground and print JSON.
     Trace(TraceArgs),
+    /// Nozzle models.
+    Nozzle {
+        #[command(subcommand)]
+        command: NozzleCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum NozzleCommand {
+    /// Fit a nozzle model from droplet-by-droplet measurements and write a fit report.
+    Fit(FitArgs),
+}
+
+#[derive(clap::Args)]
+struct FitArgs {
+    /// Folder of VisiSize individual particle files (.vsp), each with its report (.txt).
+    #[arg(long, required_unless_present = "csv", conflicts_with = "csv", requires = "pattern")]
+    visisize: Option<PathBuf>,
+    /// VisiSize file names (without extension): `{pos}` is the position, `*` anything,
+    /// e.g. "43.5-*-11003-{pos}-2".
+    #[arg(long)]
+    pattern: Option<String>,
+    /// Millimetres per unit of `{pos}` (25.4 for inches).
+    #[arg(long, default_value_t = 25.4)]
+    pos_unit_mm: f64,
+    /// Sign that makes the instrument's angle positive away from the fan centre at
+    /// positive positions (-1 for the shared 110-03 data).
+    #[arg(long, default_value_t = -1.0, allow_hyphen_values = true)]
+    angle_sign: f64,
+    /// A plain CSV instead: x_mm,y_mm,diameter_um,speed_m_s,angle_deg[,weight].
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Depth of the measuring plane below the orifice: the model's generation plane.
+    #[arg(long)]
+    generation_plane_mm: f64,
+    #[arg(long)]
+    pressure_bar: f64,
+    #[arg(long)]
+    flow_rate_l_min: f64,
+    /// Name of the nozzle model.
+    #[arg(long)]
+    name: String,
+    /// Spread across the fan at its centre; a traverse along the fan does not measure it
+    /// (default: 5 % of the generation-plane depth, a 3-degree sheet).
+    #[arg(long)]
+    sigma_x0_mm: Option<f64>,
+    /// Half-width of the fan in the measuring plane (default: one point spacing beyond
+    /// the outermost point).
+    #[arg(long)]
+    y_max_mm: Option<f64>,
+    /// The nozzle file to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// Folder for the fit report.
+    #[arg(long)]
+    report: PathBuf,
+    /// Droplets drawn from the fitted model to compare its spectrum with the measurements.
+    #[arg(long, default_value_t = 200_000)]
+    check_droplets: usize,
 }
 
 #[derive(clap::Args)]
@@ -80,23 +135,17 @@ fn parse_vector(s: &str) -> Result<Vec3, String> {
         .map_err(|e| e.to_string())?;
     match v.as_slice() {
         [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3::new(*x, *y, *z)),
-        _ => Err(format!(
-            "expected three finite numbers \"vx,vy,vz\", got \"{s}\""
-        )),
+        _ => Err(format!("expected three finite numbers \"vx,vy,vz\", got \"{s}\"")),
     }
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run {
-            scene,
-            out,
-            droplets,
-            seed,
-        } => run(&scene, &out, droplets, seed),
+        Command::Run { scene, out, droplets, seed } => run(&scene, &out, droplets, seed),
         Command::Check { scene } => check(&scene),
         Command::Trace(args) => trace(&args),
+        Command::Nozzle { command: NozzleCommand::Fit(args) } => nozzle_fit(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -171,14 +220,10 @@ fn run(path: &Path, out: &Path, droplets: Option<usize>, seed: Option<u64>) -> R
 fn check(path: &Path) -> Result<(), Failure> {
     let scene = load(path, None, None)?;
     let e = scene.effects;
-    let effects: Vec<&str> = [
-        (e.gravity, "gravity"),
-        (e.drag, "drag"),
-        (e.buoyancy, "buoyancy"),
-    ]
-    .iter()
-    .filter_map(|(on, name)| on.then_some(*name))
-    .collect();
+    let effects: Vec<&str> = [(e.gravity, "gravity"), (e.drag, "drag"), (e.buoyancy, "buoyancy")]
+        .iter()
+        .filter_map(|(on, name)| on.then_some(*name))
+        .collect();
     println!("scene `{}` ({}) is valid", scene.name, path.display());
     println!(
         "  {} droplets, seed {}, spray {} s, end {} s",
@@ -186,11 +231,7 @@ fn check(path: &Path) -> Result<(), Failure> {
     );
     println!(
         "  effects: {}",
-        if effects.is_empty() {
-            "none".to_string()
-        } else {
-            effects.join(", ")
-        }
+        if effects.is_empty() { "none".to_string() } else { effects.join(", ") }
     );
     if !e.drag && scene.wind_m_s != Vec3::ZERO {
         println!("  note: without drag the wind does not act on droplets");
@@ -220,10 +261,7 @@ fn check(path: &Path) -> Result<(), Failure> {
     }
     let targets = Targets::build(&scene.targets, scene.ground_z_m(), scene.domain);
     for (t, name) in targets.names().iter().enumerate() {
-        println!(
-            "  target `{name}`: {} triangles",
-            targets.triangles_of(t).len()
-        );
+        println!("  target `{name}`: {} triangles", targets.triangles_of(t).len());
     }
     match scene.ground_z_m {
         Some(z) => println!("  ground at z = {z} m"),
@@ -242,11 +280,7 @@ fn check(path: &Path) -> Result<(), Failure> {
 fn trace(a: &TraceArgs) -> Result<(), Failure> {
     let bad = |flag: &str, why: &str| Failure::Input(format!("--{flag} {why}"));
     let positive = |flag: &str, v: f64| {
-        if v.is_finite() && v > 0.0 {
-            Ok(v)
-        } else {
-            Err(bad(flag, "must be a finite number > 0"))
-        }
+        if v.is_finite() && v > 0.0 { Ok(v) } else { Err(bad(flag, "must be a finite number > 0")) }
     };
     let diameter_m = 1e-6 * positive("diameter-um", a.diameter_um)?;
     let height_m = positive("height-m", a.height_m)?;
@@ -257,9 +291,8 @@ fn trace(a: &TraceArgs) -> Result<(), Failure> {
         density_kg_m3: positive("air-density-kg-m3", a.air_density_kg_m3)?,
         viscosity_pa_s: positive("air-viscosity-pa-s", a.air_viscosity_pa_s)?,
     };
-    let liquid = Liquid {
-        density_kg_m3: positive("liquid-density-kg-m3", a.liquid_density_kg_m3)?,
-    };
+    let liquid =
+        Liquid { density_kg_m3: positive("liquid-density-kg-m3", a.liquid_density_kg_m3)? };
     let tolerance_m = positive("tolerance-m", a.tolerance_m)?;
     if tolerance_m > Accuracy::LOOSEST_TOLERANCE_M {
         return Err(bad(
@@ -269,23 +302,13 @@ fn trace(a: &TraceArgs) -> Result<(), Failure> {
     }
     let max_step_s = positive("max-step-s", a.max_step_s)?;
     if max_step_s > Accuracy::LONGEST_STEP_S {
-        return Err(bad(
-            "max-step-s",
-            &format!("must be at most {}", Accuracy::LONGEST_STEP_S),
-        ));
+        return Err(bad("max-step-s", &format!("must be at most {}", Accuracy::LONGEST_STEP_S)));
     }
-    let effects = Effects {
-        gravity: true,
-        drag: true,
-        buoyancy: false,
-    };
+    let effects = Effects { gravity: true, drag: true, buoyancy: false };
     let wind = Vec3::new(a.wind_m_s, 0.0, 0.0);
     let model = FlightModel::new(effects, air, liquid, wind);
     let far = 1e9;
-    let domain = Aabb {
-        min: Vec3::new(-far, -far, 0.0),
-        max: Vec3::new(far, far, far),
-    };
+    let domain = Aabb { min: Vec3::new(-far, -far, 0.0), max: Vec3::new(far, far, far) };
     let targets = Targets::build(&[], 0.0, domain);
     let velocity = a.velocity_m_s.unwrap_or(Vec3::ZERO);
     let birth = Birth {
@@ -296,17 +319,10 @@ fn trace(a: &TraceArgs) -> Result<(), Failure> {
         diameter_m,
         volume: Volume::default(),
     };
-    let accuracy = Accuracy {
-        tolerance_m,
-        max_step_s,
-        max_steps: u32::MAX,
-    };
+    let accuracy = Accuracy { tolerance_m, max_step_s, max_steps: u32::MAX };
     let outcome = spray::fly_one(&model, &targets, &accuracy, &birth, 1e9);
     let landed = outcome.fate == Fate::Ground;
-    let vt = terminal_velocity(
-        &DragLaw::new(diameter_m, &air, &liquid),
-        STANDARD_GRAVITY_M_S2,
-    );
+    let vt = terminal_velocity(&DragLaw::new(diameter_m, &air, &liquid), STANDARD_GRAVITY_M_S2);
     let json = serde_json::json!({
         "diameter_um": a.diameter_um,
         "height_m": height_m,
@@ -322,9 +338,94 @@ fn trace(a: &TraceArgs) -> Result<(), Failure> {
         "tolerance_m": tolerance_m,
         "max_step_s": max_step_s,
     });
+    println!("{}", serde_json::to_string_pretty(&json).expect("plain JSON"));
+    Ok(())
+}
+
+fn nozzle_fit(a: &FitArgs) -> Result<(), Failure> {
+    use dropcast::fit::{
+        FitSettings, Layout, fit_nozzle, read_plain_csv, read_visisize_dir, sample_model_spectrum,
+    };
+    let bad = |flag: &str, why: &str| Failure::Input(format!("--{flag} {why}"));
+    let positive = |flag: &str, v: f64| {
+        if v.is_finite() && v > 0.0 { Ok(v) } else { Err(bad(flag, "must be a finite number > 0")) }
+    };
+    let depth_m = 1e-3 * positive("generation-plane-mm", a.generation_plane_mm)?;
+    let input = |e: dropcast::fit::MeasurementError| Failure::Input(e.to_string());
+    let (points, range_m, source) = match (&a.visisize, &a.csv) {
+        (Some(dir), _) => {
+            let pattern = a.pattern.as_deref().unwrap_or_default();
+            let sign = if a.angle_sign == 1.0 || a.angle_sign == -1.0 {
+                a.angle_sign
+            } else {
+                return Err(bad("angle-sign", "must be 1 or -1"));
+            };
+            let layout = Layout::new(pattern, 1e-3 * positive("pos-unit-mm", a.pos_unit_mm)?, sign)
+                .map_err(|e| bad("pattern", &e))?;
+            let (points, range) = read_visisize_dir(dir, &layout).map_err(input)?;
+            (points, range, dir.display().to_string())
+        }
+        (None, Some(csv)) => {
+            let (points, range) = read_plain_csv(csv).map_err(input)?;
+            (points, range, csv.display().to_string())
+        }
+        (None, None) => unreachable!("clap requires one input"),
+    };
+    let settings = FitSettings {
+        name: a.name.clone(),
+        provenance: format!(
+            "fitted by `dropcast nozzle fit` (dropcast {}) from {} measuring points in {source}",
+            env!("CARGO_PKG_VERSION"),
+            points.len()
+        ),
+        pressure_bar: positive("pressure-bar", a.pressure_bar)?,
+        flow_rate_l_min: positive("flow-rate-l-min", a.flow_rate_l_min)?,
+        generation_depth_m: depth_m,
+        y_max_m: a.y_max_mm.map(|y| positive("y-max-mm", y).map(|y| 1e-3 * y)).transpose()?,
+        sigma_x0_m: a
+            .sigma_x0_mm
+            .map_or(Ok(0.05 * depth_m), |s| positive("sigma-x0-mm", s).map(|s| 1e-3 * s))?,
+        range_m,
+    };
+    if a.check_droplets == 0 {
+        return Err(bad("check-droplets", "must be at least 1"));
+    }
+    let fit = fit_nozzle(&points, &settings);
+    // Written beside its destination and renamed, so a failed fit leaves no model behind.
+    let staging = a.out.with_extension("toml.partial");
+    let comment = format!(
+        "Nozzle model `{}`, {}.\nEach point's diameter distribution is the family with the lowest AIC; see the fit report.",
+        a.name, settings.provenance
+    );
+    let written = dropcast::scene::write_nozzle_file(&staging, &fit.file, &comment)
+        .map_err(|e| Failure::Output(format!("{}: cannot write: {e}", staging.display())));
+    let model = written.and_then(|()| {
+        dropcast::scene::read_nozzle_file(&staging)
+            .map_err(|e| Failure::Output(format!("the fitted model does not read back: {e}")))
+    });
+    let model = match model {
+        Ok(m) => m,
+        Err(e) => {
+            let _ = std::fs::remove_file(&staging);
+            return Err(e);
+        }
+    };
+    let sampled = sample_model_spectrum(&model, a.check_droplets, 1);
+    dropcast::output::write_fit_report(&a.report, &fit, &sampled)
+        .map_err(|e| Failure::Output(e.to_string()))?;
+    std::fs::rename(&staging, &a.out)
+        .map_err(|e| Failure::Output(format!("{}: cannot write: {e}", a.out.display())))?;
+    let worst = fit.points.iter().filter_map(|p| p.worst_dv_error()).reduce(f64::max);
+    let pooled = fit.pooled.dv(0.5);
     println!(
-        "{}",
-        serde_json::to_string_pretty(&json).expect("plain JSON")
+        "{} points fitted; worst DV10/DV50/DV90 difference from the instrument {}; pooled DV50 {:.1} um measured, {:.1} um sampled from the model ({:+.2} %); model in {}, report in {}",
+        fit.points.len(),
+        worst.map_or("n/a (no instrument report)".to_string(), |w| format!("{:.2} %", 100.0 * w)),
+        1e6 * pooled,
+        1e6 * sampled.dv(0.5),
+        100.0 * (sampled.dv(0.5) / pooled - 1.0),
+        a.out.display(),
+        a.report.display()
     );
     Ok(())
 }

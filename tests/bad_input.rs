@@ -7,10 +7,9 @@ fn base_scene() -> String {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/flat-plate-500mm.toml");
     let nozzle =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/nozzles/11003-3bar-catalogue.toml");
-    std::fs::read_to_string(path).unwrap().replace(
-        "../assets/nozzles/11003-3bar-catalogue.toml",
-        &nozzle.to_string_lossy(),
-    )
+    std::fs::read_to_string(path)
+        .unwrap()
+        .replace("../assets/nozzles/11003-3bar-catalogue.toml", &nozzle.to_string_lossy())
 }
 
 /// Runs the edited scene; returns stderr after checking the exit code and that no output
@@ -21,20 +20,10 @@ fn fails(edit: impl Fn(String) -> String) -> String {
     std::fs::write(&scene, edit(base_scene())).unwrap();
     let out = dir.path().join("out");
     let result = Command::new(env!("CARGO_BIN_EXE_dropcast"))
-        .args([
-            "run".as_ref(),
-            scene.as_os_str(),
-            "--out".as_ref(),
-            out.as_os_str(),
-        ])
+        .args(["run".as_ref(), scene.as_os_str(), "--out".as_ref(), out.as_os_str()])
         .output()
         .unwrap();
-    assert_eq!(
-        result.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&result.stdout)
-    );
+    assert_eq!(result.status.code(), Some(2), "{}", String::from_utf8_lossy(&result.stdout));
     assert!(!out.exists() && !dir.path().join("out.partial").exists());
     let err = String::from_utf8(result.stderr).unwrap();
     assert!(err.contains("bad.toml"), "names no file: {err}");
@@ -46,11 +35,7 @@ fn the_committed_scene_is_valid() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("good.toml");
     std::fs::write(&scene, base_scene()).unwrap();
-    let r = Command::new(env!("CARGO_BIN_EXE_dropcast"))
-        .arg("check")
-        .arg(&scene)
-        .output()
-        .unwrap();
+    let r = Command::new(env!("CARGO_BIN_EXE_dropcast")).arg("check").arg(&scene).output().unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert!(String::from_utf8_lossy(&r.stdout).contains("7680 triangles"));
 }
@@ -58,19 +43,13 @@ fn the_committed_scene_is_valid() {
 #[test]
 fn unknown_key() {
     let err = fails(|s| s.replace("seed = 1", "seed = 1\ndroplet_count = 5"));
-    assert!(
-        err.contains("droplet_count") && err.contains("line"),
-        "{err}"
-    );
+    assert!(err.contains("droplet_count") && err.contains("line"), "{err}");
 }
 
 #[test]
 fn unknown_effect() {
     let err = fails(|s| {
-        s.replace(
-            r#"effects = ["gravity", "drag"]"#,
-            r#"effects = ["gravity", "evaporation"]"#,
-        )
+        s.replace(r#"effects = ["gravity", "drag"]"#, r#"effects = ["gravity", "evaporation"]"#)
     });
     assert!(err.contains("evaporation"), "{err}");
 }
@@ -78,37 +57,25 @@ fn unknown_effect() {
 #[test]
 fn negative_value() {
     let err = fails(|s| s.replace("cell_mm = 25.0", "cell_mm = -25.0"));
-    assert!(
-        err.contains("targets[0].cell_mm") && err.contains("> 0"),
-        "{err}"
-    );
+    assert!(err.contains("targets[0].cell_mm") && err.contains("> 0"), "{err}");
 }
 
 #[test]
 fn nan_value() {
     let err = fails(|s| s.replace("density_kg_m3 = 1.204", "density_kg_m3 = nan"));
-    assert!(
-        err.contains("air.density_kg_m3") && err.contains("NaN"),
-        "{err}"
-    );
+    assert!(err.contains("air.density_kg_m3") && err.contains("NaN"), "{err}");
 }
 
 #[test]
 fn target_outside_the_domain() {
     let err = fails(|s| s.replace("size_m = [1.0, 2.4]", "size_m = [1.0, 7.0]"));
-    assert!(
-        err.contains("targets[0]") && err.contains("outside the domain"),
-        "{err}"
-    );
+    assert!(err.contains("targets[0]") && err.contains("outside the domain"), "{err}");
 }
 
 #[test]
 fn missing_nozzle_file() {
     let err = fails(|s| s.replace("11003-3bar-catalogue.toml", "no-such-nozzle.toml"));
-    assert!(
-        err.contains("no-such-nozzle.toml") && err.contains("cannot read"),
-        "{err}"
-    );
+    assert!(err.contains("no-such-nozzle.toml") && err.contains("cannot read"), "{err}");
 }
 
 #[test]
@@ -120,10 +87,7 @@ fn tolerance_beyond_the_loosest_allowed() {
 #[test]
 fn pressure_the_nozzle_model_was_not_made_for() {
     let err = fails(|s| s.replace("pressure_bar = 3.0", "pressure_bar = 5.0"));
-    assert!(
-        err.contains("nozzles[0].pressure_bar") && err.contains("3 bar"),
-        "{err}"
-    );
+    assert!(err.contains("nozzles[0].pressure_bar") && err.contains("3 bar"), "{err}");
 }
 
 #[test]
@@ -132,9 +96,7 @@ fn a_malformed_nozzle_file_is_named_with_its_key() {
     let nozzle =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/nozzles/11003-3bar-catalogue.toml");
     let bad = dir.path().join("bad-nozzle.toml");
-    let text = std::fs::read_to_string(nozzle)
-        .unwrap()
-        .replacen("sd_m_s = [", "sd_m_s = [-", 1);
+    let text = std::fs::read_to_string(nozzle).unwrap().replacen("sd_m_s = [", "sd_m_s = [-", 1);
     std::fs::write(&bad, text).unwrap();
     let err = fails(|s| {
         s.replace(
@@ -145,12 +107,6 @@ fn a_malformed_nozzle_file_is_named_with_its_key() {
             &bad.to_string_lossy(),
         )
     });
-    assert!(
-        err.contains("nozzles[0].file") && err.contains("bad-nozzle.toml"),
-        "{err}"
-    );
-    assert!(
-        err.contains("points[0].speed.sd_m_s[0]") && err.contains(">= 0"),
-        "{err}"
-    );
+    assert!(err.contains("nozzles[0].file") && err.contains("bad-nozzle.toml"), "{err}");
+    assert!(err.contains("points[0].speed.sd_m_s[0]") && err.contains(">= 0"), "{err}");
 }

@@ -5,16 +5,9 @@ use std::path::Path;
 use std::process::Command;
 
 fn trace(args: &[&str]) -> Value {
-    let out = Command::new(env!("CARGO_BIN_EXE_dropcast"))
-        .arg("trace")
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "trace {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out =
+        Command::new(env!("CARGO_BIN_EXE_dropcast")).arg("trace").args(args).output().unwrap();
+    assert!(out.status.success(), "trace {args:?}: {}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
@@ -34,17 +27,11 @@ fn terminal_velocities_agree_with_gunn_and_kinzer() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/data/terminal-velocity/gunn_kinzer_1949.csv");
     let Ok(text) = std::fs::read_to_string(&path) else {
-        eprintln!(
-            "skipping: {} not found (../shared is absent)",
-            path.display()
-        );
+        eprintln!("skipping: {} not found (../shared is absent)", path.display());
         return;
     };
     let mut checked = 0;
-    for line in text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.starts_with("diameter"))
-    {
+    for line in text.lines().filter(|l| !l.starts_with('#') && !l.starts_with("diameter")) {
         let (d_mm, v) = line.split_once(',').unwrap();
         let (d_mm, measured): (f64, f64) = (d_mm.parse().unwrap(), v.parse().unwrap());
         // A sphere correlation: 6 % over 0.2-2 mm; at 0.1 mm the correlation sits about 12 %
@@ -79,10 +66,7 @@ fn small_droplets_follow_stokes_law() {
             (simulated / stokes - 1.0).abs() < tolerance,
             "{d_um} um: {simulated} vs Stokes {stokes}"
         );
-        assert!(
-            simulated <= stokes,
-            "inertia only slows a droplet below Stokes' speed"
-        );
+        assert!(simulated <= stokes, "inertia only slows a droplet below Stokes' speed");
     }
 }
 
@@ -90,19 +74,9 @@ fn small_droplets_follow_stokes_law() {
 fn a_droplet_released_at_terminal_speed_falls_at_it() {
     let vt = terminal(100.0);
     let v = format!("0,0,{}", -vt);
-    let t = trace(&[
-        "--diameter-um",
-        "100",
-        "--height-m",
-        "0.5",
-        "--velocity-m-s",
-        &v,
-    ]);
+    let t = trace(&["--diameter-um", "100", "--height-m", "0.5", "--velocity-m-s", &v]);
     let flight = t["flight_time_s"].as_f64().unwrap();
-    assert!(
-        (flight * vt / 0.5 - 1.0).abs() < 1e-6,
-        "{flight} s at {vt} m/s"
-    );
+    assert!((flight * vt / 0.5 - 1.0).abs() < 1e-6, "{flight} s at {vt} m/s");
 }
 
 #[test]
@@ -111,16 +85,10 @@ fn wind_carries_a_settling_droplet_at_its_own_speed() {
     // milliseconds: it drifts the wind times the flight time less a lag, and the lag is at
     // most the wind speed times the Stokes relaxation time (drag at Re > 0 only shortens it).
     let t = trace(&["--diameter-um", "50", "--height-m", "1", "--wind-m-s", "2"]);
-    let (flight, drift) = (
-        t["flight_time_s"].as_f64().unwrap(),
-        t["drift_m"].as_f64().unwrap(),
-    );
+    let (flight, drift) = (t["flight_time_s"].as_f64().unwrap(), t["drift_m"].as_f64().unwrap());
     let lag = 2.0 * flight - drift;
     let stokes_lag_m = 2.0 * 998.0 * 50e-6f64.powi(2) / (18.0 * 1.818e-5);
-    assert!(
-        lag > 0.3 * stokes_lag_m && lag <= stokes_lag_m,
-        "drift {drift} m in {flight} s"
-    );
+    assert!(lag > 0.3 * stokes_lag_m && lag <= stokes_lag_m, "drift {drift} m in {flight} s");
 }
 
 #[test]

@@ -5,27 +5,16 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn scene(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenes")
-        .join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name)
 }
 
 fn run(scene: &Path, out: &Path, threads: &str) {
     let status = Command::new(env!("CARGO_BIN_EXE_dropcast"))
-        .args([
-            "run".as_ref(),
-            scene.as_os_str(),
-            "--out".as_ref(),
-            out.as_os_str(),
-        ])
+        .args(["run".as_ref(), scene.as_os_str(), "--out".as_ref(), out.as_os_str()])
         .env("RAYON_NUM_THREADS", threads)
         .output()
         .unwrap();
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
 }
 
 fn summary(out: &Path) -> Value {
@@ -38,15 +27,8 @@ fn f(v: &Value) -> f64 {
 
 fn csv_column(path: &Path, column: &str) -> Vec<f64> {
     let mut r = csv::Reader::from_path(path).unwrap();
-    let i = r
-        .headers()
-        .unwrap()
-        .iter()
-        .position(|h| h == column)
-        .unwrap();
-    r.records()
-        .map(|rec| rec.unwrap()[i].parse().unwrap())
-        .collect()
+    let i = r.headers().unwrap().iter().position(|h| h == column).unwrap();
+    r.records().map(|rec| rec.unwrap()[i].parse().unwrap()).collect()
 }
 
 #[test]
@@ -90,10 +72,7 @@ fn flat_plate_writes_every_output_balances_and_spreads_like_the_seed() {
     for key in ["generation", "plate"] {
         let sp = &s["spectra"][key];
         let (d10, d50, d90) = (f(&sp["dv10_um"]), f(&sp["dv50_um"]), f(&sp["dv90_um"]));
-        assert!(
-            10.0 < d10 && d10 < d50 && d50 < d90 && d90 < 1000.0,
-            "{key}: {sp}"
-        );
+        assert!(10.0 < d10 && d10 < d50 && d50 < d90 && d90 < 1000.0, "{key}: {sp}");
         assert!((f(&sp["relative_span"]) - (d90 - d10) / d50).abs() < 1e-12);
     }
     // Large droplets arrive within about 0.1 s, the finest need 40 s or more (seed).
@@ -104,9 +83,7 @@ fn flat_plate_writes_every_output_balances_and_spreads_like_the_seed() {
     let plate_m3 = f(&fates["deposited"]["targets"]["plate"]["volume_m3"]);
     let gutters = csv_column(&out.join("transverse.csv"), "volume_m3");
     assert!((gutters.iter().sum::<f64>() / plate_m3 - 1.0).abs() < 1e-9);
-    let fraction: f64 = csv_column(&out.join("transverse.csv"), "fraction")
-        .iter()
-        .sum();
+    let fraction: f64 = csv_column(&out.join("transverse.csv"), "fraction").iter().sum();
     assert!((fraction - 1.0).abs() < 1e-9);
     let header = std::fs::read_to_string(out.join("transverse.csv")).unwrap();
     assert!(header.starts_with("gutter_center_m,volume_m3,deposit_ul_per_cm2,fraction\n"));
@@ -118,11 +95,7 @@ fn flat_plate_writes_every_output_balances_and_spreads_like_the_seed() {
         csv_column(&out.join("film_plate.csv"), "film_um"),
         csv_column(&out.join("film_plate.csv"), "deposit_ul_per_cm2"),
     );
-    assert!(
-        um.iter()
-            .zip(&ul)
-            .all(|(a, b)| (a - 10.0 * b).abs() <= 1e-9 * a.max(1e-30))
-    );
+    assert!(um.iter().zip(&ul).all(|(a, b)| (a - 10.0 * b).abs() <= 1e-9 * a.max(1e-30)));
     let vtk = std::fs::read_to_string(out.join("film_plate.vtk")).unwrap();
     assert!(vtk.contains("CELL_DATA 7680") && vtk.contains("SCALARS film_um double 1"));
 }
@@ -134,17 +107,13 @@ fn results_do_not_depend_on_the_thread_count() {
     let headwind = scene("flat-plate-500mm-headwind.toml");
     run(&headwind, &one, "1");
     run(&headwind, &two, "2");
-    let mut files: Vec<_> = std::fs::read_dir(&one)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let mut files: Vec<_> =
+        std::fs::read_dir(&one).unwrap().map(|e| e.unwrap().file_name()).collect();
     files.sort();
     assert_eq!(files.len(), 7);
     for name in files {
-        let (a, b) = (
-            std::fs::read(one.join(&name)).unwrap(),
-            std::fs::read(two.join(&name)).unwrap(),
-        );
+        let (a, b) =
+            (std::fs::read(one.join(&name)).unwrap(), std::fs::read(two.join(&name)).unwrap());
         if name == "summary.json" {
             // Everything but the timing fields must agree to the bit.
             let strip = |bytes: &[u8]| {
@@ -170,12 +139,7 @@ fn a_headwind_moves_deposit_off_the_plate_and_downwind() {
     let (s, w) = (summary(&still), summary(&wind));
     assert!(f(&w["mass_balance_rel_error"]) <= 1e-9);
     let plate = |v: &Value| f(&v["fates"]["deposited"]["fraction"]);
-    assert!(
-        plate(&w) < plate(&s) - 0.1,
-        "still {} vs wind {}",
-        plate(&s),
-        plate(&w)
-    );
+    assert!(plate(&w) < plate(&s) - 0.1, "still {} vs wind {}", plate(&s), plate(&w));
     assert!(f(&w["fates"]["ground"]["fraction"]) > 0.1);
     // The fines are the ones blown away: what reaches the plate is coarser.
     let fines = |v: &Value| f(&v["spectra"]["plate"]["percent_volume_below_100um"]);

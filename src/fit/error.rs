@@ -17,20 +17,34 @@ pub enum MeasurementError {
     File { path: PathBuf, problem: String },
 }
 
-pub(super) fn line_error(path: &std::path::Path, line: usize, problem: impl Into<String>) -> MeasurementError {
+pub(super) fn line_error(
+    path: &std::path::Path,
+    line: usize,
+    problem: impl Into<String>,
+) -> MeasurementError {
     MeasurementError::Line { path: path.into(), line, problem: problem.into() }
 }
 
 pub(super) fn read(path: &std::path::Path) -> Result<String, MeasurementError> {
-    let bytes = std::fs::read(path).map_err(|source| MeasurementError::Io { path: path.into(), source })?;
+    let bytes =
+        std::fs::read(path).map_err(|source| MeasurementError::Io { path: path.into(), source })?;
     // Instrument exports are often Windows-1252; the fields read here are ASCII.
     Ok(String::from_utf8_lossy(&bytes).into_owned())
 }
 
 /// Parses a finite number from a field, naming the field on failure.
-pub(super) fn number(path: &std::path::Path, line: usize, field: &str, what: &str) -> Result<f64, MeasurementError> {
+pub(super) fn number(
+    path: &std::path::Path,
+    line: usize,
+    field: &str,
+    what: &str,
+) -> Result<f64, MeasurementError> {
     match field.trim().trim_matches('"').parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        _ => Err(line_error(path, line, format!("{what}: expected a finite number, got `{}`", field.trim()))),
+        _ => Err(line_error(
+            path,
+            line,
+            format!("{what}: expected a finite number, got `{}`", field.trim()),
+        )),
     }
 }

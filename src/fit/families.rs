@@ -1,11 +1,11 @@
 //! Weighted maximum-likelihood fits of diameter families on a truncated range.
 
-use crate::nozzle::Family;
+use crate::nozzle::{Family, Modes};
 use argmin::core::{CostFunction, Error, Executor};
 use argmin::solver::neldermead::NelderMead;
 
 /// The families `dropcast nozzle fit` tries, in the order reports list them.
-pub const FAMILIES: [&str; 7] = [
+pub const FAMILIES: [&str; 9] = [
     "log_normal",
     "rosin_rammler",
     "gamma",
@@ -13,6 +13,8 @@ pub const FAMILIES: [&str; 7] = [
     "nukiyama_tanasawa",
     "upper_limit_log_normal",
     "generalized_gamma",
+    "log_normal_mixture_2",
+    "log_normal_mixture_3",
 ];
 
 /// A weighted sample of diameters (m) on the range [lo, hi] that the instrument covers.
@@ -46,6 +48,11 @@ pub struct FamilyFit {
     pub mean_log_likelihood: f64,
     pub aic: f64,
 }
+
+/// Nelder-Mead runs at most per fit.
+const RESTARTS: usize = 6;
+/// EM iterations at most per mixture fit.
+const EM_ITERATIONS: usize = 2000;
 
 /// Points of the integration grid for the truncation constant.
 const GRID: usize = 240;
@@ -82,7 +89,7 @@ fn family_of(name: &str, p: &[f64], max_d: f64) -> Family {
     }
 }
 
-/// Starting parameters from the weighted log-moments.
+/// Starting point from the weighted log-moments.
 fn start(name: &str, mu: f64, sigma: f64) -> Vec<f64> {
     match name {
         "log_normal" => vec![mu, sigma.ln()],
@@ -112,7 +119,8 @@ impl CostFunction for NegLogLikelihood<'_> {
         }
         let family = family_of(self.name, p, self.max_d);
         let s = self.sample;
-        let ll: f64 = s.diameters_m.iter().zip(s.weights).map(|(d, w)| w * family.ln_density(*d)).sum();
+        let ll: f64 =
+            s.diameters_m.iter().zip(s.weights).map(|(d, w)| w * family.ln_density(*d)).sum();
         let value = -(ll - ln_mass(&family, s.range_m));
         Ok(if value.is_finite() { value } else { f64::MAX })
     }
@@ -120,30 +128,132 @@ impl CostFunction for NegLogLikelihood<'_> {
 
 /// Fits one family by Nelder-Mead on the truncated weighted log-likelihood.
 pub fn fit_family(name: &'static str, sample: &WeightedSample) -> Option<FamilyFit> {
-    let max_d = sample.diameters_m.iter().copied().fold(0.0, f64::max);
-    let (mu, sigma) = sample.log_mean_sd();
-    let x0 = start(name, mu, sigma);
-    let mut simplex = vec![x0.clone()];
-    for i in 0..x0.len() {
-        let mut x = x0.clone();
-        x[i] += 0.3;
-        simplex.push(x);
-    }
-    let problem = NegLogLikelihood { name, sample, max_d };
-    let solver = NelderMead::new(simplex).with_sd_tolerance(1e-10).ok()?;
-    let result = Executor::new(problem, solver).configure(|s| s.max_iters(3000)).run().ok()?;
-    let best = result.state.best_param?;
-    let cost = result.state.best_cost;
-    if !cost.is_finite() || cost == f64::MAX {
+    let (family, parameters) = match name {
+        "log_normal_mixture_2" => (em_mixture(sample, 2), 5),
+        "log_normal_mixture_3" => (em_mixture(sample, 3), 8),
+        _ => {
+            let max_d = sample.diameters_m.iter().copied().fold(0.0, f64::max);
+            let (mu, sigma) = sample.log_mean_sd();
+            let (best, _) = minimize(name, sample, max_d, start(name, mu, sigma))?;
+            (family_of(name, &best, max_d), best.len())
+        }
+    };
+    let mean_log_likelihood = truncated_log_likelihood(&family, sample);
+    if !mean_log_likelihood.is_finite() {
         return None;
     }
-    let k = best.len() as f64;
     Some(FamilyFit {
         name,
-        family: family_of(name, &best, max_d),
-        mean_log_likelihood: -cost,
-        aic: 2.0 * k + 2.0 * sample.effective_size() * cost,
+        family,
+        mean_log_likelihood,
+        aic: 2.0 * parameters as f64 - 2.0 * sample.effective_size() * mean_log_likelihood,
     })
+}
+
+/// Weighted mean log-likelihood of the sample under `family` restricted to its range.
+fn truncated_log_likelihood(family: &Family, s: &WeightedSample) -> f64 {
+    let ll: f64 = s.diameters_m.iter().zip(s.weights).map(|(d, w)| w * family.ln_density(*d)).sum();
+    ll - ln_mass(family, s.range_m)
+}
+
+/// Weighted EM for a mixture of `k` log-normal modes (normal modes of ln d). It maximises
+/// the untruncated likelihood; the instrument's range holds all but a negligible part of
+/// the volume of such modes, and the truncated likelihood reported is computed exactly.
+fn em_mixture(s: &WeightedSample, k: usize) -> Family {
+    let x: Vec<f64> = s.diameters_m.iter().map(|d| d.ln()).collect();
+    let (mu, sigma) = s.log_mean_sd();
+    // Start at the weighted quantiles (2j + 1) / 2k of ln d.
+    let mut order: Vec<usize> = (0..x.len()).collect();
+    order.sort_by(|&a, &b| x[a].total_cmp(&x[b]));
+    let quantile = |p: f64| {
+        let mut acc = 0.0;
+        order
+            .iter()
+            .find(|&&i| {
+                acc += s.weights[i];
+                acc >= p
+            })
+            .map_or(mu, |&i| x[i])
+    };
+    let mut weight = vec![1.0 / k as f64; k];
+    let mut mean: Vec<f64> =
+        (0..k).map(|j| quantile((2 * j + 1) as f64 / (2 * k) as f64)).collect();
+    let mut sd = vec![sigma / (k as f64).sqrt(); k];
+    let floor = 0.02;
+    let mut resp = vec![0.0; k];
+    let mut previous = f64::NEG_INFINITY;
+    for _ in 0..EM_ITERATIONS {
+        let (mut sw, mut swx, mut swxx) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
+        let mut ll = 0.0;
+        for (xi, wi) in x.iter().zip(s.weights) {
+            let mut total = 0.0;
+            for j in 0..k {
+                let z = (xi - mean[j]) / sd[j];
+                resp[j] = weight[j] * (-0.5 * z * z).exp() / sd[j];
+                total += resp[j];
+            }
+            ll += wi * total.ln();
+            for j in 0..k {
+                let r = wi * resp[j] / total;
+                sw[j] += r;
+                swx[j] += r * xi;
+                swxx[j] += r * xi * xi;
+            }
+        }
+        for j in 0..k {
+            weight[j] = sw[j].max(1e-12);
+            mean[j] = swx[j] / sw[j].max(1e-300);
+            sd[j] = (swxx[j] / sw[j].max(1e-300) - mean[j] * mean[j]).max(floor * floor).sqrt();
+        }
+        if ll - previous < 1e-12 {
+            break;
+        }
+        previous = ll;
+    }
+    let mut idx: Vec<usize> = (0..k).collect();
+    idx.sort_by(|&a, &b| mean[a].total_cmp(&mean[b]));
+    let total: f64 = weight.iter().sum();
+    let mut modes = Modes {
+        count: k,
+        weight: [0.0; Modes::MAX],
+        median_m: [0.0; Modes::MAX],
+        sigma_ln: [0.0; Modes::MAX],
+    };
+    for (slot, &j) in idx.iter().enumerate() {
+        modes.weight[slot] = weight[j] / total;
+        modes.median_m[slot] = mean[j].exp();
+        modes.sigma_ln[slot] = sd[j];
+    }
+    Family::LogNormalMixture(modes)
+}
+
+/// Nelder-Mead from `x0`. It stalls on ridges of the likelihood, so it is restarted from
+/// its best point with a fresh simplex until a restart gains nothing.
+fn minimize(
+    name: &'static str,
+    sample: &WeightedSample,
+    max_d: f64,
+    x0: Vec<f64>,
+) -> Option<(Vec<f64>, f64)> {
+    let (mut best, mut cost) = (x0, f64::MAX);
+    for _ in 0..RESTARTS {
+        let mut simplex = vec![best.clone()];
+        for i in 0..best.len() {
+            let mut x = best.clone();
+            x[i] += 0.3;
+            simplex.push(x);
+        }
+        let problem = NegLogLikelihood { name, sample, max_d };
+        let solver = NelderMead::new(simplex).with_sd_tolerance(1e-12).ok()?;
+        let result = Executor::new(problem, solver).configure(|s| s.max_iters(4000)).run().ok()?;
+        let gain = cost - result.state.best_cost;
+        best = result.state.best_param?;
+        cost = result.state.best_cost;
+        if gain < 1e-9 {
+            break;
+        }
+    }
+    Some((best, cost))
 }
 
 /// Diameters (m) at volume fractions `p` of a volume density restricted to the range.
@@ -196,7 +306,10 @@ mod tests {
         match rr.family {
             // Parameters within 3 %: the sample is a deterministic quantile grid of 6000.
             Family::RosinRammler { scale_m, shape } => {
-                assert!((scale_m / 220e-6 - 1.0).abs() < 0.03 && (shape / 2.2 - 1.0).abs() < 0.03, "{rr:?}");
+                assert!(
+                    (scale_m / 220e-6 - 1.0).abs() < 0.03 && (shape / 2.2 - 1.0).abs() < 0.03,
+                    "{rr:?}"
+                );
             }
             ref f => panic!("{f:?}"),
         }
@@ -215,12 +328,18 @@ mod tests {
         let ln = fits.iter().find(|f| f.name == "log_normal").unwrap();
         match ln.family {
             Family::LogNormal { median_m, sigma_ln } => {
-                assert!((median_m / 180e-6 - 1.0).abs() < 0.03 && (sigma_ln / 0.5 - 1.0).abs() < 0.05, "{ln:?}");
+                assert!(
+                    (median_m / 180e-6 - 1.0).abs() < 0.03 && (sigma_ln / 0.5 - 1.0).abs() < 0.05,
+                    "{ln:?}"
+                );
             }
             ref f => panic!("{f:?}"),
         }
         let best = fits.iter().min_by(|a, b| a.aic.total_cmp(&b.aic)).unwrap();
         // Log-normal, or a three-parameter family that nests it to within the sample's noise.
-        assert!(["log_normal", "upper_limit_log_normal", "generalized_gamma"].contains(&best.name), "{best:?}");
+        assert!(
+            ["log_normal", "upper_limit_log_normal", "generalized_gamma"].contains(&best.name),
+            "{best:?}"
+        );
     }
 }

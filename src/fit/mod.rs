@@ -10,13 +10,16 @@ mod families;
 mod plain_csv;
 mod visisize;
 
+pub use error::MeasurementError;
 pub use families::{FAMILIES, FamilyFit, WeightedSample, fit_family, volume_percentiles};
 pub use plain_csv::read_plain_csv;
-pub use error::MeasurementError;
 pub use visisize::{InstrumentReport, Layout, read_visisize_dir};
 
-use crate::nozzle::Measure;
-use crate::scene::{AngleFile, DiameterFile, FootprintFile, Header, NozzleFile, PointFile, SpeedFile};
+use crate::nozzle::{Measure, NozzleModel};
+use crate::report::Spectrum;
+use crate::scene::{
+    AngleFile, DiameterFile, FootprintFile, Header, NozzleFile, PointFile, SpeedFile,
+};
 use rayon::prelude::*;
 use std::path::PathBuf;
 
@@ -74,12 +77,13 @@ pub struct PointFit {
     pub sample_dv_m: [f64; 3],
     pub fit_dv_m: [f64; 3],
     pub instrument_dv_m: Option<[f64; 3]>,
-    /// Relative droplet number flux through the plane.
+    /// Droplet number flux and liquid volume flux through the plane, relative units.
     pub number_flux: f64,
+    pub volume_flux: f64,
     pub speed: SpeedFile,
     pub angle: AngleFile,
-    /// Measured cumulative volume fraction at each sample diameter (sorted), for plots.
-    pub cumulative: Vec<(f64, f64)>,
+    /// The point's volume-weighted sample.
+    pub measured: Spectrum,
 }
 
 /// The fitted model as a nozzle file, with the per-point details.
@@ -89,8 +93,8 @@ pub struct NozzleFit {
     /// The seed's sigma_Y0: the standard deviation of the flux profile along the fan, m.
     pub sigma_y0_m: f64,
     pub y_max_m: f64,
-    /// DV10, DV50, DV90 (m) of all measurements pooled, each point weighted by its flux.
-    pub pooled_dv_m: [f64; 3],
+    /// All measurements pooled, each point weighted by its droplet flux.
+    pub pooled: Spectrum,
 }
 
 /// Diameter classes for the speed and angle tables, and the fewest droplets per class.
@@ -108,8 +112,9 @@ pub fn fit_nozzle(points: &[MeasuredPoint], settings: &FitSettings) -> NozzleFit
     let outermost = ys.iter().fold(0.0f64, |m, y| m.max(y.abs()));
     let y_max_m = settings.y_max_m.unwrap_or(outermost + spacing);
     let total_flux: f64 = fits.iter().map(|f| f.number_flux).sum();
-    let sigma_y0_m =
-        (fits.iter().map(|f| f.number_flux * f.position_m[1].powi(2)).sum::<f64>() / total_flux).sqrt();
+    let sigma_y0_m = (fits.iter().map(|f| f.number_flux * f.position_m[1].powi(2)).sum::<f64>()
+        / total_flux)
+        .sqrt();
 
     let mm = |m: f64| 1e3 * m;
     let file = NozzleFile {
@@ -138,8 +143,8 @@ pub fn fit_nozzle(points: &[MeasuredPoint], settings: &FitSettings) -> NozzleFit
             })
             .collect(),
     };
-    let pooled_dv_m = pooled_percentiles(points, &fits);
-    NozzleFit { file, points: fits, sigma_y0_m, y_max_m, pooled_dv_m }
+    let pooled = pooled_spectrum(points, &fits);
+    NozzleFit { file, points: fits, sigma_y0_m, y_max_m, pooled }
 }
 
 fn median_spacing(ys: &[f64]) -> f64 {
@@ -148,32 +153,46 @@ fn median_spacing(ys: &[f64]) -> f64 {
     gaps.get(gaps.len() / 2).copied().unwrap_or(0.0)
 }
 
-/// Volume percentiles of (diameter, volume weight) pairs.
-fn sample_percentiles(mut pairs: Vec<(f64, f64)>) -> [f64; 3] {
-    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let spectrum = crate::report::Spectrum::new(pairs);
-    DV.map(|p| spectrum.dv(p))
-}
-
-fn pooled_percentiles(points: &[MeasuredPoint], fits: &[PointFit]) -> [f64; 3] {
+fn pooled_spectrum(points: &[MeasuredPoint], fits: &[PointFit]) -> Spectrum {
     let mut pairs = Vec::new();
     for (p, f) in points.iter().zip(fits) {
         let number: f64 = p.droplets.iter().map(|d| d.weight).sum();
         let scale = f.number_flux / number;
-        pairs.extend(p.droplets.iter().map(|d| (d.diameter_m, scale * d.weight * d.diameter_m.powi(3))));
+        pairs.extend(
+            p.droplets.iter().map(|d| (d.diameter_m, scale * d.weight * d.diameter_m.powi(3))),
+        );
     }
-    sample_percentiles(pairs)
+    Spectrum::new(pairs)
+}
+
+/// The spectrum of `droplets` drawn from a nozzle model at its generation plane, the way a
+/// run draws them (stream i of `seed` for droplet i).
+pub fn sample_model_spectrum(model: &NozzleModel, droplets: usize, seed: u64) -> Spectrum {
+    use rand::SeedableRng;
+    let pairs = (0..droplets)
+        .into_par_iter()
+        .map(|i| {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(i as u64);
+            let d = model.sample(&mut rng).diameter_m;
+            (d, d.powi(3))
+        })
+        .collect();
+    Spectrum::new(pairs)
 }
 
 fn fit_point(p: &MeasuredPoint, range_m: [f64; 2]) -> PointFit {
     // The instrument's percentiles describe volume: fit the volume distribution, each
-    // droplet weighted by its number weight times its volume.
-    let diameters: Vec<f64> = p.droplets.iter().map(|d| d.diameter_m).collect();
-    let volume: Vec<f64> = p.droplets.iter().map(|d| d.weight * d.diameter_m.powi(3)).collect();
+    // droplet weighted by its number weight times its volume, over the fitted range.
+    let inside: Vec<&MeasuredDroplet> =
+        p.droplets.iter().filter(|d| (range_m[0]..=range_m[1]).contains(&d.diameter_m)).collect();
+    let diameters: Vec<f64> = inside.iter().map(|d| d.diameter_m).collect();
+    let volume: Vec<f64> = inside.iter().map(|d| d.weight * d.diameter_m.powi(3)).collect();
     let total: f64 = volume.iter().sum();
     let weights: Vec<f64> = volume.iter().map(|v| v / total).collect();
     let sample = WeightedSample { diameters_m: &diameters, weights: &weights, range_m };
-    let candidates: Vec<FamilyFit> = FAMILIES.iter().filter_map(|name| fit_family(name, &sample)).collect();
+    let candidates: Vec<FamilyFit> =
+        FAMILIES.iter().filter_map(|name| fit_family(name, &sample)).collect();
     let best = candidates
         .iter()
         .min_by(|a, b| a.aic.total_cmp(&b.aic))
@@ -181,21 +200,15 @@ fn fit_point(p: &MeasuredPoint, range_m: [f64; 2]) -> PointFit {
         .expect("the log-normal fit always converges on a non-empty sample");
     let fit_dv = volume_percentiles(&best.family, range_m, &DV);
 
-    let mut cumulative: Vec<(f64, f64)> = diameters.iter().copied().zip(weights.iter().copied()).collect();
-    cumulative.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let sample_dv_m = sample_percentiles(cumulative.clone());
-    let mut acc = 0.0;
-    cumulative.iter_mut().for_each(|c| {
-        acc += c.1;
-        c.1 = acc;
-    });
+    let measured = Spectrum::new(diameters.iter().copied().zip(weights.iter().copied()).collect());
+    let sample_dv_m = DV.map(|p| measured.dv(p));
 
-    let number_flux = p
-        .droplets
-        .iter()
-        .map(|d| d.weight * d.speed_m_s * d.angle_rad.cos())
-        .sum::<f64>()
-        / p.duration;
+    let flux = |volume: fn(f64) -> f64| {
+        let per =
+            |d: &MeasuredDroplet| d.weight * d.speed_m_s * d.angle_rad.cos() * volume(d.diameter_m);
+        p.droplets.iter().map(per).sum::<f64>() / p.duration
+    };
+    let (number_flux, volume_flux) = (flux(|_| 1.0), flux(|d| d.powi(3)));
     let (speed, angle) = speed_and_angle_tables(&p.droplets);
     PointFit {
         source: p.source.clone(),
@@ -205,11 +218,12 @@ fn fit_point(p: &MeasuredPoint, range_m: [f64; 2]) -> PointFit {
         candidates,
         sample_dv_m,
         fit_dv_m: [fit_dv[0], fit_dv[1], fit_dv[2]],
+        measured,
         instrument_dv_m: p.report.as_ref().map(|r| r.dv_m),
         number_flux,
+        volume_flux,
         speed,
         angle,
-        cumulative,
     }
 }
 
@@ -226,7 +240,9 @@ fn speed_and_angle_tables(droplets: &[MeasuredDroplet]) -> (SpeedFile, AngleFile
     for k in 0..classes {
         let class = &sorted[k * sorted.len() / classes..(k + 1) * sorted.len() / classes];
         let w: f64 = class.iter().map(|d| d.weight).sum();
-        let mean = |f: &dyn Fn(&MeasuredDroplet) -> f64| class.iter().map(|d| d.weight * f(d)).sum::<f64>() / w;
+        let mean = |f: &dyn Fn(&MeasuredDroplet) -> f64| {
+            class.iter().map(|d| d.weight * f(d)).sum::<f64>() / w
+        };
         let d_um = 1e6 * mean(&|d| d.diameter_m);
         if speed.diameter_um.last().is_some_and(|&last| d_um <= last) {
             continue;

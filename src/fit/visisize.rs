@@ -19,7 +19,10 @@ pub struct InstrumentReport {
 /// Reads an analysis report.
 pub fn read_report(path: &Path) -> Result<InstrumentReport, MeasurementError> {
     let text = read(path)?;
-    let missing = |what: &str| MeasurementError::File { path: path.into(), problem: format!("has no {what}") };
+    let missing = |what: &str| MeasurementError::File {
+        path: path.into(),
+        problem: format!("has no {what}"),
+    };
     let mut dv = [None; 3];
     let (mut frames, mut classes) = (None, Vec::new());
     let (mut in_percentiles, mut in_classes) = (false, false);
@@ -34,7 +37,11 @@ pub fn read_report(path: &Path) -> Result<InstrumentReport, MeasurementError> {
         if in_percentiles {
             match key {
                 "10%" | "50%" | "90%" if fields.len() >= 2 => {
-                    let k = match key { "10%" => 0, "50%" => 1, _ => 2 };
+                    let k = match key {
+                        "10%" => 0,
+                        "50%" => 1,
+                        _ => 2,
+                    };
                     dv[k] = Some(1e-6 * number(path, n, fields[1], key)?);
                     continue;
                 }
@@ -58,7 +65,11 @@ pub fn read_report(path: &Path) -> Result<InstrumentReport, MeasurementError> {
             let hi = number(path, n, cols[1], "class upper diameter")?;
             let volume = number(path, n, cols[3], "probe volume")?;
             if !(lo > 0.0 && hi > lo && volume > 0.0) {
-                return Err(line_error(path, n, "a class needs 0 < lower < upper and a probe volume > 0"));
+                return Err(line_error(
+                    path,
+                    n,
+                    "a class needs 0 < lower < upper and a probe volume > 0",
+                ));
             }
             classes.push((1e-6 * lo, 1e-6 * hi, volume));
         }
@@ -71,7 +82,11 @@ pub fn read_report(path: &Path) -> Result<InstrumentReport, MeasurementError> {
     if classes.is_empty() {
         return Err(missing("diameter class table (\"DIAMETER (microns)\" with PROBE VOLUME)"));
     }
-    Ok(InstrumentReport { dv_m, frames: frames.ok_or_else(|| missing("\"Video frames\""))?, classes })
+    Ok(InstrumentReport {
+        dv_m,
+        frames: frames.ok_or_else(|| missing("\"Video frames\""))?,
+        classes,
+    })
 }
 
 /// Reads an individual particle file: (diameter m, speed m/s, angle deg) per droplet.
@@ -90,7 +105,11 @@ pub fn read_particles(path: &Path) -> Result<Vec<(f64, f64, f64)>, MeasurementEr
         }
         let f: Vec<&str> = line.split('\t').collect();
         if f.len() < 5 {
-            return Err(line_error(path, n, format!("expected 6 tab-separated fields, got {}", f.len())));
+            return Err(line_error(
+                path,
+                n,
+                format!("expected 6 tab-separated fields, got {}", f.len()),
+            ));
         }
         let d = number(path, n, f[2], "Diameter")?;
         let v = number(path, n, f[3], "Velocity")?;
@@ -101,7 +120,10 @@ pub fn read_particles(path: &Path) -> Result<Vec<(f64, f64, f64)>, MeasurementEr
         rows.push((1e-6 * d, v, a));
     }
     if !header {
-        return Err(MeasurementError::File { path: path.into(), problem: "has no `Frame ...` header line".into() });
+        return Err(MeasurementError::File {
+            path: path.into(),
+            problem: "has no `Frame ...` header line".into(),
+        });
     }
     Ok(rows)
 }
@@ -122,7 +144,9 @@ impl Layout {
         if !pattern.contains("{pos}") {
             return Err(format!("pattern `{pattern}` has no {{pos}}"));
         }
-        let escaped = regex::escape(pattern).replace(r"\{pos\}", r"(-?[0-9]+(?:\.[0-9]+)?)").replace(r"\*", ".*?");
+        let escaped = regex::escape(pattern)
+            .replace(r"\{pos\}", r"(-?[0-9]+(?:\.[0-9]+)?)")
+            .replace(r"\*", ".*?");
         let pattern = regex::Regex::new(&format!("^{escaped}$")).map_err(|e| e.to_string())?;
         Ok(Self { pattern, unit_m, angle_sign })
     }
@@ -135,8 +159,12 @@ impl Layout {
 
 /// Reads every `.vsp` in `dir` whose name matches the layout, with its `.txt` report, into
 /// measuring points sorted along the fan; returns them with the diameter range covered.
-pub fn read_visisize_dir(dir: &Path, layout: &Layout) -> Result<(Vec<MeasuredPoint>, [f64; 2]), MeasurementError> {
-    let entries = std::fs::read_dir(dir).map_err(|source| MeasurementError::Io { path: dir.into(), source })?;
+pub fn read_visisize_dir(
+    dir: &Path,
+    layout: &Layout,
+) -> Result<(Vec<MeasuredPoint>, [f64; 2]), MeasurementError> {
+    let entries = std::fs::read_dir(dir)
+        .map_err(|source| MeasurementError::Io { path: dir.into(), source })?;
     let mut files: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x.eq_ignore_ascii_case("vsp")))
@@ -158,17 +186,31 @@ pub fn read_visisize_dir(dir: &Path, layout: &Layout) -> Result<(Vec<MeasuredPoi
             });
             let probe = class.expect("a report has classes").2;
             let outward = layout.angle_sign * if y < 0.0 { -a } else { a };
-            droplets.push(MeasuredDroplet { diameter_m: d, speed_m_s: v, angle_rad: outward.to_radians(), weight: 1.0 / probe });
+            droplets.push(MeasuredDroplet {
+                diameter_m: d,
+                speed_m_s: v,
+                angle_rad: outward.to_radians(),
+                weight: 1.0 / probe,
+            });
         }
         if droplets.is_empty() {
             return Err(MeasurementError::File { path: vsp, problem: "holds no droplets".into() });
         }
         range[0] = range[0].min(report.classes[0].0);
         range[1] = range[1].max(report.classes[report.classes.len() - 1].1);
-        points.push(MeasuredPoint { source: vsp, position_m: [0.0, y], droplets, duration: report.frames, report: Some(report) });
+        points.push(MeasuredPoint {
+            source: vsp,
+            position_m: [0.0, y],
+            droplets,
+            duration: report.frames,
+            report: Some(report),
+        });
     }
     if points.is_empty() {
-        return Err(MeasurementError::File { path: dir.into(), problem: "has no .vsp file matching the pattern".into() });
+        return Err(MeasurementError::File {
+            path: dir.into(),
+            problem: "has no .vsp file matching the pattern".into(),
+        });
     }
     points.sort_by(|a, b| a.position_m[1].total_cmp(&b.position_m[1]));
     if let Some(w) = points.windows(2).find(|w| w[0].position_m[1] == w[1].position_m[1]) {

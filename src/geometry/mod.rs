@@ -27,11 +27,7 @@ impl Aabb {
 #[derive(Clone, Debug, PartialEq)]
 pub enum TargetShape {
     /// Horizontal plate, front face up; `size_m` is [along X, along Y].
-    Plate {
-        center: Vec3,
-        size_m: [f64; 2],
-        cell_m: f64,
-    },
+    Plate { center: Vec3, size_m: [f64; 2], cell_m: f64 },
 }
 
 impl TargetShape {
@@ -40,21 +36,16 @@ impl TargetShape {
         match *self {
             TargetShape::Plate { center, size_m, .. } => {
                 let half = Vec3::new(0.5 * size_m[0], 0.5 * size_m[1], 0.0);
-                Aabb {
-                    min: center - half,
-                    max: center + half,
-                }
+                Aabb { min: center - half, max: center + half }
             }
         }
     }
 
     fn mesh(&self) -> (Vec<Vec3>, Vec<[u32; 3]>) {
         match *self {
-            TargetShape::Plate {
-                center,
-                size_m,
-                cell_m,
-            } => plate::plate_mesh(center, size_m, cell_m),
+            TargetShape::Plate { center, size_m, cell_m } => {
+                plate::plate_mesh(center, size_m, cell_m)
+            }
         }
     }
 }
@@ -69,17 +60,9 @@ pub struct Target {
 /// The first thing a segment crosses, as the fraction of the segment travelled to it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Crossing {
-    Surface {
-        triangle: u32,
-        fraction: f64,
-        backface: bool,
-    },
-    Ground {
-        fraction: f64,
-    },
-    Exit {
-        fraction: f64,
-    },
+    Surface { triangle: u32, fraction: f64, backface: bool },
+    Ground { fraction: f64 },
+    Exit { fraction: f64 },
 }
 
 /// All targets of a scene merged into one mesh (one BVH, one cast per step), with the
@@ -111,11 +94,7 @@ impl Targets {
         let areas_m2 = indices
             .iter()
             .map(|&[a, b, c]: &[u32; 3]| {
-                let (a, b, c) = (
-                    vertices[a as usize],
-                    vertices[b as usize],
-                    vertices[c as usize],
-                );
+                let (a, b, c) = (vertices[a as usize], vertices[b as usize], vertices[c as usize]);
                 0.5 * (b - a).cross(c - a).length()
             })
             .collect();
@@ -197,11 +176,7 @@ fn exit_fraction(domain: &Aabb, from: Vec3, step: Vec3) -> f64 {
     let mut fraction: f64 = 1.0;
     for axis in 0..3 {
         let (p, d) = (from[axis], step[axis]);
-        let bound = if d > 0.0 {
-            domain.max[axis]
-        } else {
-            domain.min[axis]
-        };
+        let bound = if d > 0.0 { domain.max[axis] } else { domain.min[axis] };
         if d != 0.0 {
             fraction = fraction.min(((bound - p) / d).max(0.0));
         }
@@ -222,10 +197,7 @@ mod tests {
                 cell_m: 0.1,
             },
         };
-        let domain = Aabb {
-            min: Vec3::new(-2.0, -2.0, 0.0),
-            max: Vec3::new(2.0, 2.0, 2.0),
-        };
+        let domain = Aabb { min: Vec3::new(-2.0, -2.0, 0.0), max: Vec3::new(2.0, 2.0, 2.0) };
         Targets::build(&[plate], 0.0, domain)
     }
 
@@ -243,9 +215,7 @@ mod tests {
         let t = scene();
         let c = t.first_crossing(Vec3::new(0.03, 0.01, 0.6), Vec3::new(0.03, 0.01, 0.1));
         match c {
-            Some(Crossing::Surface {
-                fraction, backface, ..
-            }) => {
+            Some(Crossing::Surface { fraction, backface, .. }) => {
                 assert!((fraction - 0.2).abs() < 1e-12);
                 assert!(!backface);
             }
@@ -262,9 +232,6 @@ mod tests {
         assert_eq!(g, Some(Crossing::Ground { fraction: 0.5 }));
         let e = t.first_crossing(Vec3::new(1.5, 0.0, 0.2), Vec3::new(2.5, 0.0, 0.2));
         assert_eq!(e, Some(Crossing::Exit { fraction: 0.5 }));
-        assert_eq!(
-            t.first_crossing(Vec3::new(1.5, 0.0, 0.2), Vec3::new(1.6, 0.0, 0.2)),
-            None
-        );
+        assert_eq!(t.first_crossing(Vec3::new(1.5, 0.0, 0.2), Vec3::new(1.6, 0.0, 0.2)), None);
     }
 }

@@ -26,14 +26,30 @@ pub enum Family {
     NukiyamaTanasawa { scale_m: f64, shape: f64 },
     /// Mugele-Evans upper-limit log-normal: z = delta ln(a d / (max - d)) is standard
     /// normal, with a = max / median - 1 so that the median is `median_m`.
-    UpperLimitLogNormal {
-        median_m: f64,
-        max_m: f64,
-        delta: f64,
-    },
+    UpperLimitLogNormal { median_m: f64, max_m: f64, delta: f64 },
     /// Stacy's generalised gamma: f(d) proportional to d^(p-1) exp(-(d / scale)^q); it holds
     /// gamma (q = 1), Weibull (p = q) and Nukiyama-Tanasawa (p = 3).
     GeneralizedGamma { scale_m: f64, p: f64, q: f64 },
+    /// Several log-normal modes, for spectra with a fine mode beside a coarse one.
+    LogNormalMixture(Modes),
+}
+
+/// Up to [`Modes::MAX`] log-normal modes with weights summing to one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Modes {
+    pub count: usize,
+    pub weight: [f64; Modes::MAX],
+    pub median_m: [f64; Modes::MAX],
+    pub sigma_ln: [f64; Modes::MAX],
+}
+
+impl Modes {
+    pub const MAX: usize = 3;
+
+    /// (weight, median m, sigma of ln d) of each mode.
+    pub fn iter(&self) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
+        (0..self.count).map(|k| (self.weight[k], self.median_m[k], self.sigma_ln[k]))
+    }
 }
 
 impl Family {
@@ -50,10 +66,19 @@ impl Family {
             let r = d / scale;
             q.ln() - scale.ln() - ln_gamma(p / q) + (p - 1.0) * r.ln() - r.powf(q)
         };
+        let log_normal = |median_m: f64, sigma_ln: f64| {
+            let z = (d / median_m).ln() / sigma_ln;
+            -0.5 * z * z - d.ln() - sigma_ln.ln() - 0.5 * (2.0 * PI).ln()
+        };
         match *self {
-            Family::LogNormal { median_m, sigma_ln } => {
-                let z = (d / median_m).ln() / sigma_ln;
-                -0.5 * z * z - d.ln() - sigma_ln.ln() - 0.5 * (2.0 * PI).ln()
+            Family::LogNormal { median_m, sigma_ln } => log_normal(median_m, sigma_ln),
+            Family::LogNormalMixture(modes) => {
+                let mut terms = [f64::NEG_INFINITY; Modes::MAX];
+                for (t, (w, m, s)) in terms.iter_mut().zip(modes.iter()) {
+                    *t = w.ln() + log_normal(m, s);
+                }
+                let top = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                top + terms.iter().map(|t| (t - top).exp()).sum::<f64>().ln()
             }
             Family::RosinRammler { scale_m, shape } => stacy(scale_m, shape, shape),
             Family::Gamma { scale_m, shape } => stacy(scale_m, shape, 1.0),
@@ -63,11 +88,7 @@ impl Family {
                 let r = d / scale_m;
                 shape.ln() - scale_m.ln() + (shape - 1.0) * r.ln() - 2.0 * r.powf(shape).ln_1p()
             }
-            Family::UpperLimitLogNormal {
-                median_m,
-                max_m,
-                delta,
-            } => {
+            Family::UpperLimitLogNormal { median_m, max_m, delta } => {
                 if d >= max_m {
                     return f64::NEG_INFINITY;
                 }
@@ -97,14 +118,12 @@ impl Family {
         let slope = sxy / sxx;
         let ln_scale = xm - ym / slope;
         match kind {
-            FamilyKind::LogNormal => Family::LogNormal {
-                median_m: ln_scale.exp(),
-                sigma_ln: 1.0 / slope,
-            },
-            FamilyKind::RosinRammler => Family::RosinRammler {
-                scale_m: ln_scale.exp(),
-                shape: slope,
-            },
+            FamilyKind::LogNormal => {
+                Family::LogNormal { median_m: ln_scale.exp(), sigma_ln: 1.0 / slope }
+            }
+            FamilyKind::RosinRammler => {
+                Family::RosinRammler { scale_m: ln_scale.exp(), shape: slope }
+            }
         }
     }
 }
@@ -143,9 +162,8 @@ impl DiameterSampler {
     /// `None` when the distribution carries no probability on [d_min, d_max].
     pub fn new(family: Family, measure: Measure, d_min: f64, d_max: f64) -> Option<Self> {
         let (a, b) = (d_min.ln(), d_max.ln());
-        let ln_d: Vec<f64> = (0..GRID)
-            .map(|i| a + (b - a) * i as f64 / (GRID - 1) as f64)
-            .collect();
+        let ln_d: Vec<f64> =
+            (0..GRID).map(|i| a + (b - a) * i as f64 / (GRID - 1) as f64).collect();
         // Density per unit ln d, by number.
         let per_ln_d = |ln: f64| {
             let d = ln.exp();
@@ -208,10 +226,7 @@ mod tests {
     #[test]
     fn volume_fit_drawn_as_number_would_be_far_too_coarse() {
         // The trap MODEL.md warns about: reading a volume fit as a number distribution.
-        let fam = Family::LogNormal {
-            median_m: 250e-6,
-            sigma_ln: 0.55,
-        };
+        let fam = Family::LogNormal { median_m: 250e-6, sigma_ln: 0.55 };
         let wrong = sampled_dv(fam, Measure::Number)[1];
         let right = sampled_dv(fam, Measure::Volume)[1];
         assert!((right / 250e-6 - 1.0).abs() < 0.01, "{right}");

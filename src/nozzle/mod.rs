@@ -4,7 +4,7 @@
 mod diameter;
 mod parametric;
 
-pub use diameter::{DiameterSampler, Family, FamilyKind, Measure};
+pub use diameter::{DiameterSampler, Family, FamilyKind, Measure, Modes};
 pub use parametric::Parametric;
 
 use crate::Vec3;
@@ -27,11 +27,7 @@ impl DiameterTable {
     pub fn new(diameters_m: Vec<f64>, mean: Vec<f64>, sd: Vec<f64>) -> Self {
         debug_assert!(!diameters_m.is_empty() && diameters_m.len() == mean.len());
         debug_assert!(diameters_m.len() == sd.len());
-        Self {
-            diameters_m,
-            mean,
-            sd,
-        }
+        Self { diameters_m, mean, sd }
     }
 
     /// A value drawn for diameter `d` at standard normal deviate `z`.
@@ -109,24 +105,14 @@ impl FluxProfile {
         let total = cdf[cdf.len() - 1];
         cdf.iter_mut().for_each(|c| *c /= total);
         density.iter_mut().for_each(|f| *f /= total);
-        Self {
-            y_m: y,
-            density,
-            cdf,
-        }
+        Self { y_m: y, density, cdf }
     }
 
     /// The position at probability `u`, inverting the piecewise-quadratic CDF exactly.
     fn quantile(&self, u: f64) -> f64 {
-        let i = self
-            .cdf
-            .partition_point(|&c| c <= u)
-            .clamp(1, self.cdf.len() - 1);
+        let i = self.cdf.partition_point(|&c| c <= u).clamp(1, self.cdf.len() - 1);
         let (y0, h) = (self.y_m[i - 1], self.y_m[i] - self.y_m[i - 1]);
-        let (f0, slope) = (
-            self.density[i - 1],
-            (self.density[i] - self.density[i - 1]) / h,
-        );
+        let (f0, slope) = (self.density[i - 1], (self.density[i] - self.density[i - 1]) / h);
         let m = u - self.cdf[i - 1];
         let t = if slope.abs() * h < 1e-9 * f0.max(1e-300) {
             m / f0
@@ -189,11 +175,7 @@ impl NozzleModel {
         let angle = blend(p1.angle.at(d, z_angle), p2.angle.at(d, z_angle));
 
         let r = x.hypot(y);
-        let outward = if r > 0.0 {
-            Vec3::new(x / r, y / r, 0.0)
-        } else {
-            Vec3::Y
-        };
+        let outward = if r > 0.0 { Vec3::new(x / r, y / r, 0.0) } else { Vec3::Y };
         let direction = outward * angle.sin() - Vec3::Z * angle.cos();
         LocalBirth {
             position: Vec3::new(x, y, -self.generation_depth_m),
@@ -263,10 +245,7 @@ mod tests {
     use rand::SeedableRng;
 
     fn point(y: f64, dv50: f64) -> SupportingPoint {
-        let fam = Family::LogNormal {
-            median_m: dv50,
-            sigma_ln: 0.5,
-        };
+        let fam = Family::LogNormal { median_m: dv50, sigma_ln: 0.5 };
         let flat = |v: f64| DiameterTable::new(vec![1e-4], vec![v], vec![0.0]);
         SupportingPoint {
             position_m: [0.0, y],
@@ -305,11 +284,7 @@ mod tests {
 
     #[test]
     fn blending_identical_points_keeps_their_spectrum() {
-        let m = model(vec![
-            point(-0.05, 200e-6),
-            point(0.05, 200e-6),
-            point(0.0, 200e-6),
-        ]);
+        let m = model(vec![point(-0.05, 200e-6), point(0.05, 200e-6), point(0.0, 200e-6)]);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let dv50 =
             Spectrum::by_diameter((0..100_000).map(|_| m.sample(&mut rng).diameter_m)).dv(0.5);
@@ -321,9 +296,7 @@ mod tests {
         // Flux 1 at y = 0, 3 at y = 0.1; zero at +-0.2.
         let p = FluxProfile::new(&[0.0, 0.1], &[1.0, 3.0], 0.2);
         let n = 100_000;
-        let ys: Vec<f64> = (0..n)
-            .map(|i| p.quantile((i as f64 + 0.5) / n as f64))
-            .collect();
+        let ys: Vec<f64> = (0..n).map(|i| p.quantile((i as f64 + 0.5) / n as f64)).collect();
         let between = ys.iter().filter(|y| (0.0..0.1).contains(*y)).count() as f64 / n as f64;
         // Areas: [-0.2, 0]: 0.1, [0, 0.1]: 0.2, [0.1, 0.2]: 0.15, total 0.45.
         assert!((between - 0.2 / 0.45).abs() < 1e-3, "{between}");

@@ -65,9 +65,7 @@ impl Parametric {
             pressure_pa: self.pressure_pa,
             generation_depth_m: h,
             footprint: Footprint {
-                along: AlongFan::TruncatedNormal {
-                    sigma_m: 0.5 * y_max,
-                },
+                along: AlongFan::TruncatedNormal { sigma_m: 0.5 * y_max },
                 y_max_m: y_max,
                 sigma_x0_m: h * SHEET_HALF_ANGLE_RAD.tan(),
             },

@@ -1,10 +1,12 @@
 //! Writers for a run's outputs. The directory appears only when every file in it has been
 //! written: files go to a staging directory beside it, which is renamed at the end.
 
+mod fit_report;
 mod plots;
 mod vtk;
 
-use crate::report::{Report, film};
+use crate::fit::NozzleFit;
+use crate::report::{Report, Spectrum, film};
 use crate::spray::Run;
 use serde::Serialize;
 use std::fs::File;
@@ -23,25 +25,34 @@ pub struct OutputError {
     pub message: String,
 }
 
-fn fail(path: &Path, e: impl std::fmt::Display) -> OutputError {
-    OutputError {
-        path: path.into(),
-        message: e.to_string(),
-    }
+pub(crate) fn fail(path: &Path, e: impl std::fmt::Display) -> OutputError {
+    OutputError { path: path.into(), message: e.to_string() }
 }
 
 /// Writes every output of a run into `dir`, replacing what a previous run left there.
 pub fn write_run(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputError> {
-    let name = dir
-        .file_name()
-        .ok_or_else(|| fail(dir, "not a directory name"))?;
+    write_staged(dir, |staging| write_all(staging, run, report))
+}
+
+/// Writes the report of a nozzle fit into `dir`; `model` is the spectrum drawn from the
+/// fitted model, for comparison with the pooled measurements.
+pub fn write_fit_report(dir: &Path, fit: &NozzleFit, model: &Spectrum) -> Result<(), OutputError> {
+    write_staged(dir, |staging| fit_report::write(staging, fit, model))
+}
+
+/// Runs `write` into a staging directory beside `dir` and only then puts it in `dir`'s
+/// place, so that a failure never leaves a directory that looks complete.
+fn write_staged(
+    dir: &Path,
+    write: impl FnOnce(&Path) -> Result<(), OutputError>,
+) -> Result<(), OutputError> {
+    let name = dir.file_name().ok_or_else(|| fail(dir, "not a directory name"))?;
     let staging = dir.with_file_name(format!("{}.partial", name.to_string_lossy()));
     if staging.exists() {
         std::fs::remove_dir_all(&staging).map_err(|e| fail(&staging, e))?;
     }
     std::fs::create_dir_all(&staging).map_err(|e| fail(&staging, e))?;
-    let written = write_all(&staging, run, report);
-    if let Err(e) = written {
+    if let Err(e) = write(&staging) {
         let _ = std::fs::remove_dir_all(&staging);
         return Err(e);
     }
@@ -152,10 +163,7 @@ fn write_film(dir: &Path, run: &Run, t: usize, name: &str) -> Result<(), OutputE
     let triangles: Vec<_> = tri.map(|i| run.targets.triangle(i)).collect();
     let fields = [
         ("film_um", rows.iter().map(|r| r.film_um).collect()),
-        (
-            "deposit_ul_per_cm2",
-            rows.iter().map(|r| r.deposit_ul_per_cm2).collect(),
-        ),
+        ("deposit_ul_per_cm2", rows.iter().map(|r| r.deposit_ul_per_cm2).collect()),
         ("droplets", rows.iter().map(|r| r.droplets as f64).collect()),
     ];
     let path = dir.join(format!("film_{name}.vtk"));
@@ -166,12 +174,10 @@ fn write_film(dir: &Path, run: &Run, t: usize, name: &str) -> Result<(), OutputE
     };
     let file = File::create(&path).map_err(|e| fail(&path, e))?;
     let mut w = BufWriter::new(file);
-    vtk::write(&mut w, &mesh)
-        .and_then(|_| w.flush())
-        .map_err(|e| fail(&path, e))
+    vtk::write(&mut w, &mesh).and_then(|_| w.flush()).map_err(|e| fail(&path, e))
 }
 
-fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), OutputError> {
+pub(crate) fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), OutputError> {
     let mut w = csv::Writer::from_path(path).map_err(|e| fail(path, e))?;
     for r in rows {
         w.serialize(r).map_err(|e| fail(path, e))?;

@@ -6,35 +6,17 @@ use std::path::Path;
 
 type PlotResult = Result<(), Box<dyn std::error::Error>>;
 
-const PALETTE: [RGBColor; 5] = [
-    BLUE,
-    RED,
-    RGBColor(0, 140, 0),
-    MAGENTA,
-    RGBColor(200, 120, 0),
-];
+const PALETTE: [RGBColor; 5] = [BLUE, RED, RGBColor(0, 140, 0), MAGENTA, RGBColor(200, 120, 0)];
 
 /// Deposit per gutter across the fan, as the step line a patternator shows.
 pub fn transverse(path: &Path, profile: &TransverseProfile, scene: &str) -> PlotResult {
     let root = SVGBackend::new(path, (900, 520)).into_drawing_area();
     root.fill(&WHITE)?;
     let w = 1e3 * profile.gutter_width_m;
-    let xs: Vec<f64> = profile
-        .gutters
-        .iter()
-        .map(|g| 1e3 * g.gutter_center_m)
-        .collect();
-    let (x0, x1) = (
-        xs.first().copied().unwrap_or(0.0) - w,
-        xs.last().copied().unwrap_or(0.0) + w,
-    );
-    let y1 = profile
-        .gutters
-        .iter()
-        .map(|g| g.deposit_ul_per_cm2)
-        .fold(0.0, f64::max)
-        .max(1e-12)
-        * 1.1;
+    let xs: Vec<f64> = profile.gutters.iter().map(|g| 1e3 * g.gutter_center_m).collect();
+    let (x0, x1) = (xs.first().copied().unwrap_or(0.0) - w, xs.last().copied().unwrap_or(0.0) + w);
+    let y1 =
+        profile.gutters.iter().map(|g| g.deposit_ul_per_cm2).fold(0.0, f64::max).max(1e-12) * 1.1;
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!("Transverse distribution on `{}` ({scene})", profile.target),
@@ -51,10 +33,7 @@ pub fn transverse(path: &Path, profile: &TransverseProfile, scene: &str) -> Plot
         .draw()?;
     let steps = profile.gutters.iter().flat_map(|g| {
         let c = 1e3 * g.gutter_center_m;
-        [
-            (c - 0.5 * w, g.deposit_ul_per_cm2),
-            (c + 0.5 * w, g.deposit_ul_per_cm2),
-        ]
+        [(c - 0.5 * w, g.deposit_ul_per_cm2), (c + 0.5 * w, g.deposit_ul_per_cm2)]
     });
     chart
         .draw_series(LineSeries::new(steps, BLUE.stroke_width(2)))?
@@ -85,11 +64,7 @@ pub fn spectra(path: &Path, spectra: &[(String, Spectrum)], bin_m: f64, bins: us
         ("number", (|h: &(f64, f64)| h.0) as fn(&(f64, f64)) -> f64),
         ("volume", |h: &(f64, f64)| h.1),
     ]) {
-        let y1 = hist
-            .iter()
-            .flat_map(|(_, h)| h.iter().map(pick))
-            .fold(0.0, f64::max)
-            .max(1e-12)
+        let y1 = hist.iter().flat_map(|(_, h)| h.iter().map(pick)).fold(0.0, f64::max).max(1e-12)
             * 110.0;
         let mut chart = ChartBuilder::on(panel)
             .caption(format!("Droplet spectrum by {title}"), ("sans-serif", 20))
@@ -108,12 +83,9 @@ pub fn spectra(path: &Path, spectra: &[(String, Spectrum)], bin_m: f64, bins: us
                 let v = 100.0 * pick(b);
                 [(k as f64 * bin_um, v), ((k + 1) as f64 * bin_um, v)]
             });
-            chart
-                .draw_series(LineSeries::new(steps, color.stroke_width(2)))?
-                .label(*name)
-                .legend(move |(x, y)| {
-                    PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2))
-                });
+            chart.draw_series(LineSeries::new(steps, color.stroke_width(2)))?.label(*name).legend(
+                move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)),
+            );
         }
         chart
             .configure_series_labels()

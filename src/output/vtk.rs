@@ -11,11 +11,7 @@ pub struct CellMesh<'a> {
 
 pub fn write(out: &mut impl Write, mesh: &CellMesh) -> std::io::Result<()> {
     let n = mesh.triangles.len();
-    writeln!(
-        out,
-        "# vtk DataFile Version 3.0\n{}\nASCII\nDATASET POLYDATA",
-        mesh.title
-    )?;
+    writeln!(out, "# vtk DataFile Version 3.0\n{}\nASCII\nDATASET POLYDATA", mesh.title)?;
     writeln!(out, "POINTS {} double", 3 * n)?;
     for t in mesh.triangles {
         for p in t {

@@ -78,10 +78,7 @@ mod tests {
         for re in [1e-2f64, 0.1, 1.0, 10.0, 100.0, 1000.0, 5000.0] {
             let printed = ((24.0 / re).powf(0.52) + 0.553).powf(1.923) * re / 24.0;
             let regular = (1.0 + 0.553 * (re / 24.0f64).powf(0.52)).powf(1.923);
-            assert!(
-                (printed / regular - 1.0).abs() < 5e-4,
-                "Re {re}: {printed} vs {regular}"
-            );
+            assert!((printed / regular - 1.0).abs() < 5e-4, "Re {re}: {printed} vs {regular}");
         }
     }
 }

@@ -21,10 +21,7 @@ pub struct Air {
 impl Default for Air {
     /// Air at 20 C and 1013 hPa.
     fn default() -> Self {
-        Self {
-            density_kg_m3: 1.204,
-            viscosity_pa_s: 1.818e-5,
-        }
+        Self { density_kg_m3: 1.204, viscosity_pa_s: 1.818e-5 }
     }
 }
 
@@ -37,9 +34,7 @@ pub struct Liquid {
 impl Default for Liquid {
     /// Water at 20 C.
     fn default() -> Self {
-        Self {
-            density_kg_m3: 998.0,
-        }
+        Self { density_kg_m3: 998.0 }
     }
 }
 

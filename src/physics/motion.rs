@@ -71,10 +71,7 @@ impl Motion for Ballistic {
             position: s.position + s.velocity * h + 0.5 * h * h * self.acceleration,
             velocity: s.velocity + self.acceleration * h,
         };
-        Advance {
-            state,
-            error_m: 0.0,
-        }
+        Advance { state, error_m: 0.0 }
     }
 }
 
@@ -103,10 +100,7 @@ impl<W: Wind> Motion for DragFlight<W> {
         let tau_mid = drag.relaxation_time_s((air_mid - half.velocity).length());
         let state = relax(s, air_mid, self.acceleration, tau_mid, h);
         let first_order = relax(s, air0, self.acceleration, tau0, h);
-        Advance {
-            state,
-            error_m: (state.position - first_order.position).length(),
-        }
+        Advance { state, error_m: (state.position - first_order.position).length() }
     }
 }
 
@@ -145,20 +139,12 @@ impl FlightModel {
     pub fn new(effects: Effects, air: Air, liquid: Liquid, wind: Vec3) -> Self {
         let mut acceleration = Vec3::ZERO;
         if effects.gravity {
-            let buoyancy = if effects.buoyancy {
-                air.density_kg_m3 / liquid.density_kg_m3
-            } else {
-                0.0
-            };
+            let buoyancy =
+                if effects.buoyancy { air.density_kg_m3 / liquid.density_kg_m3 } else { 0.0 };
             acceleration.z = -STANDARD_GRAVITY_M_S2 * (1.0 - buoyancy);
         }
         if effects.drag {
-            FlightModel::Drag(DragFlight {
-                acceleration,
-                wind: UniformWind(wind),
-                air,
-                liquid,
-            })
+            FlightModel::Drag(DragFlight { acceleration, wind: UniformWind(wind), air, liquid })
         } else {
             FlightModel::Ballistic(Ballistic { acceleration })
         }
@@ -184,20 +170,14 @@ mod tests {
         let vt = |d| super::super::terminal_velocity(&d, STANDARD_GRAVITY_M_S2);
         for diameter in [1e-6, 10e-6, 2e-3] {
             let drag = m.droplet(diameter);
-            let mut s = State {
-                position: Vec3::ZERO,
-                velocity: Vec3::new(20.0, 0.0, -20.0),
-            };
+            let mut s = State { position: Vec3::ZERO, velocity: Vec3::new(20.0, 0.0, -20.0) };
             for _ in 0..60 {
                 let a = m.advance(&drag, &s, 100.0);
                 assert!(a.state.position.is_finite() && a.error_m.is_finite());
                 s = a.state;
             }
             assert!(s.velocity.x.abs() < 1e-9, "{diameter}: {s:?}");
-            assert!(
-                (s.velocity.z + vt(drag)).abs() < 1e-9 * vt(drag),
-                "{diameter}: {s:?}"
-            );
+            assert!((s.velocity.z + vt(drag)).abs() < 1e-9 * vt(drag), "{diameter}: {s:?}");
         }
     }
 
@@ -205,10 +185,7 @@ mod tests {
     fn position_error_estimate_shrinks_with_the_cube_of_the_step() {
         let m = still_air();
         let drag = m.droplet(300e-6);
-        let s = State {
-            position: Vec3::ZERO,
-            velocity: Vec3::new(0.0, 10.0, -10.0),
-        };
+        let s = State { position: Vec3::ZERO, velocity: Vec3::new(0.0, 10.0, -10.0) };
         let e1 = m.advance(&drag, &s, 1e-3).error_m;
         let e2 = m.advance(&drag, &s, 5e-4).error_m;
         let order = (e1 / e2).log2();
@@ -218,13 +195,8 @@ mod tests {
 
     #[test]
     fn ballistic_is_exact() {
-        let m = Ballistic {
-            acceleration: Vec3::new(0.0, 0.0, -10.0),
-        };
-        let s = State {
-            position: Vec3::ZERO,
-            velocity: Vec3::new(1.0, 0.0, 0.0),
-        };
+        let m = Ballistic { acceleration: Vec3::new(0.0, 0.0, -10.0) };
+        let s = State { position: Vec3::ZERO, velocity: Vec3::new(1.0, 0.0, 0.0) };
         let a = m.advance(&(), &s, 2.0);
         assert_eq!(a.state.position, Vec3::new(2.0, 0.0, -20.0));
         assert_eq!(a.state.velocity, Vec3::new(1.0, 0.0, -20.0));

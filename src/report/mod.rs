@@ -122,22 +122,14 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
     let emitted = books.emitted.volume.m3();
     let figures = |t: &Tally| FateFigures {
         volume_m3: t.volume.m3(),
-        fraction: if emitted > 0.0 {
-            t.volume.m3() / emitted
-        } else {
-            0.0
-        },
+        fraction: if emitted > 0.0 { t.volume.m3() / emitted } else { 0.0 },
         droplets: t.droplets,
     };
     let names = run.targets.names();
     let fates = Fates {
         deposited: Deposited {
             all: figures(&books.deposited()),
-            targets: names
-                .iter()
-                .cloned()
-                .zip(books.targets.iter().map(figures))
-                .collect(),
+            targets: names.iter().cloned().zip(books.targets.iter().map(figures)).collect(),
         },
         ground: figures(&books.ground),
         left_domain: figures(&books.left_domain),
@@ -146,12 +138,7 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
 
     let mut spectra = vec![(
         GENERATION.to_string(),
-        Spectrum::new(
-            run.births
-                .iter()
-                .map(|b| (b.diameter_m, b.volume.m3()))
-                .collect(),
-        ),
+        Spectrum::new(run.births.iter().map(|b| (b.diameter_m, b.volume.m3())).collect()),
     )];
     // Each target's deposits as (diameter, volume, flight time), gathered in one pass.
     let mut hits: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); names.len()];
@@ -165,16 +152,10 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
         if let Some(a) = arrival_of(hits) {
             arrival.insert(name.clone(), a);
         }
-        spectra.push((
-            name.clone(),
-            Spectrum::new(hits.iter().map(|h| (h.0, h.1)).collect()),
-        ));
+        spectra.push((name.clone(), Spectrum::new(hits.iter().map(|h| (h.0, h.1)).collect())));
     }
 
-    let transverse = scene
-        .transverse
-        .as_ref()
-        .map(|t| TransverseProfile::collect(scene, run, t));
+    let transverse = scene.transverse.as_ref().map(|t| TransverseProfile::collect(scene, run, t));
     let steps: u64 = run.outcomes.iter().map(|o| o.steps as u64).sum();
     let droplets = run.births.len() as u64;
     let summary = Summary {
@@ -205,11 +186,7 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
         wall_time_s: timing.wall_time_s,
         droplets_per_s: droplets as f64 / timing.wall_time_s,
     };
-    Report {
-        summary,
-        transverse,
-        spectra,
-    }
+    Report { summary, transverse, spectra }
 }
 
 fn spectrum_figures(s: &Spectrum) -> SpectrumFigures {

@@ -49,11 +49,7 @@ impl Spectrum {
     /// Percent of the volume in droplets smaller than `d` (m).
     pub fn percent_volume_below(&self, d: f64) -> f64 {
         // fold from +0.0: an empty f64 sum is -0.0.
-        let below = self
-            .droplets
-            .iter()
-            .take_while(|x| x.0 < d)
-            .fold(0.0, |a, x| a + x.1);
+        let below = self.droplets.iter().take_while(|x| x.0 < d).fold(0.0, |a, x| a + x.1);
         100.0 * below / self.total_m3
     }
 
@@ -69,9 +65,16 @@ impl Spectrum {
             h[i].1 += v;
             count += n;
         }
-        h.iter()
-            .map(|(n, v)| (n / count, v / self.total_m3))
-            .collect()
+        h.iter().map(|(n, v)| (n / count, v / self.total_m3)).collect()
+    }
+
+    /// (diameter m, cumulative volume fraction) at every droplet.
+    pub fn cumulative_volume(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        let mut acc = 0.0;
+        self.droplets.iter().map(move |&(d, v)| {
+            acc += v;
+            (d, acc / self.total_m3)
+        })
     }
 
     /// Largest diameter, m (NaN when empty).

@@ -7,10 +7,7 @@ use std::path::PathBuf;
 pub enum SceneError {
     /// The file could not be read: check the path (nozzle files are relative to the scene).
     #[error("{path}: cannot read the file: {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, source: std::io::Error },
 
     /// The file is not valid TOML, has a key the format does not know, lacks a required key,
     /// or a value has the wrong type. The message gives the line and column.
@@ -19,19 +16,11 @@ pub enum SceneError {
 
     /// A value is out of range or inconsistent with the rest of the scene: change the key.
     #[error("{path}: `{key}` {problem}")]
-    Invalid {
-        path: PathBuf,
-        key: String,
-        problem: String,
-    },
+    Invalid { path: PathBuf, key: String, problem: String },
 
     /// A nozzle file named by the scene is wrong: fix the nozzle file (or the scene's key).
     #[error("{scene}: `{key}`: {source}")]
-    InNozzleFile {
-        scene: PathBuf,
-        key: String,
-        source: Box<SceneError>,
-    },
+    InNozzleFile { scene: PathBuf, key: String, source: Box<SceneError> },
 }
 
 /// Range checks that turn a bad value into a [`SceneError::Invalid`] naming its key.
@@ -43,11 +32,7 @@ type Checked<T> = Result<T, SceneError>;
 
 impl Check<'_> {
     pub fn invalid(&self, key: impl Into<String>, problem: impl Into<String>) -> SceneError {
-        SceneError::Invalid {
-            path: self.path.into(),
-            key: key.into(),
-            problem: problem.into(),
-        }
+        SceneError::Invalid { path: self.path.into(), key: key.into(), problem: problem.into() }
     }
 
     pub fn finite(&self, key: &str, v: f64) -> Checked<f64> {
@@ -101,10 +86,7 @@ impl Check<'_> {
             if i > 0 && *x <= v[i - 1] {
                 return Err(self.invalid(
                     key,
-                    format!(
-                        "must increase strictly, but [{i}] = {x} follows {}",
-                        v[i - 1]
-                    ),
+                    format!("must increase strictly, but [{i}] = {x} follows {}", v[i - 1]),
                 ));
             }
         }

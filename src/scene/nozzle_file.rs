@@ -18,7 +18,8 @@
 //! position_mm = [0.0, 0.0]              # x, y in the generation plane, nozzle frame
 //! # families: log_normal (median_um, sigma_ln); rosin_rammler, gamma, log_logistic,
 //! # nukiyama_tanasawa (scale_um, shape); upper_limit_log_normal (median_um, max_um, delta);
-//! # generalized_gamma (scale_um, p, q). measure = "volume" or "number".
+//! # generalized_gamma (scale_um, p, q); log_normal_mixture (weights, medians_um, sigmas_ln:
+//! # one entry per mode, 1 to 3 modes). measure = "volume" or "number".
 //! diameter = { family = "rosin_rammler", measure = "volume", scale_um = 210.0, shape = 2.4 }
 //! speed = { diameter_um = [50.0, 400.0], mean_m_s = [6.0, 14.0], sd_m_s = [1.0, 2.0] }
 //! angle = { diameter_um = [50.0, 400.0], mean_deg = [0.0, 0.0], sd_deg = [4.0, 2.0] }
@@ -27,8 +28,8 @@
 use super::SceneError;
 use super::error::Check;
 use crate::nozzle::{
-    AlongFan, DiameterSampler, DiameterTable, Family, FluxProfile, Footprint, Measure, NozzleModel,
-    SupportingPoint,
+    AlongFan, DiameterSampler, DiameterTable, Family, FluxProfile, Footprint, Measure, Modes,
+    NozzleModel, SupportingPoint,
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -79,7 +80,7 @@ pub struct PointFile {
 }
 
 /// A diameter distribution; `measure` says whether it describes number or volume.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "family", rename_all = "snake_case", deny_unknown_fields)]
 pub enum DiameterFile {
     LogNormal {
@@ -119,6 +120,12 @@ pub enum DiameterFile {
         p: f64,
         q: f64,
     },
+    LogNormalMixture {
+        measure: MeasureFile,
+        weights: Vec<f64>,
+        medians_um: Vec<f64>,
+        sigmas_ln: Vec<f64>,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -138,46 +145,33 @@ impl DiameterFile {
         };
         let um = |m: f64| 1e6 * m;
         match family {
-            Family::LogNormal { median_m, sigma_ln } => F::LogNormal {
-                measure,
-                median_um: um(median_m),
-                sigma_ln,
-            },
-            Family::RosinRammler { scale_m, shape } => F::RosinRammler {
-                measure,
-                scale_um: um(scale_m),
-                shape,
-            },
-            Family::Gamma { scale_m, shape } => F::Gamma {
-                measure,
-                scale_um: um(scale_m),
-                shape,
-            },
-            Family::LogLogistic { scale_m, shape } => F::LogLogistic {
-                measure,
-                scale_um: um(scale_m),
-                shape,
-            },
-            Family::NukiyamaTanasawa { scale_m, shape } => F::NukiyamaTanasawa {
-                measure,
-                scale_um: um(scale_m),
-                shape,
-            },
-            Family::UpperLimitLogNormal {
-                median_m,
-                max_m,
-                delta,
-            } => F::UpperLimitLogNormal {
+            Family::LogNormal { median_m, sigma_ln } => {
+                F::LogNormal { measure, median_um: um(median_m), sigma_ln }
+            }
+            Family::RosinRammler { scale_m, shape } => {
+                F::RosinRammler { measure, scale_um: um(scale_m), shape }
+            }
+            Family::Gamma { scale_m, shape } => F::Gamma { measure, scale_um: um(scale_m), shape },
+            Family::LogLogistic { scale_m, shape } => {
+                F::LogLogistic { measure, scale_um: um(scale_m), shape }
+            }
+            Family::NukiyamaTanasawa { scale_m, shape } => {
+                F::NukiyamaTanasawa { measure, scale_um: um(scale_m), shape }
+            }
+            Family::UpperLimitLogNormal { median_m, max_m, delta } => F::UpperLimitLogNormal {
                 measure,
                 median_um: um(median_m),
                 max_um: um(max_m),
                 delta,
             },
-            Family::GeneralizedGamma { scale_m, p, q } => F::GeneralizedGamma {
+            Family::GeneralizedGamma { scale_m, p, q } => {
+                F::GeneralizedGamma { measure, scale_um: um(scale_m), p, q }
+            }
+            Family::LogNormalMixture(modes) => F::LogNormalMixture {
                 measure,
-                scale_um: um(scale_m),
-                p,
-                q,
+                weights: modes.iter().map(|m| m.0).collect(),
+                medians_um: modes.iter().map(|m| um(m.1)).collect(),
+                sigmas_ln: modes.iter().map(|m| m.2).collect(),
             },
         }
     }
@@ -188,87 +182,47 @@ impl DiameterFile {
         let pos = |name: &str, v: f64| c.positive(&format!("{key}.{name}"), v);
         let m = |name: &str, um: f64| pos(name, um).map(|v| 1e-6 * v);
         let (family, measure) = match *self {
-            F::LogNormal {
-                measure,
-                median_um,
-                sigma_ln,
-            } => (
+            F::LogNormal { measure, median_um, sigma_ln } => (
                 Family::LogNormal {
                     median_m: m("median_um", median_um)?,
                     sigma_ln: pos("sigma_ln", sigma_ln)?,
                 },
                 measure,
             ),
-            F::RosinRammler {
-                measure,
-                scale_um,
-                shape,
-            } => (
+            F::RosinRammler { measure, scale_um, shape } => (
                 Family::RosinRammler {
                     scale_m: m("scale_um", scale_um)?,
                     shape: pos("shape", shape)?,
                 },
                 measure,
             ),
-            F::Gamma {
-                measure,
-                scale_um,
-                shape,
-            } => (
-                Family::Gamma {
-                    scale_m: m("scale_um", scale_um)?,
-                    shape: pos("shape", shape)?,
-                },
+            F::Gamma { measure, scale_um, shape } => (
+                Family::Gamma { scale_m: m("scale_um", scale_um)?, shape: pos("shape", shape)? },
                 measure,
             ),
-            F::LogLogistic {
-                measure,
-                scale_um,
-                shape,
-            } => (
+            F::LogLogistic { measure, scale_um, shape } => (
                 Family::LogLogistic {
                     scale_m: m("scale_um", scale_um)?,
                     shape: pos("shape", shape)?,
                 },
                 measure,
             ),
-            F::NukiyamaTanasawa {
-                measure,
-                scale_um,
-                shape,
-            } => (
+            F::NukiyamaTanasawa { measure, scale_um, shape } => (
                 Family::NukiyamaTanasawa {
                     scale_m: m("scale_um", scale_um)?,
                     shape: pos("shape", shape)?,
                 },
                 measure,
             ),
-            F::UpperLimitLogNormal {
-                measure,
-                median_um,
-                max_um,
-                delta,
-            } => {
+            F::UpperLimitLogNormal { measure, median_um, max_um, delta } => {
                 let (median_m, max_m) = (m("median_um", median_um)?, m("max_um", max_um)?);
                 if max_m <= median_m {
                     return Err(c.invalid(format!("{key}.max_um"), "must exceed median_um"));
                 }
                 let delta = pos("delta", delta)?;
-                (
-                    Family::UpperLimitLogNormal {
-                        median_m,
-                        max_m,
-                        delta,
-                    },
-                    measure,
-                )
+                (Family::UpperLimitLogNormal { median_m, max_m, delta }, measure)
             }
-            F::GeneralizedGamma {
-                measure,
-                scale_um,
-                p,
-                q,
-            } => (
+            F::GeneralizedGamma { measure, scale_um, p, q } => (
                 Family::GeneralizedGamma {
                     scale_m: m("scale_um", scale_um)?,
                     p: pos("p", p)?,
@@ -276,6 +230,34 @@ impl DiameterFile {
                 },
                 measure,
             ),
+            F::LogNormalMixture { measure, ref weights, ref medians_um, ref sigmas_ln } => {
+                let count = weights.len();
+                if !(1..=Modes::MAX).contains(&count)
+                    || medians_um.len() != count
+                    || sigmas_ln.len() != count
+                {
+                    let problem = format!(
+                        "needs 1 to {} modes, each with a weight, a median and a sigma",
+                        Modes::MAX
+                    );
+                    return Err(c.invalid(key, problem));
+                }
+                let mut modes = Modes {
+                    count,
+                    weight: [0.0; Modes::MAX],
+                    median_m: [0.0; Modes::MAX],
+                    sigma_ln: [0.0; Modes::MAX],
+                };
+                for k in 0..count {
+                    modes.weight[k] = pos(&format!("weights[{k}]"), weights[k])?;
+                    modes.median_m[k] = m(&format!("medians_um[{k}]"), medians_um[k])?;
+                    modes.sigma_ln[k] = pos(&format!("sigmas_ln[{k}]"), sigmas_ln[k])?;
+                }
+                if (modes.weight.iter().sum::<f64>() - 1.0).abs() > 1e-6 {
+                    return Err(c.invalid(format!("{key}.weights"), "must add up to 1"));
+                }
+                (Family::LogNormalMixture(modes), measure)
+            }
         };
         let measure = match measure {
             MeasureFile::Number => Measure::Number,
@@ -309,20 +291,15 @@ pub fn write_nozzle_file(path: &Path, file: &NozzleFile, comment: &str) -> std::
 }
 
 pub(super) fn read_text(path: &Path) -> Result<String, SceneError> {
-    std::fs::read_to_string(path).map_err(|source| SceneError::Io {
-        path: path.into(),
-        source,
-    })
+    std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })
 }
 
 pub(super) fn parse<T: for<'de> Deserialize<'de>>(
     path: &Path,
     text: &str,
 ) -> Result<T, SceneError> {
-    toml::from_str(text).map_err(|e| SceneError::Syntax {
-        path: path.into(),
-        message: e.to_string(),
-    })
+    toml::from_str(text)
+        .map_err(|e| SceneError::Syntax { path: path.into(), message: e.to_string() })
 }
 
 /// Reads and validates a nozzle file.
@@ -330,10 +307,8 @@ pub fn read_nozzle_file(path: &Path) -> Result<NozzleModel, SceneError> {
     let file: NozzleFile = parse(path, &read_text(path)?)?;
     let c = Check { path };
     let h = &file.nozzle;
-    let depth = c.positive(
-        "nozzle.generation_plane_below_nozzle_m",
-        h.generation_plane_below_nozzle_m,
-    )?;
+    let depth =
+        c.positive("nozzle.generation_plane_below_nozzle_m", h.generation_plane_below_nozzle_m)?;
     let [d_lo, d_hi] = h.diameter_range_um;
     c.positive("nozzle.diameter_range_um[0]", d_lo)?;
     c.positive("nozzle.diameter_range_um[1]", d_hi)?;
@@ -419,10 +394,7 @@ fn point(
     let (family, measure) = p.diameter.family(c, &k("diameter"))?;
     let diameter =
         DiameterSampler::new(family, measure, range_m[0], range_m[1]).ok_or_else(|| {
-            c.invalid(
-                k("diameter"),
-                "puts no droplets inside nozzle.diameter_range_um",
-            )
+            c.invalid(k("diameter"), "puts no droplets inside nozzle.diameter_range_um")
         })?;
     let s = &p.speed;
     let speed = table(
@@ -440,12 +412,7 @@ fn point(
         [("mean_deg", &a.mean_deg), ("sd_deg", &a.sd_deg)],
         1f64.to_radians(),
     )?;
-    Ok(SupportingPoint {
-        position_m: p.position_mm.map(|v| 1e-3 * v),
-        diameter,
-        speed,
-        angle,
-    })
+    Ok(SupportingPoint { position_m: p.position_mm.map(|v| 1e-3 * v), diameter, speed, angle })
 }
 
 /// A diameter table from its columns; `scale` converts the user's unit to SI.
@@ -461,11 +428,7 @@ fn table(
         if col.len() != diameter_um.len() {
             return Err(c.invalid(
                 format!("{key}.{name}"),
-                format!(
-                    "has {} values but diameter_um has {}",
-                    col.len(),
-                    diameter_um.len()
-                ),
+                format!("has {} values but diameter_um has {}", col.len(), diameter_um.len()),
             ));
         }
     }

@@ -64,9 +64,7 @@ struct LiquidFile {
 
 impl Default for LiquidFile {
     fn default() -> Self {
-        Self {
-            density_kg_m3: Liquid::default().density_kg_m3,
-        }
+        Self { density_kg_m3: Liquid::default().density_kg_m3 }
     }
 }
 
@@ -94,11 +92,7 @@ struct AccuracyFile {
 
 impl Default for AccuracyFile {
     fn default() -> Self {
-        Self {
-            tolerance_m: 1e-4,
-            max_step_s: 1.0,
-            max_steps: 1_000_000,
-        }
+        Self { tolerance_m: 1e-4, max_step_s: 1.0, max_steps: 1_000_000 }
     }
 }
 
@@ -168,12 +162,7 @@ fn default_diameter_range_um() -> [f64; 2] {
 #[derive(Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 enum TargetEntry {
-    Plate {
-        name: String,
-        center_m: [f64; 3],
-        size_m: [f64; 2],
-        cell_mm: f64,
-    },
+    Plate { name: String, center_m: [f64; 3], size_m: [f64; 2], cell_mm: f64 },
 }
 
 #[derive(Default, Deserialize)]
@@ -201,27 +190,20 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
 
     let droplets = file.droplets;
     if droplets == 0 || droplets > u32::MAX as usize {
-        return Err(c.invalid(
-            "droplets",
-            format!("must lie in [1, {}], got {droplets}", u32::MAX),
-        ));
+        return Err(c.invalid("droplets", format!("must lie in [1, {}], got {droplets}", u32::MAX)));
     }
     let spray_time_s = c.positive("spray_time_s", file.spray_time_s)?;
     let end_time_s = c.positive("end_time_s", file.end_time_s)?;
     if end_time_s < spray_time_s {
-        return Err(c.invalid(
-            "end_time_s",
-            format!("must be >= spray_time_s ({spray_time_s} s)"),
-        ));
+        return Err(c.invalid("end_time_s", format!("must be >= spray_time_s ({spray_time_s} s)")));
     }
     let air = Air {
         density_kg_m3: c.positive("air.density_kg_m3", file.air.density_kg_m3)?,
         viscosity_pa_s: c.positive("air.viscosity_pa_s", file.air.viscosity_pa_s)?,
     };
     let wind_m_s = c.point("air.wind_m_s", file.air.wind_m_s)?;
-    let liquid = Liquid {
-        density_kg_m3: c.positive("liquid.density_kg_m3", file.liquid.density_kg_m3)?,
-    };
+    let liquid =
+        Liquid { density_kg_m3: c.positive("liquid.density_kg_m3", file.liquid.density_kg_m3)? };
     let has = |e| file.physics.effects.contains(&e);
     let effects = Effects {
         gravity: has(Effect::Gravity),
@@ -270,12 +252,7 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
     let mut targets: Vec<Target> = Vec::new();
     for (i, t) in file.targets.iter().enumerate() {
         let key = |s: &str| format!("targets[{i}].{s}");
-        let TargetEntry::Plate {
-            name,
-            center_m,
-            size_m,
-            cell_mm,
-        } = t;
+        let TargetEntry::Plate { name, center_m, size_m, cell_mm } = t;
         if name == crate::report::GENERATION {
             return Err(c.invalid(
                 key("name"),
@@ -286,19 +263,13 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
             return Err(c.invalid(key("name"), format!("`{name}` is used by another target")));
         }
         let center = c.point(&key("center_m"), *center_m)?;
-        let size_m = [
-            c.positive(&key("size_m[0]"), size_m[0])?,
-            c.positive(&key("size_m[1]"), size_m[1])?,
-        ];
+        let size_m =
+            [c.positive(&key("size_m[0]"), size_m[0])?, c.positive(&key("size_m[1]"), size_m[1])?];
         let cell_m = 1e-3 * c.positive(&key("cell_mm"), *cell_mm)?;
         if size_m.iter().any(|s| s / cell_m > 10_000.0) {
             return Err(c.invalid(key("cell_mm"), "makes more than 10 000 cells along a side"));
         }
-        let shape = TargetShape::Plate {
-            center,
-            size_m,
-            cell_m,
-        };
+        let shape = TargetShape::Plate { center, size_m, cell_m };
         let b = shape.bounds();
         if !(domain.contains(b.min) && domain.contains(b.max)) {
             return Err(c.invalid(
@@ -306,10 +277,7 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
                 format!("puts target `{name}` (partly) outside the domain"),
             ));
         }
-        targets.push(Target {
-            name: name.clone(),
-            shape,
-        });
+        targets.push(Target { name: name.clone(), shape });
     }
 
     let nozzles = file
@@ -330,31 +298,19 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
 
     let transverse = match &file.outputs.transverse {
         Some(t) => {
-            let target = targets
-                .iter()
-                .position(|x| x.name == t.target)
-                .ok_or_else(|| {
-                    c.invalid(
-                        "outputs.transverse.target",
-                        format!("names no target: `{}`", t.target),
-                    )
-                })?;
+            let target = targets.iter().position(|x| x.name == t.target).ok_or_else(|| {
+                c.invalid("outputs.transverse.target", format!("names no target: `{}`", t.target))
+            })?;
             let w = c.positive("outputs.transverse.gutter_width_mm", t.gutter_width_mm)?;
-            Some(Transverse {
-                target,
-                gutter_width_m: 1e-3 * w,
-            })
+            Some(Transverse { target, gutter_width_m: 1e-3 * w })
         }
         // The first plate collects, with the seed rig's 25 mm gutters.
-        None => (!targets.is_empty()).then(|| Transverse {
-            target: 0,
-            gutter_width_m: 1e-3 * default_gutter_mm(),
-        }),
+        None => (!targets.is_empty())
+            .then(|| Transverse { target: 0, gutter_width_m: 1e-3 * default_gutter_mm() }),
     };
 
     let name = file.name.clone().unwrap_or_else(|| {
-        path.file_stem()
-            .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
+        path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
     });
     Ok(Scene {
         name,
@@ -416,8 +372,7 @@ fn nozzle(
     let position = c.point(&key("position_m"), n.position_m)?;
     let orientation = Nozzle::orientation(
         c.finite(&key("fan_yaw_deg"), n.fan_yaw_deg)?.to_radians(),
-        c.within(&key("tilt_deg"), n.tilt_deg, -90.0, 90.0)?
-            .to_radians(),
+        c.within(&key("tilt_deg"), n.tilt_deg, -90.0, 90.0)?.to_radians(),
     );
     let plane_centre = position + orientation * Vec3::new(0.0, 0.0, -model.generation_depth_m);
     if !domain.contains(position) || !domain.contains(plane_centre) {
@@ -427,10 +382,9 @@ fn nozzle(
         ));
     }
     if ground_z_m.is_some_and(|g| plane_centre.z <= g) {
-        return Err(c.invalid(
-            key("position_m"),
-            "puts the generation plane at or below the ground",
-        ));
+        return Err(
+            c.invalid(key("position_m"), "puts the generation plane at or below the ground")
+        );
     }
     Ok(Nozzle {
         name: n.name.clone().unwrap_or_else(|| format!("nozzle{i}")),
@@ -454,10 +408,7 @@ fn parametric(
         c.positive(&k("dv90_um"), p.dv90_um)?,
     ];
     if !(dv[0] < dv[1] && dv[1] < dv[2]) {
-        return Err(c.invalid(
-            k("dv50_um"),
-            "percentiles must satisfy dv10_um < dv50_um < dv90_um",
-        ));
+        return Err(c.invalid(k("dv50_um"), "percentiles must satisfy dv10_um < dv50_um < dv90_um"));
     }
     let [lo, hi] = p.diameter_range_um;
     if !(lo > 0.0 && lo < hi && hi.is_finite()) {
@@ -467,21 +418,14 @@ fn parametric(
         ));
     }
     let spec = Parametric {
-        name: format!(
-            "parametric {}-degree fan, DV50 {} um",
-            p.fan_angle_deg, p.dv50_um
-        ),
-        fan_angle_rad: c
-            .within(&k("fan_angle_deg"), p.fan_angle_deg, 1.0, 170.0)?
-            .to_radians(),
+        name: format!("parametric {}-degree fan, DV50 {} um", p.fan_angle_deg, p.dv50_um),
+        fan_angle_rad: c.within(&k("fan_angle_deg"), p.fan_angle_deg, 1.0, 170.0)?.to_radians(),
         flow_rate_m3_s: l_min_to_m3_s(c.positive(&k("flow_rate_l_min"), p.flow_rate_l_min)?),
         pressure_pa: 1e5 * c.positive(&k("pressure_bar"), p.pressure_bar)?,
         dv_m: dv.map(|d| 1e-6 * d),
         family: p.family,
-        generation_depth_m: c.positive(
-            &k("generation_plane_below_nozzle_m"),
-            p.generation_plane_below_nozzle_m,
-        )?,
+        generation_depth_m: c
+            .positive(&k("generation_plane_below_nozzle_m"), p.generation_plane_below_nozzle_m)?,
         velocity_coefficient: c.within(
             &k("velocity_coefficient"),
             p.velocity_coefficient,

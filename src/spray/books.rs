@@ -99,18 +99,10 @@ impl Books {
         let v = birth.volume;
         self.emitted.add(v);
         match outcome.fate {
-            Fate::Deposited {
-                target,
-                triangle,
-                backface,
-            } => {
+            Fate::Deposited { target, triangle, backface } => {
                 self.targets[target as usize].add(v);
                 let t = &mut self.triangles[triangle as usize];
-                if backface {
-                    t.back.add(v)
-                } else {
-                    t.front.add(v)
-                }
+                if backface { t.back.add(v) } else { t.front.add(v) }
             }
             Fate::Ground => self.ground.add(v),
             Fate::LeftDomain => self.left_domain.add(v),
@@ -124,10 +116,7 @@ impl Books {
         self.ground.merge(&other.ground);
         self.left_domain.merge(&other.left_domain);
         self.airborne.merge(&other.airborne);
-        self.targets
-            .iter_mut()
-            .zip(&other.targets)
-            .for_each(|(a, b)| a.merge(b));
+        self.targets.iter_mut().zip(&other.targets).for_each(|(a, b)| a.merge(b));
         for (a, b) in self.triangles.iter_mut().zip(&other.triangles) {
             a.front.merge(&b.front);
             a.back.merge(&b.back);
@@ -160,11 +149,7 @@ mod tests {
 
     fn droplet(i: u32) -> (Birth, Outcome) {
         let fate = match i % 4 {
-            0 => Fate::Deposited {
-                target: i % 2,
-                triangle: i % 7,
-                backface: i.is_multiple_of(3),
-            },
+            0 => Fate::Deposited { target: i % 2, triangle: i % 7, backface: i.is_multiple_of(3) },
             1 => Fate::Ground,
             2 => Fate::LeftDomain,
             _ => Fate::Airborne,

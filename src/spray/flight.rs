@@ -35,10 +35,7 @@ pub fn fly<M: Motion>(
     end_time_s: f64,
 ) -> Outcome {
     let droplet = motion.droplet(birth.diameter_m);
-    let mut state = State {
-        position: birth.position,
-        velocity: birth.velocity,
-    };
+    let mut state = State { position: birth.position, velocity: birth.velocity };
     let mut t = birth.time_s;
     let mut h = accuracy.max_step_s;
     let (mut steps, mut rejected_steps) = (0u32, 0u32);
@@ -47,14 +44,7 @@ pub fn fly<M: Motion>(
         if remaining <= 0.0 || steps >= accuracy.max_steps {
             let (fate, time_s, position, stopped) =
                 (Fate::Airborne, t, state.position, remaining > 0.0);
-            return Outcome {
-                fate,
-                time_s,
-                position,
-                steps,
-                rejected_steps,
-                stopped,
-            };
+            return Outcome { fate, time_s, position, steps, rejected_steps, stopped };
         }
         let step = h.min(remaining);
         let advance = motion.advance(&droplet, &state, step);
@@ -68,33 +58,15 @@ pub fn fly<M: Motion>(
         let (from, to) = (state.position, advance.state.position);
         if let Some(crossing) = targets.first_crossing(from, to) {
             let (fate, fraction) = match crossing {
-                Crossing::Surface {
-                    triangle,
-                    fraction,
-                    backface,
-                } => {
+                Crossing::Surface { triangle, fraction, backface } => {
                     let target = targets.target_of(triangle);
-                    (
-                        Fate::Deposited {
-                            target,
-                            triangle,
-                            backface,
-                        },
-                        fraction,
-                    )
+                    (Fate::Deposited { target, triangle, backface }, fraction)
                 }
                 Crossing::Ground { fraction } => (Fate::Ground, fraction),
                 Crossing::Exit { fraction } => (Fate::LeftDomain, fraction),
             };
             let (time_s, position) = (t + fraction * step, from + (to - from) * fraction);
-            return Outcome {
-                fate,
-                time_s,
-                position,
-                steps,
-                rejected_steps,
-                stopped: false,
-            };
+            return Outcome { fate, time_s, position, steps, rejected_steps, stopped: false };
         }
         state = advance.state;
         t += step;
@@ -107,11 +79,7 @@ pub fn fly<M: Motion>(
 #[inline]
 fn step_growth(error_m: f64, tolerance_m: f64) -> f64 {
     if error_m <= tolerance_m {
-        if error_m == 0.0 {
-            4.0
-        } else {
-            (0.9 * (tolerance_m / error_m).cbrt()).clamp(1.0, 4.0)
-        }
+        if error_m == 0.0 { 4.0 } else { (0.9 * (tolerance_m / error_m).cbrt()).clamp(1.0, 4.0) }
     } else {
         (0.9 * (tolerance_m / error_m).cbrt()).clamp(0.1, 0.9)
     }
@@ -135,10 +103,7 @@ mod tests {
                 cell_m: 0.05,
             },
         };
-        let domain = Aabb {
-            min: Vec3::splat(-100.0),
-            max: Vec3::splat(100.0),
-        };
+        let domain = Aabb { min: Vec3::splat(-100.0), max: Vec3::splat(100.0) };
         let targets = Targets::build(&[plate], 0.0, domain);
         let birth = Birth {
             nozzle: 0,
@@ -148,26 +113,10 @@ mod tests {
             diameter_m: 2e-3,
             volume: Volume::from_m3(1e-9),
         };
-        let accuracy = Accuracy {
-            tolerance_m: 1e-2,
-            max_step_s: 1.0,
-            max_steps: 10,
-        };
-        let motion = Ballistic {
-            acceleration: Vec3::ZERO,
-        };
+        let accuracy = Accuracy { tolerance_m: 1e-2, max_step_s: 1.0, max_steps: 10 };
+        let motion = Ballistic { acceleration: Vec3::ZERO };
         let o = fly(&motion, &targets, &accuracy, &birth, 10.0);
-        assert!(
-            matches!(
-                o.fate,
-                Fate::Deposited {
-                    target: 0,
-                    backface: false,
-                    ..
-                }
-            ),
-            "{o:?}"
-        );
+        assert!(matches!(o.fate, Fate::Deposited { target: 0, backface: false, .. }), "{o:?}");
         assert_eq!(o.steps, 1);
         assert!((o.time_s - 0.5 / 30.0).abs() < 1e-12 && (o.position.z - 0.5).abs() < 1e-12);
     }

@@ -84,18 +84,11 @@ pub fn simulate(scene: &Scene, progress: &(dyn Fn(usize) + Sync)) -> Run {
         .zip(outcomes.par_chunks(per_book))
         .map(|(b, o)| {
             let mut book = empty();
-            b.iter()
-                .zip(o)
-                .for_each(|(birth, outcome)| book.record(birth, outcome));
+            b.iter().zip(o).for_each(|(birth, outcome)| book.record(birth, outcome));
             book
         })
         .reduce(empty, |a, b| a.merge(&b));
-    Run {
-        births,
-        outcomes,
-        books,
-        targets,
-    }
+    Run { births, outcomes, books, targets }
 }
 
 /// Flies one droplet with whichever motion `model` holds.
@@ -148,9 +141,7 @@ fn droplets_per_nozzle(scene: &Scene) -> Vec<usize> {
     let short = scene.droplets - counts.iter().sum::<usize>();
     order.iter().take(short).for_each(|&i| counts[i] += 1);
     while let Some(empty) = counts.iter().position(|&c| c == 0) {
-        let largest = (0..counts.len())
-            .max_by_key(|&i| counts[i])
-            .expect("a scene has nozzles");
+        let largest = (0..counts.len()).max_by_key(|&i| counts[i]).expect("a scene has nozzles");
         counts[largest] -= 1;
         counts[empty] = 1;
     }
@@ -161,10 +152,8 @@ fn droplets_per_nozzle(scene: &Scene) -> Vec<usize> {
 /// births do not depend on how the work is split.
 fn births(scene: &Scene) -> Vec<Birth> {
     let counts = droplets_per_nozzle(scene);
-    let starts: Vec<usize> = counts
-        .iter()
-        .scan(0, |s, &c| Some(std::mem::replace(s, *s + c)))
-        .collect();
+    let starts: Vec<usize> =
+        counts.iter().scan(0, |s, &c| Some(std::mem::replace(s, *s + c))).collect();
     let drawn: Vec<(u32, f64, crate::nozzle::LocalBirth)> = (0..scene.droplets)
         .into_par_iter()
         .map(|i| {
