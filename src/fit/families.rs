@@ -336,10 +336,14 @@ mod tests {
             ref f => panic!("{f:?}"),
         }
         let best = fits.iter().min_by(|a, b| a.aic.total_cmp(&b.aic)).unwrap();
-        // Log-normal, or a three-parameter family that nests it to within the sample's noise.
-        assert!(
-            ["log_normal", "upper_limit_log_normal", "generalized_gamma"].contains(&best.name),
-            "{best:?}"
-        );
+        // Whichever family wins, it must describe the same spectrum: its volume percentiles
+        // within 1 % of the truth's.
+        let range = [30e-6, 800e-6];
+        let truth = Family::LogNormal { median_m: 180e-6, sigma_ln: 0.5 };
+        let want = volume_percentiles(&truth, range, &[0.1, 0.5, 0.9]);
+        let got = volume_percentiles(&best.family, range, &[0.1, 0.5, 0.9]);
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g / w - 1.0).abs() < 0.01, "{best:?}: {got:?} vs {want:?}");
+        }
     }
 }
