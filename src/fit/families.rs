@@ -51,6 +51,10 @@ pub struct FamilyFit {
 
 /// Nelder-Mead runs at most per fit.
 const RESTARTS: usize = 6;
+/// Narrowest mode of a mixture, in ln d: one and a half of the instrument's classes (each
+/// 3.4 % wide). Without a floor the likelihood grows without bound as a mode collapses onto
+/// one heavy droplet.
+const MODE_SIGMA_FLOOR: f64 = 0.05;
 /// EM iterations at most per mixture fit.
 const EM_ITERATIONS: usize = 2000;
 
@@ -85,6 +89,7 @@ fn family_of(name: &str, p: &[f64], max_d: f64) -> Family {
             Family::UpperLimitLogNormal { median_m: e(0).min(0.99 * max_m), max_m, delta: e(1) }
         }
         "generalized_gamma" => Family::GeneralizedGamma { scale_m: e(0), p: e(1), q: e(2) },
+        "log_normal_mixture_2" | "log_normal_mixture_3" => mixture_of(p),
         _ => unreachable!("FAMILIES lists every name"),
     }
 }
@@ -128,16 +133,17 @@ impl CostFunction for NegLogLikelihood<'_> {
 
 /// Fits one family by Nelder-Mead on the truncated weighted log-likelihood.
 pub fn fit_family(name: &'static str, sample: &WeightedSample) -> Option<FamilyFit> {
-    let (family, parameters) = match name {
-        "log_normal_mixture_2" => (em_mixture(sample, 2), 5),
-        "log_normal_mixture_3" => (em_mixture(sample, 3), 8),
+    let max_d = sample.diameters_m.iter().copied().fold(0.0, f64::max);
+    let x0 = match name {
+        "log_normal_mixture_2" => em_mixture(sample, 2),
+        "log_normal_mixture_3" => em_mixture(sample, 3),
         _ => {
-            let max_d = sample.diameters_m.iter().copied().fold(0.0, f64::max);
             let (mu, sigma) = sample.log_mean_sd();
-            let (best, _) = minimize(name, sample, max_d, start(name, mu, sigma))?;
-            (family_of(name, &best, max_d), best.len())
+            start(name, mu, sigma)
         }
     };
+    let (best, _) = minimize(name, sample, max_d, x0)?;
+    let (family, parameters) = (family_of(name, &best, max_d), best.len());
     let mean_log_likelihood = truncated_log_likelihood(&family, sample);
     if !mean_log_likelihood.is_finite() {
         return None;
@@ -156,10 +162,10 @@ fn truncated_log_likelihood(family: &Family, s: &WeightedSample) -> f64 {
     ll - ln_mass(family, s.range_m)
 }
 
-/// Weighted EM for a mixture of `k` log-normal modes (normal modes of ln d). It maximises
-/// the untruncated likelihood; the instrument's range holds all but a negligible part of
-/// the volume of such modes, and the truncated likelihood reported is computed exactly.
-fn em_mixture(s: &WeightedSample, k: usize) -> Family {
+/// Weighted EM for a mixture of `k` log-normal modes (normal modes of ln d), as the start
+/// of the Nelder-Mead fit: EM maximises the untruncated likelihood, which leans on the
+/// edges of the instrument's range, so the truncated one is then maximised from there.
+fn em_mixture(s: &WeightedSample, k: usize) -> Vec<f64> {
     let x: Vec<f64> = s.diameters_m.iter().map(|d| d.ln()).collect();
     let (mu, sigma) = s.log_mean_sd();
     // Start at the weighted quantiles (2j + 1) / 2k of ln d.
@@ -179,7 +185,7 @@ fn em_mixture(s: &WeightedSample, k: usize) -> Family {
     let mut mean: Vec<f64> =
         (0..k).map(|j| quantile((2 * j + 1) as f64 / (2 * k) as f64)).collect();
     let mut sd = vec![sigma / (k as f64).sqrt(); k];
-    let floor = 0.02;
+    let floor = 2.0 * MODE_SIGMA_FLOOR;
     let mut resp = vec![0.0; k];
     let mut previous = f64::NEG_INFINITY;
     for _ in 0..EM_ITERATIONS {
@@ -210,9 +216,21 @@ fn em_mixture(s: &WeightedSample, k: usize) -> Family {
         }
         previous = ll;
     }
+    let mut p: Vec<f64> = (0..k).flat_map(|j| [mean[j], (sd[j] - MODE_SIGMA_FLOOR).ln()]).collect();
+    p.extend((1..k).map(|j| (weight[j] / weight[0]).ln()));
+    p
+}
+
+/// A mixture from unconstrained parameters: (ln median, ln(sigma - floor)) per mode, then
+/// the log weight of each mode after the first relative to the first; modes sorted by
+/// median.
+fn mixture_of(p: &[f64]) -> Family {
+    let k = (p.len() + 1) / 3;
+    let relative: Vec<f64> =
+        (0..k).map(|j| if j == 0 { 1.0 } else { p[2 * k + j - 1].exp() }).collect();
+    let total: f64 = relative.iter().sum();
     let mut idx: Vec<usize> = (0..k).collect();
-    idx.sort_by(|&a, &b| mean[a].total_cmp(&mean[b]));
-    let total: f64 = weight.iter().sum();
+    idx.sort_by(|&a, &b| p[2 * a].total_cmp(&p[2 * b]));
     let mut modes = Modes {
         count: k,
         weight: [0.0; Modes::MAX],
@@ -220,9 +238,9 @@ fn em_mixture(s: &WeightedSample, k: usize) -> Family {
         sigma_ln: [0.0; Modes::MAX],
     };
     for (slot, &j) in idx.iter().enumerate() {
-        modes.weight[slot] = weight[j] / total;
-        modes.median_m[slot] = mean[j].exp();
-        modes.sigma_ln[slot] = sd[j];
+        modes.weight[slot] = relative[j] / total;
+        modes.median_m[slot] = p[2 * j].exp();
+        modes.sigma_ln[slot] = MODE_SIGMA_FLOOR + p[2 * j + 1].exp();
     }
     Family::LogNormalMixture(modes)
 }
@@ -281,18 +299,14 @@ pub fn volume_percentiles(family: &Family, [lo, hi]: [f64; 2], p: &[f64]) -> Vec
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nozzle::{DiameterSampler, Measure};
-
-    /// Draws a volume-weighted sample from a known family by number, as an instrument sees
-    /// it, then fits it back.
+    /// A sample of a known volume distribution, a regular grid of its volume quantiles with
+    /// equal weights (so the sample is the distribution, tail included), fitted back.
     fn round_trip(truth: Family) -> Vec<FamilyFit> {
         let range = [30e-6, 800e-6];
-        let sampler = DiameterSampler::new(truth, Measure::Volume, range[0], range[1]).unwrap();
-        let n = 6000;
-        let d: Vec<f64> = (0..n).map(|i| sampler.quantile((i as f64 + 0.5) / n as f64)).collect();
-        let v: Vec<f64> = d.iter().map(|x| x.powi(3)).collect();
-        let total: f64 = v.iter().sum();
-        let w: Vec<f64> = v.iter().map(|x| x / total).collect();
+        let n = 3000;
+        let fractions: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) / n as f64).collect();
+        let d = volume_percentiles(&truth, range, &fractions);
+        let w = vec![1.0 / n as f64; n];
         let sample = WeightedSample { diameters_m: &d, weights: &w, range_m: range };
         FAMILIES.iter().filter_map(|name| fit_family(name, &sample)).collect()
     }
@@ -304,7 +318,7 @@ mod tests {
         let best = fits.iter().min_by(|a, b| a.aic.total_cmp(&b.aic)).unwrap();
         let rr = fits.iter().find(|f| f.name == "rosin_rammler").unwrap();
         match rr.family {
-            // Parameters within 3 %: the sample is a deterministic quantile grid of 6000.
+            // Parameters within 3 %.
             Family::RosinRammler { scale_m, shape } => {
                 assert!(
                     (scale_m / 220e-6 - 1.0).abs() < 0.03 && (shape / 2.2 - 1.0).abs() < 0.03,
