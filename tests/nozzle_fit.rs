@@ -141,7 +141,8 @@ fn a_known_model_survives_a_round_trip_through_a_plain_csv() {
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let points = report.join("fit_points.csv");
-    let (family, dv50) = (column(&points, "family"), column(&points, "fit_dv50_um"));
+    let (family, dv50) =
+        (column(&points, "counted_family"), column(&points, "counted_fit_dv50_um"));
     for (row, (_, median)) in csv_rows(&points).iter().zip(truth) {
         // The volume median is recovered within 1 %, and the family is the log-normal or one
         // that nests it (a mixture, an upper limit far out).

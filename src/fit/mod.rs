@@ -71,19 +71,31 @@ pub struct PointFit {
     pub source: PathBuf,
     pub position_m: [f64; 2],
     pub droplets: usize,
-    pub best: FamilyFit,
-    pub candidates: Vec<FamilyFit>,
-    /// DV10, DV50, DV90 (m) of the weighted sample, of the fit, and of the instrument.
-    pub sample_dv_m: [f64; 3],
-    pub fit_dv_m: [f64; 3],
+    /// The spectrum as the instrument counts it, droplets in its probe volume: checked
+    /// against the instrument's own percentiles.
+    pub counted: SpectrumFit,
+    /// The spectrum of the droplets crossing the plane, each counted droplet weighted by its
+    /// speed normal to the plane: faster (larger) droplets cross more often. The model
+    /// emits droplets through its generation plane, so this is the spectrum it keeps.
+    pub crossing: SpectrumFit,
+    /// DV10, DV50, DV90 of the instrument's report, m.
     pub instrument_dv_m: Option<[f64; 3]>,
     /// Droplet number flux and liquid volume flux through the plane, relative units.
     pub number_flux: f64,
     pub volume_flux: f64,
     pub speed: SpeedFile,
     pub angle: AngleFile,
-    /// The point's volume-weighted sample.
+}
+
+/// A volume-weighted sample of one point fitted by every family.
+#[derive(Clone, Debug)]
+pub struct SpectrumFit {
+    pub best: FamilyFit,
+    pub candidates: Vec<FamilyFit>,
     pub measured: Spectrum,
+    /// DV10, DV50, DV90 (m) of the weighted sample and of the best fit.
+    pub sample_dv_m: [f64; 3],
+    pub fit_dv_m: [f64; 3],
 }
 
 /// The fitted model as a nozzle file, with the per-point details.
@@ -93,7 +105,8 @@ pub struct NozzleFit {
     /// The seed's sigma_Y0: the standard deviation of the flux profile along the fan, m.
     pub sigma_y0_m: f64,
     pub y_max_m: f64,
-    /// All measurements pooled, each point weighted by its droplet flux.
+    /// All measurements pooled, each droplet weighted by the volume it carries through the
+    /// plane.
     pub pooled: Spectrum,
 }
 
@@ -137,13 +150,13 @@ pub fn fit_nozzle(points: &[MeasuredPoint], settings: &FitSettings) -> NozzleFit
             .iter()
             .map(|f| PointFile {
                 position_mm: f.position_m.map(mm),
-                diameter: DiameterFile::new(f.best.family, Measure::Volume),
+                diameter: DiameterFile::new(f.crossing.best.family, Measure::Volume),
                 speed: f.speed.clone(),
                 angle: f.angle.clone(),
             })
             .collect(),
     };
-    let pooled = pooled_spectrum(points, &fits);
+    let pooled = pooled_spectrum(points);
     NozzleFit { file, points: fits, sigma_y0_m, y_max_m, pooled }
 }
 
@@ -153,16 +166,24 @@ fn median_spacing(ys: &[f64]) -> f64 {
     gaps.get(gaps.len() / 2).copied().unwrap_or(0.0)
 }
 
-fn pooled_spectrum(points: &[MeasuredPoint], fits: &[PointFit]) -> Spectrum {
-    let mut pairs = Vec::new();
-    for (p, f) in points.iter().zip(fits) {
-        let number: f64 = p.droplets.iter().map(|d| d.weight).sum();
-        let scale = f.number_flux / number;
-        pairs.extend(
-            p.droplets.iter().map(|d| (d.diameter_m, scale * d.weight * d.diameter_m.powi(3))),
-        );
-    }
+/// Every droplet of every point weighted by the liquid volume it carries through the plane
+/// per unit time.
+fn pooled_spectrum(points: &[MeasuredPoint]) -> Spectrum {
+    let pairs = points
+        .iter()
+        .flat_map(|p| {
+            p.droplets
+                .iter()
+                .map(|d| (d.diameter_m, crossing_weight(d) * d.diameter_m.powi(3) / p.duration))
+        })
+        .collect();
     Spectrum::new(pairs)
+}
+
+/// A counted droplet's weight in the flux through the plane: its number weight times its
+/// speed normal to the plane.
+fn crossing_weight(d: &MeasuredDroplet) -> f64 {
+    d.weight * d.speed_m_s * d.angle_rad.cos()
 }
 
 /// The spectrum of `droplets` drawn from a nozzle model at its generation plane, the way a
@@ -182,12 +203,37 @@ pub fn sample_model_spectrum(model: &NozzleModel, droplets: usize, seed: u64) ->
 }
 
 fn fit_point(p: &MeasuredPoint, range_m: [f64; 2]) -> PointFit {
-    // The instrument's percentiles describe volume: fit the volume distribution, each
-    // droplet weighted by its number weight times its volume, over the fitted range.
+    let flux = |volume: fn(f64) -> f64| {
+        p.droplets.iter().map(|d| crossing_weight(d) * volume(d.diameter_m)).sum::<f64>()
+            / p.duration
+    };
+    let (number_flux, volume_flux) = (flux(|_| 1.0), flux(|d| d.powi(3)));
+    let (speed, angle) = speed_and_angle_tables(&p.droplets);
+    PointFit {
+        source: p.source.clone(),
+        position_m: p.position_m,
+        droplets: p.droplets.len(),
+        counted: fit_spectrum(&p.droplets, |d| d.weight, range_m),
+        crossing: fit_spectrum(&p.droplets, crossing_weight, range_m),
+        instrument_dv_m: p.report.as_ref().map(|r| r.dv_m),
+        number_flux,
+        volume_flux,
+        speed,
+        angle,
+    }
+}
+
+/// Fits the volume distribution of droplets weighted by `number_weight` times their volume
+/// (the instrument's percentiles describe volume), over the fitted range.
+fn fit_spectrum(
+    droplets: &[MeasuredDroplet],
+    number_weight: fn(&MeasuredDroplet) -> f64,
+    range_m: [f64; 2],
+) -> SpectrumFit {
     let inside: Vec<&MeasuredDroplet> =
-        p.droplets.iter().filter(|d| (range_m[0]..=range_m[1]).contains(&d.diameter_m)).collect();
+        droplets.iter().filter(|d| (range_m[0]..=range_m[1]).contains(&d.diameter_m)).collect();
     let diameters: Vec<f64> = inside.iter().map(|d| d.diameter_m).collect();
-    let volume: Vec<f64> = inside.iter().map(|d| d.weight * d.diameter_m.powi(3)).collect();
+    let volume: Vec<f64> = inside.iter().map(|d| number_weight(d) * d.diameter_m.powi(3)).collect();
     let total: f64 = volume.iter().sum();
     let weights: Vec<f64> = volume.iter().map(|v| v / total).collect();
     let sample = WeightedSample { diameters_m: &diameters, weights: &weights, range_m };
@@ -199,36 +245,20 @@ fn fit_point(p: &MeasuredPoint, range_m: [f64; 2]) -> PointFit {
         .cloned()
         .expect("the log-normal fit always converges on a non-empty sample");
     let fit_dv = volume_percentiles(&best.family, range_m, &DV);
-
     let measured = Spectrum::new(diameters.iter().copied().zip(weights.iter().copied()).collect());
     let sample_dv_m = DV.map(|p| measured.dv(p));
-
-    let flux = |volume: fn(f64) -> f64| {
-        let per =
-            |d: &MeasuredDroplet| d.weight * d.speed_m_s * d.angle_rad.cos() * volume(d.diameter_m);
-        p.droplets.iter().map(per).sum::<f64>() / p.duration
-    };
-    let (number_flux, volume_flux) = (flux(|_| 1.0), flux(|d| d.powi(3)));
-    let (speed, angle) = speed_and_angle_tables(&p.droplets);
-    PointFit {
-        source: p.source.clone(),
-        position_m: p.position_m,
-        droplets: p.droplets.len(),
+    SpectrumFit {
         best,
         candidates,
+        measured,
         sample_dv_m,
         fit_dv_m: [fit_dv[0], fit_dv[1], fit_dv[2]],
-        measured,
-        instrument_dv_m: p.report.as_ref().map(|r| r.dv_m),
-        number_flux,
-        volume_flux,
-        speed,
-        angle,
     }
 }
 
-/// Weighted mean and standard deviation of speed and angle in diameter classes of equal
-/// droplet count (at least MIN_PER_CLASS each), placed at each class's mean diameter.
+/// Mean and standard deviation of speed and angle of the droplets crossing the plane, in
+/// diameter classes of equal droplet count (at least MIN_PER_CLASS each), placed at each
+/// class's mean diameter.
 fn speed_and_angle_tables(droplets: &[MeasuredDroplet]) -> (SpeedFile, AngleFile) {
     let mut sorted = droplets.to_vec();
     sorted.sort_by(|a, b| a.diameter_m.total_cmp(&b.diameter_m));
@@ -239,9 +269,9 @@ fn speed_and_angle_tables(droplets: &[MeasuredDroplet]) -> (SpeedFile, AngleFile
     );
     for k in 0..classes {
         let class = &sorted[k * sorted.len() / classes..(k + 1) * sorted.len() / classes];
-        let w: f64 = class.iter().map(|d| d.weight).sum();
+        let w: f64 = class.iter().map(crossing_weight).sum();
         let mean = |f: &dyn Fn(&MeasuredDroplet) -> f64| {
-            class.iter().map(|d| d.weight * f(d)).sum::<f64>() / w
+            class.iter().map(|d| crossing_weight(d) * f(d)).sum::<f64>() / w
         };
         let d_um = 1e6 * mean(&|d| d.diameter_m);
         if speed.diameter_um.last().is_some_and(|&last| d_um <= last) {
@@ -264,6 +294,7 @@ impl PointFit {
     /// Largest relative difference of the fit's DV10/DV50/DV90 from the instrument's.
     pub fn worst_dv_error(&self) -> Option<f64> {
         let inst = self.instrument_dv_m?;
-        Some(self.fit_dv_m.iter().zip(inst).map(|(f, i)| (f / i - 1.0).abs()).fold(0.0, f64::max))
+        let fit = self.counted.fit_dv_m;
+        Some(fit.iter().zip(inst).map(|(f, i)| (f / i - 1.0).abs()).fold(0.0, f64::max))
     }
 }

@@ -1,7 +1,7 @@
 //! The report of a nozzle fit: per-point and per-family tables, a JSON summary and figures.
 
 use super::{OutputError, fail, write_csv};
-use crate::fit::{NozzleFit, PointFit, volume_percentiles};
+use crate::fit::{NozzleFit, PointFit, SpectrumFit, volume_percentiles};
 use crate::report::Spectrum;
 use plotters::prelude::*;
 use serde::Serialize;
@@ -15,18 +15,21 @@ struct PointRow<'a> {
     y_mm: f64,
     source: String,
     droplets: usize,
-    family: &'a str,
-    aic: f64,
+    counted_family: &'a str,
     instrument_dv10_um: Option<f64>,
     instrument_dv50_um: Option<f64>,
     instrument_dv90_um: Option<f64>,
-    sample_dv10_um: f64,
-    sample_dv50_um: f64,
-    sample_dv90_um: f64,
-    fit_dv10_um: f64,
-    fit_dv50_um: f64,
-    fit_dv90_um: f64,
+    counted_sample_dv10_um: f64,
+    counted_sample_dv50_um: f64,
+    counted_sample_dv90_um: f64,
+    counted_fit_dv10_um: f64,
+    counted_fit_dv50_um: f64,
+    counted_fit_dv90_um: f64,
     worst_dv_error_percent: Option<f64>,
+    crossing_family: &'a str,
+    crossing_fit_dv10_um: f64,
+    crossing_fit_dv50_um: f64,
+    crossing_fit_dv90_um: f64,
     relative_number_flux: f64,
     relative_volume_flux: f64,
 }
@@ -34,6 +37,7 @@ struct PointRow<'a> {
 #[derive(Serialize)]
 struct CandidateRow<'a> {
     y_mm: f64,
+    weighting: &'a str,
     family: &'a str,
     mean_log_likelihood: f64,
     aic: f64,
@@ -50,6 +54,7 @@ struct FitSummary<'a> {
     criterion: &'static str,
     families_chosen: std::collections::BTreeMap<&'a str, usize>,
     worst_dv_error_percent: Option<f64>,
+    points_within_3_percent: usize,
     sigma_y0_mm: f64,
     y_max_mm: f64,
     pooled_measured_dv_um: [f64; 3],
@@ -76,18 +81,21 @@ pub fn write(dir: &Path, fit: &NozzleFit, model: &Spectrum) -> Result<(), Output
                 .map(|f| f.to_string_lossy().into_owned())
                 .unwrap_or_default(),
             droplets: p.droplets,
-            family: p.best.name,
-            aic: p.best.aic,
+            counted_family: p.counted.best.name,
             instrument_dv10_um: p.instrument_dv_m.map(|d| um(d[0])),
             instrument_dv50_um: p.instrument_dv_m.map(|d| um(d[1])),
             instrument_dv90_um: p.instrument_dv_m.map(|d| um(d[2])),
-            sample_dv10_um: um(p.sample_dv_m[0]),
-            sample_dv50_um: um(p.sample_dv_m[1]),
-            sample_dv90_um: um(p.sample_dv_m[2]),
-            fit_dv10_um: um(p.fit_dv_m[0]),
-            fit_dv50_um: um(p.fit_dv_m[1]),
-            fit_dv90_um: um(p.fit_dv_m[2]),
+            counted_sample_dv10_um: um(p.counted.sample_dv_m[0]),
+            counted_sample_dv50_um: um(p.counted.sample_dv_m[1]),
+            counted_sample_dv90_um: um(p.counted.sample_dv_m[2]),
+            counted_fit_dv10_um: um(p.counted.fit_dv_m[0]),
+            counted_fit_dv50_um: um(p.counted.fit_dv_m[1]),
+            counted_fit_dv90_um: um(p.counted.fit_dv_m[2]),
             worst_dv_error_percent: p.worst_dv_error().map(|e| 100.0 * e),
+            crossing_family: p.crossing.best.name,
+            crossing_fit_dv10_um: um(p.crossing.fit_dv_m[0]),
+            crossing_fit_dv50_um: um(p.crossing.fit_dv_m[1]),
+            crossing_fit_dv90_um: um(p.crossing.fit_dv_m[2]),
             relative_number_flux: p.number_flux / total_flux,
             relative_volume_flux: p.volume_flux / total_volume_flux,
         })
@@ -97,24 +105,27 @@ pub fn write(dir: &Path, fit: &NozzleFit, model: &Spectrum) -> Result<(), Output
     let range = fit.file.nozzle.diameter_range_um.map(|d| 1e-6 * d);
     let mut candidates = Vec::new();
     for p in &fit.points {
-        for c in &p.candidates {
-            let dv = volume_percentiles(&c.family, range, &DV);
-            candidates.push(CandidateRow {
-                y_mm: 1e3 * p.position_m[1],
-                family: c.name,
-                mean_log_likelihood: c.mean_log_likelihood,
-                aic: c.aic,
-                fit_dv10_um: um(dv[0]),
-                fit_dv50_um: um(dv[1]),
-                fit_dv90_um: um(dv[2]),
-                chosen: c.name == p.best.name,
-            });
+        for (weighting, spectrum) in [("counted", &p.counted), ("crossing", &p.crossing)] {
+            for c in &spectrum.candidates {
+                let dv = volume_percentiles(&c.family, range, &DV);
+                candidates.push(CandidateRow {
+                    y_mm: 1e3 * p.position_m[1],
+                    weighting,
+                    family: c.name,
+                    mean_log_likelihood: c.mean_log_likelihood,
+                    aic: c.aic,
+                    fit_dv10_um: um(dv[0]),
+                    fit_dv50_um: um(dv[1]),
+                    fit_dv90_um: um(dv[2]),
+                    chosen: c.name == spectrum.best.name,
+                });
+            }
         }
     }
     write_csv(&dir.join("fit_candidates.csv"), &candidates)?;
 
     let mut families_chosen = std::collections::BTreeMap::new();
-    fit.points.iter().for_each(|p| *families_chosen.entry(p.best.name).or_insert(0) += 1);
+    fit.points.iter().for_each(|p| *families_chosen.entry(p.crossing.best.name).or_insert(0) += 1);
     let pooled_dv = DV.map(|p| um(fit.pooled.dv(p)));
     let sampled = DV.map(|p| um(model.dv(p)));
     let summary = FitSummary {
@@ -122,6 +133,11 @@ pub fn write(dir: &Path, fit: &NozzleFit, model: &Spectrum) -> Result<(), Output
         points: fit.points.len(),
         criterion: "lowest AIC of the weighted log-likelihood on the effective sample size",
         families_chosen,
+        points_within_3_percent: fit
+            .points
+            .iter()
+            .filter(|p| p.worst_dv_error().is_some_and(|e| e < 0.03))
+            .count(),
         worst_dv_error_percent: fit
             .points
             .iter()
@@ -150,23 +166,34 @@ pub fn write(dir: &Path, fit: &NozzleFit, model: &Spectrum) -> Result<(), Output
     Ok(())
 }
 
-/// Fitted cumulative volume fraction at diameter `d`, on the range.
-fn fitted_curve(p: &PointFit, range: [f64; 2]) -> Vec<(f64, f64)> {
+/// The best fit's cumulative volume fraction against diameter (um), on the range.
+fn fitted_curve(fit: &SpectrumFit, range: [f64; 2]) -> Vec<(f64, f64)> {
     let fractions: Vec<f64> = (1..100).map(|i| i as f64 / 100.0).collect();
-    let d = volume_percentiles(&p.best.family, range, &fractions);
+    let d = volume_percentiles(&fit.best.family, range, &fractions);
     d.into_iter().zip(fractions).map(|(d, f)| (1e6 * d, f)).collect()
 }
 
 fn cumulative_panels(path: &Path, points: &[PointFit], range: [f64; 2]) -> PlotResult {
     let cols = 6;
     let rows = points.len().div_ceil(cols);
-    let root = SVGBackend::new(path, (300 * cols as u32, 240 * rows as u32)).into_drawing_area();
+    let root =
+        SVGBackend::new(path, (300 * cols as u32, 240 * rows as u32 + 40)).into_drawing_area();
     root.fill(&WHITE)?;
+    let root = root.titled(
+        "Cumulative volume at each point, titled with the families chosen: as counted (black \
+         measured, red fit) / crossing the plane (grey measured, blue fit)",
+        ("sans-serif", 20),
+    )?;
     let x_max = 1e6 * range[1];
     for (panel, p) in root.split_evenly((rows, cols)).iter().zip(points) {
         let mut chart = ChartBuilder::on(panel)
             .caption(
-                format!("y = {:.0} mm: {}", 1e3 * p.position_m[1], p.best.name),
+                format!(
+                    "y = {:.0} mm: {} / {}",
+                    1e3 * p.position_m[1],
+                    p.counted.best.name,
+                    p.crossing.best.name
+                ),
                 ("sans-serif", 14),
             )
             .margin(6)
@@ -179,11 +206,16 @@ fn cumulative_panels(path: &Path, points: &[PointFit], range: [f64; 2]) -> PlotR
             .y_desc("cum. volume")
             .label_style(("sans-serif", 10))
             .draw()?;
-        chart.draw_series(LineSeries::new(
-            p.measured.cumulative_volume().map(|(d, f)| (1e6 * d, f)),
-            BLACK,
-        ))?;
-        chart.draw_series(LineSeries::new(fitted_curve(p, range), RED.stroke_width(2)))?;
+        for (spectrum, measured, fitted) in
+            [(&p.counted, BLACK, RED), (&p.crossing, RGBColor(150, 150, 150), BLUE)]
+        {
+            let curve = spectrum.measured.cumulative_volume().map(|(d, f)| (1e6 * d, f));
+            chart.draw_series(LineSeries::new(curve, measured))?;
+            chart.draw_series(LineSeries::new(
+                fitted_curve(spectrum, range),
+                fitted.stroke_width(2),
+            ))?;
+        }
     }
     root.present()?;
     Ok(())
@@ -194,7 +226,7 @@ fn dv_across_fan(path: &Path, points: &[PointFit]) -> PlotResult {
     root.fill(&WHITE)?;
     let ys: Vec<f64> = points.iter().map(|p| 1e3 * p.position_m[1]).collect();
     let (y0, y1) = (ys[0] - 25.0, ys[ys.len() - 1] + 25.0);
-    let top = points.iter().flat_map(|p| p.fit_dv_m).fold(0.0, f64::max) * 1.15e6;
+    let top = points.iter().flat_map(|p| p.counted.fit_dv_m).fold(0.0, f64::max) * 1.15e6;
     let mut chart = ChartBuilder::on(&root)
         .caption(
             "DV10, DV50, DV90 across the fan: instrument (dots) and fit (lines)",
@@ -208,7 +240,7 @@ fn dv_across_fan(path: &Path, points: &[PointFit]) -> PlotResult {
     for (k, (label, color)) in
         [("DV10", BLUE), ("DV50", RED), ("DV90", RGBColor(0, 140, 0))].into_iter().enumerate()
     {
-        let fit = points.iter().map(|p| (1e3 * p.position_m[1], 1e6 * p.fit_dv_m[k]));
+        let fit = points.iter().map(|p| (1e3 * p.position_m[1], 1e6 * p.counted.fit_dv_m[k]));
         chart
             .draw_series(LineSeries::new(fit, color.stroke_width(2)))?
             .label(format!("{label} fit"))
