@@ -281,7 +281,7 @@ fn speed_vs_diameter(path: &Path, points: &[PointFit]) -> PlotResult {
         let line = p.speed.diameter_um.iter().copied().zip(p.speed.mean_m_s.iter().copied());
         chart.draw_series(LineSeries::new(line, color))?;
     }
-    root.draw(&Text::new("blue: fan centre, red: fan edges", (620, 470), ("sans-serif", 14)))?;
+    root.draw(&Text::new("blue: fan centre, red: fan edges", (110, 60), ("sans-serif", 14)))?;
     root.present()?;
     Ok(())
 }
