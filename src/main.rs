@@ -55,12 +55,15 @@ enum NozzleCommand {
 #[derive(clap::Args)]
 struct FitArgs {
     /// Folder of VisiSize individual particle files (.vsp), each with its report (.txt).
-    #[arg(long, required_unless_present = "csv", conflicts_with = "csv", requires = "pattern")]
+    #[arg(long, required_unless_present = "csv", conflicts_with = "csv")]
     visisize: Option<PathBuf>,
-    /// VisiSize file names (without extension): `{pos}` is the position, `*` anything,
-    /// e.g. "43.5-*-11003-{pos}-2".
-    #[arg(long)]
+    /// VisiSize file names (without extension) that place points along the fan: `{pos}` is
+    /// the position, `*` anything, e.g. "43.5-*-11003-{pos}-2".
+    #[arg(long, required_unless_present_any = ["manifest", "csv"], conflicts_with = "manifest")]
     pattern: Option<String>,
+    /// Or a manifest CSV `file,x_mm,y_mm` that places each VisiSize file.
+    #[arg(long)]
+    manifest: Option<PathBuf>,
     /// Millimetres per unit of `{pos}` (25.4 for inches).
     #[arg(long, default_value_t = 25.4)]
     pos_unit_mm: f64,
@@ -354,14 +357,18 @@ fn nozzle_fit(a: &FitArgs) -> Result<(), Failure> {
     let input = |e: dropcast::fit::MeasurementError| Failure::Input(e.to_string());
     let (points, range_m, source) = match (&a.visisize, &a.csv) {
         (Some(dir), _) => {
-            let pattern = a.pattern.as_deref().unwrap_or_default();
-            let sign = if a.angle_sign == 1.0 || a.angle_sign == -1.0 {
-                a.angle_sign
-            } else {
-                return Err(bad("angle-sign", "must be 1 or -1"));
+            let sign = match a.angle_sign {
+                1.0 | -1.0 => a.angle_sign,
+                _ => return Err(bad("angle-sign", "must be 1 or -1")),
             };
-            let layout = Layout::new(pattern, 1e-3 * positive("pos-unit-mm", a.pos_unit_mm)?, sign)
-                .map_err(|e| bad("pattern", &e))?;
+            let layout = match (&a.pattern, &a.manifest) {
+                (Some(pattern), _) => {
+                    let unit_m = 1e-3 * positive("pos-unit-mm", a.pos_unit_mm)?;
+                    Layout::from_pattern(pattern, unit_m, sign).map_err(|e| bad("pattern", &e))?
+                }
+                (None, Some(manifest)) => Layout::from_manifest(manifest, sign).map_err(input)?,
+                (None, None) => unreachable!("clap requires a pattern or a manifest"),
+            };
             let (points, range) = read_visisize_dir(dir, &layout).map_err(input)?;
             (points, range, dir.display().to_string())
         }

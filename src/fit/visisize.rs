@@ -130,30 +130,62 @@ pub fn read_particles(path: &Path) -> Result<Vec<(f64, f64, f64)>, MeasurementEr
 
 /// How measuring points are placed and angles read.
 pub struct Layout {
-    /// File-name pattern with `{pos}` for the position and `*` for anything.
-    pub pattern: regex::Regex,
-    /// Metres per unit of `{pos}` (0.0254 for inches).
-    pub unit_m: f64,
+    placement: Placement,
     /// Sign that turns the instrument's angle into positive-outward at positive y.
-    pub angle_sign: f64,
+    angle_sign: f64,
+}
+
+enum Placement {
+    /// File-name pattern with `{pos}` for the position along the fan, in units of `unit_m`.
+    Pattern { regex: regex::Regex, unit_m: f64 },
+    /// File stem to (x, y), m.
+    Manifest(std::collections::HashMap<String, [f64; 2]>),
 }
 
 impl Layout {
-    /// `pattern` like `43.5-*-11003-{pos}-2`: `{pos}` matches a signed decimal number.
-    pub fn new(pattern: &str, unit_m: f64, angle_sign: f64) -> Result<Self, String> {
+    /// `pattern` like `43.5-*-11003-{pos}-2`: `{pos}` matches a signed decimal number and `*`
+    /// anything; positions lie on the fan's axis, `unit_m` metres per unit of `{pos}`.
+    pub fn from_pattern(pattern: &str, unit_m: f64, angle_sign: f64) -> Result<Self, String> {
         if !pattern.contains("{pos}") {
             return Err(format!("pattern `{pattern}` has no {{pos}}"));
         }
         let escaped = regex::escape(pattern)
             .replace(r"\{pos\}", r"(-?[0-9]+(?:\.[0-9]+)?)")
             .replace(r"\*", ".*?");
-        let pattern = regex::Regex::new(&format!("^{escaped}$")).map_err(|e| e.to_string())?;
-        Ok(Self { pattern, unit_m, angle_sign })
+        let regex = regex::Regex::new(&format!("^{escaped}$")).map_err(|e| e.to_string())?;
+        Ok(Self { placement: Placement::Pattern { regex, unit_m }, angle_sign })
     }
 
-    fn position(&self, stem: &str) -> Option<f64> {
-        let caps = self.pattern.captures(stem)?;
-        caps[1].parse::<f64>().ok().map(|p| p * self.unit_m)
+    /// A manifest CSV `file,x_mm,y_mm`, one row per measuring point (file without extension).
+    pub fn from_manifest(path: &Path, angle_sign: f64) -> Result<Self, MeasurementError> {
+        let text = read(path)?;
+        let mut lines = text.lines().enumerate();
+        if lines.next().map(|(_, h)| h.replace(' ', "")) != Some("file,x_mm,y_mm".into()) {
+            return Err(line_error(path, 1, "header must be file,x_mm,y_mm"));
+        }
+        let mut points = std::collections::HashMap::new();
+        for (i, line) in lines.filter(|(_, l)| !l.trim().is_empty()) {
+            let f: Vec<&str> = line.split(',').collect();
+            if f.len() != 3 {
+                return Err(line_error(path, i + 1, format!("expected 3 fields, got {}", f.len())));
+            }
+            let (x, y) = (number(path, i + 1, f[1], "x_mm")?, number(path, i + 1, f[2], "y_mm")?);
+            let stem = f[0].trim().trim_end_matches(".vsp").to_string();
+            if points.insert(stem.clone(), [1e-3 * x, 1e-3 * y]).is_some() {
+                return Err(line_error(path, i + 1, format!("`{stem}` is listed twice")));
+            }
+        }
+        Ok(Self { placement: Placement::Manifest(points), angle_sign })
+    }
+
+    fn position(&self, stem: &str) -> Option<[f64; 2]> {
+        match &self.placement {
+            Placement::Pattern { regex, unit_m } => {
+                let caps = regex.captures(stem)?;
+                caps[1].parse::<f64>().ok().map(|p| [0.0, p * unit_m])
+            }
+            Placement::Manifest(points) => points.get(stem).copied(),
+        }
     }
 }
 
@@ -174,7 +206,8 @@ pub fn read_visisize_dir(
     let mut range = [f64::INFINITY, 0.0f64];
     for vsp in files {
         let stem = vsp.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        let Some(y) = layout.position(&stem) else { continue };
+        let Some(position_m) = layout.position(&stem) else { continue };
+        let y = position_m[1];
         let txt = vsp.with_extension("txt");
         let report = read_report(&txt)?;
         let particles = read_particles(&vsp)?;
@@ -200,7 +233,7 @@ pub fn read_visisize_dir(
         range[1] = range[1].max(report.classes[report.classes.len() - 1].1);
         points.push(MeasuredPoint {
             source: vsp,
-            position_m: [0.0, y],
+            position_m,
             droplets,
             duration: report.frames,
             report: Some(report),
@@ -228,11 +261,25 @@ mod tests {
 
     #[test]
     fn the_pattern_reads_signed_positions_with_a_double_minus() {
-        let l = Layout::new("43.5-*-11003-{pos}-2", 0.0254, -1.0).unwrap();
-        assert_eq!(l.position("43.5-10-11003--7-2"), Some(-7.0 * 0.0254));
-        assert_eq!(l.position("43.5-18-11003-0-2"), Some(0.0));
-        assert_eq!(l.position("43.5-34-11003-16-2"), Some(16.0 * 0.0254));
+        let l = Layout::from_pattern("43.5-*-11003-{pos}-2", 0.0254, -1.0).unwrap();
+        assert_eq!(l.position("43.5-10-11003--7-2"), Some([0.0, -7.0 * 0.0254]));
+        assert_eq!(l.position("43.5-18-11003-0-2"), Some([0.0, 0.0]));
+        assert_eq!(l.position("43.5-34-11003-16-2"), Some([0.0, 16.0 * 0.0254]));
         assert_eq!(l.position("other"), None);
+    }
+
+    #[test]
+    fn a_manifest_places_points_by_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = dir.path().join("points.csv");
+        std::fs::write(&m, "file,x_mm,y_mm\nrun-a.vsp,0,-25.4\nrun-b,10,50\n").unwrap();
+        let l = Layout::from_manifest(&m, 1.0).unwrap();
+        assert_eq!(l.position("run-a"), Some([0.0, -0.0254]));
+        assert_eq!(l.position("run-b"), Some([0.01, 0.05]));
+        assert_eq!(l.position("run-c"), None);
+        std::fs::write(&m, "file,x_mm,y_mm\nrun-a,0,x\n").unwrap();
+        let e = Layout::from_manifest(&m, 1.0).err().unwrap().to_string();
+        assert!(e.contains("points.csv:2") && e.contains("y_mm"), "{e}");
     }
 
     #[test]
