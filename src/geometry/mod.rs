@@ -4,11 +4,15 @@
 //! Geometry knows nothing of droplets: it answers for segments.
 
 mod plate;
+mod surface;
+
+pub use surface::{Organ, Surface};
 
 use crate::Vec3;
 use parry3d_f64::query::{Ray, RayCast};
 use parry3d_f64::shape::TriMesh;
 use std::ops::Range;
+use std::sync::Arc;
 
 /// An axis-aligned box, m.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,24 +32,30 @@ impl Aabb {
 pub enum TargetShape {
     /// Horizontal plate, front face up; `size_m` is [along X, along Y].
     Plate { center: Vec3, size_m: [f64; 2], cell_m: f64 },
+    /// Plants: triangles in world coordinates, grouped into organs.
+    Canopy(Arc<Surface>),
 }
 
 impl TargetShape {
     /// The box the shape occupies.
     pub fn bounds(&self) -> Aabb {
-        match *self {
+        match self {
             TargetShape::Plate { center, size_m, .. } => {
                 let half = Vec3::new(0.5 * size_m[0], 0.5 * size_m[1], 0.0);
                 Aabb { min: center - half, max: center + half }
             }
+            TargetShape::Canopy(surface) => surface.bounds(),
         }
     }
 
-    fn mesh(&self) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        match *self {
+    /// Vertices, triangles and organs (as local triangle ranges) of the shape.
+    fn mesh(&self) -> (Vec<Vec3>, Vec<[u32; 3]>, &[Organ]) {
+        match self {
             TargetShape::Plate { center, size_m, cell_m } => {
-                plate::plate_mesh(center, size_m, cell_m)
+                let (v, t) = plate::plate_mesh(*center, *size_m, *cell_m);
+                (v, t, &[])
             }
+            TargetShape::Canopy(s) => (s.vertices.clone(), s.triangles.clone(), &s.organs),
         }
     }
 }
@@ -71,40 +81,62 @@ pub struct Targets {
     mesh: Option<TriMesh>,
     triangle_target: Vec<u32>,
     areas_m2: Vec<f64>,
+    /// Whether each triangle's front face looks up (its normal has z >= 0).
+    front_up: Vec<bool>,
     ranges: Vec<Range<u32>>,
     names: Vec<String>,
+    /// Every organ of every canopy, with triangle ranges into the merged mesh.
+    organs: Vec<PlacedOrgan>,
     ground_z: f64,
     domain: Aabb,
+}
+
+/// An organ in the merged mesh.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlacedOrgan {
+    pub target: u32,
+    pub organ: Organ,
 }
 
 impl Targets {
     /// Merges the targets' meshes. `ground_z` is the ground's height, or -inf without ground.
     pub fn build(targets: &[Target], ground_z: f64, domain: Aabb) -> Self {
         let (mut vertices, mut indices) = (Vec::new(), Vec::new());
-        let (mut triangle_target, mut ranges) = (Vec::new(), Vec::new());
+        let (mut triangle_target, mut ranges, mut organs) = (Vec::new(), Vec::new(), Vec::new());
         for (t, target) in targets.iter().enumerate() {
-            let (v, tri) = target.shape.mesh();
+            let (v, tri, parts) = target.shape.mesh();
             let offset = vertices.len() as u32;
             let first = indices.len() as u32;
             vertices.extend(v);
             indices.extend(tri.iter().map(|f| f.map(|i| i + offset)));
             triangle_target.resize(indices.len(), t as u32);
             ranges.push(first..indices.len() as u32);
+            organs.extend(parts.iter().map(|o| PlacedOrgan {
+                target: t as u32,
+                organ: Organ {
+                    triangles: o.triangles.start + first..o.triangles.end + first,
+                    ..o.clone()
+                },
+            }));
         }
-        let areas_m2 = indices
+        let normals: Vec<Vec3> = indices
             .iter()
             .map(|&[a, b, c]: &[u32; 3]| {
                 let (a, b, c) = (vertices[a as usize], vertices[b as usize], vertices[c as usize]);
-                0.5 * (b - a).cross(c - a).length()
+                (b - a).cross(c - a)
             })
             .collect();
+        let areas_m2 = normals.iter().map(|n| 0.5 * n.length()).collect();
+        let front_up = normals.iter().map(|n| n.z >= 0.0).collect();
         let mesh = (!indices.is_empty())
             .then(|| TriMesh::new(vertices, indices).expect("non-empty mesh with valid indices"));
         Self {
             mesh,
             triangle_target,
             areas_m2,
+            front_up,
             ranges,
+            organs,
             names: targets.iter().map(|t| t.name.clone()).collect(),
             ground_z,
             domain,
@@ -161,6 +193,17 @@ impl Targets {
 
     pub fn area_m2(&self, triangle: u32) -> f64 {
         self.areas_m2[triangle as usize]
+    }
+
+    /// Whether a hit on the given side of a triangle lands on its upper side (the side whose
+    /// outward normal points up).
+    pub fn is_upper_side(&self, triangle: u32, backface: bool) -> bool {
+        self.front_up[triangle as usize] != backface
+    }
+
+    /// Every organ of every canopy target.
+    pub fn organs(&self) -> &[PlacedOrgan] {
+        &self.organs
     }
 
     /// Corner positions of a triangle.

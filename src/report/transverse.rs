@@ -1,7 +1,6 @@
 //! The transverse distribution: deposit on a plate collected in gutters across the fan.
 
 use super::TransverseFigures;
-use crate::geometry::TargetShape;
 use crate::scene::{Scene, Transverse};
 use crate::spray::{Fate, Run};
 
@@ -29,7 +28,7 @@ pub struct TransverseProfile {
 impl TransverseProfile {
     pub fn collect(scene: &Scene, run: &Run, t: &Transverse) -> Self {
         let target = &scene.targets[t.target];
-        let TargetShape::Plate { center, size_m, .. } = target.shape;
+        let (center, size_m) = (t.center, t.size_m);
         let w = t.gutter_width_m;
         let (y_lo, y_hi) = (center.y - 0.5 * size_m[1], center.y + 0.5 * size_m[1]);
         let first = ((y_lo - center.y) / w).floor() as i64;

@@ -18,9 +18,13 @@ pub enum SceneError {
     #[error("{path}: `{key}` {problem}")]
     Invalid { path: PathBuf, key: String, problem: String },
 
-    /// A nozzle file named by the scene is wrong: fix the nozzle file (or the scene's key).
+    /// A line of a model file (OBJ) cannot be read: the message says what is wrong there.
+    #[error("{path}:{line}: {problem}")]
+    Line { path: PathBuf, line: usize, problem: String },
+
+    /// A file the scene names is wrong: fix that file (or the scene's key).
     #[error("{scene}: `{key}`: {source}")]
-    InNozzleFile { scene: PathBuf, key: String, source: Box<SceneError> },
+    InFile { scene: PathBuf, key: String, source: Box<SceneError> },
 }
 
 /// Range checks that turn a bad value into a [`SceneError::Invalid`] naming its key.

@@ -5,6 +5,7 @@
 
 mod error;
 mod nozzle_file;
+mod obj_file;
 mod scene_file;
 
 pub use error::SceneError;
@@ -12,6 +13,7 @@ pub use nozzle_file::{
     AngleFile, DiameterFile, FootprintFile, Header, MeasureFile, NozzleFile, PointFile, SpeedFile,
     read_nozzle_file, write_nozzle_file,
 };
+pub use obj_file::{ModelOrgan, ObjOptions, PlantModel, UpAxis, read_obj};
 pub use scene_file::read_scene;
 
 use crate::Vec3;
@@ -49,6 +51,9 @@ pub struct Scene {
 pub struct Transverse {
     /// Index into [`Scene::targets`] of the plate that collects.
     pub target: usize,
+    /// That plate's centre and size, m ([along X, along Y]).
+    pub center: Vec3,
+    pub size_m: [f64; 2],
     pub gutter_width_m: f64,
 }
 

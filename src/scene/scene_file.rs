@@ -296,17 +296,24 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         ));
     }
 
+    let plate = |i: usize, gutter_width_m: f64| match targets[i].shape {
+        TargetShape::Plate { center, size_m, .. } => {
+            Some(Transverse { target: i, center, size_m, gutter_width_m })
+        }
+        TargetShape::Canopy(_) => None,
+    };
     let transverse = match &file.outputs.transverse {
         Some(t) => {
-            let target = targets.iter().position(|x| x.name == t.target).ok_or_else(|| {
-                c.invalid("outputs.transverse.target", format!("names no target: `{}`", t.target))
-            })?;
+            let key = "outputs.transverse.target";
+            let target = targets
+                .iter()
+                .position(|x| x.name == t.target)
+                .ok_or_else(|| c.invalid(key, format!("names no target: `{}`", t.target)))?;
             let w = c.positive("outputs.transverse.gutter_width_mm", t.gutter_width_mm)?;
-            Some(Transverse { target, gutter_width_m: 1e-3 * w })
+            Some(plate(target, 1e-3 * w).ok_or_else(|| c.invalid(key, "must name a plate"))?)
         }
         // The first plate collects, with the seed rig's 25 mm gutters.
-        None => (!targets.is_empty())
-            .then(|| Transverse { target: 0, gutter_width_m: 1e-3 * default_gutter_mm() }),
+        None => (0..targets.len()).find_map(|i| plate(i, 1e-3 * default_gutter_mm())),
     };
 
     let name = file.name.clone().unwrap_or_else(|| {
@@ -343,7 +350,7 @@ fn nozzle(
     let model = match (&n.file, &n.parametric) {
         (Some(file), None) => {
             let base = c.path.parent().unwrap_or(Path::new("."));
-            read_nozzle_file(&base.join(file)).map_err(|e| SceneError::InNozzleFile {
+            read_nozzle_file(&base.join(file)).map_err(|e| SceneError::InFile {
                 scene: c.path.into(),
                 key: key("file"),
                 source: Box::new(e),
