@@ -9,10 +9,12 @@
 //! - [`physics`]: air, drag law and the droplet's equation of motion with its integrator;
 //! - [`geometry`]: targets as one triangle mesh with its BVH, ground and domain bounds;
 //! - [`spray`]: a run: births, flights, fates, and the deposit books;
+//! - [`crops`]: procedural wheat and sugar-beet plants (`dropcast plant`);
 //! - [`fit`]: nozzle models fitted from droplet measurements (`dropcast nozzle fit`);
 //! - [`report`]: the figures users read off a run (fates, spectra, transverse distribution);
 //! - [`output`]: writers for the report and the film meshes.
 
+pub mod crops;
 pub mod fit;
 pub mod geometry;
 pub mod nozzle;

@@ -1,7 +1,8 @@
 //! Real-world OBJ variants load as plant models.
 
 use dropcast::Vec3;
-use dropcast::scene::{ObjOptions, PlantModel, UpAxis, read_obj};
+use dropcast::geometry::PlantModel;
+use dropcast::scene::{ObjOptions, UpAxis, read_obj};
 
 const Z_UP: ObjOptions = ObjOptions { unit_m: 1.0, up: UpAxis::Z, split_components: false };
 
@@ -74,7 +75,8 @@ fn one_group_splits_into_its_connected_components() {
     assert_eq!(whole.organs.len(), 1);
     let options = ObjOptions { split_components: true, ..Z_UP };
     let split = load(text, options).unwrap();
-    let parts: Vec<(&str, usize)> = split.organs.iter().map(|o| (o.name.as_str(), o.triangles.len())).collect();
+    let parts: Vec<(&str, usize)> =
+        split.organs.iter().map(|o| (o.name.as_str(), o.triangles.len())).collect();
     assert_eq!(parts, [("plant.1", 2), ("plant.2", 1)]);
 }
 

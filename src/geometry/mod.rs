@@ -6,7 +6,7 @@
 mod plate;
 mod surface;
 
-pub use surface::{Organ, Surface};
+pub use surface::{ModelOrgan, Organ, PlantModel, Surface};
 
 use crate::Vec3;
 use parry3d_f64::query::{Ray, RayCast};

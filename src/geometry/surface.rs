@@ -41,7 +41,29 @@ impl Surface {
     /// The box around every vertex (an empty box at the origin for no vertices).
     pub fn bounds(&self) -> Aabb {
         let first = self.vertices.first().copied().unwrap_or(Vec3::ZERO);
-        let (min, max) = self.vertices.iter().fold((first, first), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        let (min, max) =
+            self.vertices.iter().fold((first, first), |(lo, hi), &v| (lo.min(v), hi.max(v)));
         Aabb { min, max }
+    }
+}
+
+/// A plant in its own frame, organ by organ.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlantModel {
+    pub organs: Vec<ModelOrgan>,
+    /// Zero-area triangles dropped on reading: they cannot carry film.
+    pub degenerate_triangles: usize,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelOrgan {
+    pub name: String,
+    pub vertices: Vec<Vec3>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl PlantModel {
+    pub fn triangle_count(&self) -> usize {
+        self.organs.iter().map(|o| o.triangles.len()).sum()
     }
 }

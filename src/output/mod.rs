@@ -1,11 +1,16 @@
 //! Writers for a run's outputs. The directory appears only when every file in it has been
 //! written: files go to a staging directory beside it, which is renamed at the end.
 
+mod colour;
 mod fit_report;
+mod obj;
 mod plots;
+mod ply;
+mod top_view;
 mod vtk;
 
 use crate::fit::NozzleFit;
+use crate::geometry::PlantModel;
 use crate::report::{Report, Spectrum, film};
 use crate::spray::Run;
 use serde::Serialize;
@@ -38,6 +43,20 @@ pub fn write_run(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputErr
 /// fitted model, for comparison with the pooled measurements.
 pub fn write_fit_report(dir: &Path, fit: &NozzleFit, model: &Spectrum) -> Result<(), OutputError> {
     write_staged(dir, |staging| fit_report::write(staging, fit, model))
+}
+
+/// Writes a plant model as OBJ, to a file beside `path` renamed at the end.
+pub fn write_plant(path: &Path, model: &PlantModel, comment: &str) -> Result<(), OutputError> {
+    let staging = path.with_extension("obj.partial");
+    let written = File::create(&staging).and_then(|f| {
+        let mut w = BufWriter::new(f);
+        obj::write(&mut w, model, comment)?;
+        w.flush()
+    });
+    written.and_then(|()| std::fs::rename(&staging, path)).map_err(|e| {
+        let _ = std::fs::remove_file(&staging);
+        fail(path, e)
+    })
 }
 
 /// Runs `write` into a staging directory beside `dir` and only then puts it in `dir`'s
@@ -88,7 +107,75 @@ fn write_all(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputError> 
     for (t, name) in run.targets.names().iter().enumerate() {
         write_film(dir, run, t, name)?;
     }
+    if !report.organs.is_empty() {
+        write_canopy(dir, run, report)?;
+    }
     Ok(())
+}
+
+/// leaves.csv and leaves.json, a PLY per canopy coloured by deposit, and the top view.
+fn write_canopy(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputError> {
+    write_csv(&dir.join("leaves.csv"), &report.organs)?;
+    let targets = &run.targets;
+    let deposit_of =
+        |t: u32| film(run.books.triangles[t as usize].total().volume.m3(), targets.area_m2(t)).1;
+    let canopy: Vec<u32> =
+        targets.organs().iter().flat_map(|o| o.organ.triangles.clone()).collect();
+    let scale = colour::Scale::of(
+        &canopy.iter().map(|&t| deposit_of(t)).collect::<Vec<_>>(),
+        "deposit_ul_per_cm2",
+    );
+
+    #[derive(Serialize)]
+    struct Leaves<'a> {
+        colour_scale: colour::Scale,
+        organs: &'a [crate::report::OrganRow],
+    }
+    let path = dir.join("leaves.json");
+    let json =
+        serde_json::to_string_pretty(&Leaves { colour_scale: scale, organs: &report.organs })
+            .map_err(|e| fail(&path, e))?;
+    std::fs::write(&path, json + "\n").map_err(|e| fail(&path, e))?;
+
+    let organ_ids = organ_ids(run);
+    for (t, name) in targets.names().iter().enumerate() {
+        let range = targets.triangles_of(t);
+        if !targets.organs().iter().any(|o| o.target as usize == t) {
+            continue;
+        }
+        let triangles: Vec<_> = range.clone().map(|i| targets.triangle(i)).collect();
+        let colours: Vec<[u8; 3]> = range.clone().map(|i| scale.colour(deposit_of(i))).collect();
+        let path = dir.join(format!("film_{name}.ply"));
+        let file = File::create(&path).map_err(|e| fail(&path, e))?;
+        let mut w = BufWriter::new(file);
+        ply::write(
+            &mut w,
+            &triangles,
+            &colours,
+            &organ_ids[range.start as usize..range.end as usize],
+        )
+        .and_then(|_| w.flush())
+        .map_err(|e| fail(&path, e))?;
+    }
+
+    let all: Vec<u32> = (0..targets.triangle_count() as u32).collect();
+    let triangles: Vec<_> = all.iter().map(|&i| targets.triangle(i)).collect();
+    let deposit: Vec<f64> = all.iter().map(|&i| deposit_of(i)).collect();
+    let path = dir.join("deposit_top.png");
+    top_view::render(&triangles, &deposit, &scale).save(&path).map_err(|e| fail(&path, e))
+}
+
+/// Each triangle's organ, numbered within its target in the order of leaves.csv; -1 outside
+/// organs (plates).
+fn organ_ids(run: &Run) -> Vec<i64> {
+    let mut ids = vec![-1; run.targets.triangle_count()];
+    let mut next = vec![0i64; run.targets.names().len()];
+    for o in run.targets.organs() {
+        let id = &mut next[o.target as usize];
+        ids[o.organ.triangles.start as usize..o.organ.triangles.end as usize].fill(*id);
+        *id += 1;
+    }
+    ids
 }
 
 #[derive(Serialize)]
@@ -134,6 +221,7 @@ struct FilmRow {
 /// film_<target>.csv and film_<target>.vtk: per-triangle film of one target.
 fn write_film(dir: &Path, run: &Run, t: usize, name: &str) -> Result<(), OutputError> {
     let tri = run.targets.triangles_of(t);
+    let (tri_start, tri_end) = (tri.start, tri.end);
     let rows: Vec<FilmRow> = tri
         .clone()
         .map(|i| {
@@ -165,6 +253,13 @@ fn write_film(dir: &Path, run: &Run, t: usize, name: &str) -> Result<(), OutputE
         ("film_um", rows.iter().map(|r| r.film_um).collect()),
         ("deposit_ul_per_cm2", rows.iter().map(|r| r.deposit_ul_per_cm2).collect()),
         ("droplets", rows.iter().map(|r| r.droplets as f64).collect()),
+        (
+            "organ",
+            organ_ids(run)[tri_start as usize..tri_end as usize]
+                .iter()
+                .map(|&o| o as f64)
+                .collect(),
+        ),
     ];
     let path = dir.join(format!("film_{name}.vtk"));
     let mesh = vtk::CellMesh {

@@ -1,9 +1,11 @@
 //! The figures users read off a run: fates, spectra, the transverse distribution, arrival
 //! times and the integrator's work. Pure functions of a scene and its run.
 
+mod leaves;
 mod spectrum;
 mod transverse;
 
+pub use leaves::{CanopyFigures, OrganRow, PlantFigures};
 pub use spectrum::Spectrum;
 pub use transverse::{Gutter, TransverseProfile};
 
@@ -25,6 +27,9 @@ pub struct Summary {
     pub spectra: BTreeMap<String, SpectrumFigures>,
     pub transverse: Option<TransverseFigures>,
     pub arrival: BTreeMap<String, Arrival>,
+    /// Canopy totals, for scenes with canopies.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub canopy: Option<CanopyFigures>,
     pub numerics: Numerics,
     pub threads: usize,
     pub wall_time_s: f64,
@@ -107,6 +112,8 @@ pub struct Report {
     pub transverse: Option<TransverseProfile>,
     /// The spectrum at the generation plane, then one per target.
     pub spectra: Vec<(String, Spectrum)>,
+    /// One row per organ of every canopy.
+    pub organs: Vec<OrganRow>,
 }
 
 pub const GENERATION: &str = "generation";
@@ -158,6 +165,7 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
     let transverse = scene.transverse.as_ref().map(|t| TransverseProfile::collect(scene, run, t));
     let steps: u64 = run.outcomes.iter().map(|o| o.steps as u64).sum();
     let droplets = run.births.len() as u64;
+    let organs = leaves::organ_rows(scene, run);
     let summary = Summary {
         scene: scene.name.clone(),
         seed: scene.seed,
@@ -173,6 +181,7 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
             .collect(),
         transverse: transverse.as_ref().map(|p| p.figures()),
         arrival,
+        canopy: leaves::canopy_figures(scene, run, &organs),
         numerics: Numerics {
             tolerance_m: scene.accuracy.tolerance_m,
             max_step_s: scene.accuracy.max_step_s,
@@ -186,7 +195,7 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
         wall_time_s: timing.wall_time_s,
         droplets_per_s: droplets as f64 / timing.wall_time_s,
     };
-    Report { summary, transverse, spectra }
+    Report { summary, transverse, spectra, organs }
 }
 
 fn spectrum_figures(s: &Spectrum) -> SpectrumFigures {

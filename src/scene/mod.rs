@@ -3,6 +3,7 @@
 //! Only this module knows the scene and nozzle file formats; everything downstream works on
 //! [`Scene`], whose values are already checked (finite, in range, inside the domain).
 
+mod canopy_file;
 mod error;
 mod nozzle_file;
 mod obj_file;
@@ -13,7 +14,7 @@ pub use nozzle_file::{
     AngleFile, DiameterFile, FootprintFile, Header, MeasureFile, NozzleFile, PointFile, SpeedFile,
     read_nozzle_file, write_nozzle_file,
 };
-pub use obj_file::{ModelOrgan, ObjOptions, PlantModel, UpAxis, read_obj};
+pub use obj_file::{ObjOptions, UpAxis, read_obj};
 pub use scene_file::read_scene;
 
 use crate::Vec3;
@@ -44,6 +45,8 @@ pub struct Scene {
     pub nozzles: Vec<Nozzle>,
     pub targets: Vec<Target>,
     pub transverse: Option<Transverse>,
+    /// Stain diameter over droplet diameter, for leaf coverage.
+    pub spread_factor: f64,
 }
 
 /// Where and how finely the transverse distribution is collected, as on a patternator.

@@ -8,6 +8,7 @@
 
 use super::SceneError;
 use crate::Vec3;
+use crate::geometry::{ModelOrgan, PlantModel};
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -29,36 +30,22 @@ pub struct ObjOptions {
     pub split_components: bool,
 }
 
-/// A plant in its own frame, organ by organ.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PlantModel {
-    pub organs: Vec<ModelOrgan>,
-    /// Zero-area triangles dropped on reading: they cannot carry film.
-    pub degenerate_triangles: usize,
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub struct ModelOrgan {
-    pub name: String,
-    pub vertices: Vec<Vec3>,
-    pub triangles: Vec<[u32; 3]>,
-}
-
-impl PlantModel {
-    pub fn triangle_count(&self) -> usize {
-        self.organs.iter().map(|o| o.triangles.len()).sum()
-    }
-}
-
 /// Reads an OBJ file.
 pub fn read_obj(path: &Path, options: ObjOptions) -> Result<PlantModel, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
-    let load = tobj::LoadOptions { triangulate: true, ignore_points: true, ignore_lines: true, ..Default::default() };
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| SceneError::Io { path: path.into(), source })?;
+    let load = tobj::LoadOptions {
+        triangulate: true,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
     let no_materials = |_: &Path| Ok((Vec::new(), Default::default()));
-    let (models, _) = tobj::load_obj_buf(&mut text.as_bytes(), &load, no_materials).map_err(|e| {
-        let (line, problem) = locate(&text, e);
-        SceneError::Line { path: path.into(), line, problem }
-    })?;
+    let (models, _) =
+        tobj::load_obj_buf(&mut text.as_bytes(), &load, no_materials).map_err(|e| {
+            let (line, problem) = locate(&text, e);
+            SceneError::Line { path: path.into(), line, problem }
+        })?;
     let place = |p: &[f64]| {
         let (x, y, z) = (p[0], p[1], p[2]);
         options.unit_m
@@ -145,7 +132,8 @@ fn merge_duplicates(positions: &[Vec3]) -> (Vec<Vec3>, Vec<u32>) {
 /// A triangle without area: repeated corners, or corners on a line (to round-off).
 fn is_degenerate(v: &[Vec3], [a, b, c]: [u32; 3]) -> bool {
     let (a, b, c) = (v[a as usize], v[b as usize], v[c as usize]);
-    let longest = (b - a).length_squared().max((c - b).length_squared()).max((a - c).length_squared());
+    let longest =
+        (b - a).length_squared().max((c - b).length_squared()).max((a - c).length_squared());
     (b - a).cross(c - a).length_squared() <= 1e-24 * longest * longest
 }
 

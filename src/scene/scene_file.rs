@@ -2,6 +2,7 @@
 //! names the file and the key. `scenes/flat-plate-500mm.toml` shows every section, and
 //! README.md lists the keys with their defaults.
 
+use super::canopy_file::{self, PlantEntry, RowEntry};
 use super::error::Check;
 use super::nozzle_file::{l_min_to_m3_s, parse, read_nozzle_file, read_text};
 use super::{Scene, SceneError, Transverse};
@@ -162,13 +163,38 @@ fn default_diameter_range_um() -> [f64; 2] {
 #[derive(Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 enum TargetEntry {
-    Plate { name: String, center_m: [f64; 3], size_m: [f64; 2], cell_mm: f64 },
+    Plate {
+        name: String,
+        center_m: [f64; 3],
+        size_m: [f64; 2],
+        cell_mm: f64,
+    },
+    Canopy {
+        name: String,
+        #[serde(default)]
+        plants: Vec<PlantEntry>,
+        #[serde(default)]
+        rows: Vec<RowEntry>,
+    },
 }
 
-#[derive(Default, Deserialize)]
+#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct OutputsFile {
     transverse: Option<TransverseFile>,
+    #[serde(default = "default_spread_factor")]
+    spread_factor: f64,
+}
+
+impl Default for OutputsFile {
+    fn default() -> Self {
+        Self { transverse: None, spread_factor: default_spread_factor() }
+    }
+}
+
+/// Stains spread to about twice the droplet's diameter on leaves (1.6 to 2.2, MODEL.md).
+fn default_spread_factor() -> f64 {
+    2.0
 }
 
 #[derive(Deserialize)]
@@ -252,7 +278,9 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
     let mut targets: Vec<Target> = Vec::new();
     for (i, t) in file.targets.iter().enumerate() {
         let key = |s: &str| format!("targets[{i}].{s}");
-        let TargetEntry::Plate { name, center_m, size_m, cell_mm } = t;
+        let name = match t {
+            TargetEntry::Plate { name, .. } | TargetEntry::Canopy { name, .. } => name,
+        };
         if name == crate::report::GENERATION {
             return Err(c.invalid(
                 key("name"),
@@ -262,20 +290,34 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         if targets.iter().any(|o| &o.name == name) {
             return Err(c.invalid(key("name"), format!("`{name}` is used by another target")));
         }
-        let center = c.point(&key("center_m"), *center_m)?;
-        let size_m =
-            [c.positive(&key("size_m[0]"), size_m[0])?, c.positive(&key("size_m[1]"), size_m[1])?];
-        let cell_m = 1e-3 * c.positive(&key("cell_mm"), *cell_mm)?;
-        if size_m.iter().any(|s| s / cell_m > 10_000.0) {
-            return Err(c.invalid(key("cell_mm"), "makes more than 10 000 cells along a side"));
-        }
-        let shape = TargetShape::Plate { center, size_m, cell_m };
+        let (shape, place_key) = match t {
+            TargetEntry::Plate { center_m, size_m, cell_mm, .. } => {
+                let center = c.point(&key("center_m"), *center_m)?;
+                let size_m = [
+                    c.positive(&key("size_m[0]"), size_m[0])?,
+                    c.positive(&key("size_m[1]"), size_m[1])?,
+                ];
+                let cell_m = 1e-3 * c.positive(&key("cell_mm"), *cell_mm)?;
+                if size_m.iter().any(|s| s / cell_m > 10_000.0) {
+                    return Err(
+                        c.invalid(key("cell_mm"), "makes more than 10 000 cells along a side")
+                    );
+                }
+                (TargetShape::Plate { center, size_m, cell_m }, key("center_m"))
+            }
+            TargetEntry::Canopy { plants, rows, .. } => {
+                let surface = canopy_file::canopy(&c, &key(""), plants, rows)?;
+                (TargetShape::Canopy(std::sync::Arc::new(surface)), key("plants"))
+            }
+        };
         let b = shape.bounds();
         if !(domain.contains(b.min) && domain.contains(b.max)) {
-            return Err(c.invalid(
-                key("center_m"),
-                format!("puts target `{name}` (partly) outside the domain"),
-            ));
+            let problem = format!(
+                "puts target `{name}` (partly) outside the domain: it spans {:?} to {:?} m",
+                b.min.to_array(),
+                b.max.to_array()
+            );
+            return Err(c.invalid(place_key, problem));
         }
         targets.push(Target { name: name.clone(), shape });
     }
@@ -335,6 +377,7 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         nozzles,
         targets,
         transverse,
+        spread_factor: c.within("outputs.spread_factor", file.outputs.spread_factor, 1.0, 10.0)?,
     })
 }
 
