@@ -280,8 +280,24 @@ fn check(path: &Path) -> Result<(), Failure> {
         );
     }
     let targets = Targets::build(&scene.targets, scene.ground_z_m(), scene.domain);
-    for (t, name) in targets.names().iter().enumerate() {
-        println!("  target `{name}`: {} triangles", targets.triangles_of(t).len());
+    for (t, target) in scene.targets.iter().enumerate() {
+        let triangles = targets.triangles_of(t).len();
+        match &target.shape {
+            dropcast::geometry::TargetShape::Plate { .. } => {
+                println!("  target `{}`: plate of {triangles} triangles", target.name)
+            }
+            dropcast::geometry::TargetShape::Canopy(s) => {
+                let mut plants: Vec<&str> = s.organs.iter().map(|o| o.plant.as_str()).collect();
+                plants.dedup();
+                println!(
+                    "  target `{}`: canopy of {} plants, {} organs, {triangles} triangles ({} zero-area triangles dropped from its model files)",
+                    target.name,
+                    plants.len(),
+                    s.organs.len(),
+                    s.degenerate_triangles
+                );
+            }
+        }
     }
     match scene.ground_z_m {
         Some(z) => println!("  ground at z = {z} m"),

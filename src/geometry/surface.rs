@@ -10,6 +10,8 @@ pub struct Surface {
     pub vertices: Vec<Vec3>,
     pub triangles: Vec<[u32; 3]>,
     pub organs: Vec<Organ>,
+    /// Zero-area triangles dropped from the model files it was built from (once per file).
+    pub degenerate_triangles: usize,
 }
 
 /// A contiguous run of a surface's triangles that belongs to one organ of one plant.

@@ -35,6 +35,8 @@ pub struct CanopyFigures {
     pub intercepted_fraction: f64,
     pub ground_fraction: f64,
     pub spread_factor: f64,
+    /// Zero-area triangles dropped from the canopies' model files.
+    pub degenerate_triangles_dropped: usize,
     /// Per plant, keyed `target/plant`.
     pub plants: BTreeMap<String, PlantFigures>,
 }
@@ -145,6 +147,14 @@ pub fn canopy_figures(scene: &Scene, run: &Run, rows: &[OrganRow]) -> Option<Can
         intercepted_fraction: intercepted / emitted,
         ground_fraction: run.books.ground.volume.m3() / emitted,
         spread_factor: scene.spread_factor,
+        degenerate_triangles_dropped: scene
+            .targets
+            .iter()
+            .map(|t| match &t.shape {
+                crate::geometry::TargetShape::Canopy(s) => s.degenerate_triangles,
+                crate::geometry::TargetShape::Plate { .. } => 0,
+            })
+            .sum(),
         plants,
     })
 }

@@ -203,6 +203,7 @@ pub(super) fn canopy(
             }
         }
     }
+    surface.degenerate_triangles = models.loaded.iter().map(|m| m.2.degenerate_triangles).sum();
     Ok(surface)
 }
 
