@@ -1,16 +1,20 @@
-//! Targets as one triangle mesh with its BVH, the ground plane and the domain bounds, and the
+//! Targets as one triangle mesh with its BVH (parry's, over loosened boxes) and a
+//! watertight ray-triangle test, the ground plane and the domain bounds, and the
 //! query the flight loop asks of them: where does a segment first cross something?
 //!
 //! Geometry knows nothing of droplets: it answers for segments.
 
 mod plate;
+mod ray_triangle;
 mod surface;
 
 pub use surface::{ModelOrgan, Organ, PlantModel, Surface};
 
 use crate::Vec3;
-use parry3d_f64::query::{Ray, RayCast};
-use parry3d_f64::shape::TriMesh;
+use parry3d_f64::bounding_volume::Aabb as BoxAabb;
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
+use parry3d_f64::query::Ray;
+use ray_triangle::ShearedRay;
 use std::ops::Range;
 use std::sync::Arc;
 
@@ -78,7 +82,11 @@ pub enum Crossing {
 /// All targets of a scene merged into one mesh (one BVH, one cast per step), with the
 /// triangle-to-target map and the triangle areas the deposit books need.
 pub struct Targets {
-    mesh: Option<TriMesh>,
+    vertices: Vec<Vec3>,
+    indices: Vec<[u32; 3]>,
+    /// Over the triangles' boxes, loosened so that a ray through a triangle's edge or corner
+    /// on the box's face is never culled by round-off.
+    bvh: Bvh,
     triangle_target: Vec<u32>,
     areas_m2: Vec<f64>,
     /// Whether each triangle's front face looks up (its normal has z >= 0).
@@ -128,10 +136,21 @@ impl Targets {
             .collect();
         let areas_m2 = normals.iter().map(|n| 0.5 * n.length()).collect();
         let front_up = normals.iter().map(|n| n.z >= 0.0).collect();
-        let mesh = (!indices.is_empty())
-            .then(|| TriMesh::new(vertices, indices).expect("non-empty mesh with valid indices"));
+        let boxes: Vec<BoxAabb> = indices
+            .iter()
+            .map(|t: &[u32; 3]| {
+                let [a, b, c] = t.map(|i| vertices[i as usize]);
+                let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+                let margin =
+                    BOX_SLACK * (lo.abs().max(hi.abs()).max_element() + (hi - lo).max_element());
+                BoxAabb::new(lo - Vec3::splat(margin), hi + Vec3::splat(margin))
+            })
+            .collect();
+        let bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &boxes);
         Self {
-            mesh,
+            vertices,
+            indices,
+            bvh,
             triangle_target,
             areas_m2,
             front_up,
@@ -161,15 +180,17 @@ impl Targets {
                 first = Some(Crossing::Ground { fraction });
             }
         }
-        if let Some(mesh) = &self.mesh {
-            let ray = Ray::new(from, step);
-            if let Some(hit) = mesh.cast_local_ray_and_get_normal(&ray, best.min(1.0), false) {
-                first = Some(Crossing::Surface {
-                    triangle: hit.subshape,
-                    fraction: hit.time_of_impact,
-                    backface: mesh.is_backface(hit.feature),
-                });
-            }
+        // The BVH proposes candidates; the watertight test decides.
+        let ray = Ray::new(from, step);
+        let sheared = ShearedRay::new(from, step);
+        let hit = self.bvh.cast_ray(&ray, best.min(1.0), |t, nearest| {
+            let [a, b, c] = self.triangle(t);
+            sheared.hit(a, b, c, nearest)
+        });
+        if let Some((triangle, fraction)) = hit {
+            let [a, b, c] = self.triangle(triangle);
+            let backface = (b - a).cross(c - a).dot(step) > 0.0;
+            first = Some(Crossing::Surface { triangle, fraction, backface });
         }
         first
     }
@@ -207,12 +228,15 @@ impl Targets {
     }
 
     /// Corner positions of a triangle.
+    #[inline]
     pub fn triangle(&self, triangle: u32) -> [Vec3; 3] {
-        let mesh = self.mesh.as_ref().expect("a triangle index implies a mesh");
-        let t = mesh.triangle(triangle);
-        [t.a, t.b, t.c]
+        self.indices[triangle as usize].map(|i| self.vertices[i as usize])
     }
 }
+
+/// Relative loosening of the triangles' boxes: far above round-off (1e-16), far below any
+/// triangle (a millimetre at 1 000 km from the origin).
+const BOX_SLACK: f64 = 1e-9;
 
 /// Fraction of `step` at which a segment starting inside `domain` leaves it.
 fn exit_fraction(domain: &Aabb, from: Vec3, step: Vec3) -> f64 {
