@@ -4,7 +4,8 @@ use clap::{Parser, Subcommand};
 use dropcast::Vec3;
 use dropcast::geometry::{Aabb, Targets};
 use dropcast::physics::{
-    Air, DragLaw, Effects, FlightModel, Liquid, STANDARD_GRAVITY_M_S2, terminal_velocity,
+    Air, DragLaw, Effects, FlightModel, Integrator, Liquid, STANDARD_GRAVITY_M_S2,
+    terminal_velocity,
 };
 use dropcast::scene::{Scene, read_scene};
 use dropcast::spray::{self, Accuracy, Birth, Fate, Volume};
@@ -355,7 +356,12 @@ fn trace(a: &TraceArgs) -> Result<(), Failure> {
         diameter_m,
         volume: Volume::default(),
     };
-    let accuracy = Accuracy { tolerance_m, max_step_s, max_steps: u32::MAX };
+    let accuracy = Accuracy {
+        tolerance_m,
+        max_step_s,
+        max_steps: u32::MAX,
+        integrator: Integrator::Exponential,
+    };
     let outcome = spray::fly_one(&model, &targets, &accuracy, &birth, 1e9);
     let landed = outcome.fate == Fate::Ground;
     let vt = terminal_velocity(&DragLaw::new(diameter_m, &air, &liquid), STANDARD_GRAVITY_M_S2);

@@ -3,9 +3,11 @@
 //! Everything here is SI and knows nothing of files, targets or fates.
 
 mod drag;
+mod integrators;
 mod motion;
 
 pub use drag::{DragLaw, terminal_velocity};
+pub use integrators::{DormandPrince, ExplicitEuler, Exponential, Integrator, Rk4, Stepper};
 pub use motion::{Advance, Ballistic, DragFlight, FlightModel, Motion, State, UniformWind, Wind};
 
 /// Standard gravity, m/s2, acting along -Z.

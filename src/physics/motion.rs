@@ -34,8 +34,12 @@ pub trait Motion: Sync {
 
     fn droplet(&self, diameter_m: f64) -> Self::Droplet;
 
-    /// Advances `state` by `h` seconds. Finite for every finite state and every h > 0.
+    /// Advances `state` by `h` seconds with the motion's own scheme (exact, or the stable
+    /// exponential one). Finite for every finite state and every h > 0.
     fn advance(&self, droplet: &Self::Droplet, state: &State, h: f64) -> Advance;
+
+    /// The acceleration dv/dt, for the general-purpose integrators.
+    fn acceleration(&self, droplet: &Self::Droplet, state: &State) -> Vec3;
 }
 
 /// The air's velocity field. Uniform now; wind profiles and turbulence implement it later.
@@ -73,6 +77,11 @@ impl Motion for Ballistic {
         };
         Advance { state, error_m: 0.0 }
     }
+
+    #[inline]
+    fn acceleration(&self, _: &(), _: &State) -> Vec3 {
+        self.acceleration
+    }
 }
 
 /// Flight under drag in a wind field, plus a constant body acceleration (zero without gravity).
@@ -101,6 +110,12 @@ impl<W: Wind> Motion for DragFlight<W> {
         let state = relax(s, air_mid, self.acceleration, tau_mid, h);
         let first_order = relax(s, air0, self.acceleration, tau0, h);
         Advance { state, error_m: (state.position - first_order.position).length() }
+    }
+
+    #[inline]
+    fn acceleration(&self, drag: &DragLaw, s: &State) -> Vec3 {
+        let relative = self.wind.velocity_at(s.position) - s.velocity;
+        self.acceleration + relative / drag.relaxation_time_s(relative.length())
     }
 }
 

@@ -95,8 +95,11 @@ pub struct Numerics {
     pub steps: u64,
     pub rejected_steps: u64,
     pub mean_steps_per_droplet: f64,
+    pub integrator: crate::physics::Integrator,
     /// Droplets stopped at accuracy.max_steps before the end time (booked as airborne).
     pub droplets_stopped_at_step_limit: u64,
+    /// Droplets stopped because an explicit integrator blew up (booked as airborne).
+    pub droplets_stopped_diverged: u64,
 }
 
 /// What the run cost, measured by the caller.
@@ -188,8 +191,13 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
             steps,
             rejected_steps: run.outcomes.iter().map(|o| o.rejected_steps as u64).sum(),
             mean_steps_per_droplet: steps as f64 / droplets as f64,
-            droplets_stopped_at_step_limit: run.outcomes.iter().filter(|o| o.stopped).count()
-                as u64,
+            integrator: scene.accuracy.integrator,
+            droplets_stopped_at_step_limit: run
+                .outcomes
+                .iter()
+                .filter(|o| o.stopped && !o.diverged)
+                .count() as u64,
+            droplets_stopped_diverged: run.outcomes.iter().filter(|o| o.diverged).count() as u64,
         },
         threads: timing.threads,
         wall_time_s: timing.wall_time_s,

@@ -9,7 +9,7 @@ use super::{Scene, SceneError, Transverse};
 use crate::Vec3;
 use crate::geometry::{Aabb, Target, TargetShape};
 use crate::nozzle::{FamilyKind, Nozzle, NozzleModel, Parametric};
-use crate::physics::{Air, Effects, Liquid};
+use crate::physics::{Air, Effects, Integrator, Liquid};
 use crate::spray::Accuracy;
 use serde::Deserialize;
 use std::path::Path;
@@ -89,11 +89,17 @@ struct AccuracyFile {
     tolerance_m: f64,
     max_step_s: f64,
     max_steps: u32,
+    integrator: Integrator,
 }
 
 impl Default for AccuracyFile {
     fn default() -> Self {
-        Self { tolerance_m: 1e-4, max_step_s: 1.0, max_steps: 1_000_000 }
+        Self {
+            tolerance_m: 1e-4,
+            max_step_s: 1.0,
+            max_steps: 1_000_000,
+            integrator: Integrator::Exponential,
+        }
     }
 }
 
@@ -244,7 +250,7 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         tolerance_m: c.within(
             "accuracy.tolerance_m",
             a.tolerance_m,
-            1e-9,
+            Accuracy::TIGHTEST_TOLERANCE_M,
             Accuracy::LOOSEST_TOLERANCE_M,
         )?,
         max_step_s: c.within(
@@ -258,6 +264,7 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         } else {
             return Err(c.invalid("accuracy.max_steps", "must be >= 1"));
         },
+        integrator: a.integrator,
     };
     let domain = Aabb {
         min: c.point("domain.min_m", file.domain.min_m)?,

@@ -169,6 +169,7 @@ mod tests {
             steps: 1,
             rejected_steps: 0,
             stopped: false,
+            diverged: false,
         };
         (birth, outcome)
     }

@@ -3,7 +3,7 @@
 
 use super::{Birth, Fate, Outcome};
 use crate::geometry::{Crossing, Targets};
-use crate::physics::{Motion, State};
+use crate::physics::{Integrator, Motion, State, Stepper};
 
 /// How accurately flights are integrated.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -14,21 +14,28 @@ pub struct Accuracy {
     pub max_step_s: f64,
     /// Steps after which a droplet is stopped and booked as airborne (counted as stopped).
     pub max_steps: u32,
+    /// The scheme; fixed-step ones (Euler, RK4) take steps of `max_step_s`.
+    pub integrator: Integrator,
 }
 
 impl Accuracy {
     /// The loosest tolerance and longest step a scene may ask for.
     pub const LOOSEST_TOLERANCE_M: f64 = 1e-2;
+    pub const TIGHTEST_TOLERANCE_M: f64 = 1e-12;
     pub const LONGEST_STEP_S: f64 = 1.0;
 }
+
+/// A droplet faster than this has left physics behind: only a diverging scheme gets there.
+const DIVERGED_SPEED_M_S: f64 = 1e3;
 
 /// Steps shorter than this are accepted whatever their error estimate. The integrator is
 /// stable for any step, so this only bounds the work a pathological case can cost.
 const SHORTEST_STEP_S: f64 = 1e-9;
 
 /// Flies one droplet from its birth to its fate, or to `end_time_s`.
-pub fn fly<M: Motion>(
+pub fn fly<M: Motion, S: Stepper>(
     motion: &M,
+    stepper: S,
     targets: &Targets,
     accuracy: &Accuracy,
     birth: &Birth,
@@ -44,11 +51,38 @@ pub fn fly<M: Motion>(
         if remaining <= 0.0 || steps >= accuracy.max_steps {
             let (fate, time_s, position, stopped) =
                 (Fate::Airborne, t, state.position, remaining > 0.0);
-            return Outcome { fate, time_s, position, steps, rejected_steps, stopped };
+            return Outcome {
+                fate,
+                time_s,
+                position,
+                steps,
+                rejected_steps,
+                stopped,
+                diverged: false,
+            };
         }
         let step = h.min(remaining);
-        let advance = motion.advance(&droplet, &state, step);
-        let growth = step_growth(advance.error_m, accuracy.tolerance_m);
+        let advance = stepper.advance(motion, &droplet, &state, step);
+        if S::CAN_DIVERGE && !(advance.state.velocity.length_squared() < DIVERGED_SPEED_M_S.powi(2))
+        {
+            // The scheme blew up (explicit step beyond the stability limit): stop the droplet
+            // where it last was, and report it.
+            let (fate, time_s, position) = (Fate::Airborne, t, state.position);
+            return Outcome {
+                fate,
+                time_s,
+                position,
+                steps,
+                rejected_steps,
+                stopped: true,
+                diverged: true,
+            };
+        }
+        let growth = if S::ADAPTIVE {
+            step_growth(advance.error_m, accuracy.tolerance_m, S::ERROR_ORDER)
+        } else {
+            1.0
+        };
         if growth < 1.0 && step > SHORTEST_STEP_S {
             h = step * growth;
             rejected_steps += 1;
@@ -66,7 +100,15 @@ pub fn fly<M: Motion>(
                 Crossing::Exit { fraction } => (Fate::LeftDomain, fraction),
             };
             let (time_s, position) = (t + fraction * step, from + (to - from) * fraction);
-            return Outcome { fate, time_s, position, steps, rejected_steps, stopped: false };
+            return Outcome {
+                fate,
+                time_s,
+                position,
+                steps,
+                rejected_steps,
+                stopped: false,
+                diverged: false,
+            };
         }
         state = advance.state;
         t += step;
@@ -77,11 +119,12 @@ pub fn fly<M: Motion>(
 /// Factor for the next step from this step's error: below 1 rejects the step. The position
 /// error of the embedded pair scales as h^3.
 #[inline]
-fn step_growth(error_m: f64, tolerance_m: f64) -> f64 {
+fn step_growth(error_m: f64, tolerance_m: f64, order: f64) -> f64 {
+    let factor = || 0.9 * (tolerance_m / error_m).powf(1.0 / order);
     if error_m <= tolerance_m {
-        if error_m == 0.0 { 4.0 } else { (0.9 * (tolerance_m / error_m).cbrt()).clamp(1.0, 4.0) }
+        if error_m == 0.0 { 4.0 } else { factor().clamp(1.0, 4.0) }
     } else {
-        (0.9 * (tolerance_m / error_m).cbrt()).clamp(0.1, 0.9)
+        factor().clamp(0.1, 0.9)
     }
 }
 
@@ -113,9 +156,14 @@ mod tests {
             diameter_m: 2e-3,
             volume: Volume::from_m3(1e-9),
         };
-        let accuracy = Accuracy { tolerance_m: 1e-2, max_step_s: 1.0, max_steps: 10 };
+        let accuracy = Accuracy {
+            tolerance_m: 1e-2,
+            max_step_s: 1.0,
+            max_steps: 10,
+            integrator: Integrator::Exponential,
+        };
         let motion = Ballistic { acceleration: Vec3::ZERO };
-        let o = fly(&motion, &targets, &accuracy, &birth, 10.0);
+        let o = fly(&motion, crate::physics::Exponential, &targets, &accuracy, &birth, 10.0);
         assert!(matches!(o.fate, Fate::Deposited { target: 0, backface: false, .. }), "{o:?}");
         assert_eq!(o.steps, 1);
         assert!((o.time_s - 0.5 / 30.0).abs() < 1e-12 && (o.position.z - 0.5).abs() < 1e-12);

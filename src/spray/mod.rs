@@ -9,7 +9,9 @@ pub use flight::{Accuracy, fly};
 
 use crate::Vec3;
 use crate::geometry::Targets;
-use crate::physics::{FlightModel, Motion};
+use crate::physics::{
+    DormandPrince, ExplicitEuler, Exponential, FlightModel, Integrator, Motion, Rk4, Stepper,
+};
 use crate::scene::Scene;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -50,8 +52,10 @@ pub struct Outcome {
     pub position: Vec3,
     pub steps: u32,
     pub rejected_steps: u32,
-    /// Stopped at the step limit before the end time.
+    /// Stopped before the end time: at the step limit, or because the scheme diverged.
     pub stopped: bool,
+    /// Stopped because an explicit scheme blew up.
+    pub diverged: bool,
 }
 
 /// Everything a run produced.
@@ -72,8 +76,8 @@ pub fn simulate(scene: &Scene, progress: &(dyn Fn(usize) + Sync)) -> Run {
     let births = births(scene);
     let model = FlightModel::new(scene.effects, scene.air, scene.liquid, scene.wind_m_s);
     let outcomes = match &model {
-        FlightModel::Ballistic(m) => fly_all(m, scene, &targets, &births, progress),
-        FlightModel::Drag(m) => fly_all(m, scene, &targets, &births, progress),
+        FlightModel::Ballistic(m) => fly_all_with(m, scene, &targets, &births, progress),
+        FlightModel::Drag(m) => fly_all_with(m, scene, &targets, &births, progress),
     };
     // One book per thread, not per rayon task: a book holds every triangle. The books are
     // exact integers, so how the droplets are split does not change the sum.
@@ -100,13 +104,30 @@ pub fn fly_one(
     end_time_s: f64,
 ) -> Outcome {
     match model {
-        FlightModel::Ballistic(m) => fly(m, targets, accuracy, birth, end_time_s),
-        FlightModel::Drag(m) => fly(m, targets, accuracy, birth, end_time_s),
+        FlightModel::Ballistic(m) => fly(m, Exponential, targets, accuracy, birth, end_time_s),
+        FlightModel::Drag(m) => fly(m, Exponential, targets, accuracy, birth, end_time_s),
     }
 }
 
-fn fly_all<M: Motion>(
+/// Chooses the stepper once; the flight loop is compiled for each.
+fn fly_all_with<M: Motion>(
     motion: &M,
+    scene: &Scene,
+    targets: &Targets,
+    births: &[Birth],
+    progress: &(dyn Fn(usize) + Sync),
+) -> Vec<Outcome> {
+    match scene.accuracy.integrator {
+        Integrator::Exponential => fly_all(motion, Exponential, scene, targets, births, progress),
+        Integrator::Euler => fly_all(motion, ExplicitEuler, scene, targets, births, progress),
+        Integrator::Rk4 => fly_all(motion, Rk4, scene, targets, births, progress),
+        Integrator::Dopri5 => fly_all(motion, DormandPrince, scene, targets, births, progress),
+    }
+}
+
+fn fly_all<M: Motion, S: Stepper>(
+    motion: &M,
+    stepper: S,
     scene: &Scene,
     targets: &Targets,
     births: &[Birth],
@@ -117,7 +138,7 @@ fn fly_all<M: Motion>(
         .flat_map_iter(|chunk| {
             let out: Vec<Outcome> = chunk
                 .iter()
-                .map(|b| fly(motion, targets, &scene.accuracy, b, scene.end_time_s))
+                .map(|b| fly(motion, stepper, targets, &scene.accuracy, b, scene.end_time_s))
                 .collect();
             progress(chunk.len());
             out
