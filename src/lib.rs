@@ -12,6 +12,7 @@
 //! - [`crops`]: procedural wheat and sugar-beet plants (`dropcast plant`);
 //! - [`fit`]: nozzle models fitted from droplet measurements (`dropcast nozzle fit`);
 //! - [`report`]: the figures users read off a run (fates, spectra, transverse distribution);
+//! - [`study`]: what accuracy costs (`dropcast study accuracy`);
 //! - [`output`]: writers for the report and the film meshes.
 
 pub mod crops;
@@ -23,6 +24,7 @@ pub mod physics;
 pub mod report;
 pub mod scene;
 pub mod spray;
+pub mod study;
 
 /// The crate's vector type: parry 0.31 is built on glam, so we use its `DVec3` throughout.
 pub use parry3d_f64::glamx::DVec3 as Vec3;

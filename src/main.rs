@@ -42,11 +42,45 @@ enum Command {
     Trace(TraceArgs),
     /// Generate a procedural crop plant as OBJ, one group per organ.
     Plant(PlantArgs),
+    /// Studies of the simulator itself.
+    Study {
+        #[command(subcommand)]
+        command: StudyCommand,
+    },
     /// Nozzle models.
     Nozzle {
         #[command(subcommand)]
         command: NozzleCommand,
     },
+}
+
+#[derive(Subcommand)]
+enum StudyCommand {
+    /// What accuracy costs in time: integrators, droplet counts.
+    Accuracy(StudyArgs),
+}
+
+#[derive(clap::Args)]
+struct StudyArgs {
+    scene: PathBuf,
+    #[arg(long)]
+    out: PathBuf,
+    /// Droplets of the integrator study (every setting flies the same ones).
+    #[arg(long, default_value_t = 400)]
+    droplets: usize,
+    /// Flight time of the integrator study; droplets still in the air then are compared
+    /// where they are.
+    #[arg(long, default_value_t = 5.0)]
+    end_time_s: f64,
+    /// Droplet counts of the statistical study.
+    #[arg(long, value_delimiter = ',', default_value = "1000,3000,10000,30000,100000,300000")]
+    counts: Vec<usize>,
+    /// Seeds per count.
+    #[arg(long, default_value_t = 3)]
+    repeats: usize,
+    /// Droplets of the statistical reference.
+    #[arg(long, default_value_t = 1_000_000)]
+    reference_droplets: usize,
 }
 
 #[derive(clap::Args)]
@@ -166,6 +200,7 @@ fn main() -> ExitCode {
         Command::Check { scene } => check(&scene),
         Command::Trace(args) => trace(&args),
         Command::Plant(args) => plant(&args),
+        Command::Study { command: StudyCommand::Accuracy(args) } => study(&args),
         Command::Nozzle { command: NozzleCommand::Fit(args) } => nozzle_fit(&args),
     };
     match result {
@@ -506,5 +541,49 @@ fn plant(a: &PlantArgs) -> Result<(), Failure> {
         1e4 * area,
         a.out.display()
     );
+    Ok(())
+}
+
+fn study(a: &StudyArgs) -> Result<(), Failure> {
+    use dropcast::study::{count_law, droplet_counts, integrators};
+    let scene = load(&a.scene, None, None)?;
+    if a.droplets == 0 || a.repeats == 0 || a.reference_droplets == 0 || a.counts.contains(&0) {
+        return Err(Failure::Input("--droplets, --repeats, --reference-droplets and --counts must be at least 1".into()));
+    }
+    if !(a.end_time_s.is_finite() && a.end_time_s > 0.0) {
+        return Err(Failure::Input("--end-time-s must be a finite number > 0".into()));
+    }
+    let start = Instant::now();
+    let show = |r: &dropcast::study::StudyRow| {
+        eprintln!(
+            "  {:<10} {:<11?} {:>9.1e}  {:>8.3} s  landing error {:>9}  transverse L1 {:>8}  leaves {:>8}  stopped {}",
+            r.study,
+            r.integrator,
+            r.setting,
+            r.wall_time_s,
+            r.landing_error_mean_m.map_or("-".into(), |e| format!("{e:.2e}")),
+            r.transverse_l1.map_or("-".into(), |e| format!("{e:.4}")),
+            r.leaf_error.map_or("-".into(), |e| format!("{e:.4}")),
+            r.stopped
+        )
+    };
+    let mut rows = integrators(&scene, a.droplets, a.end_time_s, &show);
+    let counts = droplet_counts(&scene, &a.counts, a.repeats, a.reference_droplets, &show);
+    let laws: Vec<_> = [
+        count_law(&counts, "transverse_l1", |r| r.transverse_l1),
+        count_law(&counts, "leaf_error", |r| r.leaf_error),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    rows.extend(counts);
+    dropcast::output::write_study(&a.out, &rows, &laws).map_err(|e| Failure::Output(e.to_string()))?;
+    for law in &laws {
+        println!(
+            "{}: error ~ N^{:.2}; {:.0} droplets for 5 %, {:.0} for 2 %",
+            law.metric, law.slope, law.droplets_for_5_percent, law.droplets_for_2_percent
+        );
+    }
+    println!("study of {} finished in {:.1} s; outputs in {}", scene.name, start.elapsed().as_secs_f64(), a.out.display());
     Ok(())
 }

@@ -6,6 +6,7 @@ mod fit_report;
 mod obj;
 mod plots;
 mod ply;
+mod study_report;
 mod top_view;
 mod vtk;
 
@@ -43,6 +44,15 @@ pub fn write_run(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputErr
 /// fitted model, for comparison with the pooled measurements.
 pub fn write_fit_report(dir: &Path, fit: &NozzleFit, model: &Spectrum) -> Result<(), OutputError> {
     write_staged(dir, |staging| fit_report::write(staging, fit, model))
+}
+
+/// Writes the accuracy-cost study into `dir`.
+pub fn write_study(
+    dir: &Path,
+    rows: &[crate::study::StudyRow],
+    laws: &[crate::study::CountLaw],
+) -> Result<(), OutputError> {
+    write_staged(dir, |staging| study_report::write(staging, rows, laws))
 }
 
 /// Writes a plant model as OBJ, to a file beside `path` renamed at the end.

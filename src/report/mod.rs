@@ -5,7 +5,7 @@ mod leaves;
 mod spectrum;
 mod transverse;
 
-pub use leaves::{CanopyFigures, OrganRow, PlantFigures};
+pub use leaves::{CanopyFigures, OrganRow, PlantFigures, organ_rows};
 pub use spectrum::Spectrum;
 pub use transverse::{Gutter, TransverseProfile};
 

@@ -63,10 +63,20 @@ pub fn fly<M: Motion, S: Stepper>(
         }
         let step = h.min(remaining);
         let advance = stepper.advance(motion, &droplet, &state, step);
+        let growth = if S::ADAPTIVE {
+            step_growth(advance.error_m, accuracy.tolerance_m, S::ERROR_ORDER)
+        } else {
+            1.0
+        };
+        if growth < 1.0 && step > SHORTEST_STEP_S {
+            h = step * growth;
+            rejected_steps += 1;
+            continue;
+        }
         if S::CAN_DIVERGE && !(advance.state.velocity.length_squared() < DIVERGED_SPEED_M_S.powi(2))
         {
-            // The scheme blew up (explicit step beyond the stability limit): stop the droplet
-            // where it last was, and report it.
+            // An accepted step blew up (an explicit step beyond the stability limit): stop
+            // the droplet where it last was, and report it.
             let (fate, time_s, position) = (Fate::Airborne, t, state.position);
             return Outcome {
                 fate,
@@ -77,16 +87,6 @@ pub fn fly<M: Motion, S: Stepper>(
                 stopped: true,
                 diverged: true,
             };
-        }
-        let growth = if S::ADAPTIVE {
-            step_growth(advance.error_m, accuracy.tolerance_m, S::ERROR_ORDER)
-        } else {
-            1.0
-        };
-        if growth < 1.0 && step > SHORTEST_STEP_S {
-            h = step * growth;
-            rejected_steps += 1;
-            continue;
         }
         steps += 1;
         let (from, to) = (state.position, advance.state.position);
@@ -123,8 +123,11 @@ fn step_growth(error_m: f64, tolerance_m: f64, order: f64) -> f64 {
     let factor = || 0.9 * (tolerance_m / error_m).powf(1.0 / order);
     if error_m <= tolerance_m {
         if error_m == 0.0 { 4.0 } else { factor().clamp(1.0, 4.0) }
-    } else {
+    } else if error_m.is_finite() {
         factor().clamp(0.1, 0.9)
+    } else {
+        // An explicit scheme overflowed on this step: shrink hard and retry.
+        0.1
     }
 }
 

@@ -1,0 +1,231 @@
+//! What accuracy costs: the accuracy-cost study behind `dropcast study accuracy`.
+//!
+//! Every run of a study shares the scene's births (same seed), so the integrator rows differ
+//! only by how the flights were integrated; the droplet-count rows vary the seed to measure
+//! the statistical error. Errors are against a reference run: the same droplets integrated
+//! by Dormand-Prince at a very tight tolerance for the integrators, many more droplets for
+//! the count.
+
+use crate::physics::Integrator;
+use crate::report::{TransverseProfile, organ_rows};
+use crate::scene::Scene;
+use crate::spray::{Run, simulate};
+use serde::Serialize;
+use std::time::Instant;
+
+/// A row of study_accuracy.csv.
+#[derive(Clone, Debug, Serialize)]
+pub struct StudyRow {
+    pub study: &'static str,
+    pub integrator: Integrator,
+    /// Tolerance (m) of adaptive schemes, step (s) of fixed-step ones, droplets of counts.
+    pub setting: f64,
+    pub droplets: usize,
+    pub wall_time_s: f64,
+    /// Mean and largest distance between where each droplet ended and where it ended in the
+    /// reference (same droplet, same fate); counts rows leave them empty.
+    pub landing_error_mean_m: Option<f64>,
+    pub landing_error_max_m: Option<f64>,
+    pub fate_mismatches: usize,
+    /// Sum over gutters of |fraction - reference fraction|.
+    pub transverse_l1: Option<f64>,
+    /// Sum over organs of |volume - reference volume| / reference canopy volume.
+    pub leaf_error: Option<f64>,
+    pub steps_per_droplet: f64,
+    pub stopped: usize,
+    pub diverged: usize,
+}
+
+/// Settings of the integrator study: (scheme, tolerance or step).
+pub const INTEGRATOR_SETTINGS: [(Integrator, f64); 16] = [
+    (Integrator::Exponential, 1e-2),
+    (Integrator::Exponential, 1e-3),
+    (Integrator::Exponential, 1e-4),
+    (Integrator::Exponential, 1e-5),
+    (Integrator::Exponential, 1e-6),
+    (Integrator::Dopri5, 1e-2),
+    (Integrator::Dopri5, 1e-4),
+    (Integrator::Dopri5, 1e-6),
+    (Integrator::Dopri5, 1e-8),
+    (Integrator::Rk4, 1e-3),
+    (Integrator::Rk4, 3e-4),
+    (Integrator::Rk4, 1e-4),
+    (Integrator::Euler, 1e-3),
+    (Integrator::Euler, 3e-4),
+    (Integrator::Euler, 1e-4),
+    (Integrator::Euler, 3e-5),
+];
+
+/// Tolerance of the reference integration, m.
+pub const REFERENCE_TOLERANCE_M: f64 = 1e-10;
+
+fn with(scene: &Scene, integrator: Integrator, setting: f64, droplets: usize, seed: u64) -> Scene {
+    let mut s = scene.clone();
+    s.droplets = droplets;
+    s.seed = seed;
+    s.accuracy.integrator = integrator;
+    match integrator {
+        Integrator::Exponential | Integrator::Dopri5 => s.accuracy.tolerance_m = setting,
+        Integrator::Euler | Integrator::Rk4 => s.accuracy.max_step_s = setting,
+    }
+    s
+}
+
+fn timed(scene: &Scene) -> (Run, f64) {
+    let start = Instant::now();
+    let run = simulate(scene, &|_| ());
+    (run, start.elapsed().as_secs_f64())
+}
+
+/// Gutter fractions of the transverse distribution, if the scene collects one.
+fn transverse(scene: &Scene, run: &Run) -> Option<Vec<f64>> {
+    let t = scene.transverse.as_ref()?;
+    Some(TransverseProfile::collect(scene, run, t).gutters.iter().map(|g| g.fraction).collect())
+}
+
+fn leaves(scene: &Scene, run: &Run) -> Option<Vec<f64>> {
+    let rows = organ_rows(scene, run);
+    (!rows.is_empty()).then(|| rows.iter().map(|r| r.volume_ul).collect())
+}
+
+fn l1(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum()
+}
+
+fn relative_l1(a: &[f64], reference: &[f64]) -> f64 {
+    l1(a, reference) / reference.iter().sum::<f64>().max(f64::MIN_POSITIVE)
+}
+
+struct Reference {
+    run: Run,
+    transverse: Option<Vec<f64>>,
+    leaves: Option<Vec<f64>>,
+}
+
+impl Reference {
+    fn new(scene: &Scene, run: Run) -> Self {
+        Self { transverse: transverse(scene, &run), leaves: leaves(scene, &run), run }
+    }
+}
+
+fn row(study: &'static str, scene: &Scene, setting: f64, run: &Run, time: f64, reference: &Reference, landing: bool) -> StudyRow {
+    let (mut sum, mut max, mut same, mut mismatches) = (0.0, 0.0f64, 0usize, 0usize);
+    if landing {
+        for (o, r) in run.outcomes.iter().zip(&reference.run.outcomes) {
+            if std::mem::discriminant(&o.fate) == std::mem::discriminant(&r.fate) && !o.stopped && !r.stopped {
+                let e = (o.position - r.position).length();
+                sum += e;
+                max = max.max(e);
+                same += 1;
+            } else {
+                mismatches += 1;
+            }
+        }
+    }
+    let steps: u64 = run.outcomes.iter().map(|o| o.steps as u64).sum();
+    StudyRow {
+        study,
+        integrator: scene.accuracy.integrator,
+        setting,
+        droplets: run.births.len(),
+        wall_time_s: time,
+        landing_error_mean_m: (landing && same > 0).then(|| sum / same as f64),
+        landing_error_max_m: (landing && same > 0).then_some(max),
+        fate_mismatches: mismatches,
+        transverse_l1: transverse(scene, run).zip(reference.transverse.as_ref()).map(|(a, b)| l1(&a, b)),
+        leaf_error: leaves(scene, run).zip(reference.leaves.as_ref()).map(|(a, b)| relative_l1(&a, b)),
+        steps_per_droplet: steps as f64 / run.births.len() as f64,
+        stopped: run.outcomes.iter().filter(|o| o.stopped).count(),
+        diverged: run.outcomes.iter().filter(|o| o.diverged).count(),
+    }
+}
+
+/// Every integrator at several settings on `droplets` droplets of the scene, flown for at
+/// most `end_time_s` (fine droplets take minutes; the fixed-step schemes would take hours).
+pub fn integrators(scene: &Scene, droplets: usize, end_time_s: f64, report: &dyn Fn(&StudyRow)) -> Vec<StudyRow> {
+    let mut base = scene.clone();
+    base.end_time_s = end_time_s.min(scene.end_time_s).max(scene.spray_time_s);
+    base.accuracy.max_steps = u32::MAX;
+    let reference_scene = with(&base, Integrator::Dopri5, REFERENCE_TOLERANCE_M, droplets, scene.seed);
+    let (reference_run, reference_time) = timed(&reference_scene);
+    let reference = Reference::new(&reference_scene, reference_run);
+    let mut rows = vec![row("reference", &reference_scene, REFERENCE_TOLERANCE_M, &reference.run, reference_time, &reference, true)];
+    report(&rows[0]);
+    for &(integrator, setting) in &INTEGRATOR_SETTINGS {
+        let s = with(&base, integrator, setting, droplets, scene.seed);
+        let (run, time) = timed(&s);
+        rows.push(row("integrator", &s, setting, &run, time, &reference, true));
+        report(rows.last().expect("just pushed"));
+    }
+    rows
+}
+
+/// The statistical error of the transverse distribution and of per-leaf deposits against
+/// `reference_droplets` droplets, for each count, averaged over `repeats` seeds.
+pub fn droplet_counts(
+    scene: &Scene,
+    counts: &[usize],
+    repeats: usize,
+    reference_droplets: usize,
+    report: &dyn Fn(&StudyRow),
+) -> Vec<StudyRow> {
+    let integrator = scene.accuracy.integrator;
+    let setting = scene.accuracy.tolerance_m;
+    let reference_scene = with(scene, integrator, setting, reference_droplets, scene.seed.wrapping_add(1_000_000));
+    let (reference_run, _) = timed(&reference_scene);
+    let reference = Reference::new(&reference_scene, reference_run);
+    let mut rows = Vec::new();
+    for &n in counts {
+        let runs: Vec<StudyRow> = (0..repeats as u64)
+            .map(|k| {
+                let s = with(scene, integrator, setting, n, scene.seed.wrapping_add(k));
+                let (run, time) = timed(&s);
+                row("droplets", &s, n as f64, &run, time, &reference, false)
+            })
+            .collect();
+        let mean = |f: &dyn Fn(&StudyRow) -> Option<f64>| {
+            let v: Vec<f64> = runs.iter().filter_map(f).collect();
+            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+        };
+        let mut r = runs[0].clone();
+        r.wall_time_s = runs.iter().map(|r| r.wall_time_s).sum::<f64>() / repeats as f64;
+        r.transverse_l1 = mean(&|r| r.transverse_l1);
+        r.leaf_error = mean(&|r| r.leaf_error);
+        report(&r);
+        rows.push(r);
+    }
+    rows
+}
+
+/// Least-squares slope and intercept of ln(error) against ln(N), and the droplets needed
+/// for each wanted error on that line.
+#[derive(Debug, Serialize)]
+pub struct CountLaw {
+    pub metric: &'static str,
+    pub slope: f64,
+    pub error_at_10000: f64,
+    pub droplets_for_10_percent: f64,
+    pub droplets_for_5_percent: f64,
+    pub droplets_for_2_percent: f64,
+}
+
+pub fn count_law(rows: &[StudyRow], metric: &'static str, pick: fn(&StudyRow) -> Option<f64>) -> Option<CountLaw> {
+    let points: Vec<(f64, f64)> =
+        rows.iter().filter_map(|r| pick(r).filter(|e| *e > 0.0).map(|e| ((r.droplets as f64).ln(), e.ln()))).collect();
+    if points.len() < 2 {
+        return None;
+    }
+    let n = points.len() as f64;
+    let (mx, my) = (points.iter().map(|p| p.0).sum::<f64>() / n, points.iter().map(|p| p.1).sum::<f64>() / n);
+    let slope = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / points.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+    let intercept = my - slope * mx;
+    let needed = |e: f64| ((e.ln() - intercept) / slope).exp();
+    Some(CountLaw {
+        metric,
+        slope,
+        error_at_10000: (intercept + slope * 10000f64.ln()).exp(),
+        droplets_for_10_percent: needed(0.10),
+        droplets_for_5_percent: needed(0.05),
+        droplets_for_2_percent: needed(0.02),
+    })
+}
