@@ -72,6 +72,9 @@ struct StudyArgs {
     /// where they are.
     #[arg(long, default_value_t = 5.0)]
     end_time_s: f64,
+    /// Droplets of the ray-against-sphere comparison.
+    #[arg(long, default_value_t = 100_000)]
+    collision_droplets: usize,
     /// Droplet counts of the statistical study.
     #[arg(long, value_delimiter = ',', default_value = "1000,3000,10000,30000,100000,300000")]
     counts: Vec<usize>,
@@ -396,6 +399,7 @@ fn trace(a: &TraceArgs) -> Result<(), Failure> {
         max_step_s,
         max_steps: u32::MAX,
         integrator: Integrator::Exponential,
+        collision: dropcast::spray::Collision::Ray,
     };
     let outcome = spray::fly_one(&model, &targets, &accuracy, &birth, 1e9);
     let landed = outcome.fate == Fate::Ground;
@@ -545,10 +549,14 @@ fn plant(a: &PlantArgs) -> Result<(), Failure> {
 }
 
 fn study(a: &StudyArgs) -> Result<(), Failure> {
-    use dropcast::study::{count_law, droplet_counts, integrators};
+    use dropcast::study::{collisions, count_law, droplet_counts, integrators};
     let scene = load(&a.scene, None, None)?;
-    if a.droplets == 0 || a.repeats == 0 || a.reference_droplets == 0 || a.counts.contains(&0) {
-        return Err(Failure::Input("--droplets, --repeats, --reference-droplets and --counts must be at least 1".into()));
+    if [a.droplets, a.repeats, a.reference_droplets, a.collision_droplets].contains(&0)
+        || a.counts.contains(&0)
+    {
+        return Err(Failure::Input(
+            "--droplets, --repeats, --reference-droplets and --counts must be at least 1".into(),
+        ));
     }
     if !(a.end_time_s.is_finite() && a.end_time_s > 0.0) {
         return Err(Failure::Input("--end-time-s must be a finite number > 0".into()));
@@ -568,6 +576,7 @@ fn study(a: &StudyArgs) -> Result<(), Failure> {
         )
     };
     let mut rows = integrators(&scene, a.droplets, a.end_time_s, &show);
+    rows.extend(collisions(&scene, a.collision_droplets, &show));
     let counts = droplet_counts(&scene, &a.counts, a.repeats, a.reference_droplets, &show);
     let laws: Vec<_> = [
         count_law(&counts, "transverse_l1", |r| r.transverse_l1),
@@ -577,13 +586,19 @@ fn study(a: &StudyArgs) -> Result<(), Failure> {
     .flatten()
     .collect();
     rows.extend(counts);
-    dropcast::output::write_study(&a.out, &rows, &laws).map_err(|e| Failure::Output(e.to_string()))?;
+    dropcast::output::write_study(&a.out, &rows, &laws)
+        .map_err(|e| Failure::Output(e.to_string()))?;
     for law in &laws {
         println!(
             "{}: error ~ N^{:.2}; {:.0} droplets for 5 %, {:.0} for 2 %",
             law.metric, law.slope, law.droplets_for_5_percent, law.droplets_for_2_percent
         );
     }
-    println!("study of {} finished in {:.1} s; outputs in {}", scene.name, start.elapsed().as_secs_f64(), a.out.display());
+    println!(
+        "study of {} finished in {:.1} s; outputs in {}",
+        scene.name,
+        start.elapsed().as_secs_f64(),
+        a.out.display()
+    );
     Ok(())
 }

@@ -9,7 +9,7 @@
 use crate::physics::Integrator;
 use crate::report::{TransverseProfile, organ_rows};
 use crate::scene::Scene;
-use crate::spray::{Run, simulate};
+use crate::spray::{Collision, Run, simulate};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -108,11 +108,22 @@ impl Reference {
     }
 }
 
-fn row(study: &'static str, scene: &Scene, setting: f64, run: &Run, time: f64, reference: &Reference, landing: bool) -> StudyRow {
+fn row(
+    study: &'static str,
+    scene: &Scene,
+    setting: f64,
+    run: &Run,
+    time: f64,
+    reference: &Reference,
+    landing: bool,
+) -> StudyRow {
     let (mut sum, mut max, mut same, mut mismatches) = (0.0, 0.0f64, 0usize, 0usize);
     if landing {
         for (o, r) in run.outcomes.iter().zip(&reference.run.outcomes) {
-            if std::mem::discriminant(&o.fate) == std::mem::discriminant(&r.fate) && !o.stopped && !r.stopped {
+            if std::mem::discriminant(&o.fate) == std::mem::discriminant(&r.fate)
+                && !o.stopped
+                && !r.stopped
+            {
                 let e = (o.position - r.position).length();
                 sum += e;
                 max = max.max(e);
@@ -132,8 +143,12 @@ fn row(study: &'static str, scene: &Scene, setting: f64, run: &Run, time: f64, r
         landing_error_mean_m: (landing && same > 0).then(|| sum / same as f64),
         landing_error_max_m: (landing && same > 0).then_some(max),
         fate_mismatches: mismatches,
-        transverse_l1: transverse(scene, run).zip(reference.transverse.as_ref()).map(|(a, b)| l1(&a, b)),
-        leaf_error: leaves(scene, run).zip(reference.leaves.as_ref()).map(|(a, b)| relative_l1(&a, b)),
+        transverse_l1: transverse(scene, run)
+            .zip(reference.transverse.as_ref())
+            .map(|(a, b)| l1(&a, b)),
+        leaf_error: leaves(scene, run)
+            .zip(reference.leaves.as_ref())
+            .map(|(a, b)| relative_l1(&a, b)),
         steps_per_droplet: steps as f64 / run.births.len() as f64,
         stopped: run.outcomes.iter().filter(|o| o.stopped).count(),
         diverged: run.outcomes.iter().filter(|o| o.diverged).count(),
@@ -142,14 +157,28 @@ fn row(study: &'static str, scene: &Scene, setting: f64, run: &Run, time: f64, r
 
 /// Every integrator at several settings on `droplets` droplets of the scene, flown for at
 /// most `end_time_s` (fine droplets take minutes; the fixed-step schemes would take hours).
-pub fn integrators(scene: &Scene, droplets: usize, end_time_s: f64, report: &dyn Fn(&StudyRow)) -> Vec<StudyRow> {
+pub fn integrators(
+    scene: &Scene,
+    droplets: usize,
+    end_time_s: f64,
+    report: &dyn Fn(&StudyRow),
+) -> Vec<StudyRow> {
     let mut base = scene.clone();
     base.end_time_s = end_time_s.min(scene.end_time_s).max(scene.spray_time_s);
     base.accuracy.max_steps = u32::MAX;
-    let reference_scene = with(&base, Integrator::Dopri5, REFERENCE_TOLERANCE_M, droplets, scene.seed);
+    let reference_scene =
+        with(&base, Integrator::Dopri5, REFERENCE_TOLERANCE_M, droplets, scene.seed);
     let (reference_run, reference_time) = timed(&reference_scene);
     let reference = Reference::new(&reference_scene, reference_run);
-    let mut rows = vec![row("reference", &reference_scene, REFERENCE_TOLERANCE_M, &reference.run, reference_time, &reference, true)];
+    let mut rows = vec![row(
+        "reference",
+        &reference_scene,
+        REFERENCE_TOLERANCE_M,
+        &reference.run,
+        reference_time,
+        &reference,
+        true,
+    )];
     report(&rows[0]);
     for &(integrator, setting) in &INTEGRATOR_SETTINGS {
         let s = with(&base, integrator, setting, droplets, scene.seed);
@@ -157,6 +186,26 @@ pub fn integrators(scene: &Scene, droplets: usize, end_time_s: f64, report: &dyn
         rows.push(row("integrator", &s, setting, &run, time, &reference, true));
         report(rows.last().expect("just pushed"));
     }
+    rows
+}
+
+/// Casts of the droplet's sphere against rays on the same `droplets` droplets: the time of
+/// each, and how far the ray's deposits are from the sphere's (the `setting` is 1 for
+/// spheres, 0 for rays).
+pub fn collisions(scene: &Scene, droplets: usize, report: &dyn Fn(&StudyRow)) -> Vec<StudyRow> {
+    let mut sphere = scene.clone();
+    sphere.droplets = droplets;
+    sphere.accuracy.collision = Collision::Sphere;
+    let (sphere_run, sphere_time) = timed(&sphere);
+    let reference = Reference::new(&sphere, sphere_run);
+    let mut ray = sphere.clone();
+    ray.accuracy.collision = Collision::Ray;
+    let (ray_run, ray_time) = timed(&ray);
+    let rows = vec![
+        row("collision", &sphere, 1.0, &reference.run, sphere_time, &reference, true),
+        row("collision", &ray, 0.0, &ray_run, ray_time, &reference, true),
+    ];
+    rows.iter().for_each(report);
     rows
 }
 
@@ -171,7 +220,8 @@ pub fn droplet_counts(
 ) -> Vec<StudyRow> {
     let integrator = scene.accuracy.integrator;
     let setting = scene.accuracy.tolerance_m;
-    let reference_scene = with(scene, integrator, setting, reference_droplets, scene.seed.wrapping_add(1_000_000));
+    let reference_scene =
+        with(scene, integrator, setting, reference_droplets, scene.seed.wrapping_add(1_000_000));
     let (reference_run, _) = timed(&reference_scene);
     let reference = Reference::new(&reference_scene, reference_run);
     let mut rows = Vec::new();
@@ -209,15 +259,23 @@ pub struct CountLaw {
     pub droplets_for_2_percent: f64,
 }
 
-pub fn count_law(rows: &[StudyRow], metric: &'static str, pick: fn(&StudyRow) -> Option<f64>) -> Option<CountLaw> {
-    let points: Vec<(f64, f64)> =
-        rows.iter().filter_map(|r| pick(r).filter(|e| *e > 0.0).map(|e| ((r.droplets as f64).ln(), e.ln()))).collect();
+pub fn count_law(
+    rows: &[StudyRow],
+    metric: &'static str,
+    pick: fn(&StudyRow) -> Option<f64>,
+) -> Option<CountLaw> {
+    let points: Vec<(f64, f64)> = rows
+        .iter()
+        .filter_map(|r| pick(r).filter(|e| *e > 0.0).map(|e| ((r.droplets as f64).ln(), e.ln())))
+        .collect();
     if points.len() < 2 {
         return None;
     }
     let n = points.len() as f64;
-    let (mx, my) = (points.iter().map(|p| p.0).sum::<f64>() / n, points.iter().map(|p| p.1).sum::<f64>() / n);
-    let slope = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / points.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+    let (mx, my) =
+        (points.iter().map(|p| p.0).sum::<f64>() / n, points.iter().map(|p| p.1).sum::<f64>() / n);
+    let slope = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
+        / points.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
     let intercept = my - slope * mx;
     let needed = |e: f64| ((e.ln() - intercept) / slope).exp();
     Some(CountLaw {

@@ -5,7 +5,17 @@ use dropcast::scene::read_scene;
 use dropcast::spray::simulate;
 use proptest::prelude::*;
 
-fn scene_text(droplets: usize, seed: u64, wind: (f64, f64), plate_z: f64, plate_size: f64, nozzle_z: f64, tolerance: f64, integrator: &str) -> String {
+#[allow(clippy::too_many_arguments)] // One argument per random dimension of the scene.
+fn scene_text(
+    droplets: usize,
+    seed: u64,
+    wind: (f64, f64),
+    plate_z: f64,
+    plate_size: f64,
+    nozzle_z: f64,
+    tolerance: f64,
+    integrator: &str,
+) -> String {
     format!(
         r#"seed = {seed}
 droplets = {droplets}

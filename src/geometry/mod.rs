@@ -167,19 +167,11 @@ impl Targets {
     #[inline]
     pub fn first_crossing(&self, from: Vec3, to: Vec3) -> Option<Crossing> {
         let step = to - from;
-        let mut first: Option<Crossing> = None;
-        let mut best = f64::INFINITY;
-        if !self.domain.contains(to) {
-            best = exit_fraction(&self.domain, from, step);
-            first = Some(Crossing::Exit { fraction: best });
-        }
-        if to.z <= self.ground_z {
-            let fraction = ((from.z - self.ground_z) / (from.z - to.z)).clamp(0.0, 1.0);
-            if fraction <= best {
-                best = fraction;
-                first = Some(Crossing::Ground { fraction });
-            }
-        }
+        let mut first = self.first_crossing_bounds(from, to);
+        let best = match first {
+            Some(Crossing::Ground { fraction } | Crossing::Exit { fraction }) => fraction,
+            _ => f64::INFINITY,
+        };
         // The BVH proposes candidates; the watertight test decides.
         let ray = Ray::new(from, step);
         let sheared = ShearedRay::new(from, step);
@@ -188,6 +180,49 @@ impl Targets {
             sheared.hit(a, b, c, nearest)
         });
         if let Some((triangle, fraction)) = hit {
+            let [a, b, c] = self.triangle(triangle);
+            let backface = (b - a).cross(c - a).dot(step) > 0.0;
+            first = Some(Crossing::Surface { triangle, fraction, backface });
+        }
+        first
+    }
+
+    /// As [`Targets::first_crossing`], for a ball of `radius` swept along the segment: the
+    /// surface is met where the ball first touches it (the ground and the boundary still by
+    /// its centre).
+    pub fn first_crossing_ball(&self, from: Vec3, to: Vec3, radius: f64) -> Option<Crossing> {
+        use parry3d_f64::query::{ShapeCastOptions, cast_shapes};
+        use parry3d_f64::shape::{Ball, Triangle};
+        let step = to - from;
+        let mut first = self.first_crossing_bounds(from, to);
+        let best = match first {
+            Some(Crossing::Ground { fraction } | Crossing::Exit { fraction }) => fraction,
+            _ => 1.0,
+        };
+        let reach = Vec3::splat(radius);
+        let swept = BoxAabb::new(from.min(to) - reach, from.max(to) + reach);
+        let ball = Ball::new(radius);
+        let start = parry3d_f64::math::Pose::from_translation(from);
+        let options = ShapeCastOptions::with_max_time_of_impact(best);
+        let mut nearest: Option<(u32, f64)> = None;
+        for t in self.bvh.intersect_aabb(&swept) {
+            let [a, b, c] = self.triangle(t);
+            let hit = cast_shapes(
+                &start,
+                step,
+                &ball,
+                &parry3d_f64::math::Pose::IDENTITY,
+                Vec3::ZERO,
+                &Triangle::new(a, b, c),
+                options,
+            );
+            if let Ok(Some(hit)) = hit
+                && nearest.is_none_or(|(_, f)| hit.time_of_impact < f)
+            {
+                nearest = Some((t, hit.time_of_impact));
+            }
+        }
+        if let Some((triangle, fraction)) = nearest {
             let [a, b, c] = self.triangle(triangle);
             let backface = (b - a).cross(c - a).dot(step) > 0.0;
             first = Some(Crossing::Surface { triangle, fraction, backface });
@@ -220,6 +255,24 @@ impl Targets {
     /// outward normal points up).
     pub fn is_upper_side(&self, triangle: u32, backface: bool) -> bool {
         self.front_up[triangle as usize] != backface
+    }
+
+    /// The first of the ground and the domain boundary that the segment crosses.
+    #[inline]
+    fn first_crossing_bounds(&self, from: Vec3, to: Vec3) -> Option<Crossing> {
+        let mut first = None;
+        let mut best = f64::INFINITY;
+        if !self.domain.contains(to) {
+            best = exit_fraction(&self.domain, from, to - from);
+            first = Some(Crossing::Exit { fraction: best });
+        }
+        if to.z <= self.ground_z {
+            let fraction = ((from.z - self.ground_z) / (from.z - to.z)).clamp(0.0, 1.0);
+            if fraction <= best {
+                first = Some(Crossing::Ground { fraction });
+            }
+        }
+        first
     }
 
     /// Every organ of every canopy target.

@@ -20,7 +20,9 @@ pub fn write(dir: &Path, rows: &[StudyRow], laws: &[CountLaw]) -> Result<(), Out
 }
 
 fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
-    let (lo, hi) = values.filter(|v| *v > 0.0 && v.is_finite()).fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = values
+        .filter(|v| *v > 0.0 && v.is_finite())
+        .fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
     if lo.is_finite() { lo / 2.0..hi * 2.0 } else { 1e-9..1.0 }
 }
 
@@ -37,7 +39,13 @@ fn cost_plot(path: &Path, rows: &[StudyRow]) -> PlotResult {
         .x_label_area_size(45)
         .y_label_area_size(70)
         .build_cartesian_2d(x.log_scale(), y.log_scale())?;
-    chart.configure_mesh().x_desc("wall time of the run, s").y_desc("mean landing error, m").draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("wall time of the run, s")
+        .y_desc("mean landing error, m")
+        .x_label_formatter(&|v| format!("{v:.0e}"))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .draw()?;
     let schemes = [
         (Integrator::Exponential, "exponential (tolerance)", BLUE),
         (Integrator::Dopri5, "Dormand-Prince 5(4) (tolerance)", RED),
@@ -56,7 +64,12 @@ fn cost_plot(path: &Path, rows: &[StudyRow]) -> PlotResult {
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
         chart.draw_series(line.into_iter().map(|p| Circle::new(p, 4, colour.filled())))?;
     }
-    chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.9)).border_style(BLACK).draw()?;
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()?;
     root.present()?;
     Ok(())
 }
@@ -74,11 +87,21 @@ fn count_plot(path: &Path, rows: &[StudyRow]) -> PlotResult {
         .x_label_area_size(45)
         .y_label_area_size(70)
         .build_cartesian_2d(x.clone().log_scale(), y.log_scale())?;
-    chart.configure_mesh().x_desc("simulated droplets").y_desc("L1 error against the reference").draw()?;
-    let metrics: [(&str, fn(&StudyRow) -> Option<f64>, RGBColor); 2] =
-        [("transverse distribution", |r| r.transverse_l1, BLUE), ("per-leaf deposit", |r| r.leaf_error, RED)];
+    chart
+        .configure_mesh()
+        .x_desc("simulated droplets")
+        .y_desc("L1 error against the reference")
+        .x_label_formatter(&|v| format!("{v:.0e}"))
+        .y_label_formatter(&|v| format!("{v:.2}"))
+        .draw()?;
+    type Metric = (&'static str, fn(&StudyRow) -> Option<f64>, RGBColor);
+    let metrics: [Metric; 2] = [
+        ("transverse distribution", |r| r.transverse_l1, BLUE),
+        ("per-leaf deposit", |r| r.leaf_error, RED),
+    ];
     for (label, pick, colour) in metrics {
-        let line: Vec<(f64, f64)> = points.iter().filter_map(|r| pick(r).map(|e| (r.droplets as f64, e))).collect();
+        let line: Vec<(f64, f64)> =
+            points.iter().filter_map(|r| pick(r).map(|e| (r.droplets as f64, e))).collect();
         let Some(&(n0, e0)) = line.first() else { continue };
         chart
             .draw_series(LineSeries::new(line.clone(), colour.stroke_width(2)))?
@@ -88,8 +111,17 @@ fn count_plot(path: &Path, rows: &[StudyRow]) -> PlotResult {
         let law = [x.start, x.end].map(|n| (n, e0 * (n0 / n).sqrt()));
         chart.draw_series(LineSeries::new(law, colour.mix(0.5).stroke_width(1)))?;
     }
-    chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.9)).border_style(BLACK).draw()?;
-    root.draw(&Text::new("thin lines: 1/sqrt(N) through the first point", (90, 520), ("sans-serif", 14)))?;
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()?;
+    root.draw(&Text::new(
+        "thin lines: 1/sqrt(N) through the first point",
+        (90, 520),
+        ("sans-serif", 14),
+    ))?;
     root.present()?;
     Ok(())
 }

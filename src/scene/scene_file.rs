@@ -10,7 +10,7 @@ use crate::Vec3;
 use crate::geometry::{Aabb, Target, TargetShape};
 use crate::nozzle::{FamilyKind, Nozzle, NozzleModel, Parametric};
 use crate::physics::{Air, Effects, Integrator, Liquid};
-use crate::spray::Accuracy;
+use crate::spray::{Accuracy, Collision};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -90,6 +90,7 @@ struct AccuracyFile {
     max_step_s: f64,
     max_steps: u32,
     integrator: Integrator,
+    collision: Collision,
 }
 
 impl Default for AccuracyFile {
@@ -99,6 +100,7 @@ impl Default for AccuracyFile {
             max_step_s: 1.0,
             max_steps: 1_000_000,
             integrator: Integrator::Exponential,
+            collision: Collision::Ray,
         }
     }
 }
@@ -265,6 +267,7 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
             return Err(c.invalid("accuracy.max_steps", "must be >= 1"));
         },
         integrator: a.integrator,
+        collision: a.collision,
     };
     let domain = Aabb {
         min: c.point("domain.min_m", file.domain.min_m)?,

@@ -16,6 +16,16 @@ pub struct Accuracy {
     pub max_steps: u32,
     /// The scheme; fixed-step ones (Euler, RK4) take steps of `max_step_s`.
     pub integrator: Integrator,
+    pub collision: Collision,
+}
+
+/// How a droplet meets surfaces: by its centre's path (a ray per step), or by its sphere
+/// swept along it, which touches a surface up to one radius earlier.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Collision {
+    Ray,
+    Sphere,
 }
 
 impl Accuracy {
@@ -73,8 +83,8 @@ pub fn fly<M: Motion, S: Stepper>(
             rejected_steps += 1;
             continue;
         }
-        if S::CAN_DIVERGE && !(advance.state.velocity.length_squared() < DIVERGED_SPEED_M_S.powi(2))
-        {
+        let speed = advance.state.velocity.length();
+        if S::CAN_DIVERGE && (!speed.is_finite() || speed > DIVERGED_SPEED_M_S) {
             // An accepted step blew up (an explicit step beyond the stability limit): stop
             // the droplet where it last was, and report it.
             let (fate, time_s, position) = (Fate::Airborne, t, state.position);
@@ -90,7 +100,11 @@ pub fn fly<M: Motion, S: Stepper>(
         }
         steps += 1;
         let (from, to) = (state.position, advance.state.position);
-        if let Some(crossing) = targets.first_crossing(from, to) {
+        let crossing = match accuracy.collision {
+            Collision::Ray => targets.first_crossing(from, to),
+            Collision::Sphere => targets.first_crossing_ball(from, to, 0.5 * birth.diameter_m),
+        };
+        if let Some(crossing) = crossing {
             let (fate, fraction) = match crossing {
                 Crossing::Surface { triangle, fraction, backface } => {
                     let target = targets.target_of(triangle);
@@ -164,6 +178,7 @@ mod tests {
             max_step_s: 1.0,
             max_steps: 10,
             integrator: Integrator::Exponential,
+            collision: Collision::Ray,
         };
         let motion = Ballistic { acceleration: Vec3::ZERO };
         let o = fly(&motion, crate::physics::Exponential, &targets, &accuracy, &birth, 10.0);

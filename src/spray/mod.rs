@@ -5,7 +5,7 @@ mod books;
 mod flight;
 
 pub use books::{Books, Tally, TriangleDeposit, Volume};
-pub use flight::{Accuracy, fly};
+pub use flight::{Accuracy, Collision, fly};
 
 use crate::Vec3;
 use crate::geometry::Targets;
