@@ -38,6 +38,13 @@ impl Accuracy {
 /// A droplet faster than this has left physics behind: only a diverging scheme gets there.
 const DIVERGED_SPEED_M_S: f64 = 1e3;
 
+/// Whether an explicit scheme's velocity has left physics behind (or overflowed).
+#[inline]
+fn diverged(velocity: crate::Vec3) -> bool {
+    let speed = velocity.length();
+    !speed.is_finite() || speed > DIVERGED_SPEED_M_S
+}
+
 /// Steps shorter than this are accepted whatever their error estimate. The integrator is
 /// stable for any step, so this only bounds the work a pathological case can cost.
 const SHORTEST_STEP_S: f64 = 1e-9;
@@ -83,8 +90,7 @@ pub fn fly<M: Motion, S: Stepper>(
             rejected_steps += 1;
             continue;
         }
-        let speed = advance.state.velocity.length();
-        if S::CAN_DIVERGE && (!speed.is_finite() || speed > DIVERGED_SPEED_M_S) {
+        if S::CAN_DIVERGE && diverged(advance.state.velocity) {
             // An accepted step blew up (an explicit step beyond the stability limit): stop
             // the droplet where it last was, and report it.
             let (fate, time_s, position) = (Fate::Airborne, t, state.position);
