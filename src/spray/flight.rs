@@ -62,21 +62,11 @@ pub fn fly<M: Motion, S: Stepper>(
     let mut state = State { position: birth.position, velocity: birth.velocity };
     let mut t = birth.time_s;
     let mut h = accuracy.max_step_s;
-    let (mut steps, mut rejected_steps) = (0u32, 0u32);
+    let mut work = Work::default();
     loop {
         let remaining = end_time_s - t;
-        if remaining <= 0.0 || steps >= accuracy.max_steps {
-            let (fate, time_s, position, stopped) =
-                (Fate::Airborne, t, state.position, remaining > 0.0);
-            return Outcome {
-                fate,
-                time_s,
-                position,
-                steps,
-                rejected_steps,
-                stopped,
-                diverged: false,
-            };
+        if remaining <= 0.0 || work.steps >= accuracy.max_steps {
+            return work.end(Fate::Airborne, t, state.position, remaining > 0.0, false);
         }
         let step = h.min(remaining);
         let advance = stepper.advance(motion, &droplet, &state, step);
@@ -87,24 +77,15 @@ pub fn fly<M: Motion, S: Stepper>(
         };
         if growth < 1.0 && step > SHORTEST_STEP_S {
             h = step * growth;
-            rejected_steps += 1;
+            work.rejected_steps += 1;
             continue;
         }
         if S::CAN_DIVERGE && diverged(advance.state.velocity) {
             // An accepted step blew up (an explicit step beyond the stability limit): stop
             // the droplet where it last was, and report it.
-            let (fate, time_s, position) = (Fate::Airborne, t, state.position);
-            return Outcome {
-                fate,
-                time_s,
-                position,
-                steps,
-                rejected_steps,
-                stopped: true,
-                diverged: true,
-            };
+            return work.end(Fate::Airborne, t, state.position, true, true);
         }
-        steps += 1;
+        work.steps += 1;
         let (from, to) = (state.position, advance.state.position);
         let crossing = match accuracy.collision {
             Collision::Ray => targets.first_crossing(from, to),
@@ -120,19 +101,39 @@ pub fn fly<M: Motion, S: Stepper>(
                 Crossing::Exit { fraction } => (Fate::LeftDomain, fraction),
             };
             let (time_s, position) = (t + fraction * step, from + (to - from) * fraction);
-            return Outcome {
-                fate,
-                time_s,
-                position,
-                steps,
-                rejected_steps,
-                stopped: false,
-                diverged: false,
-            };
+            return work.end(fate, time_s, position, false, false);
         }
         state = advance.state;
         t += step;
         h = (step * growth).min(accuracy.max_step_s);
+    }
+}
+
+/// The steps a flight took, booked into its outcome.
+#[derive(Default)]
+struct Work {
+    steps: u32,
+    rejected_steps: u32,
+}
+
+impl Work {
+    fn end(
+        &self,
+        fate: Fate,
+        time_s: f64,
+        position: crate::Vec3,
+        stopped: bool,
+        diverged: bool,
+    ) -> Outcome {
+        Outcome {
+            fate,
+            time_s,
+            position,
+            steps: self.steps,
+            rejected_steps: self.rejected_steps,
+            stopped,
+            diverged,
+        }
     }
 }
 
