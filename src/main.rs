@@ -302,8 +302,11 @@ fn check(path: &Path) -> Result<(), Failure> {
         scene.wind_m_s.to_array()
     );
     println!(
-        "  accuracy: tolerance {} m, max step {} s",
-        scene.accuracy.tolerance_m, scene.accuracy.max_step_s
+        "  accuracy: {:?} integrator, tolerance {} m, max step {} s, {:?} collisions",
+        scene.accuracy.integrator,
+        scene.accuracy.tolerance_m,
+        scene.accuracy.max_step_s,
+        scene.accuracy.collision
     );
     for n in &scene.nozzles {
         println!(
