@@ -167,24 +167,15 @@ impl Targets {
     #[inline]
     pub fn first_crossing(&self, from: Vec3, to: Vec3) -> Option<Crossing> {
         let step = to - from;
-        let mut first = self.first_crossing_bounds(from, to);
-        let best = match first {
-            Some(Crossing::Ground { fraction } | Crossing::Exit { fraction }) => fraction,
-            _ => f64::INFINITY,
-        };
+        let (bounds, best) = self.first_crossing_bounds(from, to);
         // The BVH proposes candidates; the watertight test decides.
         let ray = Ray::new(from, step);
         let sheared = ShearedRay::new(from, step);
-        let hit = self.bvh.cast_ray(&ray, best.min(1.0), |t, nearest| {
+        let hit = self.bvh.cast_ray(&ray, best, |t, nearest| {
             let [a, b, c] = self.triangle(t);
             sheared.hit(a, b, c, nearest)
         });
-        if let Some((triangle, fraction)) = hit {
-            let [a, b, c] = self.triangle(triangle);
-            let backface = (b - a).cross(c - a).dot(step) > 0.0;
-            first = Some(Crossing::Surface { triangle, fraction, backface });
-        }
-        first
+        hit.map(|(triangle, fraction)| self.surface(triangle, fraction, step)).or(bounds)
     }
 
     /// As [`Targets::first_crossing`], for a ball of `radius` swept along the segment: the
@@ -194,11 +185,7 @@ impl Targets {
         use parry3d_f64::query::{ShapeCastOptions, cast_shapes};
         use parry3d_f64::shape::{Ball, Triangle};
         let step = to - from;
-        let mut first = self.first_crossing_bounds(from, to);
-        let best = match first {
-            Some(Crossing::Ground { fraction } | Crossing::Exit { fraction }) => fraction,
-            _ => 1.0,
-        };
+        let (bounds, best) = self.first_crossing_bounds(from, to);
         let reach = Vec3::splat(radius);
         let swept = BoxAabb::new(from.min(to) - reach, from.max(to) + reach);
         let ball = Ball::new(radius);
@@ -222,12 +209,15 @@ impl Targets {
                 nearest = Some((t, hit.time_of_impact));
             }
         }
-        if let Some((triangle, fraction)) = nearest {
-            let [a, b, c] = self.triangle(triangle);
-            let backface = (b - a).cross(c - a).dot(step) > 0.0;
-            first = Some(Crossing::Surface { triangle, fraction, backface });
-        }
-        first
+        nearest.map(|(triangle, fraction)| self.surface(triangle, fraction, step)).or(bounds)
+    }
+
+    /// A hit on `triangle` at `fraction` of `step`, on the side the step comes from.
+    #[inline]
+    fn surface(&self, triangle: u32, fraction: f64, step: Vec3) -> Crossing {
+        let [a, b, c] = self.triangle(triangle);
+        let backface = (b - a).cross(c - a).dot(step) > 0.0;
+        Crossing::Surface { triangle, fraction, backface }
     }
 
     pub fn target_of(&self, triangle: u32) -> u32 {
@@ -257,11 +247,13 @@ impl Targets {
         self.front_up[triangle as usize] != backface
     }
 
-    /// The first of the ground and the domain boundary that the segment crosses.
+    /// The first of the ground and the domain boundary that the segment crosses, and the
+    /// fraction of the segment a surface must be met within to come first (1 when neither
+    /// is crossed).
     #[inline]
-    fn first_crossing_bounds(&self, from: Vec3, to: Vec3) -> Option<Crossing> {
+    fn first_crossing_bounds(&self, from: Vec3, to: Vec3) -> (Option<Crossing>, f64) {
         let mut first = None;
-        let mut best = f64::INFINITY;
+        let mut best = 1.0;
         if !self.domain.contains(to) {
             best = exit_fraction(&self.domain, from, to - from);
             first = Some(Crossing::Exit { fraction: best });
@@ -269,10 +261,11 @@ impl Targets {
         if to.z <= self.ground_z {
             let fraction = ((from.z - self.ground_z) / (from.z - to.z)).clamp(0.0, 1.0);
             if fraction <= best {
+                best = fraction;
                 first = Some(Crossing::Ground { fraction });
             }
         }
-        first
+        (first, best)
     }
 
     /// Every organ of every canopy target.
