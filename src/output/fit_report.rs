@@ -1,5 +1,6 @@
 //! The report of a nozzle fit: per-point and per-family tables, a JSON summary and figures.
 
+use super::plots::legend;
 use super::{OutputError, fail, write_csv};
 use crate::fit::{NozzleFit, PointFit, SpectrumFit, volume_percentiles};
 use crate::report::Spectrum;
@@ -250,12 +251,7 @@ fn dv_across_fan(path: &Path, points: &[PointFit]) -> PlotResult {
             .filter_map(|p| p.instrument_dv_m.map(|d| (1e3 * p.position_m[1], 1e6 * d[k])));
         chart.draw_series(inst.map(|c| Circle::new(c, 3, color.filled())))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperMiddle)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::UpperMiddle)?;
     root.present()?;
     Ok(())
 }
@@ -312,12 +308,7 @@ fn pooled_curves(path: &Path, measured: &Spectrum, model: &Spectrum) -> PlotResu
             .label(label)
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     root.present()?;
     Ok(())
 }

@@ -6,6 +6,25 @@ use std::path::Path;
 
 type PlotResult = Result<(), Box<dyn std::error::Error>>;
 
+/// The legend every dropcast figure uses: a framed, nearly opaque box.
+pub(super) fn legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<(), Box<dyn std::error::Error>>
+where
+    DB: DrawingBackend + 'a,
+    DB::ErrorType: 'static,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
 const PALETTE: [RGBColor; 5] = [BLUE, RED, RGBColor(0, 140, 0), MAGENTA, RGBColor(200, 120, 0)];
 
 /// Deposit per gutter across the fan, as the step line a patternator shows.
@@ -39,12 +58,7 @@ pub fn transverse(path: &Path, profile: &TransverseProfile, scene: &str) -> Plot
         .draw_series(LineSeries::new(steps, BLUE.stroke_width(2)))?
         .label(format!("simulated, {w:.0} mm gutters"))
         .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present()?;
     Ok(())
 }
@@ -87,11 +101,7 @@ pub fn spectra(path: &Path, spectra: &[(String, Spectrum)], bin_m: f64, bins: us
                 move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)),
             );
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .draw()?;
+        legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
     }
     root.present()?;
     Ok(())

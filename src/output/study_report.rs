@@ -1,5 +1,6 @@
 //! The accuracy-cost study's table, laws and log-log figures.
 
+use super::plots::legend;
 use super::{OutputError, fail, write_csv};
 use crate::physics::Integrator;
 use crate::study::{CountLaw, StudyRow};
@@ -64,12 +65,7 @@ fn cost_plot(path: &Path, rows: &[StudyRow]) -> PlotResult {
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
         chart.draw_series(line.into_iter().map(|p| Circle::new(p, 4, colour.filled())))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;
     Ok(())
 }
@@ -111,12 +107,7 @@ fn count_plot(path: &Path, rows: &[StudyRow]) -> PlotResult {
         let law = [x.start, x.end].map(|n| (n, e0 * (n0 / n).sqrt()));
         chart.draw_series(LineSeries::new(law, colour.mix(0.5).stroke_width(1)))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.draw(&Text::new(
         "thin lines: 1/sqrt(N) through the first point",
         (90, 520),
