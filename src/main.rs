@@ -146,6 +146,10 @@ struct FitArgs {
     /// the outermost point).
     #[arg(long)]
     y_max_mm: Option<f64>,
+    /// A family is chosen by its AIC among those whose DV10, DV50 and DV90 lie within this
+    /// much of the weighted sample's; where none does, the closest is chosen.
+    #[arg(long, default_value_t = 2.0)]
+    dv_tolerance_percent: f64,
     /// The nozzle file to write.
     #[arg(long)]
     out: PathBuf,
@@ -474,6 +478,7 @@ fn nozzle_fit(a: &FitArgs) -> Result<(), Failure> {
             .sigma_x0_mm
             .map_or(Ok(0.05 * depth_m), |s| positive("sigma-x0-mm", s).map(|s| 1e-3 * s))?,
         range_m,
+        dv_tolerance: 1e-2 * positive("dv-tolerance-percent", a.dv_tolerance_percent)?,
     };
     if a.check_droplets == 0 {
         return Err(bad("check-droplets", "must be at least 1"));
@@ -482,8 +487,8 @@ fn nozzle_fit(a: &FitArgs) -> Result<(), Failure> {
     // Written beside its destination and renamed, so a failed fit leaves no model behind.
     let staging = a.out.with_extension("toml.partial");
     let comment = format!(
-        "Nozzle model `{}`, {}.\nEach point's diameter distribution is the family with the lowest AIC; see the fit report.",
-        a.name, settings.provenance
+        "Nozzle model `{}`, {}.\nEach point's diameter distribution is the family of lowest AIC among those within {} % of the measured DV10, DV50 and DV90; see the fit report.",
+        a.name, settings.provenance, a.dv_tolerance_percent
     );
     let written = dropcast::scene::write_nozzle_file(&staging, &fit.file, &comment)
         .map_err(|e| Failure::Output(format!("{}: cannot write: {e}", staging.display())));

@@ -73,13 +73,20 @@ fn the_shared_measurements_fit_and_reproduce_the_committed_model() {
     assert_eq!(rows.len(), 33);
     let err = column(&points, "worst_dv_error_percent");
     let errors: Vec<f64> = rows.iter().map(|r| r[err].parse().unwrap()).collect();
-    // The instrument's own percentiles carry sampling errors (bootstrap standard error of
-    // about 2 % for DV10, 3-5 % for DV50 and 6-8 % for DV90 with 1 000-1 800 droplets a
-    // point), so no smooth fit matches them to 3 % everywhere: we hold the fit to 6 % at
-    // every point and 3 % at three points in four.
-    assert!(errors.iter().all(|e| *e < 6.0), "{errors:?}");
-    let within = errors.iter().filter(|e| **e < 3.0).count();
-    assert!(within * 4 >= 3 * rows.len(), "{within} of {} points within 3 %", rows.len());
+    // The target: the fit's DV10, DV50 and DV90 within 3 % of the instrument's at
+    // every point.
+    assert!(errors.iter().all(|e| *e < 3.0), "{errors:?}");
+    // The weighted sample, binned as the instrument bins it, reproduces the instrument's
+    // percentiles: the probe-volume weights and the estimator are the instrument's. The
+    // report prints 0.1 um, up to 0.3 % of a DV10 of 35 um; we allow 0.5 %.
+    for (row, k) in rows.iter().zip(0..) {
+        for dv in ["dv10", "dv50", "dv90"] {
+            let inst: f64 = row[column(&points, &format!("instrument_{dv}_um"))].parse().unwrap();
+            let sample: f64 =
+                row[column(&points, &format!("counted_sample_{dv}_um"))].parse().unwrap();
+            assert!((sample / inst - 1.0).abs() < 5e-3, "point {k}: {dv} {sample} vs {inst}");
+        }
+    }
 
     let summary: Value =
         serde_json::from_str(&std::fs::read_to_string(report.join("fit_report.json")).unwrap())
@@ -152,6 +159,8 @@ fn a_known_model_survives_a_round_trip_through_a_plain_csv() {
             "log_normal",
             "log_normal_mixture_2",
             "log_normal_mixture_3",
+            "log_normal_mixture_4",
+            "log_normal_mixture_5",
             "upper_limit_log_normal",
         ];
         assert!(nests.contains(&&row[family]), "{:?}", &row[family]);

@@ -4,8 +4,9 @@ use crate::nozzle::{Family, Modes};
 use argmin::core::{CostFunction, Error, Executor};
 use argmin::solver::neldermead::NelderMead;
 
-/// The families `dropcast nozzle fit` tries, in the order reports list them.
-pub const FAMILIES: [&str; 9] = [
+/// The families of a few parameters that `dropcast nozzle fit` tries by Nelder-Mead, in the
+/// order reports list them.
+const PARAMETRIC: [&str; 7] = [
     "log_normal",
     "rosin_rammler",
     "gamma",
@@ -13,8 +14,14 @@ pub const FAMILIES: [&str; 9] = [
     "nukiyama_tanasawa",
     "upper_limit_log_normal",
     "generalized_gamma",
+];
+
+/// Mixtures of k = 2 to [`Modes::MAX`] log-normal modes, fitted by EM, listed after them.
+const MIXTURES: [&str; Modes::MAX - 1] = [
     "log_normal_mixture_2",
     "log_normal_mixture_3",
+    "log_normal_mixture_4",
+    "log_normal_mixture_5",
 ];
 
 /// A weighted sample of diameters (m) on the range [lo, hi] that the instrument covers.
@@ -39,14 +46,16 @@ impl WeightedSample<'_> {
     }
 }
 
-/// One family's fit: its parameters, mean log-likelihood per unit weight, and AIC on the
-/// effective sample size.
+/// One family's fit: its parameters, mean log-likelihood per unit weight, AIC on the
+/// effective sample size, and its volume percentiles.
 #[derive(Clone, Debug)]
 pub struct FamilyFit {
     pub name: &'static str,
     pub family: Family,
     pub mean_log_likelihood: f64,
     pub aic: f64,
+    /// DV10, DV50, DV90 on the sample's range, m.
+    pub dv_m: [f64; 3],
 }
 
 /// Nelder-Mead runs at most per fit.
@@ -55,8 +64,9 @@ const RESTARTS: usize = 6;
 /// 3.4 % wide). Without a floor the likelihood grows without bound as a mode collapses onto
 /// one heavy droplet.
 const MODE_SIGMA_FLOOR: f64 = 0.05;
-/// EM iterations at most per mixture fit.
+/// EM iterations at most per mixture fit, and for each start before the best is chosen.
 const EM_ITERATIONS: usize = 2000;
+const EM_TRIAL_ITERATIONS: usize = 100;
 
 /// Points of the integration grid for the truncation constant.
 const GRID: usize = 240;
@@ -89,7 +99,6 @@ fn family_of(name: &str, p: &[f64], max_d: f64) -> Family {
             Family::UpperLimitLogNormal { median_m: e(0).min(0.99 * max_m), max_m, delta: e(1) }
         }
         "generalized_gamma" => Family::GeneralizedGamma { scale_m: e(0), p: e(1), q: e(2) },
-        "log_normal_mixture_2" | "log_normal_mixture_3" => mixture_of(p),
         _ => unreachable!("FAMILIES lists every name"),
     }
 }
@@ -131,29 +140,31 @@ impl CostFunction for NegLogLikelihood<'_> {
     }
 }
 
-/// Fits one family by Nelder-Mead on the truncated weighted log-likelihood.
-pub fn fit_family(name: &'static str, sample: &WeightedSample) -> Option<FamilyFit> {
+/// Fits every family to the sample by maximum likelihood on its range: those of a few
+/// parameters by Nelder-Mead, the mixtures by EM. A fit that does not converge is left out.
+pub fn fit_families(sample: &WeightedSample) -> Vec<FamilyFit> {
     let max_d = sample.diameters_m.iter().copied().fold(0.0, f64::max);
-    let x0 = match name {
-        "log_normal_mixture_2" => em_mixture(sample, 2),
-        "log_normal_mixture_3" => em_mixture(sample, 3),
-        _ => {
-            let (mu, sigma) = sample.log_mean_sd();
-            start(name, mu, sigma)
-        }
-    };
-    let (best, _) = minimize(name, sample, max_d, x0)?;
-    let (family, parameters) = (family_of(name, &best, max_d), best.len());
-    let mean_log_likelihood = truncated_log_likelihood(&family, sample);
-    if !mean_log_likelihood.is_finite() {
-        return None;
-    }
-    Some(FamilyFit {
-        name,
-        family,
-        mean_log_likelihood,
-        aic: 2.0 * parameters as f64 - 2.0 * sample.effective_size() * mean_log_likelihood,
-    })
+    let (mu, sigma) = sample.log_mean_sd();
+    let parametric = PARAMETRIC.iter().filter_map(|&name| {
+        let (best, _) = minimize(name, sample, max_d, start(name, mu, sigma))?;
+        Some((name, family_of(name, &best, max_d), best.len()))
+    });
+    let mixtures =
+        fit_mixtures(sample).into_iter().map(|(k, family)| (MIXTURES[k - 2], family, 3 * k - 1));
+    parametric
+        .chain(mixtures)
+        .filter_map(|(name, family, parameters)| {
+            let mean_log_likelihood = truncated_log_likelihood(&family, sample);
+            let dv = volume_percentiles(&family, sample.range_m, &[0.1, 0.5, 0.9]);
+            mean_log_likelihood.is_finite().then(|| FamilyFit {
+                name,
+                family,
+                mean_log_likelihood,
+                aic: 2.0 * parameters as f64 - 2.0 * sample.effective_size() * mean_log_likelihood,
+                dv_m: [dv[0], dv[1], dv[2]],
+            })
+        })
+        .collect()
 }
 
 /// Weighted mean log-likelihood of the sample under `family` restricted to its range.
@@ -162,13 +173,121 @@ fn truncated_log_likelihood(family: &Family, s: &WeightedSample) -> f64 {
     ll - ln_mass(family, s.range_m)
 }
 
-/// Weighted EM for a mixture of `k` log-normal modes (normal modes of ln d), as the start
-/// of the Nelder-Mead fit: EM maximises the untruncated likelihood, which leans on the
-/// edges of the instrument's range, so the truncated one is then maximised from there.
-fn em_mixture(s: &WeightedSample, k: usize) -> Vec<f64> {
+/// Normal modes of ln d: the log-normal modes of a mixture while it is fitted.
+#[derive(Clone, Debug)]
+struct NormalModes {
+    weight: Vec<f64>,
+    mean: Vec<f64>,
+    sd: Vec<f64>,
+}
+
+impl NormalModes {
+    fn into_family(self) -> Family {
+        let mut order: Vec<usize> = (0..self.weight.len()).collect();
+        order.sort_by(|&a, &b| self.mean[a].total_cmp(&self.mean[b]));
+        let mut modes = Modes {
+            count: order.len(),
+            weight: [0.0; Modes::MAX],
+            median_m: [0.0; Modes::MAX],
+            sigma_ln: [0.0; Modes::MAX],
+        };
+        for (slot, &j) in order.iter().enumerate() {
+            modes.weight[slot] = self.weight[j];
+            modes.median_m[slot] = self.mean[j].exp();
+            modes.sigma_ln[slot] = self.sd[j];
+        }
+        Family::LogNormalMixture(modes)
+    }
+}
+
+fn normal_cdf(z: f64) -> f64 {
+    0.5 * statrs::function::erf::erfc(-z / std::f64::consts::SQRT_2)
+}
+
+fn normal_pdf(z: f64) -> f64 {
+    (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt()
+}
+
+/// EM for a mixture of normal modes of x = ln d truncated to [a, b] (McLachlan and Jones,
+/// 1988). The droplets the instrument could not see, outside its range, are the missing
+/// data: each E-step adds their expected share to every mode from the moments of its tails,
+/// so each iteration raises the truncated likelihood itself. Returns the mean weighted log
+/// likelihood of x (up to the Jacobian, the same for every mixture).
+fn em_truncated(
+    x: &[f64],
+    w: &[f64],
+    [a, b]: [f64; 2],
+    mut m: NormalModes,
+    iterations: usize,
+) -> (NormalModes, f64) {
+    let seen: f64 = w.iter().sum();
+    let mut resp = vec![0.0; m.weight.len()];
+    let (mut ll, mut previous) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for _ in 0..iterations {
+        // Per mode: weight, weighted sum of x and of x^2, over the droplets seen.
+        let mut stats = vec![[0.0; 3]; m.weight.len()];
+        let mut sum_ll = 0.0;
+        for (xi, wi) in x.iter().zip(w) {
+            let modes = m.weight.iter().zip(&m.mean).zip(&m.sd);
+            for (r, ((weight, mean), sd)) in resp.iter_mut().zip(modes) {
+                let z = (xi - mean) / sd;
+                *r = weight * (-0.5 * z * z).exp() / sd;
+            }
+            let total: f64 = resp.iter().sum();
+            sum_ll += wi * total.ln();
+            for (st, r) in stats.iter_mut().zip(&resp) {
+                let r = wi * r / total;
+                st[0] += r;
+                st[1] += r * xi;
+                st[2] += r * xi * xi;
+            }
+        }
+        // Each mode's mass inside the range, and the moments of x over its tails outside.
+        let tails: Vec<[f64; 3]> = m
+            .mean
+            .iter()
+            .zip(&m.sd)
+            .map(|(&mu, &s)| {
+                let (alpha, beta) = ((a - mu) / s, (b - mu) / s);
+                let p_in = normal_cdf(beta) - normal_cdf(alpha);
+                let ez_in = normal_pdf(alpha) - normal_pdf(beta);
+                let ezz_in = p_in + alpha * normal_pdf(alpha) - beta * normal_pdf(beta);
+                let ex_in = mu * p_in + s * ez_in;
+                let exx_in = mu * mu * p_in + 2.0 * mu * s * ez_in + s * s * ezz_in;
+                [p_in, mu - ex_in, mu * mu + s * s - exx_in]
+            })
+            .collect();
+        let inside: f64 = m.weight.iter().zip(&tails).map(|(wj, t)| wj * t[0]).sum();
+        ll = (sum_ll - inside.ln() * seen) / seen - 0.5 * (2.0 * std::f64::consts::PI).ln();
+        // The whole population the seen droplets were drawn from, unseen ones included.
+        let population = seen / inside;
+        for j in 0..m.weight.len() {
+            let ([n, sx, sxx], [p_in, ex_out, exx_out]) = (stats[j], tails[j]);
+            let unseen = population * m.weight[j];
+            let n = n + unseen * (1.0 - p_in);
+            m.weight[j] = (n / population).max(1e-12);
+            m.mean[j] = (sx + unseen * ex_out) / n.max(1e-300);
+            let var = (sxx + unseen * exx_out) / n.max(1e-300) - m.mean[j] * m.mean[j];
+            m.sd[j] = var.max(MODE_SIGMA_FLOOR * MODE_SIGMA_FLOOR).sqrt();
+        }
+        let norm: f64 = m.weight.iter().sum();
+        m.weight.iter_mut().for_each(|v| *v /= norm);
+        if (ll - previous).abs() < 1e-10 {
+            break;
+        }
+        previous = ll;
+    }
+    (m, ll)
+}
+
+/// Fits mixtures of 2 to [`Modes::MAX`] log-normal modes by adding one mode at a time
+/// (Verbeek, Vlassis and Krose, 2003): each k-mode fit starts from the best (k-1)-mode one
+/// with a new mode placed at one of several quantiles of the sample, and from modes at
+/// evenly spread quantiles; the start of highest likelihood after EM wins. EM alone gets
+/// stuck with all modes on the bulk and none on a sparse coarse tail.
+fn fit_mixtures(s: &WeightedSample) -> Vec<(usize, Family)> {
     let x: Vec<f64> = s.diameters_m.iter().map(|d| d.ln()).collect();
-    let (mu, sigma) = s.log_mean_sd();
-    // Start at the weighted quantiles (2j + 1) / 2k of ln d.
+    let range = [s.range_m[0].ln(), s.range_m[1].ln()];
     let mut order: Vec<usize> = (0..x.len()).collect();
     order.sort_by(|&a, &b| x[a].total_cmp(&x[b]));
     let quantile = |p: f64| {
@@ -179,71 +298,40 @@ fn em_mixture(s: &WeightedSample, k: usize) -> Vec<f64> {
                 acc += s.weights[i];
                 acc >= p
             })
-            .map_or(mu, |&i| x[i])
+            .map_or(x[order[order.len() - 1]], |&i| x[i])
     };
-    let mut weight = vec![1.0 / k as f64; k];
-    let mut mean: Vec<f64> =
-        (0..k).map(|j| quantile((2 * j + 1) as f64 / (2 * k) as f64)).collect();
-    let mut sd = vec![sigma / (k as f64).sqrt(); k];
-    let floor = 2.0 * MODE_SIGMA_FLOOR;
-    let mut resp = vec![0.0; k];
-    let mut previous = f64::NEG_INFINITY;
-    for _ in 0..EM_ITERATIONS {
-        let (mut sw, mut swx, mut swxx) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
-        let mut ll = 0.0;
-        for (xi, wi) in x.iter().zip(s.weights) {
-            let mut total = 0.0;
-            for j in 0..k {
-                let z = (xi - mean[j]) / sd[j];
-                resp[j] = weight[j] * (-0.5 * z * z).exp() / sd[j];
-                total += resp[j];
-            }
-            ll += wi * total.ln();
-            for j in 0..k {
-                let r = wi * resp[j] / total;
-                sw[j] += r;
-                swx[j] += r * xi;
-                swxx[j] += r * xi * xi;
-            }
-        }
-        for j in 0..k {
-            weight[j] = sw[j].max(1e-12);
-            mean[j] = swx[j] / sw[j].max(1e-300);
-            sd[j] = (swxx[j] / sw[j].max(1e-300) - mean[j] * mean[j]).max(floor * floor).sqrt();
-        }
-        if ll - previous < 1e-12 {
-            break;
-        }
-        previous = ll;
+    let (mu, sigma) = s.log_mean_sd();
+    let one = NormalModes { weight: vec![1.0], mean: vec![mu], sd: vec![sigma] };
+    let (mut best, _) = em_truncated(&x, s.weights, range, one, EM_ITERATIONS);
+    let mut fits = Vec::new();
+    for k in 2..=Modes::MAX {
+        let narrow = (sigma / k as f64).max(MODE_SIGMA_FLOOR);
+        let spread = NormalModes {
+            weight: vec![1.0 / k as f64; k],
+            mean: (0..k).map(|j| quantile((2 * j + 1) as f64 / (2 * k) as f64)).collect(),
+            sd: vec![narrow; k],
+        };
+        let grown = NEW_MODE_AT.iter().map(|&p| {
+            let mut m = best.clone();
+            m.weight.iter_mut().for_each(|v| *v *= 1.0 - 1.0 / k as f64);
+            m.weight.push(1.0 / k as f64);
+            m.mean.push(quantile(p));
+            m.sd.push(narrow);
+            m
+        });
+        let (promising, _) = std::iter::once(spread)
+            .chain(grown)
+            .map(|start| em_truncated(&x, s.weights, range, start, EM_TRIAL_ITERATIONS))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("at least one start");
+        best = em_truncated(&x, s.weights, range, promising, EM_ITERATIONS).0;
+        fits.push((k, best.clone().into_family()));
     }
-    let mut p: Vec<f64> = (0..k).flat_map(|j| [mean[j], (sd[j] - MODE_SIGMA_FLOOR).ln()]).collect();
-    p.extend((1..k).map(|j| (weight[j] / weight[0]).ln()));
-    p
+    fits
 }
 
-/// A mixture from unconstrained parameters: (ln median, ln(sigma - floor)) per mode, then
-/// the log weight of each mode after the first relative to the first; modes sorted by
-/// median.
-fn mixture_of(p: &[f64]) -> Family {
-    let k = (p.len() + 1) / 3;
-    let relative: Vec<f64> =
-        (0..k).map(|j| if j == 0 { 1.0 } else { p[2 * k + j - 1].exp() }).collect();
-    let total: f64 = relative.iter().sum();
-    let mut idx: Vec<usize> = (0..k).collect();
-    idx.sort_by(|&a, &b| p[2 * a].total_cmp(&p[2 * b]));
-    let mut modes = Modes {
-        count: k,
-        weight: [0.0; Modes::MAX],
-        median_m: [0.0; Modes::MAX],
-        sigma_ln: [0.0; Modes::MAX],
-    };
-    for (slot, &j) in idx.iter().enumerate() {
-        modes.weight[slot] = relative[j] / total;
-        modes.median_m[slot] = p[2 * j].exp();
-        modes.sigma_ln[slot] = MODE_SIGMA_FLOOR + p[2 * j + 1].exp();
-    }
-    Family::LogNormalMixture(modes)
-}
+/// Quantiles of the sample where a new mode may start.
+const NEW_MODE_AT: [f64; 8] = [0.03, 0.1, 0.25, 0.5, 0.75, 0.9, 0.95, 0.98];
 
 /// Nelder-Mead from `x0`. It stalls on ridges of the likelihood, so it is restarted from
 /// its best point with a fresh simplex until a restart gains nothing.
@@ -308,7 +396,7 @@ mod tests {
         let d = volume_percentiles(&truth, range, &fractions);
         let w = vec![1.0 / n as f64; n];
         let sample = WeightedSample { diameters_m: &d, weights: &w, range_m: range };
-        FAMILIES.iter().filter_map(|name| fit_family(name, &sample)).collect()
+        fit_families(&sample)
     }
 
     #[test]

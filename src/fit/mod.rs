@@ -11,7 +11,7 @@ mod plain_csv;
 mod visisize;
 
 pub use error::MeasurementError;
-pub use families::{FAMILIES, FamilyFit, WeightedSample, fit_family, volume_percentiles};
+pub use families::{FamilyFit, WeightedSample, fit_families, volume_percentiles};
 pub use plain_csv::read_plain_csv;
 pub use visisize::{InstrumentReport, Layout, read_visisize_dir};
 
@@ -63,6 +63,9 @@ pub struct FitSettings {
     pub sigma_x0_m: f64,
     /// Diameters covered by the instrument, m.
     pub range_m: [f64; 2],
+    /// How close a family's DV10/DV50/DV90 must come to the sample's, relative, for the
+    /// family to be chosen by its AIC (see [`choose_family`]).
+    pub dv_tolerance: f64,
 }
 
 /// A fitted supporting point with what the report shows about it.
@@ -93,9 +96,9 @@ pub struct SpectrumFit {
     pub best: FamilyFit,
     pub candidates: Vec<FamilyFit>,
     pub measured: Spectrum,
-    /// DV10, DV50, DV90 (m) of the weighted sample and of the best fit.
+    /// DV10, DV50, DV90 (m) of the weighted sample, computed as the instrument computes
+    /// them where its size classes are known.
     pub sample_dv_m: [f64; 3],
-    pub fit_dv_m: [f64; 3],
 }
 
 /// The fitted model as a nozzle file, with the per-point details.
@@ -108,6 +111,8 @@ pub struct NozzleFit {
     /// All measurements pooled, each droplet weighted by the volume it carries through the
     /// plane.
     pub pooled: Spectrum,
+    /// The tolerance the families were chosen with.
+    pub dv_tolerance: f64,
 }
 
 /// Diameter classes for the speed and angle tables, and the fewest droplets per class.
@@ -119,7 +124,7 @@ const DV: [f64; 3] = [0.1, 0.5, 0.9];
 /// Fits every point (in parallel) and assembles the nozzle model. Points must be sorted
 /// along the fan and hold droplets (the readers guarantee both).
 pub fn fit_nozzle(points: &[MeasuredPoint], settings: &FitSettings) -> NozzleFit {
-    let fits: Vec<PointFit> = points.par_iter().map(|p| fit_point(p, settings.range_m)).collect();
+    let fits: Vec<PointFit> = points.par_iter().map(|p| fit_point(p, settings)).collect();
     let ys: Vec<f64> = fits.iter().map(|f| f.position_m[1]).collect();
     let spacing = median_spacing(&ys);
     let outermost = ys.iter().fold(0.0f64, |m, y| m.max(y.abs()));
@@ -157,7 +162,14 @@ pub fn fit_nozzle(points: &[MeasuredPoint], settings: &FitSettings) -> NozzleFit
             .collect(),
     };
     let pooled = pooled_spectrum(points);
-    NozzleFit { file, points: fits, sigma_y0_m, y_max_m, pooled }
+    NozzleFit {
+        file,
+        points: fits,
+        sigma_y0_m,
+        y_max_m,
+        pooled,
+        dv_tolerance: settings.dv_tolerance,
+    }
 }
 
 fn median_spacing(ys: &[f64]) -> f64 {
@@ -202,7 +214,7 @@ pub fn sample_model_spectrum(model: &NozzleModel, droplets: usize, seed: u64) ->
     Spectrum::new(pairs)
 }
 
-fn fit_point(p: &MeasuredPoint, range_m: [f64; 2]) -> PointFit {
+fn fit_point(p: &MeasuredPoint, settings: &FitSettings) -> PointFit {
     let flux = |volume: fn(f64) -> f64| {
         p.droplets.iter().map(|d| crossing_weight(d) * volume(d.diameter_m)).sum::<f64>()
             / p.duration
@@ -213,8 +225,8 @@ fn fit_point(p: &MeasuredPoint, range_m: [f64; 2]) -> PointFit {
         source: p.source.clone(),
         position_m: p.position_m,
         droplets: p.droplets.len(),
-        counted: fit_spectrum(&p.droplets, |d| d.weight, range_m),
-        crossing: fit_spectrum(&p.droplets, crossing_weight, range_m),
+        counted: fit_spectrum(p, |d| d.weight, settings),
+        crossing: fit_spectrum(p, crossing_weight, settings),
         instrument_dv_m: p.report.as_ref().map(|r| r.dv_m),
         number_flux,
         volume_flux,
@@ -223,37 +235,86 @@ fn fit_point(p: &MeasuredPoint, range_m: [f64; 2]) -> PointFit {
     }
 }
 
-/// Fits the volume distribution of droplets weighted by `number_weight` times their volume
-/// (the instrument's percentiles describe volume), over the fitted range.
+/// Fits the volume distribution of a point's droplets weighted by `number_weight` times
+/// their volume (the instrument's percentiles describe volume), over the fitted range.
 fn fit_spectrum(
-    droplets: &[MeasuredDroplet],
+    point: &MeasuredPoint,
     number_weight: fn(&MeasuredDroplet) -> f64,
-    range_m: [f64; 2],
+    settings: &FitSettings,
 ) -> SpectrumFit {
-    let inside: Vec<&MeasuredDroplet> =
-        droplets.iter().filter(|d| (range_m[0]..=range_m[1]).contains(&d.diameter_m)).collect();
+    let range_m = settings.range_m;
+    let inside: Vec<&MeasuredDroplet> = point
+        .droplets
+        .iter()
+        .filter(|d| (range_m[0]..=range_m[1]).contains(&d.diameter_m))
+        .collect();
     let diameters: Vec<f64> = inside.iter().map(|d| d.diameter_m).collect();
     let volume: Vec<f64> = inside.iter().map(|d| number_weight(d) * d.diameter_m.powi(3)).collect();
     let total: f64 = volume.iter().sum();
     let weights: Vec<f64> = volume.iter().map(|v| v / total).collect();
     let sample = WeightedSample { diameters_m: &diameters, weights: &weights, range_m };
-    let candidates: Vec<FamilyFit> =
-        FAMILIES.iter().filter_map(|name| fit_family(name, &sample)).collect();
-    let best = candidates
-        .iter()
-        .min_by(|a, b| a.aic.total_cmp(&b.aic))
-        .cloned()
-        .expect("the log-normal fit always converges on a non-empty sample");
-    let fit_dv = volume_percentiles(&best.family, range_m, &DV);
+    let candidates = fit_families(&sample);
     let measured = Spectrum::new(diameters.iter().copied().zip(weights.iter().copied()).collect());
-    let sample_dv_m = DV.map(|p| measured.dv(p));
-    SpectrumFit {
-        best,
-        candidates,
-        measured,
-        sample_dv_m,
-        fit_dv_m: [fit_dv[0], fit_dv[1], fit_dv[2]],
+    let sample_dv_m = match &point.report {
+        Some(report) => binned_volume_percentiles(&diameters, &weights, &report.classes),
+        None => DV.map(|p| measured.dv(p)),
+    };
+    let best = choose_family(&candidates, sample_dv_m, settings.dv_tolerance)
+        .expect("the log-normal fit always converges on a non-empty sample")
+        .clone();
+    SpectrumFit { best, candidates, measured, sample_dv_m }
+}
+
+/// The criterion that picks a point's family: of the candidates whose DV10, DV50 and DV90
+/// all lie within `tolerance` (relative) of the sample's, the one with the lowest AIC; when
+/// none does, the one whose worst percentile is closest. AIC alone prefers a smooth fit
+/// whose coarse tail may miss DV90 by more than the instrument's class width; the
+/// percentiles alone would prefer the many-mode mixtures that follow every fluctuation.
+pub fn choose_family(
+    candidates: &[FamilyFit],
+    sample_dv_m: [f64; 3],
+    tolerance: f64,
+) -> Option<&FamilyFit> {
+    let distance = |c: &FamilyFit| largest_relative_difference(c.dv_m, sample_dv_m);
+    candidates
+        .iter()
+        .filter(|c| distance(c) <= tolerance)
+        .min_by(|a, b| a.aic.total_cmp(&b.aic))
+        .or_else(|| candidates.iter().min_by(|a, b| distance(a).total_cmp(&distance(b))))
+}
+
+fn largest_relative_difference(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x / y - 1.0).abs()).fold(0.0, f64::max)
+}
+
+/// Volume percentiles DV10, DV50, DV90 the way a VisiSize report computes them: the
+/// volume summed per size class and the cumulative volume interpolated linearly within a
+/// class. Where the coarse tail holds a few droplets, this differs from interpolating
+/// between droplets by up to a class width (3.4 %); on the shared data it reproduces every
+/// report's percentiles within 0.15 %. Droplets beyond the classes count in the outermost
+/// ones.
+fn binned_volume_percentiles(
+    diameters: &[f64],
+    weights: &[f64],
+    classes: &[(f64, f64, f64)],
+) -> [f64; 3] {
+    let mut volume = vec![0.0; classes.len()];
+    for (d, w) in diameters.iter().zip(weights) {
+        let k = classes.partition_point(|c| c.1 <= *d).min(classes.len() - 1);
+        volume[k] += w;
     }
+    let total: f64 = volume.iter().sum();
+    DV.map(|p| {
+        let target = p * total;
+        let mut below = 0.0;
+        for (c, v) in classes.iter().zip(&volume) {
+            if below + v >= target && *v > 0.0 {
+                return c.0 + (target - below) / v * (c.1 - c.0);
+            }
+            below += v;
+        }
+        classes[classes.len() - 1].1
+    })
 }
 
 /// Mean and standard deviation of speed and angle of the droplets crossing the plane, in
@@ -293,8 +354,6 @@ fn speed_and_angle_tables(droplets: &[MeasuredDroplet]) -> (SpeedFile, AngleFile
 impl PointFit {
     /// Largest relative difference of the fit's DV10/DV50/DV90 from the instrument's.
     pub fn worst_dv_error(&self) -> Option<f64> {
-        let inst = self.instrument_dv_m?;
-        let fit = self.counted.fit_dv_m;
-        Some(fit.iter().zip(inst).map(|(f, i)| (f / i - 1.0).abs()).fold(0.0, f64::max))
+        Some(largest_relative_difference(self.counted.best.dv_m, self.instrument_dv_m?))
     }
 }

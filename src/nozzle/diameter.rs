@@ -44,7 +44,7 @@ pub struct Modes {
 }
 
 impl Modes {
-    pub const MAX: usize = 3;
+    pub const MAX: usize = 5;
 
     /// (weight, median m, sigma of ln d) of each mode.
     pub fn iter(&self) -> impl Iterator<Item = (f64, f64, f64)> + '_ {

@@ -52,7 +52,7 @@ struct CandidateRow<'a> {
 struct FitSummary<'a> {
     model: &'a str,
     points: usize,
-    criterion: &'static str,
+    criterion: String,
     families_chosen: std::collections::BTreeMap<&'a str, usize>,
     worst_dv_error_percent: Option<f64>,
     points_within_3_percent: usize,
@@ -89,14 +89,14 @@ pub fn write(dir: &Path, fit: &NozzleFit, model: &Spectrum) -> Result<(), Output
             counted_sample_dv10_um: um(p.counted.sample_dv_m[0]),
             counted_sample_dv50_um: um(p.counted.sample_dv_m[1]),
             counted_sample_dv90_um: um(p.counted.sample_dv_m[2]),
-            counted_fit_dv10_um: um(p.counted.fit_dv_m[0]),
-            counted_fit_dv50_um: um(p.counted.fit_dv_m[1]),
-            counted_fit_dv90_um: um(p.counted.fit_dv_m[2]),
+            counted_fit_dv10_um: um(p.counted.best.dv_m[0]),
+            counted_fit_dv50_um: um(p.counted.best.dv_m[1]),
+            counted_fit_dv90_um: um(p.counted.best.dv_m[2]),
             worst_dv_error_percent: p.worst_dv_error().map(|e| 100.0 * e),
             crossing_family: p.crossing.best.name,
-            crossing_fit_dv10_um: um(p.crossing.fit_dv_m[0]),
-            crossing_fit_dv50_um: um(p.crossing.fit_dv_m[1]),
-            crossing_fit_dv90_um: um(p.crossing.fit_dv_m[2]),
+            crossing_fit_dv10_um: um(p.crossing.best.dv_m[0]),
+            crossing_fit_dv50_um: um(p.crossing.best.dv_m[1]),
+            crossing_fit_dv90_um: um(p.crossing.best.dv_m[2]),
             relative_number_flux: p.number_flux / total_flux,
             relative_volume_flux: p.volume_flux / total_volume_flux,
         })
@@ -108,7 +108,7 @@ pub fn write(dir: &Path, fit: &NozzleFit, model: &Spectrum) -> Result<(), Output
     for p in &fit.points {
         for (weighting, spectrum) in [("counted", &p.counted), ("crossing", &p.crossing)] {
             for c in &spectrum.candidates {
-                let dv = volume_percentiles(&c.family, range, &DV);
+                let dv = c.dv_m;
                 candidates.push(CandidateRow {
                     y_mm: 1e3 * p.position_m[1],
                     weighting,
@@ -132,7 +132,12 @@ pub fn write(dir: &Path, fit: &NozzleFit, model: &Spectrum) -> Result<(), Output
     let summary = FitSummary {
         model: &fit.file.nozzle.name,
         points: fit.points.len(),
-        criterion: "lowest AIC of the weighted log-likelihood on the effective sample size",
+        criterion: format!(
+            "of the families whose DV10, DV50 and DV90 lie within {} % of the weighted \
+             sample's, the lowest AIC on the Kish effective sample size; where none does, the \
+             closest",
+            100.0 * fit.dv_tolerance
+        ),
         families_chosen,
         points_within_3_percent: fit
             .points
@@ -227,7 +232,7 @@ fn dv_across_fan(path: &Path, points: &[PointFit]) -> PlotResult {
     root.fill(&WHITE)?;
     let ys: Vec<f64> = points.iter().map(|p| 1e3 * p.position_m[1]).collect();
     let (y0, y1) = (ys[0] - 25.0, ys[ys.len() - 1] + 25.0);
-    let top = points.iter().flat_map(|p| p.counted.fit_dv_m).fold(0.0, f64::max) * 1.15e6;
+    let top = points.iter().flat_map(|p| p.counted.best.dv_m).fold(0.0, f64::max) * 1.15e6;
     let mut chart = ChartBuilder::on(&root)
         .caption(
             "DV10, DV50, DV90 across the fan: instrument (dots) and fit (lines)",
@@ -241,7 +246,7 @@ fn dv_across_fan(path: &Path, points: &[PointFit]) -> PlotResult {
     for (k, (label, color)) in
         [("DV10", BLUE), ("DV50", RED), ("DV90", RGBColor(0, 140, 0))].into_iter().enumerate()
     {
-        let fit = points.iter().map(|p| (1e3 * p.position_m[1], 1e6 * p.counted.fit_dv_m[k]));
+        let fit = points.iter().map(|p| (1e3 * p.position_m[1], 1e6 * p.counted.best.dv_m[k]));
         chart
             .draw_series(LineSeries::new(fit, color.stroke_width(2)))?
             .label(format!("{label} fit"))

@@ -19,7 +19,7 @@
 //! # families: log_normal (median_um, sigma_ln); rosin_rammler, gamma, log_logistic,
 //! # nukiyama_tanasawa (scale_um, shape); upper_limit_log_normal (median_um, max_um, delta);
 //! # generalized_gamma (scale_um, p, q); log_normal_mixture (weights, medians_um, sigmas_ln:
-//! # one entry per mode, 1 to 3 modes). measure = "volume" or "number".
+//! # one entry per mode, 1 to 5 modes). measure = "volume" or "number".
 //! diameter = { family = "rosin_rammler", measure = "volume", scale_um = 210.0, shape = 2.4 }
 //! speed = { diameter_um = [50.0, 400.0], mean_m_s = [6.0, 14.0], sd_m_s = [1.0, 2.0] }
 //! angle = { diameter_um = [50.0, 400.0], mean_deg = [0.0, 0.0], sd_deg = [4.0, 2.0] }
