@@ -1,5 +1,6 @@
-//! Droplets per second on the seed's flat-plate scene: `cargo bench --bench flat_plate`.
-//! divan prints the throughput (items/s = droplets/s) of whole runs at two droplet counts.
+//! Droplets per second on the seed's flat-plate case: `cargo bench --bench flat_plate`.
+//! divan prints the throughput (items/s = droplets/s) of whole runs at two droplet counts,
+//! on the fitted nozzle (`flat-plate-500mm`) and on the seed's own setup.
 
 use dropcast::scene::read_scene;
 use dropcast::spray::simulate;
@@ -31,4 +32,14 @@ fn flat_plate_1m(bencher: divan::Bencher) {
 #[divan::bench(sample_count = 10)]
 fn headwind_20k(bencher: divan::Bencher) {
     bench_scene(bencher, "flat-plate-500mm-headwind.toml", None);
+}
+
+#[divan::bench(sample_count = 10)]
+fn seed_setup_20k(bencher: divan::Bencher) {
+    bench_scene(bencher, "seed-setup-500mm.toml", None);
+}
+
+#[divan::bench(sample_count = 3)]
+fn seed_setup_1m(bencher: divan::Bencher) {
+    bench_scene(bencher, "seed-setup-500mm.toml", Some(1_000_000));
 }

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn base_scene() -> String {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/flat-plate-500mm.toml");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/seed-setup-500mm.toml");
     let nozzle =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/nozzles/11003-3bar-catalogue.toml");
     std::fs::read_to_string(path)

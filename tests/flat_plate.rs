@@ -1,4 +1,5 @@
-//! The seed's validation case run as a user runs it: `dropcast run` on the committed scenes.
+//! The seed's validation case run as a user runs it: `dropcast run` on the committed scenes,
+//! on the fitted nozzle model and on the seed's own setup.
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -32,7 +33,7 @@ fn csv_column(path: &Path, column: &str) -> Vec<f64> {
 }
 
 #[test]
-fn flat_plate_writes_every_output_balances_and_spreads_like_the_seed() {
+fn flat_plate_writes_every_output_balances_and_spreads_as_the_measured_fan() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("flat-plate");
     run(&scene("flat-plate-500mm.toml"), &out, "2");
@@ -66,19 +67,22 @@ fn flat_plate_writes_every_output_balances_and_spreads_like_the_seed() {
     // 1.18 L/min for 10 s.
     assert!((f(&s["volume_emitted_m3"]) / (1.18e-3 / 60.0 * 10.0) - 1.0).abs() < 1e-12);
 
-    // The seed measured about 750 mm; geometry gives 714 mm. Done-when range: 650-850 mm.
+    // The fan keeps widening below the measuring plane, where the model's half spread width
+    // is 404 mm (scenes/patternator-305mm.toml), and drag keeps it inside the straight-line
+    // projection of the measured fan's edge (y_max 431.8 mm at 305 mm) to 500 mm: 708 mm.
     let half = f(&s["transverse"]["half_spread_width_m"]);
-    assert!((0.65..=0.85).contains(&half), "half spread width {half} m");
+    assert!((0.404..=0.708).contains(&half), "half spread width {half} m");
     for key in ["generation", "plate"] {
         let sp = &s["spectra"][key];
         let (d10, d50, d90) = (f(&sp["dv10_um"]), f(&sp["dv50_um"]), f(&sp["dv90_um"]));
         assert!(10.0 < d10 && d10 < d50 && d50 < d90 && d90 < 1000.0, "{key}: {sp}");
         assert!((f(&sp["relative_span"]) - (d90 - d10) / d50).abs() < 1e-12);
     }
-    // Large droplets arrive within about 0.1 s, the finest need 40 s or more (seed).
+    // Large droplets arrive within about 0.1 s (seed). The finest, 30 um at the instrument's
+    // limit, settle the 195 mm at about 2.7 cm/s: some 7 s.
     let arrival = &s["arrival"]["plate"];
     assert!(f(&arrival["largest_droplet_flight_s"]) < 0.1, "{arrival}");
-    assert!(f(&arrival["smallest_droplet_flight_s"]) > 40.0, "{arrival}");
+    assert!((5.0..15.0).contains(&f(&arrival["smallest_droplet_flight_s"])), "{arrival}");
 
     let plate_m3 = f(&fates["deposited"]["targets"]["plate"]["volume_m3"]);
     let gutters = csv_column(&out.join("transverse.csv"), "volume_m3");
@@ -98,6 +102,22 @@ fn flat_plate_writes_every_output_balances_and_spreads_like_the_seed() {
     assert!(um.iter().zip(&ul).all(|(a, b)| (a - 10.0 * b).abs() <= 1e-9 * a.max(1e-30)));
     let vtk = std::fs::read_to_string(out.join("film_plate.vtk")).unwrap();
     assert!(vtk.contains("CELL_DATA 7680") && vtk.contains("SCALARS film_um double 1"));
+}
+
+#[test]
+fn the_seed_setup_spreads_and_settles_like_the_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("seed");
+    run(&scene("seed-setup-500mm.toml"), &out, "2");
+    let s = summary(&out);
+    assert!(f(&s["mass_balance_rel_error"]) <= 1e-9);
+    // The seed reports about 750 mm; geometry gives 714 mm. Core issue's range: 650-850 mm.
+    let half = f(&s["transverse"]["half_spread_width_m"]);
+    assert!((0.65..=0.85).contains(&half), "half spread width {half} m");
+    // Large droplets arrive within about 0.1 s, the finest need 40 s or more (seed).
+    let arrival = &s["arrival"]["plate"];
+    assert!(f(&arrival["largest_droplet_flight_s"]) < 0.1, "{arrival}");
+    assert!(f(&arrival["smallest_droplet_flight_s"]) > 40.0, "{arrival}");
 }
 
 #[test]

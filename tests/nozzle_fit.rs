@@ -93,6 +93,7 @@ fn the_shared_measurements_fit_and_reproduce_the_committed_model() {
             .unwrap();
     let pooled = summary["pooled_dv50_error_percent"].as_f64().unwrap();
     assert!(pooled.abs() < 3.0, "pooled DV50 off by {pooled} %");
+    patternator_matches_the_measured_volume_flux(&points, summary["y_max_mm"].as_f64().unwrap());
     for plot in [
         "cumulative_volume.svg",
         "dv_across_fan.svg",
@@ -100,6 +101,50 @@ fn the_shared_measurements_fit_and_reproduce_the_committed_model() {
         "pooled_spectrum.svg",
     ] {
         assert!(report.join(plot).is_file(), "{plot}");
+    }
+}
+
+/// The committed patternator scene (the committed model at its measuring plane, 200 000
+/// droplets) against the measured volume flux: the flux of each point, linear between
+/// points and falling to zero at y_max, integrated over each 50 mm gutter. With 200 000
+/// droplets the few coarse ones make each gutter's share noisy by about 5 %; we allow 10 %.
+fn patternator_matches_the_measured_volume_flux(points: &Path, y_max_mm: f64) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("patternator");
+    let scene = manifest().join("scenes/patternator-305mm.toml");
+    let run = dropcast(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let (y, q) = (column(points, "y_mm"), column(points, "relative_volume_flux"));
+    let mut profile = vec![(-y_max_mm, 0.0)];
+    profile.extend(csv_rows(points).iter().map(|r| (r[y].parse().unwrap(), r[q].parse().unwrap())));
+    profile.push((y_max_mm, 0.0));
+    let flux = |at: f64| {
+        profile
+            .windows(2)
+            .find(|w| (w[0].0..=w[1].0).contains(&at))
+            .map_or(0.0, |w| w[0].1 + (at - w[0].0) / (w[1].0 - w[0].0) * (w[1].1 - w[0].1))
+    };
+    let integral = |from: f64, to: f64| {
+        let n = 500;
+        (0..n).map(|i| flux(from + (i as f64 + 0.5) * (to - from) / n as f64)).sum::<f64>()
+            * (to - from)
+            / n as f64
+    };
+    let total = integral(-y_max_mm, y_max_mm);
+    let transverse = out.join("transverse.csv");
+    let (center, share) = (column(&transverse, "gutter_center_m"), column(&transverse, "fraction"));
+    for row in csv_rows(&transverse) {
+        let c = 1e3 * row[center].parse::<f64>().unwrap();
+        let measured = integral(c - 25.0, c + 25.0) / total;
+        let simulated: f64 = row[share].parse().unwrap();
+        if measured > 0.0 {
+            assert!(
+                (simulated / measured - 1.0).abs() < 0.1,
+                "gutter {c} mm: {simulated} vs {measured}"
+            );
+        } else {
+            assert_eq!(simulated, 0.0, "gutter {c} mm lies beyond y_max");
+        }
     }
 }
 

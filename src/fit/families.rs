@@ -99,7 +99,7 @@ fn family_of(name: &str, p: &[f64], max_d: f64) -> Family {
             Family::UpperLimitLogNormal { median_m: e(0).min(0.99 * max_m), max_m, delta: e(1) }
         }
         "generalized_gamma" => Family::GeneralizedGamma { scale_m: e(0), p: e(1), q: e(2) },
-        _ => unreachable!("FAMILIES lists every name"),
+        _ => unreachable!("PARAMETRIC lists every name"),
     }
 }
 
@@ -113,7 +113,7 @@ fn start(name: &str, mu: f64, sigma: f64) -> Vec<f64> {
         "nukiyama_tanasawa" => vec![mu - 0.5, (1.0 / sigma).ln()],
         "upper_limit_log_normal" => vec![mu, (1.0 / sigma).ln(), 0.5f64.ln()],
         "generalized_gamma" => vec![mu, (1.28 / sigma).ln(), (1.28 / sigma).ln()],
-        _ => unreachable!("FAMILIES lists every name"),
+        _ => unreachable!("PARAMETRIC lists every name"),
     }
 }
 
@@ -390,7 +390,10 @@ mod tests {
     /// A sample of a known volume distribution, a regular grid of its volume quantiles with
     /// equal weights (so the sample is the distribution, tail included), fitted back.
     fn round_trip(truth: Family) -> Vec<FamilyFit> {
-        let range = [30e-6, 800e-6];
+        round_trip_on(truth, [30e-6, 800e-6])
+    }
+
+    fn round_trip_on(truth: Family, range: [f64; 2]) -> Vec<FamilyFit> {
         let n = 3000;
         let fractions: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) / n as f64).collect();
         let d = volume_percentiles(&truth, range, &fractions);
@@ -446,6 +449,27 @@ mod tests {
         let got = volume_percentiles(&best.family, range, &[0.1, 0.5, 0.9]);
         for (g, w) in got.iter().zip(&want) {
             assert!((g / w - 1.0).abs() < 0.01, "{best:?}: {got:?} vs {want:?}");
+        }
+    }
+
+    #[test]
+    fn a_two_mode_mixture_cut_by_the_range_is_recovered() {
+        // A fine mode whose lower third lies below the instrument's range, and a coarse one.
+        let modes = Modes {
+            count: 2,
+            weight: [0.3, 0.7, 0.0, 0.0, 0.0],
+            median_m: [70e-6, 260e-6, 0.0, 0.0, 0.0],
+            sigma_ln: [0.3, 0.2, 0.0, 0.0, 0.0],
+        };
+        let fits = round_trip_on(Family::LogNormalMixture(modes), [60e-6, 800e-6]);
+        let two = fits.iter().find(|f| f.name == "log_normal_mixture_2").unwrap();
+        let Family::LogNormalMixture(got) = two.family else { panic!("{two:?}") };
+        // Medians and widths within 3 %, weights within 0.02: the truncated EM restores the
+        // part of the fine mode the range cuts off, where plain EM would shrink it.
+        for k in 0..2 {
+            assert!((got.median_m[k] / modes.median_m[k] - 1.0).abs() < 0.03, "{got:?}");
+            assert!((got.sigma_ln[k] / modes.sigma_ln[k] - 1.0).abs() < 0.03, "{got:?}");
+            assert!((got.weight[k] - modes.weight[k]).abs() < 0.02, "{got:?}");
         }
     }
 }

@@ -357,3 +357,42 @@ impl PointFit {
         Some(largest_relative_difference(self.counted.best.dv_m, self.instrument_dv_m?))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nozzle::Family;
+
+    #[test]
+    fn binned_percentiles_interpolate_within_a_class() {
+        // Classes [10, 20), [20, 30), [30, 40) um holding 20 %, 60 % and 20 % of the volume:
+        // DV10 halfway through the first, DV50 two thirds through the second, DV90 halfway
+        // through the last, wherever the droplets sit inside their classes.
+        let classes = [(10e-6, 20e-6, 1.0), (20e-6, 30e-6, 1.0), (30e-6, 40e-6, 1.0)];
+        let (d, w) = ([11e-6, 29e-6, 21e-6, 39e-6], [0.2, 0.3, 0.3, 0.2]);
+        let dv = binned_volume_percentiles(&d, &w, &classes);
+        let want = [15e-6, 20e-6 + 10e-6 * (0.3 / 0.6), 35e-6];
+        for (g, w) in dv.iter().zip(want) {
+            assert!((g - w).abs() < 1e-12, "{dv:?} vs {want:?}");
+        }
+    }
+
+    #[test]
+    fn the_criterion_takes_the_lowest_aic_among_the_close_and_else_the_closest() {
+        let fit = |name, aic, dv50_um: f64| FamilyFit {
+            name,
+            family: Family::LogNormal { median_m: 1e-4, sigma_ln: 0.5 },
+            mean_log_likelihood: 0.0,
+            aic,
+            dv_m: [100e-6, 1e-6 * dv50_um, 300e-6],
+        };
+        let sample = [100e-6, 200e-6, 300e-6];
+        let candidates = [fit("a", -10.0, 210.0), fit("b", -5.0, 203.0), fit("c", -1.0, 201.0)];
+        // a is 5 % off: b and c are within 2 %, and b has the lower AIC.
+        assert_eq!(choose_family(&candidates, sample, 0.02).unwrap().name, "b");
+        // None within 0.1 %: the closest, c.
+        assert_eq!(choose_family(&candidates, sample, 0.001).unwrap().name, "c");
+        // Everything within 10 %: AIC alone.
+        assert_eq!(choose_family(&candidates, sample, 0.1).unwrap().name, "a");
+    }
+}
