@@ -155,13 +155,16 @@ pub fn fit_families(sample: &WeightedSample) -> Vec<FamilyFit> {
         .chain(mixtures)
         .filter_map(|(name, family, parameters)| {
             let mean_log_likelihood = truncated_log_likelihood(&family, sample);
-            let dv = volume_percentiles(&family, sample.range_m, &[0.1, 0.5, 0.9]);
-            mean_log_likelihood.is_finite().then(|| FamilyFit {
-                name,
-                family,
-                mean_log_likelihood,
-                aic: 2.0 * parameters as f64 - 2.0 * sample.effective_size() * mean_log_likelihood,
-                dv_m: [dv[0], dv[1], dv[2]],
+            mean_log_likelihood.is_finite().then(|| {
+                let dv = volume_percentiles(&family, sample.range_m, &[0.1, 0.5, 0.9]);
+                FamilyFit {
+                    name,
+                    family,
+                    mean_log_likelihood,
+                    aic: 2.0 * parameters as f64
+                        - 2.0 * sample.effective_size() * mean_log_likelihood,
+                    dv_m: [dv[0], dv[1], dv[2]],
+                }
             })
         })
         .collect()
