@@ -322,11 +322,16 @@ fn fit_mixtures(s: &WeightedSample) -> Vec<(usize, Family)> {
             m.sd.push(narrow);
             m
         });
-        let (promising, _) = std::iter::once(spread)
+        // A start whose modes all leave the range has no finite likelihood; if every start
+        // does, no mixture of more modes is tried.
+        let Some((promising, _)) = std::iter::once(spread)
             .chain(grown)
             .map(|start| em_truncated(&x, s.weights, range, start, EM_TRIAL_ITERATIONS))
+            .filter(|(_, ll)| ll.is_finite())
             .max_by(|a, b| a.1.total_cmp(&b.1))
-            .expect("at least one start");
+        else {
+            break;
+        };
         best = em_truncated(&x, s.weights, range, promising, EM_ITERATIONS).0;
         fits.push((k, best.clone().into_family()));
     }
