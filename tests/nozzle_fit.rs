@@ -14,6 +14,30 @@ fn dropcast(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_dropcast")).args(args).output().unwrap()
 }
 
+/// `dropcast nozzle fit --csv` with fixed nozzle settings, writing `m.toml` and the report
+/// `r/` into `dir`.
+fn fit_csv(input: &Path, dir: &Path, name: &str) -> Output {
+    let (model, report) = (dir.join("m.toml"), dir.join("r"));
+    dropcast(&[
+        "nozzle",
+        "fit",
+        "--csv",
+        input.to_str().unwrap(),
+        "--generation-plane-mm",
+        "200",
+        "--pressure-bar",
+        "3",
+        "--flow-rate-l-min",
+        "1.2",
+        "--name",
+        name,
+        "--out",
+        model.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ])
+}
+
 fn csv_rows(path: &Path) -> Vec<csv::StringRecord> {
     csv::Reader::from_path(path).unwrap().records().map(|r| r.unwrap()).collect()
 }
@@ -173,24 +197,7 @@ fn a_known_model_survives_a_round_trip_through_a_plain_csv() {
     let (input, model, report) =
         (dir.path().join("drops.csv"), dir.path().join("m.toml"), dir.path().join("r"));
     std::fs::write(&input, text).unwrap();
-    let out = dropcast(&[
-        "nozzle",
-        "fit",
-        "--csv",
-        input.to_str().unwrap(),
-        "--generation-plane-mm",
-        "200",
-        "--pressure-bar",
-        "3",
-        "--flow-rate-l-min",
-        "1.2",
-        "--name",
-        "round trip",
-        "--out",
-        model.to_str().unwrap(),
-        "--report",
-        report.to_str().unwrap(),
-    ]);
+    let out = fit_csv(&input, dir.path(), "round trip");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let points = report.join("fit_points.csv");
     let (family, dv50) =
@@ -220,24 +227,7 @@ fn a_malformed_csv_names_its_file_and_line() {
     let input = dir.path().join("bad.csv");
     std::fs::write(&input, "x_mm,y_mm,diameter_um,speed_m_s,angle_deg\n0,0,120,5,1\n0,0,-3,5,1\n")
         .unwrap();
-    let out = dropcast(&[
-        "nozzle",
-        "fit",
-        "--csv",
-        input.to_str().unwrap(),
-        "--generation-plane-mm",
-        "200",
-        "--pressure-bar",
-        "3",
-        "--flow-rate-l-min",
-        "1.2",
-        "--name",
-        "x",
-        "--out",
-        dir.path().join("m.toml").to_str().unwrap(),
-        "--report",
-        dir.path().join("r").to_str().unwrap(),
-    ]);
+    let out = fit_csv(&input, dir.path(), "x");
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("bad.csv:3") && err.contains("diameter_um"), "{err}");

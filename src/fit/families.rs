@@ -24,6 +24,9 @@ const MIXTURES: [&str; Modes::MAX - 1] = [
     "log_normal_mixture_5",
 ];
 
+/// The volume fractions of DV10, DV50 and DV90.
+pub const DV: [f64; 3] = [0.1, 0.5, 0.9];
+
 /// A weighted sample of diameters (m) on the range [lo, hi] that the instrument covers.
 pub struct WeightedSample<'a> {
     pub diameters_m: &'a [f64],
@@ -156,7 +159,7 @@ pub fn fit_families(sample: &WeightedSample) -> Vec<FamilyFit> {
         .filter_map(|(name, family, parameters)| {
             let mean_log_likelihood = truncated_log_likelihood(&family, sample);
             mean_log_likelihood.is_finite().then(|| {
-                let dv = volume_percentiles(&family, sample.range_m, &[0.1, 0.5, 0.9]);
+                let dv = volume_percentiles(&family, sample.range_m, &DV);
                 FamilyFit {
                     name,
                     family,
@@ -428,8 +431,8 @@ mod tests {
         }
         // Rosin-Rammler or the generalised gamma that contains it (p = q).
         assert!(["rosin_rammler", "generalized_gamma"].contains(&best.name), "{best:?}");
-        let want = volume_percentiles(&truth, [30e-6, 800e-6], &[0.1, 0.5, 0.9]);
-        let got = volume_percentiles(&best.family, [30e-6, 800e-6], &[0.1, 0.5, 0.9]);
+        let want = volume_percentiles(&truth, [30e-6, 800e-6], &DV);
+        let got = volume_percentiles(&best.family, [30e-6, 800e-6], &DV);
         for (g, w) in got.iter().zip(&want) {
             assert!((g / w - 1.0).abs() < 0.01, "{got:?} vs {want:?}");
         }
@@ -453,8 +456,8 @@ mod tests {
         // within 1 % of the truth's.
         let range = [30e-6, 800e-6];
         let truth = Family::LogNormal { median_m: 180e-6, sigma_ln: 0.5 };
-        let want = volume_percentiles(&truth, range, &[0.1, 0.5, 0.9]);
-        let got = volume_percentiles(&best.family, range, &[0.1, 0.5, 0.9]);
+        let want = volume_percentiles(&truth, range, &DV);
+        let got = volume_percentiles(&best.family, range, &DV);
         for (g, w) in got.iter().zip(&want) {
             assert!((g / w - 1.0).abs() < 0.01, "{best:?}: {got:?} vs {want:?}");
         }

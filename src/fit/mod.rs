@@ -11,7 +11,7 @@ mod plain_csv;
 mod visisize;
 
 pub use error::MeasurementError;
-pub use families::{FamilyFit, WeightedSample, fit_families, volume_percentiles};
+pub use families::{DV, FamilyFit, WeightedSample, fit_families, volume_percentiles};
 pub use plain_csv::read_plain_csv;
 pub use visisize::{InstrumentReport, Layout, read_visisize_dir};
 
@@ -118,8 +118,6 @@ pub struct NozzleFit {
 /// Diameter classes for the speed and angle tables, and the fewest droplets per class.
 const SPEED_CLASSES: usize = 10;
 const MIN_PER_CLASS: usize = 12;
-
-const DV: [f64; 3] = [0.1, 0.5, 0.9];
 
 /// Fits every point (in parallel) and assembles the nozzle model. Points must be sorted
 /// along the fan and hold droplets (the readers guarantee both).

@@ -2,7 +2,7 @@
 
 use super::plots::legend;
 use super::{OutputError, fail, write_csv};
-use crate::fit::{NozzleFit, PointFit, SpectrumFit, volume_percentiles};
+use crate::fit::{DV, NozzleFit, PointFit, SpectrumFit, volume_percentiles};
 use crate::report::Spectrum;
 use plotters::prelude::*;
 use serde::Serialize;
@@ -66,8 +66,6 @@ struct FitSummary<'a> {
     model_sampled_droplets: usize,
     pooled_dv50_error_percent: f64,
 }
-
-const DV: [f64; 3] = [0.1, 0.5, 0.9];
 
 pub fn write(dir: &Path, fit: &NozzleFit, model: &Spectrum) -> Result<(), OutputError> {
     let um = |m: f64| 1e6 * m;
