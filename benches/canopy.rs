@@ -95,7 +95,7 @@ fn fixture() -> &'static Fixture {
 fn canopy_of(path: &Path) -> Surface {
     let scene = read_scene(path).unwrap();
     match &scene.targets[0].shape {
-        TargetShape::Canopy(s) => (**s).clone(),
+        TargetShape::Canopy(c) => c.surface(),
         TargetShape::Plate { .. } => unreachable!("the fixture is a canopy"),
     }
 }

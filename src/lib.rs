@@ -13,11 +13,15 @@
 //! - [`fit`]: nozzle models fitted from droplet measurements (`dropcast nozzle fit`);
 //! - [`report`]: the figures users read off a run (fates, spectra, transverse distribution);
 //! - [`study`]: what accuracy costs (`dropcast study accuracy`);
-//! - [`output`]: writers for the report and the film meshes.
+//! - [`output`]: writers for the report and the film meshes;
+//! - [`input`]: reading the files a user names, bounded;
+//! - [`budget`]: the memory a run will need, estimated before it starts.
 
+pub mod budget;
 pub mod crops;
 pub mod fit;
 pub mod geometry;
+pub mod input;
 pub mod nozzle;
 pub mod output;
 pub mod physics;

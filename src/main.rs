@@ -2,14 +2,17 @@
 
 use clap::{Parser, Subcommand};
 use dropcast::Vec3;
-use dropcast::geometry::{Aabb, Targets};
+use dropcast::budget::{Footprint, gigabytes};
+use dropcast::geometry::{Aabb, TargetShape, Targets};
+use dropcast::output::{ClaimError, OutputError, OutputFolder};
 use dropcast::physics::{
     Air, DragLaw, Effects, FlightModel, Integrator, Liquid, STANDARD_GRAVITY_M_S2,
     terminal_velocity,
 };
-use dropcast::scene::{Scene, read_scene};
+use dropcast::scene::{Scene, read_scene, survey};
 use dropcast::spray::{self, Accuracy, Birth, Fate, Volume};
 use indicatif::{ProgressBar, ProgressStyle};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -26,7 +29,8 @@ enum Command {
     /// Run a scene and write its outputs to a directory.
     Run {
         scene: PathBuf,
-        /// Output directory; replaced as a whole when the run succeeds.
+        /// Output folder: new, empty, or a previous dropcast output, which is replaced as a
+        /// whole when the run succeeds.
         #[arg(long)]
         out: PathBuf,
         /// Override the scene's droplet count.
@@ -35,9 +39,15 @@ enum Command {
         /// Override the scene's seed.
         #[arg(long)]
         seed: Option<u64>,
+        #[command(flatten)]
+        memory: MemoryArgs,
     },
     /// Validate a scene and report what would run, without running it.
-    Check { scene: PathBuf },
+    Check {
+        scene: PathBuf,
+        #[command(flatten)]
+        memory: MemoryArgs,
+    },
     /// Fly one droplet in still or moving air down to the ground and print JSON.
     Trace(TraceArgs),
     /// Generate a procedural crop plant as OBJ, one group per organ.
@@ -54,6 +64,13 @@ enum Command {
     },
 }
 
+#[derive(clap::Args)]
+struct MemoryArgs {
+    /// Memory the run may use, GB (default: what the machine, or its cgroup, has available).
+    #[arg(long)]
+    memory_limit_gb: Option<f64>,
+}
+
 #[derive(Subcommand)]
 enum StudyCommand {
     /// What accuracy costs in time: integrators, droplet counts.
@@ -63,8 +80,11 @@ enum StudyCommand {
 #[derive(clap::Args)]
 struct StudyArgs {
     scene: PathBuf,
+    /// Output folder, as for `run`.
     #[arg(long)]
     out: PathBuf,
+    #[command(flatten)]
+    memory: MemoryArgs,
     /// Droplets of the integrator study (every setting flies the same ones).
     #[arg(long, default_value_t = 400)]
     droplets: usize,
@@ -203,41 +223,82 @@ fn parse_vector(s: &str) -> Result<Vec3, String> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { scene, out, droplets, seed } => run(&scene, &out, droplets, seed),
-        Command::Check { scene } => check(&scene),
+        Command::Run { scene, out, droplets, seed, memory } => {
+            run(&scene, &out, droplets, seed, &memory)
+        }
+        Command::Check { scene, memory } => check(&scene, &memory),
         Command::Trace(args) => trace(&args),
         Command::Plant(args) => plant(&args),
         Command::Study { command: StudyCommand::Accuracy(args) } => study(&args),
         Command::Nozzle { command: NozzleCommand::Fit(args) } => nozzle_fit(&args),
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(Failure::Input(message)) => {
-            eprintln!("error: {message}");
-            ExitCode::from(2)
-        }
-        Err(Failure::Output(message)) => {
-            eprintln!("error: {message}");
-            ExitCode::from(1)
+    let (code, message) = match result {
+        Ok(()) | Err(Failure::Closed) => return ExitCode::SUCCESS,
+        Err(Failure::Input(message)) => (2, message),
+        Err(Failure::Output(message)) => (1, message),
+    };
+    // stderr may be closed or full too: the exit code still tells.
+    let _ = writeln!(std::io::stderr(), "error: {message}");
+    ExitCode::from(code)
+}
+
+/// Why a command stopped.
+enum Failure {
+    /// Bad input: the scene, a file it names, a flag, or an output path that must not be
+    /// replaced (exit 2).
+    Input(String),
+    /// The outputs could not be written (exit 1).
+    Output(String),
+    /// Standard output was closed by its reader (`| head`): end quietly.
+    Closed,
+}
+
+impl From<ClaimError> for Failure {
+    fn from(e: ClaimError) -> Self {
+        match e {
+            ClaimError::Io { .. } => Failure::Output(e.to_string()),
+            _ => Failure::Input(e.to_string()),
         }
     }
 }
 
-/// Bad input (exit 2) or a failure to write results (exit 1).
-enum Failure {
-    Input(String),
-    Output(String),
+impl From<OutputError> for Failure {
+    fn from(e: OutputError) -> Self {
+        match e {
+            OutputError::Claim(c) => c.into(),
+            OutputError::Write { .. } => Failure::Output(e.to_string()),
+        }
+    }
+}
+
+/// Prints a line on standard output; a closed pipe ends the command quietly, any other
+/// write error is a failure to write outputs.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        say(format_args!($($arg)*))
+    };
+}
+
+fn say(line: std::fmt::Arguments) -> Result<(), Failure> {
+    let mut out = std::io::stdout().lock();
+    out.write_fmt(line).and_then(|()| out.write_all(b"\n")).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            Failure::Closed
+        } else {
+            Failure::Output(format!("standard output: cannot write: {e}"))
+        }
+    })
+}
+
+/// A warning on standard error, which must not stop a run if it cannot be written.
+fn warn(message: &str) {
+    let _ = writeln!(std::io::stderr(), "warning: {message}");
 }
 
 fn load(path: &Path, droplets: Option<usize>, seed: Option<u64>) -> Result<Scene, Failure> {
     let mut scene = read_scene(path).map_err(|e| Failure::Input(e.to_string()))?;
     if let Some(n) = droplets {
-        if n == 0 || n > u32::MAX as usize {
-            return Err(Failure::Input(format!(
-                "--droplets must lie in [1, {}], got {n}",
-                u32::MAX
-            )));
-        }
+        droplet_count(&scene, "--droplets", n)?;
         scene.droplets = n;
     }
     if let Some(s) = seed {
@@ -246,8 +307,70 @@ fn load(path: &Path, droplets: Option<usize>, seed: Option<u64>) -> Result<Scene
     Ok(scene)
 }
 
-fn run(path: &Path, out: &Path, droplets: Option<usize>, seed: Option<u64>) -> Result<(), Failure> {
+/// Refuses a droplet count the scene cannot run: fewer than one per nozzle would leave a
+/// nozzle's flow unemitted.
+fn droplet_count(scene: &Scene, flag: &str, n: usize) -> Result<(), Failure> {
+    let allowed = Scene::droplet_range(scene.nozzles.len());
+    if allowed.contains(&n) {
+        return Ok(());
+    }
+    Err(Failure::Input(format!(
+        "{flag} must lie in [{}, {}] (at least one droplet per nozzle of `{}`), got {n}",
+        allowed.start(),
+        allowed.end(),
+        scene.name
+    )))
+}
+
+/// The memory a run may use: `--memory-limit-gb`, or what the machine (and its cgroup) has
+/// available; `None` where neither is known.
+fn memory_limit(m: &MemoryArgs) -> Result<Option<u64>, Failure> {
+    if let Some(gb) = m.memory_limit_gb {
+        if !(gb.is_finite() && gb > 0.0) {
+            return Err(Failure::Input(format!(
+                "--memory-limit-gb must be a finite number > 0, got {gb}"
+            )));
+        }
+        return Ok(Some((gb * 1e9) as u64));
+    }
+    let read = |path: &str| std::fs::read_to_string(path).ok();
+    let available = read("/proc/meminfo").and_then(|text| {
+        let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+        let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+        Some(kb * 1024)
+    });
+    let cgroup = ["/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"]
+        .iter()
+        .find_map(|p| read(p)?.trim().parse::<u64>().ok());
+    Ok([available, cgroup].into_iter().flatten().min())
+}
+
+/// Refuses a footprint beyond the memory limit; `scene` names the scene in the message.
+fn fits(scene: &Path, footprint: &Footprint, limit: Option<u64>) -> Result<(), Failure> {
+    match limit {
+        Some(limit) => footprint.check(limit).map_err(|e| {
+            Failure::Input(format!(
+                "{}: {e}; use fewer droplets or triangles (coarser cells), or --memory-limit-gb if the machine has more",
+                scene.display()
+            ))
+        }),
+        None => Ok(()),
+    }
+}
+
+fn run(
+    path: &Path,
+    out: &Path,
+    droplets: Option<usize>,
+    seed: Option<u64>,
+    memory: &MemoryArgs,
+) -> Result<(), Failure> {
     let scene = load(path, droplets, seed)?;
+    for w in survey(&scene).warnings {
+        warn(&w);
+    }
+    fits(path, &Footprint::of_run(&scene, rayon::current_num_threads()), memory_limit(memory)?)?;
+    let folder = OutputFolder::claim(out, &scene.inputs)?;
     let bar = ProgressBar::new(scene.droplets as u64).with_style(
         ProgressStyle::with_template(
             "{elapsed_precise} [{bar:40}] {pos}/{len} droplets ({per_sec}, eta {eta})",
@@ -263,9 +386,18 @@ fn run(path: &Path, out: &Path, droplets: Option<usize>, seed: Option<u64>) -> R
     };
     bar.finish_and_clear();
     let report = dropcast::report::report(&scene, &run, timing);
-    dropcast::output::write_run(out, &run, &report).map_err(|e| Failure::Output(e.to_string()))?;
+    dropcast::output::write_run(folder, &run, &report)?;
     let s = &report.summary;
-    println!(
+    let n = &s.numerics;
+    if n.droplets_stopped_at_step_limit > 0 {
+        warn(&format!(
+            "{} droplets ({:.3} % of the emitted volume) were still flying after accuracy.max_steps = {} steps: they were stopped and booked as airborne where they were; raise max_steps or lower end_time_s",
+            n.droplets_stopped_at_step_limit,
+            100.0 * n.fraction_stopped_at_step_limit,
+            scene.accuracy.max_steps
+        ));
+    }
+    say!(
         "{}: {} droplets in {:.2} s ({:.0}/s); deposited {:.1} %, ground {:.1} %, left domain {:.1} %, airborne {:.1} %; outputs in {}",
         s.scene,
         s.droplets_emitted,
@@ -276,44 +408,47 @@ fn run(path: &Path, out: &Path, droplets: Option<usize>, seed: Option<u64>) -> R
         100.0 * s.fates.left_domain.fraction,
         100.0 * s.fates.airborne.fraction,
         out.display()
-    );
-    Ok(())
+    )
 }
 
-fn check(path: &Path) -> Result<(), Failure> {
+fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
     let scene = load(path, None, None)?;
     let e = scene.effects;
     let effects: Vec<&str> = [(e.gravity, "gravity"), (e.drag, "drag"), (e.buoyancy, "buoyancy")]
         .iter()
         .filter_map(|(on, name)| on.then_some(*name))
         .collect();
-    println!("scene `{}` ({}) is valid", scene.name, path.display());
-    println!(
+    say!("scene `{}` ({}) is valid", scene.name, path.display())?;
+    say!(
         "  {} droplets, seed {}, spray {} s, end {} s",
-        scene.droplets, scene.seed, scene.spray_time_s, scene.end_time_s
-    );
-    println!(
+        scene.droplets,
+        scene.seed,
+        scene.spray_time_s,
+        scene.end_time_s
+    )?;
+    say!(
         "  effects: {}",
         if effects.is_empty() { "none".to_string() } else { effects.join(", ") }
-    );
+    )?;
     if !e.drag && scene.wind_m_s != Vec3::ZERO {
-        println!("  note: without drag the wind does not act on droplets");
+        say!("  note: without drag the wind does not act on droplets")?;
     }
-    println!(
+    say!(
         "  air {} kg/m3, {} Pa s, wind {:?} m/s",
         scene.air.density_kg_m3,
         scene.air.viscosity_pa_s,
         scene.wind_m_s.to_array()
-    );
-    println!(
+    )?;
+    say!(
         "  accuracy: {:?} integrator, tolerance {} m, max step {} s, {:?} collisions",
         scene.accuracy.integrator,
         scene.accuracy.tolerance_m,
         scene.accuracy.max_step_s,
         scene.accuracy.collision
-    );
+    )?;
+    let survey = survey(&scene);
     for n in &scene.nozzles {
-        println!(
+        say!(
             "  nozzle `{}` at {:?} m: `{}` ({}), {:.3} L/min, {} bar, {} supporting points, generation plane {} m below",
             n.name,
             n.position.to_array(),
@@ -323,40 +458,77 @@ fn check(path: &Path) -> Result<(), Failure> {
             n.model.pressure_pa / 1e5,
             n.model.points.len(),
             n.model.generation_depth_m
-        );
+        )?;
+        let plane = n.generation_plane_centre();
+        for c in &survey.canopies {
+            say!(
+                "    {:.3} m above the top of canopy `{}`; its generation plane {:.3} m above it",
+                n.position.z - c.bounds.max.z,
+                scene.targets[c.target].name,
+                plane.z - c.bounds.max.z
+            )?;
+        }
     }
-    let targets = Targets::build(&scene.targets, scene.ground_z_m(), scene.domain);
     for (t, target) in scene.targets.iter().enumerate() {
-        let triangles = targets.triangles_of(t).len();
+        let triangles = target.shape.triangle_count();
         match &target.shape {
-            dropcast::geometry::TargetShape::Plate { .. } => {
-                println!("  target `{}`: plate of {triangles} triangles", target.name)
+            TargetShape::Plate { .. } => {
+                say!("  target `{}`: plate of {triangles} triangles", target.name)?
             }
-            dropcast::geometry::TargetShape::Canopy(s) => {
-                let mut plants: Vec<&str> = s.organs.iter().map(|o| o.plant.as_str()).collect();
-                plants.dedup();
-                println!(
-                    "  target `{}`: canopy of {} plants, {} organs, {triangles} triangles ({} zero-area triangles dropped from its model files)",
+            TargetShape::Canopy(c) => {
+                say!(
+                    "  target `{}`: canopy of {} plants, {} organs, {triangles} triangles ({} zero-area and {} repeated triangles dropped from its model files)",
                     target.name,
-                    plants.len(),
-                    s.organs.len(),
-                    s.degenerate_triangles
-                );
+                    c.plants.len(),
+                    c.organ_count(),
+                    c.degenerate_triangles(),
+                    c.duplicate_triangles()
+                )?;
+                if let Some(s) = survey.canopies.iter().find(|s| s.target == t) {
+                    let (lo, hi) = (s.bounds.min, s.bounds.max);
+                    say!(
+                        "    spans x {:.3} to {:.3} m, y {:.3} to {:.3} m, z {:.3} to {:.3} m: top at z = {:.3} m",
+                        lo.x,
+                        hi.x,
+                        lo.y,
+                        hi.y,
+                        lo.z,
+                        hi.z,
+                        hi.z
+                    )?;
+                }
             }
         }
     }
     match scene.ground_z_m {
-        Some(z) => println!("  ground at z = {z} m"),
-        None => println!("  no ground: droplets leave through the domain floor"),
+        Some(z) => say!("  ground at z = {z} m")?,
+        None => say!("  no ground: droplets leave through the domain floor")?,
     }
     if let Some(t) = &scene.transverse {
-        println!(
+        say!(
             "  transverse distribution on `{}`, {} mm gutters",
             scene.targets[t.target].name,
             1e3 * t.gutter_width_m
-        );
+        )?;
     }
-    Ok(())
+    let footprint = Footprint::of_run(&scene, rayon::current_num_threads());
+    let limit = memory_limit(memory)?;
+    say!(
+        "  memory: about {} ({}), {}",
+        gigabytes(footprint.total_bytes()),
+        footprint
+            .needs
+            .iter()
+            .filter(|n| n.count > 0)
+            .map(|n| format!("{} {}", n.count, n.what))
+            .collect::<Vec<_>>()
+            .join(", "),
+        limit.map_or("no limit known".to_string(), |l| format!("of {} it may use", gigabytes(l)))
+    )?;
+    for w in &survey.warnings {
+        say!("  warning: {w}")?;
+    }
+    fits(path, &footprint, limit)
 }
 
 fn trace(a: &TraceArgs) -> Result<(), Failure> {
@@ -426,8 +598,7 @@ fn trace(a: &TraceArgs) -> Result<(), Failure> {
         "tolerance_m": tolerance_m,
         "max_step_s": max_step_s,
     });
-    println!("{}", serde_json::to_string_pretty(&json).expect("plain JSON"));
-    Ok(())
+    say!("{}", serde_json::to_string_pretty(&json).expect("plain JSON"))
 }
 
 fn nozzle_fit(a: &FitArgs) -> Result<(), Failure> {
@@ -483,34 +654,33 @@ fn nozzle_fit(a: &FitArgs) -> Result<(), Failure> {
     if a.check_droplets == 0 {
         return Err(bad("check-droplets", "must be at least 1"));
     }
+    let inputs: Vec<PathBuf> =
+        [&a.visisize, &a.csv, &a.manifest].into_iter().flatten().cloned().collect();
+    // Refused before the fit, not after it.
+    let report = OutputFolder::claim(&a.report, &inputs)?;
+    dropcast::output::claim_file(&a.out, &inputs)?;
     let fit = fit_nozzle(&points, &settings);
-    // Written beside its destination and renamed, so a failed fit leaves no model behind.
-    let staging = a.out.with_extension("toml.partial");
     let comment = format!(
         "Nozzle model `{}`, {}.\nEach point's diameter distribution is the family of lowest AIC among those within {} % of the measured DV10, DV50 and DV90; see the fit report.",
         a.name, settings.provenance, a.dv_tolerance_percent
     );
-    let written = dropcast::scene::write_nozzle_file(&staging, &fit.file, &comment)
-        .map_err(|e| Failure::Output(format!("{}: cannot write: {e}", staging.display())));
-    let model = written.and_then(|()| {
-        dropcast::scene::read_nozzle_file(&staging)
-            .map_err(|e| Failure::Output(format!("the fitted model does not read back: {e}")))
-    });
-    let model = match model {
-        Ok(m) => m,
-        Err(e) => {
-            let _ = std::fs::remove_file(&staging);
-            return Err(e);
-        }
-    };
-    let sampled = sample_model_spectrum(&model, a.check_droplets, 1);
-    dropcast::output::write_fit_report(&a.report, &fit, &sampled)
-        .map_err(|e| Failure::Output(e.to_string()))?;
-    std::fs::rename(&staging, &a.out)
-        .map_err(|e| Failure::Output(format!("{}: cannot write: {e}", a.out.display())))?;
+    // The model is renamed into place only after it reads back and its report is written,
+    // so a failed fit leaves no model behind.
+    let mut sampled = None;
+    dropcast::output::write_file(&a.out, &inputs, |staging| -> Result<(), Failure> {
+        dropcast::scene::write_nozzle_file(staging, &fit.file, &comment)
+            .map_err(|e| Failure::Output(format!("{}: cannot write: {e}", a.out.display())))?;
+        let model = dropcast::scene::read_nozzle_file(staging)
+            .map_err(|e| Failure::Output(format!("the fitted model does not read back: {e}")))?;
+        let spectrum = sample_model_spectrum(&model, a.check_droplets, 1);
+        dropcast::output::write_fit_report(report, &fit, &spectrum)?;
+        sampled = Some(spectrum);
+        Ok(())
+    })?;
+    let sampled = sampled.expect("written with the model");
     let worst = fit.points.iter().filter_map(|p| p.worst_dv_error()).reduce(f64::max);
     let pooled = fit.pooled.dv(0.5);
-    println!(
+    say!(
         "{} points fitted; worst DV10/DV50/DV90 difference from the instrument {}; pooled DV50 {:.1} um measured, {:.1} um sampled from the model ({:+.2} %); model in {}, report in {}",
         fit.points.len(),
         worst.map_or("n/a (no instrument report)".to_string(), |w| format!("{:.2} %", 100.0 * w)),
@@ -519,8 +689,7 @@ fn nozzle_fit(a: &FitArgs) -> Result<(), Failure> {
         100.0 * (sampled.dv(0.5) / pooled - 1.0),
         a.out.display(),
         a.report.display()
-    );
-    Ok(())
+    )
 }
 
 fn plant(a: &PlantArgs) -> Result<(), Failure> {
@@ -532,8 +701,7 @@ fn plant(a: &PlantArgs) -> Result<(), Failure> {
         a.seed,
         env!("CARGO_PKG_VERSION")
     );
-    dropcast::output::write_plant(&a.out, &model, &comment)
-        .map_err(|e| Failure::Output(e.to_string()))?;
+    dropcast::output::write_plant(&a.out, &model, &comment)?;
     let area: f64 = model
         .organs
         .iter()
@@ -544,7 +712,7 @@ fn plant(a: &PlantArgs) -> Result<(), Failure> {
             })
         })
         .sum();
-    println!(
+    say!(
         "{:?} BBCH {}: {} organs, {} triangles, {:.1} cm2 of surface (one side); written to {}",
         a.crop,
         a.bbch,
@@ -552,26 +720,43 @@ fn plant(a: &PlantArgs) -> Result<(), Failure> {
         model.triangle_count(),
         1e4 * area,
         a.out.display()
-    );
-    Ok(())
+    )
 }
 
 fn study(a: &StudyArgs) -> Result<(), Failure> {
     use dropcast::study::{collisions, count_law, droplet_counts, integrators};
     let scene = load(&a.scene, None, None)?;
-    if [a.droplets, a.repeats, a.reference_droplets, a.collision_droplets].contains(&0)
-        || a.counts.contains(&0)
+    if a.repeats == 0 {
+        return Err(Failure::Input("--repeats must be at least 1".into()));
+    }
+    for (flag, n) in [
+        ("--droplets", a.droplets),
+        ("--collision-droplets", a.collision_droplets),
+        ("--reference-droplets", a.reference_droplets),
+    ]
+    .into_iter()
+    .chain(a.counts.iter().map(|&n| ("--counts", n)))
     {
-        return Err(Failure::Input(
-            "--droplets, --repeats, --reference-droplets and --counts must be at least 1".into(),
-        ));
+        droplet_count(&scene, flag, n)?;
     }
     if !(a.end_time_s.is_finite() && a.end_time_s > 0.0) {
         return Err(Failure::Input("--end-time-s must be a finite number > 0".into()));
     }
+    // The statistical study holds its reference beside each run it compares.
+    let threads = rayon::current_num_threads();
+    let largest = a.counts.iter().copied().chain([a.droplets, a.collision_droplets]).max();
+    let with = |n: usize| {
+        let mut s = scene.clone();
+        s.droplets = n;
+        Footprint::of_run(&s, threads)
+    };
+    let footprint = Footprint::together([with(a.reference_droplets), with(largest.unwrap_or(1))]);
+    fits(&a.scene, &footprint, memory_limit(&a.memory)?)?;
+    let folder = OutputFolder::claim(&a.out, &scene.inputs)?;
     let start = Instant::now();
     let show = |r: &dropcast::study::StudyRow| {
-        eprintln!(
+        let _ = writeln!(
+            std::io::stderr(),
             "  {:<10} {:<11?} {:>9.1e}  {:>8.3} s  landing error {:>9}  transverse L1 {:>8}  leaves {:>8}  stopped {}",
             r.study,
             r.integrator,
@@ -581,7 +766,7 @@ fn study(a: &StudyArgs) -> Result<(), Failure> {
             r.transverse_l1.map_or("-".into(), |e| format!("{e:.4}")),
             r.leaf_error.map_or("-".into(), |e| format!("{e:.4}")),
             r.stopped
-        )
+        );
     };
     let mut rows = integrators(&scene, a.droplets, a.end_time_s, &show);
     rows.extend(collisions(&scene, a.collision_droplets, &show));
@@ -594,19 +779,20 @@ fn study(a: &StudyArgs) -> Result<(), Failure> {
     .flatten()
     .collect();
     rows.extend(counts);
-    dropcast::output::write_study(&a.out, &rows, &laws)
-        .map_err(|e| Failure::Output(e.to_string()))?;
+    dropcast::output::write_study(folder, &rows, &laws)?;
     for law in &laws {
-        println!(
+        say!(
             "{}: error ~ N^{:.2}; {:.0} droplets for 5 %, {:.0} for 2 %",
-            law.metric, law.slope, law.droplets_for_5_percent, law.droplets_for_2_percent
-        );
+            law.metric,
+            law.slope,
+            law.droplets_for_5_percent,
+            law.droplets_for_2_percent
+        )?;
     }
-    println!(
+    say!(
         "study of {} finished in {:.1} s; outputs in {}",
         scene.name,
         start.elapsed().as_secs_f64(),
         a.out.display()
-    );
-    Ok(())
+    )
 }

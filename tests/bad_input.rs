@@ -42,8 +42,10 @@ fn the_committed_scene_is_valid() {
 
 #[test]
 fn unknown_key() {
-    let err = fails(|s| s.replace("seed = 1", "seed = 1\ndroplet_count = 5"));
-    assert!(err.contains("droplet_count") && err.contains("line"), "{err}");
+    let edit = |s: String| s.replace("seed = 1", "seed = 1\ndroplet_count = 5");
+    let line = 1 + edit(base_scene()).lines().position(|l| l.starts_with("droplet_count")).unwrap();
+    let err = fails(edit);
+    assert!(err.contains("droplet_count") && err.contains(&format!("bad.toml:{line}:")), "{err}");
 }
 
 #[test]
@@ -109,4 +111,235 @@ fn a_malformed_nozzle_file_is_named_with_its_key() {
     });
     assert!(err.contains("nozzles[0].file") && err.contains("bad-nozzle.toml"), "{err}");
     assert!(err.contains("points[0].speed.sd_m_s[0]") && err.contains(">= 0"), "{err}");
+}
+
+mod common;
+use common::{dropcast, manifest, run_within, scene_text, stderr, stdout, write};
+use std::time::Duration;
+
+/// `dropcast check` on `text`, which must be refused within a few seconds (no hang, no
+/// allocation before the refusal); returns stderr.
+fn check_refuses(text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(dir.path(), "bad.toml", text);
+    let o = run_within(&["check".as_ref(), scene.as_os_str()], Duration::from_secs(60));
+    assert_eq!(o.status.code(), Some(2), "{}{}", stdout(&o), stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("bad.toml") && !err.contains("panicked"), "{err}");
+    err
+}
+
+#[test]
+fn fewer_droplets_than_nozzles_is_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = manifest().join("scenes/wheat-canopy.toml");
+    let out = dir.path().join("o");
+    let args = ["run".as_ref(), scene.as_os_str(), "--out".as_ref(), out.as_os_str()];
+    let o = run_within(
+        &[&args[..], &["--droplets".as_ref(), "2".as_ref()]].concat(),
+        Duration::from_secs(60),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--droplets must lie in [3,"), "{}", stderr(&o));
+    assert!(!out.exists());
+    let err = check_refuses(
+        &scene_text("wheat-canopy.toml").replace("droplets = 200000", "droplets = 2"),
+    );
+    assert!(err.contains("`droplets` must lie in [3,"), "{err}");
+}
+
+#[test]
+fn runs_too_large_for_memory_are_refused_before_they_start() {
+    // The documented maximum of droplets: some 500 GB of births and outcomes.
+    let err = check_refuses(&base_scene().replace("droplets = 20000", "droplets = 4294967295"));
+    assert!(err.contains("4294967295 droplets") && err.contains("GB"), "{err}");
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(
+        dir.path(),
+        "big.toml",
+        &base_scene().replace("droplets = 20000", "droplets = 4294967295"),
+    );
+    let out = dir.path().join("out");
+    let o = run_within(
+        &["run".as_ref(), scene.as_os_str(), "--out".as_ref(), out.as_os_str()],
+        Duration::from_secs(60),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(!out.exists());
+    // 0.1 mm cells over a 1 m x 1 m plate: 2e8 triangles, tens of GB.
+    let err = check_refuses(
+        &base_scene()
+            .replace("size_m = [1.0, 2.4]", "size_m = [1.0, 1.0]")
+            .replace("cell_mm = 25.0", "cell_mm = 0.1"),
+    );
+    assert!(err.contains("200000000 triangles"), "{err}");
+    // The limit can be set for a job's allocation.
+    let ok = write(dir.path(), "ok.toml", &base_scene());
+    let o = dropcast().arg("check").arg(&ok).args(["--memory-limit-gb", "0.001"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("more than the 0.00 GB"), "{}", stderr(&o));
+}
+
+#[test]
+fn gutters_finer_than_any_patternator_are_refused() {
+    for w in ["1e-9", "1e-300"] {
+        let err = check_refuses(
+            &base_scene().replace("gutter_width_mm = 25.0", &format!("gutter_width_mm = {w}")),
+        );
+        assert!(
+            err.contains("outputs.transverse.gutter_width_mm") && err.contains("gutters"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn a_million_plants_outside_the_domain_are_refused_without_building_them() {
+    let text = scene_text("wheat-canopy.toml")
+        .replace("origin_m = [-0.18, -0.5625, 0.0]", "origin_m = [100.0, 0.0, 0.0]")
+        .replace("rows = 10", "rows = 1000")
+        .replace("plants_per_row = 10", "plants_per_row = 1000");
+    let err = check_refuses(&text);
+    assert!(
+        err.contains("targets[0].rows[0].origin_m") && err.contains("outside the domain"),
+        "{err}"
+    );
+}
+
+#[test]
+fn extra_array_elements_are_refused() {
+    for (from, to, key) in [
+        ("wind_m_s = [0.0, 0.0, 0.0]", "wind_m_s = [0.0, 0.0, 0.0, 99.0]", "wind_m_s"),
+        ("min_m = [-3.0, -3.0, 0.0]", "min_m = [-3.0, -3.0, 0.0, 1.0]", "min_m"),
+        ("size_m = [1.0, 2.4]", "size_m = [1.0, 2.4, 3.0]", "size_m"),
+    ] {
+        let text = base_scene().replace(from, to);
+        let line = 1 + text.lines().position(|l| l.contains(to)).unwrap();
+        let err = check_refuses(&text);
+        assert!(
+            err.contains(&format!("bad.toml:{line}:")) && err.contains("exactly"),
+            "{key}: {err}"
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let nozzle =
+        std::fs::read_to_string(manifest().join("assets/nozzles/11003-3bar-catalogue.toml"))
+            .unwrap()
+            .replace(
+                "diameter_range_um = [10.0, 1000.0]",
+                "diameter_range_um = [10.0, 1000.0, 2000.0]",
+            );
+    assert!(nozzle.contains("2000.0]"), "the catalogue file's range moved");
+    let nozzle = write(dir.path(), "n.toml", &nozzle);
+    let err = check_refuses(&base_scene().replace(
+        &format!("{}/assets/nozzles/11003-3bar-catalogue.toml", manifest().display()),
+        &nozzle.display().to_string(),
+    ));
+    assert!(
+        err.contains("names a nozzle file") && err.contains("n.toml:") && err.contains("exactly 2"),
+        "{err}"
+    );
+}
+
+#[test]
+fn target_names_that_cannot_name_files_are_refused() {
+    for name in ["film/sub", "..", ".hidden", "a b", ""] {
+        let err =
+            check_refuses(&base_scene().replace("name = \"plate\"", &format!("name = {name:?}")));
+        assert!(
+            err.contains("targets[0].name") && err.contains("cannot name output files"),
+            "{name}: {err}"
+        );
+    }
+    let two = base_scene()
+        + "\n[[targets]]\nkind = \"plate\"\nname = \"PLATE\"\ncenter_m = [0.0, 0.0, 0.2]\nsize_m = [0.5, 0.5]\ncell_mm = 50.0\n";
+    let err = check_refuses(&two);
+    assert!(err.contains("targets[1].name") && err.contains("used by target `plate`"), "{err}");
+}
+
+#[test]
+fn devices_fifos_and_folders_are_not_read() {
+    let dir = tempfile::tempdir().unwrap();
+    for path in ["/dev/zero".to_string(), dir.path().display().to_string()] {
+        let o = run_within(&["check".as_ref(), path.as_ref()], Duration::from_secs(20));
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("not a regular file"), "{}", stderr(&o));
+        let err = check_refuses(&base_scene().replace(
+            &format!("{}/assets/nozzles/11003-3bar-catalogue.toml", manifest().display()),
+            &path,
+        ));
+        assert!(err.contains("not a regular file"), "{err}");
+        let err =
+            check_refuses(&scene_text("wheat-canopy.toml").replace(
+                &format!("{}/assets/plants/wheat-bbch30.obj", manifest().display()),
+                &path,
+            ));
+        assert!(err.contains("OBJ model") && err.contains("not a regular file"), "{err}");
+    }
+    let fifo = dir.path().join("fifo.toml");
+    if std::process::Command::new("mkfifo").arg(&fifo).status().is_ok_and(|s| s.success()) {
+        let o = run_within(&["check".as_ref(), fifo.as_os_str()], Duration::from_secs(20));
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("FIFO"), "{}", stderr(&o));
+    }
+}
+
+#[test]
+fn a_range_that_holds_almost_none_of_the_spectrum_is_refused() {
+    let text = scene_text("parametric-nozzle.toml").replace(
+        "family = \"rosin_rammler\"",
+        "family = \"rosin_rammler\"\ndiameter_range_um = [5000.0, 6000.0]",
+    );
+    let err = check_refuses(&text);
+    assert!(
+        err.contains("nozzles[0].parametric.dv50_um") && err.contains("% of its volume inside"),
+        "{err}"
+    );
+    let err = check_refuses(&scene_text("parametric-nozzle.toml").replace(
+        "family = \"rosin_rammler\"",
+        "family = \"rosin_rammler\"\ndiameter_range_um = [10.0, 1e9]",
+    ));
+    assert!(err.contains("diameter_range_um") && err.contains("10000"), "{err}");
+}
+
+#[test]
+fn errors_in_targets_point_at_the_key_and_name_it() {
+    let canopy = scene_text("wheat-canopy.toml");
+    let line_of =
+        |text: &str, what: &str| 1 + text.lines().position(|l| l.starts_with(what)).unwrap();
+    // A bad value inside [[targets.rows]].
+    let text = canopy.replace("random_yaw = true", "random_yaw = true\nup_axis = \"x\"");
+    let err = check_refuses(&text);
+    assert!(
+        err.contains(&format!("bad.toml:{}:", line_of(&text, "up_axis"))) && err.contains("`x`"),
+        "{err}"
+    );
+    // A wrong length inside [[targets]].
+    let text = base_scene().replace("size_m = [1.0, 2.4]", "size_m = [1.0, 2.4, 3.0]");
+    let err = check_refuses(&text);
+    assert!(err.contains(&format!("bad.toml:{}:", line_of(&text, "size_m"))), "{err}");
+    // A missing key: the line of its table, and its name.
+    let text = base_scene().replace("cell_mm = 25.0\n", "");
+    let err = check_refuses(&text);
+    assert!(
+        err.contains(&format!("bad.toml:{}:", line_of(&text, "[[targets]]")))
+            && err.contains("cell_mm"),
+        "{err}"
+    );
+    // An out-of-range value: its own line.
+    let text = base_scene().replace("cell_mm = 25.0", "cell_mm = -25.0");
+    let err = check_refuses(&text);
+    assert!(err.contains(&format!("bad.toml:{}:", line_of(&text, "cell_mm"))), "{err}");
+}
+
+#[test]
+fn a_path_to_the_wrong_kind_of_file_names_it_without_echoing_it() {
+    let obj = manifest().join("assets/plants/wheat-bbch30.obj");
+    let err = check_refuses(&base_scene().replace(
+        &format!("{}/assets/nozzles/11003-3bar-catalogue.toml", manifest().display()),
+        &obj.display().to_string(),
+    ));
+    let first = std::fs::read_to_string(&obj).unwrap().lines().nth(1).unwrap().to_string();
+    assert!(err.contains("names a nozzle file") && err.contains("wheat-bbch30.obj:"), "{err}");
+    assert!(!err.contains(&first), "echoes the file: {err}");
 }

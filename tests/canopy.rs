@@ -1,15 +1,13 @@
 //! Canopy scenes as a user runs them: per-leaf books that balance, and the outputs.
 
-use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn manifest() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use common::{dropcast, manifest, scene_text, stderr, stdout, write};
+use serde_json::Value;
+use std::path::Path;
 
 fn run(scene: &Path, out: &Path, extra: &[&str]) {
-    let r = Command::new(env!("CARGO_BIN_EXE_dropcast"))
+    let r = dropcast()
         .args(["run".as_ref(), scene.as_os_str(), "--out".as_ref(), out.as_os_str()])
         .args(extra)
         .output()
@@ -34,7 +32,7 @@ fn wheat_leaves_add_up_to_the_canopy_and_the_books_balance() {
         "leaves.json",
         "film_wheat.ply",
         "film_wheat.vtk",
-        "deposit_top.png",
+        "deposit_top.svg",
         "summary.json",
     ] {
         assert!(out.join(f).is_file(), "{f}");
@@ -127,7 +125,7 @@ fn the_plant_generator_writes_models_that_read_back() {
         [("wheat", "45", "tiller1.leaf1"), ("sugar-beet", "18", "leaf1.blade")]
     {
         let out = dir.path().join(format!("{crop}.obj"));
-        let r = Command::new(env!("CARGO_BIN_EXE_dropcast"))
+        let r = dropcast()
             .args(["plant", "--crop", crop, "--bbch", stage, "--out", out.to_str().unwrap()])
             .output()
             .unwrap();
@@ -147,7 +145,7 @@ fn the_plant_generator_writes_models_that_read_back() {
             .fold(f64::INFINITY, f64::min);
         assert!(min_z >= 0.0, "{crop} reaches below the soil: {min_z}");
     }
-    let r = Command::new(env!("CARGO_BIN_EXE_dropcast"))
+    let r = dropcast()
         .args([
             "plant",
             "--crop",
@@ -161,4 +159,194 @@ fn the_plant_generator_writes_models_that_read_back() {
         .unwrap();
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("BBCH 21 to 69"));
+}
+
+/// A scene of square leaves (0.2 m, one OBJ model) at the given positions under a nozzle
+/// whose droplets are all of one size, sprayed for `spray_time_s`.
+fn leaves_scene(
+    dir: &Path,
+    positions: &[[f64; 3]],
+    spray_time_s: f64,
+    diameter_um: f64,
+) -> std::path::PathBuf {
+    let leaf = write(
+        dir,
+        "leaf.obj",
+        "o leaf\nv -0.1 -0.1 0\nv 0.1 -0.1 0\nv 0.1 0.1 0\nv -0.1 0.1 0\nf 1 2 3\nf 1 3 4\n",
+    );
+    // The catalogue nozzle with every point's spectrum narrowed to one diameter.
+    let catalogue =
+        std::fs::read_to_string(manifest().join("assets/nozzles/11003-3bar-catalogue.toml"))
+            .unwrap();
+    let one_size: String = catalogue
+        .lines()
+        .map(|l| {
+            if l.starts_with("diameter = ") {
+                format!("diameter = {{ family = \"log_normal\", measure = \"volume\", median_um = {diameter_um}, sigma_ln = 0.001 }}\n")
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    let nozzle = write(dir, "one-size.toml", &one_size);
+    let plants: String = positions
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            format!(
+                "[[targets.plants]]\nname = \"leaf{i}\"\nmodel = \"{}\"\nposition_m = {p:?}\n",
+                leaf.display()
+            )
+        })
+        .collect();
+    let text = format!(
+        r#"seed = 3
+droplets = 4000
+spray_time_s = {spray_time_s}
+end_time_s = 100.0
+[physics]
+effects = ["gravity", "drag"]
+[domain]
+min_m = [-2.0, -2.0, 0.0]
+max_m = [2.0, 2.0, 1.5]
+[ground]
+z_m = 0.0
+[[nozzles]]
+file = "{}"
+position_m = [0.0, 0.0, 0.8]
+[[targets]]
+kind = "canopy"
+name = "leaves"
+{plants}"#,
+        nozzle.display()
+    );
+    write(dir, "leaves.toml", &text)
+}
+
+fn rows(path: &Path) -> Vec<csv::StringRecord> {
+    csv::Reader::from_path(path).unwrap().records().map(|r| r.unwrap()).collect()
+}
+
+fn field(path: &Path, name: &str) -> usize {
+    csv::Reader::from_path(path).unwrap().headers().unwrap().iter().position(|h| h == name).unwrap()
+}
+
+#[test]
+fn coverage_is_the_stained_share_of_a_leaf_with_and_without_overlap() {
+    // Droplets of 200 um spread to stains of 400 um (spread factor 2). From the volume on the
+    // leaf: n = V / (pi/6 d^3) droplets, stains n pi/4 (2 d)^2, coverage 1 - exp(-stains/A).
+    // Sparse (about 2 % stained) the overlap is negligible; dense, it halves the naive sum.
+    let d = 200e-6;
+    for (spray_time_s, sparse) in [(0.01, true), (0.4, false)] {
+        let dir = tempfile::tempdir().unwrap();
+        let scene =
+            leaves_scene(dir.path(), &[[0.0, 0.0, 0.3], [1.5, 1.5, 0.3]], spray_time_s, 200.0);
+        let out = dir.path().join("out");
+        run(&scene, &out, &[]);
+        let csv = out.join("leaves.csv");
+        let r = rows(&csv);
+        let get = |row: usize, name: &str| r[row][field(&csv, name)].to_string();
+        let num = |row: usize, name: &str| get(row, name).parse::<f64>().unwrap();
+        let (volume_m3, area_m2) = (1e-9 * num(0, "volume_ul"), 1e-4 * num(0, "area_cm2"));
+        assert!((area_m2 - 0.04).abs() < 1e-12);
+        let n = volume_m3 / (std::f64::consts::PI / 6.0 * d * d * d);
+        let stains = n * std::f64::consts::FRAC_PI_4 * (2.0 * d).powi(2) / area_m2;
+        // The narrow spectrum (0.1 %) moves these by 0.3 % at most.
+        let expected = 100.0 * (1.0 - (-stains).exp());
+        let reported = num(0, "coverage_percent");
+        assert!((reported / expected - 1.0).abs() < 0.01, "{reported} % vs {expected} %");
+        assert!((num(0, "expected_droplets") / n - 1.0).abs() < 0.01);
+        if sparse {
+            assert!(stains < 0.05 && (reported / (100.0 * stains) - 1.0).abs() < 0.03, "{stains}");
+        } else {
+            assert!(stains > 0.5 && reported < 0.8 * 100.0 * stains, "{stains}: {reported}");
+        }
+        // The far leaf caught nothing: no share of a nothing, and no cover.
+        assert_eq!(num(1, "volume_ul"), 0.0);
+        assert_eq!(get(1, "upper_percent"), "");
+        assert_eq!(num(1, "coverage_percent"), 0.0);
+        assert!(num(0, "upper_percent") <= 100.0);
+    }
+}
+
+/// `dropcast check` on a scene text; returns stdout after checking success.
+fn check(text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(dir.path(), "scene.toml", text);
+    let o = dropcast().arg("check").arg(&scene).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    stdout(&o)
+}
+
+#[test]
+fn check_shows_where_the_canopy_stands_and_warns_of_likely_mistakes() {
+    let wheat = scene_text("wheat-canopy.toml");
+    let out = check(&wheat);
+    assert!(out.contains("spans x") && out.contains("top at z ="), "{out}");
+    assert!(out.contains("above the top of canopy `wheat`"), "{out}");
+    assert!(!out.contains("warning"), "{out}");
+    // Unit mix-up: a model in centimetres read as metres.
+    let out = check(&wheat.replace("jitter_m = 0.01", "jitter_m = 0.01\nunit_m = 0.01"));
+    assert!(out.contains("warning") && out.contains("unit_m"), "{out}");
+    // A Z-up model read as Y-up lies on its side.
+    // A tall plant exported Y-up (a 0.9 m stem with a 0.3 m leaf), read as Z-up, lies on
+    // its side; read as it was written, it stands.
+    let dir = tempfile::tempdir().unwrap();
+    let tall = write(
+        dir.path(),
+        "maize.obj",
+        "o stem\nv 0 0 0\nv 0.02 0 0\nv 0 0.9 0\nf 1 2 3\no leaf\nv 0 0.5 0\nv 0.3 0.55 0.02\nv 0.15 0.6 -0.02\nf 4 5 6\n",
+    );
+    let deeper = wheat.replace("min_m = [-3.0, -3.0, 0.0]", "min_m = [-3.0, -3.0, -1.0]");
+    let single = |up: &str| {
+        let cut = deeper.find("[[targets.rows]]").unwrap();
+        format!(
+            "{}[[targets.plants]]\nmodel = \"{}\"\nposition_m = [0.0, 0.0, 0.0]\n{up}",
+            &deeper[..cut],
+            tall.display()
+        )
+    };
+    let out = check(&single(""));
+    assert!(out.contains("lies on its side") && out.contains("up_axis = \"y\""), "{out}");
+    assert!(!check(&single("up_axis = \"y\"\n")).contains("lies on its side"));
+    // Plants sunk into the ground.
+    let out = check(
+        &deeper.replace("origin_m = [-0.18, -0.5625, 0.0]", "origin_m = [-0.18, -0.5625, -0.05]"),
+    );
+    assert!(out.contains("100 of 100 plants reach below the ground"), "{out}");
+    // A nozzle so low that droplets are born among the leaves.
+    let out =
+        check(&wheat.replace("position_m = [0.0, 0.0, 0.75]", "position_m = [0.0, 0.0, 0.4]"));
+    assert!(
+        out.contains("nozzle `centre`: its generation plane")
+            && out.contains("inside canopy `wheat`"),
+        "{out}"
+    );
+}
+
+#[test]
+fn droplets_that_never_land_are_announced_and_the_step_limit_shows() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = scene_text("parametric-nozzle.toml")
+        .replace("droplets = 20000", "droplets = 200")
+        .replace("end_time_s = 300.0", "end_time_s = 1e9")
+        .replace("effects = [\"gravity\", \"drag\"]", "effects = [\"drag\"]")
+        + "\n[accuracy]\nmax_steps = 200\n";
+    assert!(check(&text).contains("without gravity droplets settle nowhere"));
+    let scene = write(dir.path(), "drifting.toml", &text);
+    let out = dir.path().join("out");
+    let o = dropcast().arg("run").arg(&scene).arg("--out").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("were still flying after accuracy.max_steps = 200 steps"),
+        "{}",
+        stderr(&o)
+    );
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let stopped = s["numerics"]["fraction_stopped_at_step_limit"].as_f64().unwrap();
+    assert!(
+        stopped > 0.0
+            && (stopped - s["fates"]["airborne"]["fraction"].as_f64().unwrap()).abs() < 1e-12
+    );
 }

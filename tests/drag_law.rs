@@ -24,12 +24,10 @@ fn terminal(diameter_um: f64) -> f64 {
 
 #[test]
 fn terminal_velocities_agree_with_gunn_and_kinzer() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/terminal-velocity/gunn_kinzer_1949.csv");
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        eprintln!("skipping: {} not found (../shared is absent)", path.display());
-        return;
-    };
+    // Shipped with the tests (a copy of ../shared/data/terminal-velocity), so that a fresh
+    // clone checks the drag law too.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/gunn_kinzer_1949.csv");
+    let text = std::fs::read_to_string(&path).unwrap();
     let mut checked = 0;
     for line in text.lines().filter(|l| !l.starts_with('#') && !l.starts_with("diameter")) {
         let (d_mm, v) = line.split_once(',').unwrap();

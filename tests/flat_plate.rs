@@ -130,7 +130,8 @@ fn results_do_not_depend_on_the_thread_count() {
     let mut files: Vec<_> =
         std::fs::read_dir(&one).unwrap().map(|e| e.unwrap().file_name()).collect();
     files.sort();
-    assert_eq!(files.len(), 7);
+    // Seven outputs and the marker that lists them.
+    assert_eq!(files.len(), 8);
     for name in files {
         let (a, b) =
             (std::fs::read(one.join(&name)).unwrap(), std::fs::read(two.join(&name)).unwrap());

@@ -1,7 +1,9 @@
 //! Hard cases stay numerically stable and physically right.
 
 use dropcast::Vec3;
-use dropcast::geometry::{Aabb, Crossing, Surface, Target, TargetShape, Targets};
+use dropcast::geometry::{
+    Aabb, Canopy, Crossing, ModelOrgan, PlantModel, Target, TargetShape, Targets,
+};
 use dropcast::physics::{Air, Effects, FlightModel, Liquid, STANDARD_GRAVITY_M_S2};
 use dropcast::spray::{Accuracy, Birth, Fate, Outcome, Volume, fly_one};
 use std::sync::Arc;
@@ -131,7 +133,7 @@ fn grazing_rays_hit_where_they_cross_and_coplanar_ones_stay_finite() {
 #[test]
 fn a_droplet_starting_inside_a_closed_surface_lands_on_its_inside() {
     // A closed box of two plates and four walls, as one canopy surface.
-    let mut s = Surface::default();
+    let mut organs = Vec::new();
     let q = |a: Vec3, b: Vec3, c: Vec3, d: Vec3| (vec![a, b, c, d], vec![[0u32, 1, 2], [0, 2, 3]]);
     let (lo, hi) = (Vec3::splat(-0.1), Vec3::splat(0.1));
     let corners = |x: f64, y: f64, z: f64| {
@@ -161,10 +163,12 @@ fn a_droplet_starting_inside_a_closed_surface_lands_on_its_inside() {
             ),
         ),
     ] {
-        s.push_organ("box", name, &v, &f, |p| p + Vec3::Z);
+        let vertices = v.iter().map(|&p| p + Vec3::Z).collect();
+        organs.push(ModelOrgan { name: name.into(), vertices, triangles: f });
     }
     let domain = Aabb { min: Vec3::splat(-10.0), max: Vec3::splat(10.0) };
-    let target = Target { name: "box".into(), shape: TargetShape::Canopy(Arc::new(s)) };
+    let canopy = Canopy::single("box", PlantModel::new(organs));
+    let target = Target { name: "box".into(), shape: TargetShape::Canopy(Arc::new(canopy)) };
     let t = Targets::build(&[target], 0.0, domain);
     let o = fly_one(
         &model(true, Vec3::ZERO),
@@ -193,8 +197,8 @@ fn sliver_triangles_neither_leak_nor_break_the_film() {
         Vec3::new(0.5, 0.5, 0.0),
     ];
     let f = vec![[0u32, 3, 1], [0, 1, 2], [0, 2, 4], [2, 1, 4]];
-    let mut s = Surface::default();
-    s.push_organ("p", "sliver", &v, &f, |p| p);
+    let organ = ModelOrgan { name: "sliver".into(), vertices: v, triangles: f };
+    let s = Canopy::single("p", PlantModel::new(vec![organ]));
     let domain = Aabb { min: Vec3::splat(-10.0), max: Vec3::splat(10.0) };
     let t = Targets::build(
         &[Target { name: "s".into(), shape: TargetShape::Canopy(Arc::new(s)) }],

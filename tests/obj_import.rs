@@ -103,3 +103,69 @@ fn malformed_files_name_the_file_and_line() {
     let e = load("# nothing\n", Z_UP).unwrap_err();
     assert!(e.contains("plant.obj") && e.contains("no surface"), "{e}");
 }
+
+#[test]
+fn a_vertex_that_is_not_a_finite_number_is_refused_with_its_line() {
+    for bad in ["nan", "inf", "-inf", "1e400"] {
+        let text = format!("v 0 0 0\nv 1 0 0\nv {bad} 0 0.3\nf 1 2 3\n");
+        let e = load(&text, Z_UP).unwrap_err();
+        assert!(e.contains("plant.obj:3:") && e.contains("not a finite number"), "{bad}: {e}");
+    }
+}
+
+#[test]
+fn a_latin1_comment_does_not_stop_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("plant.obj");
+    let mut bytes = b"# Export de la plante \xe9t\xe9 2024\nv 0 0 0\nv 1 0 0\nv 0 1 0\ng feuille_\xe0\nf 1 2 3\n".to_vec();
+    bytes.extend_from_slice("g tige\nf 1 3 2\n".as_bytes());
+    std::fs::write(&path, bytes).unwrap();
+    let m = read_obj(&path, Z_UP).unwrap();
+    let names: Vec<&str> = m.organs.iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(names, ["feuille_\u{e0}", "tige"]);
+}
+
+#[test]
+fn a_group_named_again_later_adds_to_the_same_organ() {
+    let m = load(
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\ng leaf\nf 1 2 3\ng stem\nf 1 2 4\ng leaf\nf 2 3 4\n",
+        Z_UP,
+    )
+    .unwrap();
+    let names: Vec<&str> = m.organs.iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(names, ["leaf", "stem"]);
+    assert_eq!(m.organs[0].triangles.len(), 2);
+}
+
+#[test]
+fn repeated_faces_are_dropped_and_counted() {
+    // 100 000 copies of one face: as an exporter that duplicates faces writes them. They
+    // would split one surface's deposit at random and slow every ray through it.
+    let mut text = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n");
+    for i in 0..100_000 {
+        text += if i % 2 == 0 { "f 1 2 3\n" } else { "f 3 2 1\n" };
+    }
+    text += "f 2 4 3\n";
+    let m = load(&text, Z_UP).unwrap();
+    assert_eq!(m.triangle_count(), 2);
+    assert_eq!(m.duplicate_triangles, 99_999);
+}
+
+#[test]
+fn split_components_are_named_from_the_lowest_up() {
+    // A stem from the base to 0.5 m, and two leaves, written top leaf first.
+    let text = "v 0 0.5 0.4\nv 0.2 0.5 0.45\nv 0.1 0.6 0.45\n\
+                v 0 0 0\nv 0.01 0 0\nv 0 0 0.5\n\
+                v 0 -0.5 0.2\nv 0.2 -0.5 0.25\nv 0.1 -0.6 0.25\n\
+                g plant\nf 1 2 3\nf 4 5 6\nf 7 8 9\n";
+    let m = load(text, ObjOptions { split_components: true, ..Z_UP }).unwrap();
+    let lows: Vec<(String, f64)> = m
+        .organs
+        .iter()
+        .map(|o| (o.name.clone(), o.vertices.iter().map(|v| v.z).fold(f64::INFINITY, f64::min)))
+        .collect();
+    assert_eq!(
+        lows,
+        [("plant.1".to_string(), 0.0), ("plant.2".to_string(), 0.2), ("plant.3".to_string(), 0.4)]
+    );
+}

@@ -3,7 +3,9 @@
 //! issue #444; dropcast tests the BVH's candidates with a watertight test).
 
 use dropcast::Vec3;
-use dropcast::geometry::{Aabb, Crossing, Surface, Target, TargetShape, Targets};
+use dropcast::geometry::{
+    Aabb, Canopy, Crossing, ModelOrgan, PlantModel, Target, TargetShape, Targets,
+};
 use rand::{RngExt, SeedableRng};
 use std::collections::BTreeSet;
 use std::sync::Arc;
@@ -71,9 +73,9 @@ fn icosphere(centre: Vec3, radius: f64, levels: usize) -> (Vec<Vec3>, Vec<[u32; 
 }
 
 fn targets(vertices: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Targets {
-    let mut surface = Surface::default();
-    surface.push_organ("test", "mesh", &vertices, &triangles, |p| p);
-    let target = Target { name: "mesh".into(), shape: TargetShape::Canopy(Arc::new(surface)) };
+    let organ = ModelOrgan { name: "mesh".into(), vertices, triangles };
+    let canopy = Canopy::single("test", PlantModel::new(vec![organ]));
+    let target = Target { name: "mesh".into(), shape: TargetShape::Canopy(Arc::new(canopy)) };
     let domain = Aabb { min: Vec3::splat(-10.0), max: Vec3::splat(10.0) };
     Targets::build(&[target], f64::NEG_INFINITY, domain)
 }

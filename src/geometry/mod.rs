@@ -4,11 +4,12 @@
 //!
 //! Geometry knows nothing of droplets: it answers for segments.
 
+mod canopy;
 mod plate;
 mod ray_triangle;
-mod surface;
 
-pub use surface::{ModelOrgan, Organ, PlantModel, Surface};
+pub use canopy::{Canopy, ModelOrgan, Organ, PlacedPlant, PlantModel, Surface};
+pub use plate::plate_cells;
 
 use crate::Vec3;
 use parry3d_f64::bounding_volume::Aabb as BoxAabb;
@@ -19,15 +20,37 @@ use std::ops::Range;
 use std::sync::Arc;
 
 /// An axis-aligned box, m.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Aabb {
     pub min: Vec3,
     pub max: Vec3,
 }
 
 impl Aabb {
+    /// The box around `points`; an empty box at the origin for none.
+    pub fn around(points: impl IntoIterator<Item = Vec3>) -> Self {
+        let mut points = points.into_iter();
+        let Some(first) = points.next() else { return Self::default() };
+        points.fold(Self { min: first, max: first }, |b, p| Self {
+            min: b.min.min(p),
+            max: b.max.max(p),
+        })
+    }
+
+    pub fn union(self, other: Self) -> Self {
+        Self { min: self.min.min(other.min), max: self.max.max(other.max) }
+    }
+
     pub fn contains(&self, p: Vec3) -> bool {
         p.cmpge(self.min).all() && p.cmple(self.max).all()
+    }
+
+    pub fn contains_box(&self, other: &Aabb) -> bool {
+        self.contains(other.min) && self.contains(other.max)
+    }
+
+    pub fn size(&self) -> Vec3 {
+        self.max - self.min
     }
 }
 
@@ -36,8 +59,8 @@ impl Aabb {
 pub enum TargetShape {
     /// Horizontal plate, front face up; `size_m` is [along X, along Y].
     Plate { center: Vec3, size_m: [f64; 2], cell_m: f64 },
-    /// Plants: triangles in world coordinates, grouped into organs.
-    Canopy(Arc<Surface>),
+    /// Plants placed from models; their organs are the targets' organs.
+    Canopy(Arc<Canopy>),
 }
 
 impl TargetShape {
@@ -48,18 +71,29 @@ impl TargetShape {
                 let half = Vec3::new(0.5 * size_m[0], 0.5 * size_m[1], 0.0);
                 Aabb { min: center - half, max: center + half }
             }
-            TargetShape::Canopy(surface) => surface.bounds(),
+            TargetShape::Canopy(canopy) => canopy.bounds(),
+        }
+    }
+
+    /// How many triangles the shape's mesh has, known without building it.
+    pub fn triangle_count(&self) -> u64 {
+        match self {
+            TargetShape::Plate { size_m, cell_m, .. } => {
+                let (nx, ny) = plate_cells(*size_m, *cell_m);
+                2 * nx * ny
+            }
+            TargetShape::Canopy(canopy) => canopy.triangle_count() as u64,
         }
     }
 
     /// Vertices, triangles and organs (as local triangle ranges) of the shape.
-    fn mesh(&self) -> (Vec<Vec3>, Vec<[u32; 3]>, &[Organ]) {
+    fn mesh(&self) -> Surface {
         match self {
             TargetShape::Plate { center, size_m, cell_m } => {
-                let (v, t) = plate::plate_mesh(*center, *size_m, *cell_m);
-                (v, t, &[])
+                let (vertices, triangles) = plate::plate_mesh(*center, *size_m, *cell_m);
+                Surface { vertices, triangles, organs: Vec::new() }
             }
-            TargetShape::Canopy(s) => (s.vertices.clone(), s.triangles.clone(), &s.organs),
+            TargetShape::Canopy(canopy) => canopy.surface(),
         }
     }
 }
@@ -112,14 +146,14 @@ impl Targets {
         let (mut vertices, mut indices) = (Vec::new(), Vec::new());
         let (mut triangle_target, mut ranges, mut organs) = (Vec::new(), Vec::new(), Vec::new());
         for (t, target) in targets.iter().enumerate() {
-            let (v, tri, parts) = target.shape.mesh();
+            let mesh = target.shape.mesh();
             let offset = vertices.len() as u32;
             let first = indices.len() as u32;
-            vertices.extend(v);
-            indices.extend(tri.iter().map(|f| f.map(|i| i + offset)));
+            vertices.extend(mesh.vertices);
+            indices.extend(mesh.triangles.iter().map(|f| f.map(|i| i + offset)));
             triangle_target.resize(indices.len(), t as u32);
             ranges.push(first..indices.len() as u32);
-            organs.extend(parts.iter().map(|o| PlacedOrgan {
+            organs.extend(mesh.organs.iter().map(|o| PlacedOrgan {
                 target: t as u32,
                 organ: Organ {
                     triangles: o.triangles.start + first..o.triangles.end + first,

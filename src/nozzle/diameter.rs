@@ -154,36 +154,55 @@ fn standard_normal_quantile(p: f64) -> f64 {
 pub struct DiameterSampler {
     ln_d: Vec<f64>,
     cdf: Vec<f64>,
+    held_fraction: f64,
 }
 
 const GRID: usize = 2048;
 
 impl DiameterSampler {
+    /// A range must hold at least this share of its distribution (by the distribution's own
+    /// measure): droplets drawn from less would not be the spectrum the percentiles describe.
+    pub const MIN_HELD_FRACTION: f64 = 0.5;
+
     /// `None` when the distribution carries no probability on [d_min, d_max].
     pub fn new(family: Family, measure: Measure, d_min: f64, d_max: f64) -> Option<Self> {
         let (a, b) = (d_min.ln(), d_max.ln());
         let ln_d: Vec<f64> =
             (0..GRID).map(|i| a + (b - a) * i as f64 / (GRID - 1) as f64).collect();
-        // Density per unit ln d, by number.
-        let per_ln_d = |ln: f64| {
-            let d = ln.exp();
-            let p = family.density(d) * d;
-            match measure {
-                Measure::Number => p,
-                Measure::Volume => p / (d * d * d),
-            }
+        // The distribution's own density per unit ln d (volume or number).
+        let own: Vec<f64> = ln_d.iter().map(|&l| family.density(l.exp()) * l.exp()).collect();
+        // The number density per unit ln d, which droplets are drawn from.
+        let by_number: Vec<f64> = match measure {
+            Measure::Number => own.clone(),
+            Measure::Volume => own
+                .iter()
+                .zip(&ln_d)
+                .map(|(p, l)| {
+                    let d = l.exp();
+                    p / (d * d * d)
+                })
+                .collect(),
         };
-        let dens: Vec<f64> = ln_d.iter().map(|&l| per_ln_d(l)).collect();
-        let mut cdf = vec![0.0; GRID];
-        for i in 1..GRID {
-            cdf[i] = cdf[i - 1] + 0.5 * (dens[i] + dens[i - 1]) * (ln_d[i] - ln_d[i - 1]);
-        }
+        let integral = |dens: &[f64]| {
+            let mut cdf = vec![0.0; GRID];
+            for i in 1..GRID {
+                cdf[i] = cdf[i - 1] + 0.5 * (dens[i] + dens[i - 1]) * (ln_d[i] - ln_d[i - 1]);
+            }
+            cdf
+        };
+        let mut cdf = integral(&by_number);
         let total = cdf[GRID - 1];
         if !(total.is_finite() && total > 0.0) {
             return None;
         }
         cdf.iter_mut().for_each(|c| *c /= total);
-        Some(Self { ln_d, cdf })
+        let held_fraction = integral(&own)[GRID - 1].min(1.0);
+        Some(Self { ln_d, cdf, held_fraction })
+    }
+
+    /// The share of the distribution (by its own measure) inside the range drawn from.
+    pub fn held_fraction(&self) -> f64 {
+        self.held_fraction
     }
 
     /// The diameter (m) at number quantile `u` in [0, 1).

@@ -227,6 +227,11 @@ impl Nozzle {
         DMat3::from_rotation_z(yaw) * DMat3::from_rotation_y(tilt)
     }
 
+    /// The centre of the nozzle's generation plane in the world, m.
+    pub fn generation_plane_centre(&self) -> Vec3 {
+        self.position + self.orientation * Vec3::new(0.0, 0.0, -self.model.generation_depth_m)
+    }
+
     /// Draws one droplet in world coordinates.
     pub fn sample<R: Rng>(&self, rng: &mut R) -> LocalBirth {
         let local = self.model.sample(rng);

@@ -1,14 +1,24 @@
-//! Writers for a run's outputs. The directory appears only when every file in it has been
-//! written: files go to a staging directory beside it, which is renamed at the end.
+//! Writers for a run's outputs, into output folders that are claimed before the run and
+//! replaced whole after it (`folder.rs`).
 
 mod colour;
 mod fit_report;
+mod folder;
 mod obj;
 mod plots;
 mod ply;
 mod study_report;
 mod top_view;
 mod vtk;
+
+// TEMPORARY until colour.rs has it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScaleKind {
+    Linear,
+    Log,
+}
+pub use folder::{ClaimError, MARKER, OutputFolder, claim_file, write_file};
 
 use crate::fit::NozzleFit;
 use crate::geometry::PlantModel;
@@ -22,73 +32,57 @@ use std::path::{Path, PathBuf};
 /// Width of the diameter classes of spectrum.csv and spectrum.svg.
 const SPECTRUM_BIN_M: f64 = 25e-6;
 
-/// A file could not be written: check that the output directory's parent exists and is
-/// writable, and that the disk is not full.
+/// Outputs could not be written.
 #[derive(Debug, thiserror::Error)]
-#[error("{path}: cannot write: {message}")]
-pub struct OutputError {
-    pub path: PathBuf,
-    pub message: String,
+pub enum OutputError {
+    /// A file could not be written: check that the output folder's parent is writable and
+    /// that the disk is not full.
+    #[error("{path}: cannot write: {message}")]
+    Write { path: PathBuf, message: String },
+    /// The output path could not be claimed or replaced.
+    #[error(transparent)]
+    Claim(#[from] ClaimError),
 }
 
 pub(crate) fn fail(path: &Path, e: impl std::fmt::Display) -> OutputError {
-    OutputError { path: path.into(), message: e.to_string() }
+    OutputError::Write { path: path.into(), message: e.to_string() }
 }
 
-/// Writes every output of a run into `dir`, replacing what a previous run left there.
-pub fn write_run(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputError> {
-    write_staged(dir, |staging| write_all(staging, run, report))
+/// Writes every output of a run into its claimed folder, replacing a previous output.
+pub fn write_run(folder: OutputFolder, run: &Run, report: &Report) -> Result<(), OutputError> {
+    folder.write(|staging| write_all(staging, run, report))
 }
 
-/// Writes the report of a nozzle fit into `dir`; `model` is the spectrum drawn from the
-/// fitted model, for comparison with the pooled measurements.
-pub fn write_fit_report(dir: &Path, fit: &NozzleFit, model: &Spectrum) -> Result<(), OutputError> {
-    write_staged(dir, |staging| fit_report::write(staging, fit, model))
+/// Writes the report of a nozzle fit; `model` is the spectrum drawn from the fitted model,
+/// for comparison with the pooled measurements.
+pub fn write_fit_report(
+    folder: OutputFolder,
+    fit: &NozzleFit,
+    model: &Spectrum,
+) -> Result<(), OutputError> {
+    folder.write(|staging| fit_report::write(staging, fit, model))
 }
 
-/// Writes the accuracy-cost study into `dir`.
+/// Writes the accuracy-cost study.
 pub fn write_study(
-    dir: &Path,
+    folder: OutputFolder,
     rows: &[crate::study::StudyRow],
     laws: &[crate::study::CountLaw],
 ) -> Result<(), OutputError> {
-    write_staged(dir, |staging| study_report::write(staging, rows, laws))
+    folder.write(|staging| study_report::write(staging, rows, laws))
 }
 
-/// Writes a plant model as OBJ, to a file beside `path` renamed at the end.
+/// Writes a plant model as OBJ, replacing only a file dropcast wrote (see [`write_file`]).
 pub fn write_plant(path: &Path, model: &PlantModel, comment: &str) -> Result<(), OutputError> {
-    let staging = path.with_extension("obj.partial");
-    let written = File::create(&staging).and_then(|f| {
-        let mut w = BufWriter::new(f);
-        obj::write(&mut w, model, comment)?;
-        w.flush()
-    });
-    written.and_then(|()| std::fs::rename(&staging, path)).map_err(|e| {
-        let _ = std::fs::remove_file(&staging);
-        fail(path, e)
+    write_file(path, &[], |staging| {
+        File::create(staging)
+            .and_then(|f| {
+                let mut w = BufWriter::new(f);
+                obj::write(&mut w, model, comment)?;
+                w.flush()
+            })
+            .map_err(|e| fail(path, e))
     })
-}
-
-/// Runs `write` into a staging directory beside `dir` and only then puts it in `dir`'s
-/// place, so that a failure never leaves a directory that looks complete.
-fn write_staged(
-    dir: &Path,
-    write: impl FnOnce(&Path) -> Result<(), OutputError>,
-) -> Result<(), OutputError> {
-    let name = dir.file_name().ok_or_else(|| fail(dir, "not a directory name"))?;
-    let staging = dir.with_file_name(format!("{}.partial", name.to_string_lossy()));
-    if staging.exists() {
-        std::fs::remove_dir_all(&staging).map_err(|e| fail(&staging, e))?;
-    }
-    std::fs::create_dir_all(&staging).map_err(|e| fail(&staging, e))?;
-    if let Err(e) = write(&staging) {
-        let _ = std::fs::remove_dir_all(&staging);
-        return Err(e);
-    }
-    if dir.exists() {
-        std::fs::remove_dir_all(dir).map_err(|e| fail(dir, e))?;
-    }
-    std::fs::rename(&staging, dir).map_err(|e| fail(dir, e))
 }
 
 fn write_all(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputError> {

@@ -1,7 +1,7 @@
 //! Per-organ (per-leaf) deposit and coverage, and the canopy's totals.
 
 use crate::scene::Scene;
-use crate::spray::{Fate, Run, sphere_volume_m3};
+use crate::spray::{Fate, Run, Volume, sphere_volume_m3};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -11,20 +11,25 @@ pub struct OrganRow {
     pub target: String,
     pub plant: String,
     pub organ: String,
+    /// The organ's lowest and highest point: a stem reaches from the base up.
+    pub z_min_m: f64,
+    pub z_max_m: f64,
     /// One side.
     pub area_cm2: f64,
     pub volume_ul: f64,
     pub deposit_ul_per_cm2: f64,
     pub film_mean_um: f64,
     pub film_max_um: f64,
-    /// Real droplets the deposit stands for (not simulated ones).
-    pub droplets: f64,
-    pub droplets_per_cm2: f64,
+    /// The expected number of real droplets the deposit stands for: each simulated droplet
+    /// stands for its represented volume over its own volume, hence a fraction.
+    pub expected_droplets: f64,
+    pub expected_droplets_per_cm2: f64,
     /// Stained area with random overlap, 1 - exp(-sum of stain areas / area).
     pub coverage_percent: f64,
     pub upper_volume_ul: f64,
     pub lower_volume_ul: f64,
-    pub upper_percent: f64,
+    /// Of the organ's volume; empty for an organ no droplet reached.
+    pub upper_percent: Option<f64>,
     pub simulated_droplets: u64,
 }
 
@@ -80,39 +85,56 @@ pub fn organ_rows(scene: &Scene, run: &Run) -> Vec<OrganRow> {
         .iter()
         .enumerate()
         .map(|(k, placed)| {
-            let (mut area, mut volume, mut upper, mut film_max) = (0.0, 0.0, 0.0, 0.0f64);
+            let (mut area, mut film_max) = (0.0, 0.0f64);
+            let (mut volume, mut upper) = (Volume::default(), Volume::default());
+            let (mut z_min, mut z_max) = (f64::INFINITY, f64::NEG_INFINITY);
             for t in placed.organ.triangles.clone() {
                 let d = run.books.triangles[t as usize];
                 let a = targets.area_m2(t);
-                let v = d.total().volume.m3();
+                let v = d.total().volume;
                 area += a;
                 volume += v;
-                film_max = film_max.max(v / a);
+                film_max = film_max.max(v.m3() / a);
                 for (side, backface) in [(d.front, false), (d.back, true)] {
                     if targets.is_upper_side(t, backface) {
-                        upper += side.volume.m3();
+                        upper += side.volume;
                     }
                 }
+                for p in targets.triangle(t) {
+                    (z_min, z_max) = (z_min.min(p.z), z_max.max(p.z));
+                }
             }
+            // Sums of exact integers, so the sides add up and the share never exceeds 100.
+            let (volume_m3, upper_m3) = (volume.m3(), upper.m3());
+            let lower_m3 = volume.saturating_sub(upper).m3();
             OrganRow {
                 target: targets.names()[placed.target as usize].clone(),
                 plant: placed.organ.plant.clone(),
                 organ: placed.organ.name.clone(),
+                z_min_m: z_min,
+                z_max_m: z_max,
                 area_cm2: CM2_PER_M2 * area,
-                volume_ul: UL_PER_M3 * volume,
-                deposit_ul_per_cm2: UL_PER_M3 * volume / (CM2_PER_M2 * area),
-                film_mean_um: 1e6 * volume / area,
+                volume_ul: UL_PER_M3 * volume_m3,
+                deposit_ul_per_cm2: UL_PER_M3 * volume_m3 / (CM2_PER_M2 * area),
+                film_mean_um: 1e6 * volume_m3 / area,
                 film_max_um: 1e6 * film_max,
-                droplets: real[k],
-                droplets_per_cm2: real[k] / (CM2_PER_M2 * area),
-                coverage_percent: 100.0 * -(-stain_m2[k] / area).exp_m1(),
-                upper_volume_ul: UL_PER_M3 * upper,
-                lower_volume_ul: UL_PER_M3 * (volume - upper),
-                upper_percent: if volume > 0.0 { 100.0 * upper / volume } else { 0.0 },
+                expected_droplets: real[k],
+                expected_droplets_per_cm2: real[k] / (CM2_PER_M2 * area),
+                coverage_percent: 100.0 * coverage(stain_m2[k], area),
+                upper_volume_ul: UL_PER_M3 * upper_m3,
+                lower_volume_ul: UL_PER_M3 * lower_m3,
+                upper_percent: (volume > Volume::default()).then(|| 100.0 * upper.ratio(volume)),
                 simulated_droplets: simulated[k],
             }
         })
         .collect()
+}
+
+/// The share of `area_m2` stained by stains of `stains_m2` in all that land independently
+/// and uniformly (a Poisson field of stains): 1 - exp(-stains / area). Far below full cover
+/// it is the stains' own area; near it, the overlaps count.
+pub fn coverage(stains_m2: f64, area_m2: f64) -> f64 {
+    -(-stains_m2 / area_m2).exp_m1()
 }
 
 /// The canopy totals, or `None` for a scene without canopies.
@@ -151,10 +173,68 @@ pub fn canopy_figures(scene: &Scene, run: &Run, rows: &[OrganRow]) -> Option<Can
             .targets
             .iter()
             .map(|t| match &t.shape {
-                crate::geometry::TargetShape::Canopy(s) => s.degenerate_triangles,
+                crate::geometry::TargetShape::Canopy(c) => c.degenerate_triangles(),
                 crate::geometry::TargetShape::Plate { .. } => 0,
             })
             .sum(),
         plants,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::coverage;
+    use rand::{RngExt, SeedableRng};
+
+    /// The covered share of the unit square (periodic, so without edges) when `n` discs of
+    /// radius `r` land at random, counted on a grid.
+    fn covered_by_random_discs(n: usize, r: f64, seed: u64) -> f64 {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let centres: Vec<(f64, f64)> = (0..n).map(|_| (rng.random(), rng.random())).collect();
+        let grid = 400;
+        let mut covered = vec![false; grid * grid];
+        let cell = 1.0 / grid as f64;
+        for &(cx, cy) in &centres {
+            let reach = (r / cell).ceil() as i64 + 1;
+            let (i0, j0) = ((cx / cell) as i64, (cy / cell) as i64);
+            for di in -reach..=reach {
+                for dj in -reach..=reach {
+                    let (i, j) =
+                        ((i0 + di).rem_euclid(grid as i64), (j0 + dj).rem_euclid(grid as i64));
+                    let (x, y) = ((i as f64 + 0.5) * cell, (j as f64 + 0.5) * cell);
+                    let dx = (x - cx + 0.5).rem_euclid(1.0) - 0.5;
+                    let dy = (y - cy + 0.5).rem_euclid(1.0) - 0.5;
+                    if dx * dx + dy * dy <= r * r {
+                        covered[i as usize * grid + j as usize] = true;
+                    }
+                }
+            }
+        }
+        covered.iter().filter(|&&c| c).count() as f64 / covered.len() as f64
+    }
+
+    #[test]
+    fn coverage_is_the_union_of_randomly_placed_stains() {
+        // Sparse: 2 % of the area in stains, nearly without overlap; dense: 120 %, where
+        // overlaps leave 30 % bare. Stains of 1 % of the side (40 grid cells across).
+        let r = 0.01;
+        let stain = std::f64::consts::PI * r * r;
+        for (n, no_overlap) in [(64, true), (3820, false)] {
+            let stains = n as f64 * stain;
+            let expected = coverage(stains, 1.0);
+            let counted: f64 =
+                (0..4).map(|seed| covered_by_random_discs(n, r, seed)).sum::<f64>() / 4.0;
+            // Four layouts of the same density: the spread between layouts is under 1 % of
+            // the area at these counts, and the grid's rim error is 0.1 %.
+            assert!(
+                (counted - expected).abs() < 0.01,
+                "{n} stains: counted {counted}, formula {expected}"
+            );
+            if no_overlap {
+                assert!((expected / stains - 1.0).abs() < 0.011, "sparse stains barely overlap");
+            } else {
+                assert!(expected < 0.75 && stains > 1.0, "dense stains overlap: {expected}");
+            }
+        }
+    }
 }

@@ -10,7 +10,7 @@ pub use spectrum::Spectrum;
 pub use transverse::{Gutter, TransverseProfile};
 
 use crate::scene::Scene;
-use crate::spray::{Fate, Run, Tally};
+use crate::spray::{Fate, Run, Tally, Volume};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -98,6 +98,8 @@ pub struct Numerics {
     pub integrator: crate::physics::Integrator,
     /// Droplets stopped at accuracy.max_steps before the end time (booked as airborne).
     pub droplets_stopped_at_step_limit: u64,
+    /// The share of the emitted volume those droplets carry.
+    pub fraction_stopped_at_step_limit: f64,
     /// Droplets stopped because an explicit integrator blew up (booked as airborne).
     pub droplets_stopped_diverged: u64,
 }
@@ -166,6 +168,10 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
     }
 
     let transverse = scene.transverse.as_ref().map(|t| TransverseProfile::collect(scene, run, t));
+    let at_step_limit =
+        run.births.iter().zip(&run.outcomes).filter(|(_, o)| o.stopped && !o.diverged);
+    let (stopped_droplets, stopped_volume) =
+        at_step_limit.fold((0u64, Volume::default()), |(n, v), (b, _)| (n + 1, v + b.volume));
     let steps: u64 = run.outcomes.iter().map(|o| o.steps as u64).sum();
     let droplets = run.births.len() as u64;
     let organs = leaves::organ_rows(scene, run);
@@ -192,11 +198,12 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
             rejected_steps: run.outcomes.iter().map(|o| o.rejected_steps as u64).sum(),
             mean_steps_per_droplet: steps as f64 / droplets as f64,
             integrator: scene.accuracy.integrator,
-            droplets_stopped_at_step_limit: run
-                .outcomes
-                .iter()
-                .filter(|o| o.stopped && !o.diverged)
-                .count() as u64,
+            droplets_stopped_at_step_limit: stopped_droplets,
+            fraction_stopped_at_step_limit: if emitted > 0.0 {
+                stopped_volume.m3() / emitted
+            } else {
+                0.0
+            },
             droplets_stopped_diverged: run.outcomes.iter().filter(|o| o.diverged).count() as u64,
         },
         threads: timing.threads,

@@ -28,13 +28,13 @@
 //! (metres per file unit) and `split_components`.
 
 use super::SceneError;
-use super::error::Check;
+use super::error::{Check, exactly};
 use super::obj_file::{ObjOptions, UpAxis, read_obj};
 use crate::Vec3;
-use crate::geometry::{PlantModel, Surface};
-use parry3d_f64::glamx::DMat3;
+use crate::geometry::{Aabb, Canopy, PlacedPlant};
 use rand::{RngExt, SeedableRng};
 use serde::Deserialize;
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 /// How a model file is read; the same keys in single plants and rows (serde's `flatten`
@@ -67,6 +67,7 @@ pub(super) struct PlantEntry {
     unit_m: f64,
     #[serde(default)]
     split_components: bool,
+    #[serde(deserialize_with = "exactly")]
     position_m: [f64; 3],
     #[serde(default)]
     yaw_deg: f64,
@@ -84,6 +85,7 @@ pub(super) struct RowEntry {
     unit_m: f64,
     #[serde(default)]
     split_components: bool,
+    #[serde(deserialize_with = "exactly")]
     origin_m: [f64; 3],
     #[serde(default)]
     row_direction_deg: f64,
@@ -104,45 +106,94 @@ pub(super) struct RowEntry {
 /// More plants than this in one canopy is almost surely a typo.
 const MAX_PLANTS: usize = 1_000_000;
 
-/// Models read once per (file, options).
-struct Models<'a> {
+/// Models read once per (file, options), and the plants placed from them.
+struct Placing<'a> {
     c: &'a Check<'a>,
-    loaded: Vec<(PathBuf, ObjOptions, PlantModel)>,
+    domain: Aabb,
+    loaded: Vec<(PathBuf, ObjOptions)>,
+    /// Per model: its largest distance from the vertical axis, and its lowest and highest
+    /// point, for a quick test that a plant, however turned, stays in the domain.
+    reach: Vec<(f64, f64, f64)>,
+    names: HashSet<String>,
+    canopy: Canopy,
 }
 
-impl Models<'_> {
-    fn get(&mut self, key: &str, m: ModelKeys) -> Result<usize, SceneError> {
+impl Placing<'_> {
+    fn model(&mut self, key: &str, m: ModelKeys) -> Result<usize, SceneError> {
         let unit_m = self.c.positive(&format!("{key}.unit_m"), m.unit_m)?;
         let options = ObjOptions { unit_m, up: m.up_axis, split_components: m.split_components };
         let base = self.c.path.parent().unwrap_or(Path::new("."));
         let path = base.join(m.model);
-        if let Some(i) = self.loaded.iter().position(|(p, o, _)| *p == path && *o == options) {
+        if let Some(i) = self.loaded.iter().position(|(p, o)| *p == path && *o == options) {
             return Ok(i);
         }
-        let model = read_obj(&path, options).map_err(|e| SceneError::InFile {
-            scene: self.c.path.into(),
-            key: format!("{key}.model"),
-            source: Box::new(e),
-        })?;
-        self.loaded.push((path, options, model));
+        let model = read_obj(&path, options)
+            .map_err(|e| self.c.in_file(format!("{key}.model"), "an OBJ model", e))?;
+        let b = model.bounds();
+        let radius = model.vertices().map(|v| v.x.hypot(v.y)).fold(0.0, f64::max);
+        self.reach.push((radius, b.min.z, b.max.z));
+        self.loaded.push((path, options));
+        self.canopy.models.push(model);
         Ok(self.loaded.len() - 1)
+    }
+
+    /// Adds a plant, refused (under `key`) when any part of it lies outside the domain.
+    fn place(&mut self, key: &str, plant: PlacedPlant) -> Result<(), SceneError> {
+        if self.canopy.plants.len() >= MAX_PLANTS {
+            return Err(self.c.invalid(key, format!("makes more than {MAX_PLANTS} plants")));
+        }
+        if !self.names.insert(plant.name.clone()) {
+            return Err(self.c.invalid(key, format!("names a second plant `{}`", plant.name)));
+        }
+        let (radius, z_lo, z_hi) = self.reach[plant.model];
+        let r = plant.scale * radius;
+        let quick = Aabb {
+            min: plant.position + Vec3::new(-r, -r, plant.scale * z_lo),
+            max: plant.position + Vec3::new(r, r, plant.scale * z_hi),
+        };
+        if !self.domain.contains_box(&quick) {
+            let b = self.canopy.plant_bounds(&plant);
+            if !self.domain.contains_box(&b) {
+                return Err(self.c.invalid(
+                    key,
+                    format!(
+                        "puts plant `{}` (partly) outside the domain: it spans {:?} to {:?} m",
+                        plant.name,
+                        b.min.to_array(),
+                        b.max.to_array()
+                    ),
+                ));
+            }
+        }
+        self.canopy.plants.push(plant);
+        Ok(())
     }
 }
 
-/// Reads the plants of a canopy and places them into one surface.
+/// Reads the models of a canopy and places its plants, each inside `domain`.
 pub(super) fn canopy(
     c: &Check,
     key: &str,
     plants: &[PlantEntry],
     rows: &[RowEntry],
-) -> Result<Surface, SceneError> {
+    domain: Aabb,
+    inputs: &mut Vec<PathBuf>,
+) -> Result<Canopy, SceneError> {
     if plants.is_empty() && rows.is_empty() {
         return Err(
             c.invalid(key.trim_end_matches('.'), "needs [[targets.plants]] or [[targets.rows]]")
         );
     }
-    let mut models = Models { c, loaded: Vec::new() };
-    let mut surface = Surface::default();
+    let mut placing = Placing {
+        c,
+        domain,
+        loaded: Vec::new(),
+        reach: Vec::new(),
+        names: HashSet::new(),
+        canopy: Canopy::default(),
+    };
+    // Rows are numbered on from one [[targets.rows]] to the next, so plant names stay unique.
+    let mut rows_before = 0;
     for (i, p) in plants.iter().enumerate() {
         let k = format!("{key}plants[{i}]");
         let keys = ModelKeys {
@@ -151,12 +202,13 @@ pub(super) fn canopy(
             unit_m: p.unit_m,
             split_components: p.split_components,
         };
-        let model = models.get(&k, keys)?;
+        let model = placing.model(&k, keys)?;
         let position = c.point(&format!("{k}.position_m"), p.position_m)?;
-        let yaw = c.finite(&format!("{k}.yaw_deg"), p.yaw_deg)?.to_radians();
+        let yaw_rad = c.finite(&format!("{k}.yaw_deg"), p.yaw_deg)?.to_radians();
         let scale = c.positive(&format!("{k}.scale"), p.scale)?;
         let name = p.name.clone().unwrap_or_else(|| format!("plant{i}"));
-        place(&mut surface, &name, &models.loaded[model].2, position, yaw, scale);
+        let plant = PlacedPlant { name, model, position, yaw_rad, scale };
+        placing.place(&format!("{k}.position_m"), plant)?;
     }
     for (i, r) in rows.iter().enumerate() {
         let k = format!("{key}rows[{i}]");
@@ -166,7 +218,7 @@ pub(super) fn canopy(
             unit_m: r.unit_m,
             split_components: r.split_components,
         };
-        let model = models.get(&k, keys)?;
+        let model = placing.model(&k, keys)?;
         let origin = c.point(&format!("{k}.origin_m"), r.origin_m)?;
         let direction =
             c.finite(&format!("{k}.row_direction_deg"), r.row_direction_deg)?.to_radians();
@@ -190,7 +242,7 @@ pub(super) fn canopy(
             for plant in 0..r.plants_per_row {
                 let mut spread = |amount: f64| amount * (2.0 * rng.random::<f64>() - 1.0);
                 let (da, dc) = (spread(jitter), spread(jitter));
-                let yaw = if r.random_yaw {
+                let yaw_rad = if r.random_yaw {
                     std::f64::consts::TAU * rng.random::<f64>()
                 } else {
                     direction
@@ -198,29 +250,13 @@ pub(super) fn canopy(
                 let position = origin
                     + along * (plant as f64 * plant_spacing + da)
                     + across * (row as f64 * row_spacing + dc);
-                let name = format!("row{}.plant{}", row + 1, plant + 1);
-                place(&mut surface, &name, &models.loaded[model].2, position, yaw, scale);
+                let name = format!("row{}.plant{}", rows_before + row + 1, plant + 1);
+                let plant = PlacedPlant { name, model, position, yaw_rad, scale };
+                placing.place(&format!("{k}.origin_m"), plant)?;
             }
         }
+        rows_before += r.rows;
     }
-    surface.degenerate_triangles = models.loaded.iter().map(|m| m.2.degenerate_triangles).sum();
-    Ok(surface)
-}
-
-/// Adds every organ of `model`, scaled, turned by `yaw` about the vertical and moved to
-/// `position`.
-fn place(
-    surface: &mut Surface,
-    plant: &str,
-    model: &PlantModel,
-    position: Vec3,
-    yaw: f64,
-    scale: f64,
-) {
-    let turn = DMat3::from_rotation_z(yaw);
-    for organ in &model.organs {
-        surface.push_organ(plant, &organ.name, &organ.vertices, &organ.triangles, |v| {
-            position + turn * (scale * v)
-        });
-    }
+    inputs.extend(placing.loaded.into_iter().map(|(path, _)| path));
+    Ok(placing.canopy)
 }

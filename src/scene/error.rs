@@ -1,42 +1,88 @@
-//! What can be wrong with a scene or nozzle file, and how to fix it.
+//! What can be wrong with a scene, nozzle or model file, and how to fix it; and the range
+//! checks that point at the line of the key they refuse.
 
-use std::path::PathBuf;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
 
-/// An error reading a scene or nozzle file. Every variant names the file.
+/// An error reading a scene, nozzle or model file. Every variant names the file, and the line
+/// where it knows it.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
-    /// The file could not be read: check the path (nozzle files are relative to the scene).
+    /// The file could not be read: check the path (files a scene names are relative to it).
+    /// Only regular files are read, and only up to a size limit.
     #[error("{path}: cannot read the file: {source}")]
     Io { path: PathBuf, source: std::io::Error },
 
     /// The file is not valid TOML, has a key the format does not know, lacks a required key,
-    /// or a value has the wrong type. The message gives the line and column.
-    #[error("{path}: {message}")]
-    Syntax { path: PathBuf, message: String },
+    /// or a value has the wrong type or length: fix it at that line and column.
+    #[error("{path}:{line}:{column}: {message}")]
+    Syntax { path: PathBuf, line: usize, column: usize, message: String },
 
-    /// A value is out of range or inconsistent with the rest of the scene: change the key.
-    #[error("{path}: `{key}` {problem}")]
-    Invalid { path: PathBuf, key: String, problem: String },
+    /// A value is out of range or inconsistent with the rest of the file: change the key.
+    #[error("{}: `{key}` {problem}", located(path, *line))]
+    Invalid { path: PathBuf, line: Option<usize>, key: String, problem: String },
 
     /// A line of a model file (OBJ) cannot be read: the message says what is wrong there.
     #[error("{path}:{line}: {problem}")]
     Line { path: PathBuf, line: usize, problem: String },
 
-    /// A file the scene names is wrong: fix that file (or the scene's key).
-    #[error("{scene}: `{key}`: {source}")]
-    InFile { scene: PathBuf, key: String, source: Box<SceneError> },
+    /// A file the scene names is wrong: fix that file (or the scene's key that names it).
+    #[error("{}: `{key}` names {kind} with an error: {source}", located(scene, *line))]
+    InFile {
+        scene: PathBuf,
+        line: Option<usize>,
+        key: String,
+        /// "a nozzle file" or "an OBJ model".
+        kind: &'static str,
+        source: Box<SceneError>,
+    },
 }
 
-/// Range checks that turn a bad value into a [`SceneError::Invalid`] naming its key.
+fn located(path: &Path, line: Option<usize>) -> String {
+    match line {
+        Some(line) => format!("{}:{line}", path.display()),
+        None => path.display().to_string(),
+    }
+}
+
+/// A TOML file being read: its path and text, so that every error can name the file and
+/// point at the line of the key it is about.
 pub(super) struct Check<'a> {
-    pub path: &'a std::path::Path,
+    pub path: &'a Path,
+    text: &'a str,
 }
 
 type Checked<T> = Result<T, SceneError>;
 
-impl Check<'_> {
+impl<'a> Check<'a> {
+    pub fn new(path: &'a Path, text: &'a str) -> Self {
+        Self { path, text }
+    }
+
+    /// The file's contents as `T`. Errors give the line and column and never echo the file:
+    /// a path given by mistake must not print the first line of whatever it names.
+    pub fn parse<T: for<'de> Deserialize<'de>>(&self) -> Checked<T> {
+        toml::from_str(self.text).map_err(|e| {
+            let (line, column) = line_column(self.text, e.span().map_or(0, |s| s.start));
+            SceneError::Syntax {
+                path: self.path.into(),
+                line,
+                column,
+                message: e.message().trim_end().to_string(),
+            }
+        })
+    }
+
     pub fn invalid(&self, key: impl Into<String>, problem: impl Into<String>) -> SceneError {
-        SceneError::Invalid { path: self.path.into(), key: key.into(), problem: problem.into() }
+        let key = key.into();
+        let line = key_line(self.text, &key);
+        SceneError::Invalid { path: self.path.into(), line, key, problem: problem.into() }
+    }
+
+    /// `error` in the file that `key` of this one names.
+    pub fn in_file(&self, key: String, kind: &'static str, error: SceneError) -> SceneError {
+        let line = key_line(self.text, &key);
+        SceneError::InFile { scene: self.path.into(), line, key, kind, source: Box::new(error) }
     }
 
     pub fn finite(&self, key: &str, v: f64) -> Checked<f64> {
@@ -72,11 +118,17 @@ impl Check<'_> {
         }
     }
 
+    /// A point within [`MAX_COORDINATE_M`] of the origin on every axis.
     pub fn point(&self, key: &str, v: [f64; 3]) -> Checked<crate::Vec3> {
-        if v.iter().all(|c| c.is_finite()) {
+        if v.iter().all(|c| c.abs() <= MAX_COORDINATE_M) {
             Ok(crate::Vec3::from_array(v))
         } else {
-            Err(self.invalid(key, format!("must have three finite components, got {v:?}")))
+            Err(self.invalid(
+                key,
+                format!(
+                    "must have three finite components within {MAX_COORDINATE_M:e} m of the origin, got {v:?}"
+                ),
+            ))
         }
     }
 
@@ -95,5 +147,82 @@ impl Check<'_> {
             }
         }
         Ok(())
+    }
+}
+
+/// How far from the origin a scene may reach, m. Products of coordinates stay far from
+/// overflow, and the BVH's loosening (1e-9 relative) stays below a millimetre.
+pub const MAX_COORDINATE_M: f64 = 1e6;
+
+/// 1-based line and column of a byte offset.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+    (line, column)
+}
+
+/// The line of a key path such as `targets[0].size_m[1]` in a TOML text: of the deepest part
+/// of the path the file has (the table, for a key that is missing).
+fn key_line(text: &str, key: &str) -> Option<usize> {
+    use toml::de::{DeTable, DeValue};
+    let root = DeTable::parse(text).ok()?;
+    let mut span = None;
+    let mut table = Some(root.get_ref());
+    let mut value: Option<&DeValue> = None;
+    for part in key.split('.').filter(|p| !p.is_empty()) {
+        let (name, indices) = part.split_once('[').map_or((part, ""), |(n, i)| (n, i));
+        let current = match (value, table) {
+            (Some(v), _) => v.as_table(),
+            (None, t) => t,
+        };
+        let Some(found) = current.and_then(|t| t.get(name)) else { break };
+        span = Some(found.span());
+        let mut at = found;
+        for index in indices.split('[').map(|i| i.trim_end_matches(']')) {
+            let Some(next) = index.parse::<usize>().ok().and_then(|i| at.get_ref().get(i)) else {
+                break;
+            };
+            span = Some(next.span());
+            at = next;
+        }
+        value = Some(at.get_ref());
+        table = None;
+    }
+    span.map(|s| line_column(text, s.start).0)
+}
+
+/// A fixed-length array that refuses extra elements (serde's arrays drop them silently).
+pub(super) fn exactly<'de, D, const N: usize>(d: D) -> Result<[f64; N], D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    let v = Vec::<f64>::deserialize(d)?;
+    let n = v.len();
+    v.try_into()
+        .map_err(|_| serde::de::Error::invalid_length(n, &format!("exactly {N} numbers").as_str()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TEXT: &str = "seed = 1\n\n[domain]\nmin_m = [0, 0, 0]\n\n[[targets]]\nkind = \"plate\"\nsize_m = [1,\n  2]\n\n[[targets]]\nname = \"b\"\n";
+
+    #[test]
+    fn keys_are_found_at_their_lines() {
+        assert_eq!(key_line(TEXT, "seed"), Some(1));
+        assert_eq!(key_line(TEXT, "domain.min_m"), Some(4));
+        assert_eq!(key_line(TEXT, "targets[0].size_m[1]"), Some(9));
+        assert_eq!(key_line(TEXT, "targets[1].name"), Some(12));
+        // A missing key: the deepest part that exists.
+        assert_eq!(key_line(TEXT, "targets[0].cell_mm"), key_line(TEXT, "targets[0]"));
+        assert_eq!(key_line(TEXT, "nothing"), None);
+    }
+
+    #[test]
+    fn offsets_become_lines_and_columns() {
+        assert_eq!(line_column("ab\ncd", 4), (2, 2));
+        assert_eq!(line_column("ab", 0), (1, 1));
     }
 }

@@ -8,6 +8,7 @@ mod error;
 mod nozzle_file;
 mod obj_file;
 mod scene_file;
+mod survey;
 
 pub use error::SceneError;
 pub use nozzle_file::{
@@ -16,12 +17,16 @@ pub use nozzle_file::{
 };
 pub use obj_file::{ObjOptions, UpAxis, read_obj};
 pub use scene_file::read_scene;
+pub use survey::{CanopySurvey, Survey, survey};
 
 use crate::Vec3;
 use crate::geometry::{Aabb, Target};
 use crate::nozzle::Nozzle;
+use crate::output::ScaleKind;
 use crate::physics::{Air, Effects, Liquid};
 use crate::spray::Accuracy;
+use std::ops::RangeInclusive;
+use std::path::PathBuf;
 
 /// A validated scene.
 #[derive(Clone, Debug)]
@@ -47,6 +52,10 @@ pub struct Scene {
     pub transverse: Option<Transverse>,
     /// Stain diameter over droplet diameter, for leaf coverage.
     pub spread_factor: f64,
+    /// How the top view of a canopy's deposit maps values to colours.
+    pub top_view_scale: ScaleKind,
+    /// Every file the scene was read from: the scene file, nozzle files and OBJ models.
+    pub inputs: Vec<PathBuf>,
 }
 
 /// Where and how finely the transverse distribution is collected, as on a patternator.
@@ -61,6 +70,12 @@ pub struct Transverse {
 }
 
 impl Scene {
+    /// The droplet counts a scene of `nozzles` nozzles can run: at least one per nozzle, and
+    /// no more than droplet indices (and random streams) can tell apart.
+    pub fn droplet_range(nozzles: usize) -> RangeInclusive<usize> {
+        nozzles.max(1)..=u32::MAX as usize
+    }
+
     /// The ground's height for the geometry: -inf when there is no ground.
     pub fn ground_z_m(&self) -> f64 {
         self.ground_z_m.unwrap_or(f64::NEG_INFINITY)

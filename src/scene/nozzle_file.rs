@@ -26,7 +26,8 @@
 //! ```
 
 use super::SceneError;
-use super::error::Check;
+use super::error::{Check, exactly};
+use crate::input::{TOML_LIMIT_BYTES, read_text_bounded};
 use crate::nozzle::{
     AlongFan, DiameterSampler, DiameterTable, Family, FluxProfile, Footprint, Measure, Modes,
     NozzleModel, SupportingPoint,
@@ -52,6 +53,7 @@ pub struct Header {
     pub pressure_bar: f64,
     pub flow_rate_l_min: f64,
     pub generation_plane_below_nozzle_m: f64,
+    #[serde(deserialize_with = "exactly")]
     pub diameter_range_um: [f64; 2],
 }
 
@@ -73,6 +75,7 @@ pub struct FootprintFile {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PointFile {
+    #[serde(deserialize_with = "exactly")]
     pub position_mm: [f64; 2],
     pub diameter: DiameterFile,
     pub speed: SpeedFile,
@@ -290,34 +293,21 @@ pub fn write_nozzle_file(path: &Path, file: &NozzleFile, comment: &str) -> std::
     std::fs::write(path, format!("{header}\n{body}"))
 }
 
+/// A scene or nozzle file's text, read as [`read_text_bounded`] reads.
 pub(super) fn read_text(path: &Path) -> Result<String, SceneError> {
-    std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })
-}
-
-pub(super) fn parse<T: for<'de> Deserialize<'de>>(
-    path: &Path,
-    text: &str,
-) -> Result<T, SceneError> {
-    toml::from_str(text)
-        .map_err(|e| SceneError::Syntax { path: path.into(), message: e.to_string() })
+    read_text_bounded(path, TOML_LIMIT_BYTES)
+        .map_err(|source| SceneError::Io { path: path.into(), source })
 }
 
 /// Reads and validates a nozzle file.
 pub fn read_nozzle_file(path: &Path) -> Result<NozzleModel, SceneError> {
-    let file: NozzleFile = parse(path, &read_text(path)?)?;
-    let c = Check { path };
+    let text = read_text(path)?;
+    let c = Check::new(path, &text);
+    let file: NozzleFile = c.parse()?;
     let h = &file.nozzle;
     let depth =
         c.positive("nozzle.generation_plane_below_nozzle_m", h.generation_plane_below_nozzle_m)?;
-    let [d_lo, d_hi] = h.diameter_range_um;
-    c.positive("nozzle.diameter_range_um[0]", d_lo)?;
-    c.positive("nozzle.diameter_range_um[1]", d_hi)?;
-    if d_hi <= d_lo {
-        return Err(c.invalid(
-            "nozzle.diameter_range_um",
-            "must be [smallest, largest] with smallest < largest",
-        ));
-    }
+    let [d_lo, d_hi] = diameter_range(&c, "nozzle.diameter_range_um", h.diameter_range_um)?;
     let f = &file.footprint;
     let y_max_m = 1e-3 * c.positive("footprint.y_max_mm", f.y_max_mm)?;
     let along = match (f.sigma_y0_mm, &f.profile_y_mm, &f.profile_flux) {
@@ -344,7 +334,7 @@ pub fn read_nozzle_file(path: &Path) -> Result<NozzleModel, SceneError> {
         .points
         .iter()
         .enumerate()
-        .map(|(i, p)| point(&c, &format!("points[{i}]"), p, [1e-6 * d_lo, 1e-6 * d_hi]))
+        .map(|(i, p)| point(&c, &format!("points[{i}]"), p, [d_lo, d_hi]))
         .collect::<Result<_, _>>()?;
     Ok(NozzleModel {
         name: h.name.clone(),
@@ -359,6 +349,58 @@ pub fn read_nozzle_file(path: &Path) -> Result<NozzleModel, SceneError> {
 
 pub(super) fn l_min_to_m3_s(l_min: f64) -> f64 {
     l_min * 1e-3 / 60.0
+}
+
+/// Droplets beyond this break up in flight (raindrops do above about 8 mm), um.
+const LARGEST_DIAMETER_UM: f64 = 10_000.0;
+
+/// A diameter range [smallest, largest] in um, checked, in m.
+pub(super) fn diameter_range(
+    c: &Check,
+    key: &str,
+    [lo, hi]: [f64; 2],
+) -> Result<[f64; 2], SceneError> {
+    if !(lo > 0.0 && lo < hi && hi <= LARGEST_DIAMETER_UM) {
+        return Err(c.invalid(
+            key,
+            format!(
+                "must be [smallest, largest] with 0 < smallest < largest <= {LARGEST_DIAMETER_UM} um, got [{lo}, {hi}]"
+            ),
+        ));
+    }
+    Ok([1e-6 * lo, 1e-6 * hi])
+}
+
+/// Refuses a diameter range that cuts away most of a distribution given by percentiles of the
+/// whole spectrum: 5-6 mm around a DV50 of 260 um would run with droplets no nozzle makes.
+/// (A fitted file's family may extend far beyond the instrument's range it was fitted on;
+/// `dropcast check` only warns about those.)
+pub(super) fn check_held(
+    c: &Check,
+    key: &str,
+    sampler: &DiameterSampler,
+    measure: Measure,
+    range_key: &str,
+    [lo, hi]: [f64; 2],
+) -> Result<(), SceneError> {
+    let held = sampler.held_fraction();
+    if held >= DiameterSampler::MIN_HELD_FRACTION {
+        return Ok(());
+    }
+    let measure = match measure {
+        Measure::Volume => "volume",
+        Measure::Number => "number",
+    };
+    Err(c.invalid(
+        key,
+        format!(
+            "has only {:.3} % of its {measure} inside {range_key} = [{}, {}] um; the range must hold at least {} % of the spectrum",
+            100.0 * held,
+            1e6 * lo,
+            1e6 * hi,
+            100.0 * DiameterSampler::MIN_HELD_FRACTION
+        ),
+    ))
 }
 
 fn profile(c: &Check, y_mm: &[f64], flux: &[f64], y_max_m: f64) -> Result<FluxProfile, SceneError> {

@@ -1,15 +1,18 @@
 //! Plant models from Wavefront OBJ files (3D scans, CloudCompare and Blender exports,
 //! functional-structural plant models), read with tobj.
 //!
-//! Every `o`/`g` becomes an organ named after it; faces are triangulated (quads, n-gons);
-//! negative indices are resolved; normals, texture coordinates and materials are ignored (a
-//! missing .mtl is fine); points and lines are skipped; duplicate vertices are merged and
-//! zero-area triangles dropped and counted.
+//! Every `o`/`g` becomes an organ named after it (a name that comes back later in the file
+//! adds to the same organ); faces are triangulated (quads, n-gons); negative indices are
+//! resolved; normals, texture coordinates and materials are ignored (a missing .mtl is
+//! fine); points and lines are skipped; duplicate vertices are merged, and zero-area and
+//! repeated faces dropped and counted. Bytes that are not UTF-8 (a Latin-1 comment from a
+//! localised exporter) are read as Latin-1, line by line.
 
 use super::SceneError;
 use crate::Vec3;
 use crate::geometry::{ModelOrgan, PlantModel};
-use std::collections::HashMap;
+use crate::input::{OBJ_LIMIT_BYTES, read_bounded};
+use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 /// Which axis of the file points up. Many exports (Blender, CloudCompare) are Y-up.
@@ -26,14 +29,20 @@ pub struct ObjOptions {
     /// Metres per file unit (0.01 for a file in centimetres).
     pub unit_m: f64,
     pub up: UpAxis,
-    /// Split each group into its connected components (for files with a single group).
+    /// Split each group into its connected components (for files with a single group),
+    /// named `group.1`, `group.2`, ... from the lowest component up (see
+    /// [`split_components`]).
     pub split_components: bool,
 }
 
 /// Reads an OBJ file.
 pub fn read_obj(path: &Path, options: ObjOptions) -> Result<PlantModel, SceneError> {
-    let text = std::fs::read_to_string(path)
+    let bytes = read_bounded(path, OBJ_LIMIT_BYTES)
         .map_err(|source| SceneError::Io { path: path.into(), source })?;
+    let text = decode(&bytes);
+    if let Some((line, problem)) = non_finite_vertex(&text) {
+        return Err(SceneError::Line { path: path.into(), line, problem });
+    }
     let load = tobj::LoadOptions {
         triangulate: true,
         ignore_points: true,
@@ -55,23 +64,41 @@ pub fn read_obj(path: &Path, options: ObjOptions) -> Result<PlantModel, SceneErr
                 UpAxis::Y => Vec3::new(x, -z, y),
             }
     };
-    let mut organs = Vec::new();
-    let mut degenerate = 0;
+    // tobj starts a new model at every `o`/`g`, also for a name seen before.
+    let mut groups: Vec<(String, Vec<&tobj::Model>)> = Vec::new();
     for (i, model) in models.iter().enumerate() {
         let name = match model.name.as_str() {
             "" | "unnamed_object" => format!("organ{i}"),
             n => n.to_string(),
         };
-        let positions: Vec<Vec3> = model.mesh.positions.chunks_exact(3).map(place).collect();
+        match groups.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, parts)) => parts.push(model),
+            None => groups.push((name, vec![model])),
+        }
+    }
+    let mut organs = Vec::new();
+    let (mut degenerate, mut duplicate) = (0, 0);
+    for (name, parts) in groups {
+        let positions: Vec<Vec3> =
+            parts.iter().flat_map(|m| m.mesh.positions.chunks_exact(3).map(place)).collect();
         let (vertices, remap) = merge_duplicates(&positions);
-        let mut triangles = Vec::with_capacity(model.mesh.indices.len() / 3);
-        for f in model.mesh.indices.chunks_exact(3) {
-            let t = [remap[f[0] as usize], remap[f[1] as usize], remap[f[2] as usize]];
-            if is_degenerate(&vertices, t) {
-                degenerate += 1;
-            } else {
-                triangles.push(t);
+        let mut triangles = Vec::new();
+        let mut seen: HashSet<[u32; 3]> = HashSet::new();
+        let mut first_vertex = 0;
+        for model in parts {
+            for f in model.mesh.indices.chunks_exact(3) {
+                let t = [0, 1, 2].map(|k| remap[first_vertex + f[k] as usize]);
+                let mut key = t;
+                key.sort_unstable();
+                if is_degenerate(&vertices, t) {
+                    degenerate += 1;
+                } else if !seen.insert(key) {
+                    duplicate += 1;
+                } else {
+                    triangles.push(t);
+                }
             }
+            first_vertex += model.mesh.positions.len() / 3;
         }
         if triangles.is_empty() {
             continue;
@@ -86,11 +113,48 @@ pub fn read_obj(path: &Path, options: ObjOptions) -> Result<PlantModel, SceneErr
     if organs.is_empty() {
         return Err(SceneError::Invalid {
             path: path.into(),
+            line: None,
             key: "f".into(),
             problem: "no face with an area: the file holds no surface".into(),
         });
     }
-    Ok(PlantModel { organs, degenerate_triangles: degenerate })
+    Ok(PlantModel { organs, degenerate_triangles: degenerate, duplicate_triangles: duplicate })
+}
+
+/// The file as text: UTF-8 where it is, Latin-1 on the lines where it is not. OBJ keywords
+/// and numbers are ASCII, so only comments and names can differ.
+fn decode(bytes: &[u8]) -> String {
+    match std::str::from_utf8(bytes) {
+        Ok(text) => text.to_string(),
+        Err(_) => bytes
+            .split_inclusive(|&b| b == b'\n')
+            .map(|line| match std::str::from_utf8(line) {
+                Ok(l) => l.to_string(),
+                Err(_) => line.iter().map(|&b| b as char).collect(),
+            })
+            .collect(),
+    }
+}
+
+/// The first vertex with a coordinate that is not a finite number (`v nan 0 0.3`, `inf`, or
+/// beyond f64's range): its line and what is wrong.
+fn non_finite_vertex(text: &str) -> Option<(usize, String)> {
+    text.lines().enumerate().find_map(|(i, line)| {
+        let mut words = line.split_whitespace();
+        if words.next() != Some("v") {
+            return None;
+        }
+        let bad = words.take(3).find(|w| w.parse::<f64>().is_ok_and(|v| !v.is_finite()))?;
+        Some((i + 1, format!("vertex coordinate `{}` is not a finite number", shorten(bad))))
+    })
+}
+
+/// At most 80 characters of a piece of the file, for an error message.
+fn shorten(s: &str) -> String {
+    match s.char_indices().nth(80) {
+        Some((cut, _)) => format!("{}...", &s[..cut]),
+        None => s.to_string(),
+    }
 }
 
 /// The organ with only the vertices its triangles use, in order of first use.
@@ -137,7 +201,10 @@ fn is_degenerate(v: &[Vec3], [a, b, c]: [u32; 3]) -> bool {
     (b - a).cross(c - a).length_squared() <= 1e-24 * longest * longest
 }
 
-/// The connected components of an organ (triangles sharing a vertex), named `name.1`, ...
+/// The connected components of an organ (triangles sharing a vertex), named `name.1`,
+/// `name.2`, ... in order of their lowest point, then of their highest (Z up): in a plant
+/// standing on its base, the stem and the lowest leaves come first. Leaves.csv's
+/// `z_min_m` and `z_max_m` tell a stem (from the base up) from a leaf.
 fn split_components(organ: ModelOrgan) -> Vec<ModelOrgan> {
     let mut parent: Vec<u32> = (0..organ.vertices.len() as u32).collect();
     fn root(parent: &mut [u32], mut i: u32) -> u32 {
@@ -167,6 +234,14 @@ fn split_components(organ: ModelOrgan) -> Vec<ModelOrgan> {
     if parts.len() == 1 {
         return vec![organ];
     }
+    let height = |triangles: &[[u32; 3]]| {
+        let z = triangles.iter().flatten().map(|&v| organ.vertices[v as usize].z);
+        z.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), z| (lo.min(z), hi.max(z)))
+    };
+    parts.sort_by(|a, b| {
+        let ((a_lo, a_hi), (b_lo, b_hi)) = (height(a), height(b));
+        a_lo.total_cmp(&b_lo).then(a_hi.total_cmp(&b_hi))
+    });
     parts
         .into_iter()
         .enumerate()
@@ -209,7 +284,7 @@ fn locate(text: &str, error: tobj::LoadError) -> (usize, String) {
             rest.len() < values || rest.iter().take(values).any(|w| w.parse::<f64>().is_err())
         };
         if bad {
-            return (i + 1, format!("{error}: `{}`", line.trim()));
+            return (i + 1, format!("{error}: `{}`", shorten(line.trim())));
         }
     }
     (0, format!("{error}"))

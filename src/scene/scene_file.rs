@@ -3,12 +3,13 @@
 //! README.md lists the keys with their defaults.
 
 use super::canopy_file::{self, PlantEntry, RowEntry};
-use super::error::Check;
-use super::nozzle_file::{l_min_to_m3_s, parse, read_nozzle_file, read_text};
+use super::error::{Check, exactly};
+use super::nozzle_file::{check_held, diameter_range, l_min_to_m3_s, read_nozzle_file, read_text};
 use super::{Scene, SceneError, Transverse};
 use crate::Vec3;
 use crate::geometry::{Aabb, Target, TargetShape};
-use crate::nozzle::{FamilyKind, Nozzle, NozzleModel, Parametric};
+use crate::nozzle::{FamilyKind, Measure, Nozzle, NozzleModel, Parametric};
+use crate::output::ScaleKind;
 use crate::physics::{Air, Effects, Integrator, Liquid};
 use crate::spray::{Accuracy, Collision};
 use serde::Deserialize;
@@ -19,7 +20,7 @@ use std::path::Path;
 struct SceneFile {
     name: Option<String>,
     seed: u64,
-    droplets: usize,
+    droplets: u64,
     spray_time_s: f64,
     end_time_s: f64,
     #[serde(default)]
@@ -43,6 +44,7 @@ struct SceneFile {
 struct AirFile {
     density_kg_m3: f64,
     viscosity_pa_s: f64,
+    #[serde(deserialize_with = "exactly")]
     wind_m_s: [f64; 3],
 }
 
@@ -108,7 +110,9 @@ impl Default for AccuracyFile {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct DomainFile {
+    #[serde(deserialize_with = "exactly")]
     min_m: [f64; 3],
+    #[serde(deserialize_with = "exactly")]
     max_m: [f64; 3],
 }
 
@@ -122,6 +126,7 @@ struct GroundFile {
 #[serde(deny_unknown_fields)]
 struct NozzleEntry {
     name: Option<String>,
+    #[serde(deserialize_with = "exactly")]
     position_m: [f64; 3],
     #[serde(default)]
     fan_yaw_deg: f64,
@@ -151,7 +156,7 @@ struct ParametricFile {
     generation_plane_below_nozzle_m: f64,
     #[serde(default = "default_velocity_coefficient")]
     velocity_coefficient: f64,
-    #[serde(default = "default_diameter_range_um")]
+    #[serde(default = "default_diameter_range_um", deserialize_with = "exactly")]
     diameter_range_um: [f64; 2],
 }
 
@@ -168,22 +173,35 @@ fn default_diameter_range_um() -> [f64; 2] {
     [10.0, 1500.0]
 }
 
+/// A target as the file has it: one table for every kind, so that serde's errors point at
+/// the key (an internally tagged enum would point at `[[targets]]`); which keys a kind takes
+/// is checked after.
 #[derive(Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-enum TargetEntry {
-    Plate {
-        name: String,
-        center_m: [f64; 3],
-        size_m: [f64; 2],
-        cell_mm: f64,
-    },
-    Canopy {
-        name: String,
-        #[serde(default)]
-        plants: Vec<PlantEntry>,
-        #[serde(default)]
-        rows: Vec<RowEntry>,
-    },
+#[serde(deny_unknown_fields)]
+struct TargetEntry {
+    kind: TargetKind,
+    name: String,
+    #[serde(default, deserialize_with = "some_exactly")]
+    center_m: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "some_exactly")]
+    size_m: Option<[f64; 2]>,
+    cell_mm: Option<f64>,
+    plants: Option<Vec<PlantEntry>>,
+    rows: Option<Vec<RowEntry>>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum TargetKind {
+    Plate,
+    Canopy,
+}
+
+fn some_exactly<'de, D, const N: usize>(d: D) -> Result<Option<[f64; N]>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    exactly(d).map(Some)
 }
 
 #[derive(Deserialize)]
@@ -192,12 +210,22 @@ struct OutputsFile {
     transverse: Option<TransverseFile>,
     #[serde(default = "default_spread_factor")]
     spread_factor: f64,
+    #[serde(default = "default_top_view_scale")]
+    top_view_scale: ScaleKind,
 }
 
 impl Default for OutputsFile {
     fn default() -> Self {
-        Self { transverse: None, spread_factor: default_spread_factor() }
+        Self {
+            transverse: None,
+            spread_factor: default_spread_factor(),
+            top_view_scale: default_top_view_scale(),
+        }
     }
+}
+
+fn default_top_view_scale() -> ScaleKind {
+    ScaleKind::Linear
 }
 
 /// Stains spread to about twice the droplet's diameter on leaves (1.6 to 2.2, MODEL.md).
@@ -219,13 +247,10 @@ fn default_gutter_mm() -> f64 {
 
 /// Reads and validates a scene file and the nozzle files it names.
 pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
-    let file: SceneFile = parse(path, &read_text(path)?)?;
-    let c = Check { path };
+    let text = read_text(path)?;
+    let c = Check::new(path, &text);
+    let file: SceneFile = c.parse()?;
 
-    let droplets = file.droplets;
-    if droplets == 0 || droplets > u32::MAX as usize {
-        return Err(c.invalid("droplets", format!("must lie in [1, {}], got {droplets}", u32::MAX)));
-    }
     let spray_time_s = c.positive("spray_time_s", file.spray_time_s)?;
     let end_time_s = c.positive("end_time_s", file.end_time_s)?;
     if end_time_s < spray_time_s {
@@ -285,92 +310,49 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         None => None,
     };
 
+    // Every file the run reads, so that no output can replace one.
+    let mut inputs = vec![path.to_path_buf()];
     let mut targets: Vec<Target> = Vec::new();
     for (i, t) in file.targets.iter().enumerate() {
-        let key = |s: &str| format!("targets[{i}].{s}");
-        let name = match t {
-            TargetEntry::Plate { name, .. } | TargetEntry::Canopy { name, .. } => name,
-        };
-        if name == crate::report::GENERATION {
-            return Err(c.invalid(
-                key("name"),
-                format!("`{name}` is reserved for the generation plane's spectrum"),
-            ));
+        let shape = target_shape(&c, &format!("targets[{i}]."), t, domain, &mut inputs)?;
+        let key = format!("targets[{i}].name");
+        target_name(&t.name).map_err(|problem| c.invalid(&key, problem))?;
+        if let Some(other) = targets.iter().find(|o| o.name.eq_ignore_ascii_case(&t.name)) {
+            // Film files are named after targets, and some file systems ignore case.
+            return Err(c.invalid(key, format!("`{}` is used by target `{}`", t.name, other.name)));
         }
-        if targets.iter().any(|o| &o.name == name) {
-            return Err(c.invalid(key("name"), format!("`{name}` is used by another target")));
-        }
-        let (shape, place_key) = match t {
-            TargetEntry::Plate { center_m, size_m, cell_mm, .. } => {
-                let center = c.point(&key("center_m"), *center_m)?;
-                let size_m = [
-                    c.positive(&key("size_m[0]"), size_m[0])?,
-                    c.positive(&key("size_m[1]"), size_m[1])?,
-                ];
-                let cell_m = 1e-3 * c.positive(&key("cell_mm"), *cell_mm)?;
-                if size_m.iter().any(|s| s / cell_m > 10_000.0) {
-                    return Err(
-                        c.invalid(key("cell_mm"), "makes more than 10 000 cells along a side")
-                    );
-                }
-                (TargetShape::Plate { center, size_m, cell_m }, key("center_m"))
-            }
-            TargetEntry::Canopy { plants, rows, .. } => {
-                let surface = canopy_file::canopy(&c, &key(""), plants, rows)?;
-                (TargetShape::Canopy(std::sync::Arc::new(surface)), key("plants"))
-            }
-        };
-        let b = shape.bounds();
-        if !(domain.contains(b.min) && domain.contains(b.max)) {
-            let problem = format!(
-                "puts target `{name}` (partly) outside the domain: it spans {:?} to {:?} m",
-                b.min.to_array(),
-                b.max.to_array()
-            );
-            return Err(c.invalid(place_key, problem));
-        }
-        targets.push(Target { name: name.clone(), shape });
+        targets.push(Target { name: t.name.clone(), shape });
     }
 
     let nozzles = file
         .nozzles
         .iter()
         .enumerate()
-        .map(|(i, n)| nozzle(&c, i, n, &domain, ground_z_m, liquid))
+        .map(|(i, n)| nozzle(&c, i, n, &domain, ground_z_m, liquid, &mut inputs))
         .collect::<Result<Vec<_>, _>>()?;
     if nozzles.is_empty() {
         return Err(c.invalid("nozzles", "needs at least one nozzle ([[nozzles]])"));
     }
-    if droplets < nozzles.len() {
+    let droplets = usize::try_from(file.droplets).unwrap_or(usize::MAX);
+    let allowed = Scene::droplet_range(nozzles.len());
+    if !allowed.contains(&droplets) {
         return Err(c.invalid(
             "droplets",
-            format!("must be at least the number of nozzles ({})", nozzles.len()),
+            format!(
+                "must lie in [{}, {}] (at least one per nozzle), got {}",
+                allowed.start(),
+                allowed.end(),
+                file.droplets
+            ),
         ));
     }
 
-    let plate = |i: usize, gutter_width_m: f64| match targets[i].shape {
-        TargetShape::Plate { center, size_m, .. } => {
-            Some(Transverse { target: i, center, size_m, gutter_width_m })
-        }
-        TargetShape::Canopy(_) => None,
-    };
-    let transverse = match &file.outputs.transverse {
-        Some(t) => {
-            let key = "outputs.transverse.target";
-            let target = targets
-                .iter()
-                .position(|x| x.name == t.target)
-                .ok_or_else(|| c.invalid(key, format!("names no target: `{}`", t.target)))?;
-            let w = c.positive("outputs.transverse.gutter_width_mm", t.gutter_width_mm)?;
-            Some(plate(target, 1e-3 * w).ok_or_else(|| c.invalid(key, "must name a plate"))?)
-        }
-        // The first plate collects, with the seed rig's 25 mm gutters.
-        None => (0..targets.len()).find_map(|i| plate(i, 1e-3 * default_gutter_mm())),
-    };
-
+    let transverse = transverse(&c, file.outputs.transverse.as_ref(), &targets)?;
     let name = file.name.clone().unwrap_or_else(|| {
         path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
     });
+    inputs.sort();
+    inputs.dedup();
     Ok(Scene {
         name,
         seed: file.seed,
@@ -388,7 +370,124 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         targets,
         transverse,
         spread_factor: c.within("outputs.spread_factor", file.outputs.spread_factor, 1.0, 10.0)?,
+        top_view_scale: file.outputs.top_view_scale,
+        inputs,
     })
+}
+
+/// Names become file names (`film_<name>.csv`): letters, digits, `-`, `_` and `.`, not
+/// starting with `.`, at most 64 characters.
+fn target_name(name: &str) -> Result<(), String> {
+    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.');
+    if name.is_empty() || name.len() > 64 || name.starts_with('.') || !name.chars().all(allowed) {
+        return Err(format!(
+            "`{name}` cannot name output files: use 1 to 64 letters, digits, `-`, `_` or `.`, not starting with `.`"
+        ));
+    }
+    if name == crate::report::GENERATION {
+        return Err(format!("`{name}` is reserved for the generation plane's spectrum"));
+    }
+    Ok(())
+}
+
+/// A target's shape from the keys its kind takes (`key` ends with `.`), inside `domain`.
+fn target_shape(
+    c: &Check,
+    key: &str,
+    t: &TargetEntry,
+    domain: Aabb,
+    inputs: &mut Vec<std::path::PathBuf>,
+) -> Result<TargetShape, SceneError> {
+    let k = |s: &str| format!("{key}{s}");
+    let needs = |present: bool, name: &str, kind: &str| {
+        if present { Ok(()) } else { Err(c.invalid(k(name), format!("is required for a {kind}"))) }
+    };
+    let refuses = |present: bool, name: &str, kind: &str| {
+        if present { Err(c.invalid(k(name), format!("is not a key of a {kind}"))) } else { Ok(()) }
+    };
+    match t.kind {
+        TargetKind::Plate => {
+            refuses(t.plants.is_some(), "plants", "plate")?;
+            refuses(t.rows.is_some(), "rows", "plate")?;
+            let (Some(center_m), Some(size_m), Some(cell_mm)) = (t.center_m, t.size_m, t.cell_mm)
+            else {
+                needs(t.center_m.is_some(), "center_m", "plate")?;
+                needs(t.size_m.is_some(), "size_m", "plate")?;
+                return Err(c.invalid(k("cell_mm"), "is required for a plate"));
+            };
+            let center = c.point(&k("center_m"), center_m)?;
+            let size_m =
+                [c.positive(&k("size_m[0]"), size_m[0])?, c.positive(&k("size_m[1]"), size_m[1])?];
+            let cell_m = 1e-3 * c.positive(&k("cell_mm"), cell_mm)?;
+            if size_m.iter().any(|s| s / cell_m > 10_000.0) {
+                return Err(c.invalid(k("cell_mm"), "makes more than 10 000 cells along a side"));
+            }
+            let shape = TargetShape::Plate { center, size_m, cell_m };
+            let b = shape.bounds();
+            if !domain.contains_box(&b) {
+                return Err(c.invalid(
+                    k("center_m"),
+                    format!(
+                        "puts target `{}` (partly) outside the domain: it spans {:?} to {:?} m",
+                        t.name,
+                        b.min.to_array(),
+                        b.max.to_array()
+                    ),
+                ));
+            }
+            Ok(shape)
+        }
+        TargetKind::Canopy => {
+            for (present, name) in [
+                (t.center_m.is_some(), "center_m"),
+                (t.size_m.is_some(), "size_m"),
+                (t.cell_mm.is_some(), "cell_mm"),
+            ] {
+                refuses(present, name, "canopy")?;
+            }
+            let (plants, rows) =
+                (t.plants.as_deref().unwrap_or(&[]), t.rows.as_deref().unwrap_or(&[]));
+            let canopy = canopy_file::canopy(c, key, plants, rows, domain, inputs)?;
+            Ok(TargetShape::Canopy(std::sync::Arc::new(canopy)))
+        }
+    }
+}
+
+/// More gutters than this is no patternator.
+const MAX_GUTTERS: f64 = 100_000.0;
+
+/// The plate that collects the transverse distribution: the one named, or the first plate,
+/// with the seed rig's 25 mm gutters.
+fn transverse(
+    c: &Check,
+    file: Option<&TransverseFile>,
+    targets: &[Target],
+) -> Result<Option<Transverse>, SceneError> {
+    let plate = |i: usize, gutter_width_m: f64| match targets[i].shape {
+        TargetShape::Plate { center, size_m, .. } => {
+            Some(Transverse { target: i, center, size_m, gutter_width_m })
+        }
+        TargetShape::Canopy(_) => None,
+    };
+    let Some(t) = file else {
+        return Ok((0..targets.len()).find_map(|i| plate(i, 1e-3 * default_gutter_mm())));
+    };
+    let key = "outputs.transverse.target";
+    let target = targets
+        .iter()
+        .position(|x| x.name == t.target)
+        .ok_or_else(|| c.invalid(key, format!("names no target: `{}`", t.target)))?;
+    let width_key = "outputs.transverse.gutter_width_mm";
+    let w = 1e-3 * c.positive(width_key, t.gutter_width_mm)?;
+    let transverse = plate(target, w).ok_or_else(|| c.invalid(key, "must name a plate"))?;
+    let gutters = transverse.size_m[1] / w + 1.0;
+    if gutters > MAX_GUTTERS {
+        return Err(c.invalid(
+            width_key,
+            format!("makes {gutters:.3e} gutters across the plate; at most {MAX_GUTTERS}"),
+        ));
+    }
+    Ok(Some(transverse))
 }
 
 fn nozzle(
@@ -398,16 +497,16 @@ fn nozzle(
     domain: &Aabb,
     ground_z_m: Option<f64>,
     liquid: Liquid,
+    inputs: &mut Vec<std::path::PathBuf>,
 ) -> Result<Nozzle, SceneError> {
     let key = |s: &str| format!("nozzles[{i}].{s}");
     let model = match (&n.file, &n.parametric) {
         (Some(file), None) => {
-            let base = c.path.parent().unwrap_or(Path::new("."));
-            read_nozzle_file(&base.join(file)).map_err(|e| SceneError::InFile {
-                scene: c.path.into(),
-                key: key("file"),
-                source: Box::new(e),
-            })?
+            let path = c.path.parent().unwrap_or(Path::new(".")).join(file);
+            let model =
+                read_nozzle_file(&path).map_err(|e| c.in_file(key("file"), "a nozzle file", e))?;
+            inputs.push(path);
+            model
         }
         (None, Some(p)) => parametric(c, &key("parametric"), p, liquid)?,
         _ => return Err(c.invalid(key("file"), "give exactly one of `file` and `parametric`")),
@@ -470,13 +569,8 @@ fn parametric(
     if !(dv[0] < dv[1] && dv[1] < dv[2]) {
         return Err(c.invalid(k("dv50_um"), "percentiles must satisfy dv10_um < dv50_um < dv90_um"));
     }
-    let [lo, hi] = p.diameter_range_um;
-    if !(lo > 0.0 && lo < hi && hi.is_finite()) {
-        return Err(c.invalid(
-            k("diameter_range_um"),
-            "must be [smallest, largest] with 0 < smallest < largest",
-        ));
-    }
+    let range_key = k("diameter_range_um");
+    let diameter_range_m = diameter_range(c, &range_key, p.diameter_range_um)?;
     let spec = Parametric {
         name: format!("parametric {}-degree fan, DV50 {} um", p.fan_angle_deg, p.dv50_um),
         fan_angle_rad: c.within(&k("fan_angle_deg"), p.fan_angle_deg, 1.0, 170.0)?.to_radians(),
@@ -492,8 +586,13 @@ fn parametric(
             0.0,
             1.0,
         )?,
-        diameter_range_m: [1e-6 * lo, 1e-6 * hi],
+        diameter_range_m,
     };
-    spec.model(liquid.density_kg_m3)
-        .ok_or_else(|| c.invalid(k("diameter_range_um"), "holds none of the fitted spectrum"))
+    let model = spec
+        .model(liquid.density_kg_m3)
+        .ok_or_else(|| c.invalid(&range_key, "holds none of the fitted spectrum"))?;
+    // Every point has the same spectrum.
+    let sampler = &model.points[0].diameter;
+    check_held(c, &k("dv50_um"), sampler, Measure::Volume, &range_key, diameter_range_m)?;
+    Ok(model)
 }

@@ -22,6 +22,16 @@ impl Volume {
     pub fn m3(self) -> f64 {
         self.0 as f64 * M3_PER_UNIT
     }
+
+    /// `self - other`, or zero when `other` is larger.
+    pub fn saturating_sub(self, other: Volume) -> Volume {
+        Volume(self.0.saturating_sub(other.0))
+    }
+
+    /// `self / whole`, never above 1 when `self <= whole` (both are rounded the same way).
+    pub fn ratio(self, whole: Volume) -> f64 {
+        self.0 as f64 / whole.0 as f64
+    }
 }
 
 impl Add for Volume {

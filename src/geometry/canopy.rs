@@ -1,0 +1,156 @@
+//! Canopies: plant models placed in a field. The scene keeps the placements; the world mesh
+//! (triangles in world coordinates, grouped into organs) is built only when the run's
+//! geometry is, so that its size is known, and checked, before anything that large exists.
+
+use super::Aabb;
+use crate::Vec3;
+use parry3d_f64::glamx::DMat3;
+use std::ops::Range;
+
+/// A plant in its own frame (metres, Z up, the plant's base at the origin), organ by organ.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlantModel {
+    pub organs: Vec<ModelOrgan>,
+    /// Zero-area triangles dropped on reading: they cannot carry film.
+    pub degenerate_triangles: usize,
+    /// Faces that repeated an earlier face of the same organ, dropped on reading: a copy
+    /// would split one surface's deposit at random and slow every ray that meets it.
+    pub duplicate_triangles: usize,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelOrgan {
+    pub name: String,
+    pub vertices: Vec<Vec3>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl PlantModel {
+    /// A model of these organs, with nothing dropped.
+    pub fn new(organs: Vec<ModelOrgan>) -> Self {
+        Self { organs, degenerate_triangles: 0, duplicate_triangles: 0 }
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.organs.iter().map(|o| o.triangles.len()).sum()
+    }
+
+    /// Every vertex of every organ.
+    pub fn vertices(&self) -> impl Iterator<Item = Vec3> + '_ {
+        self.organs.iter().flat_map(|o| o.vertices.iter().copied())
+    }
+
+    /// The box around the model in its own frame.
+    pub fn bounds(&self) -> Aabb {
+        Aabb::around(self.vertices())
+    }
+}
+
+/// One plant of a canopy: which model, and how it is placed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlacedPlant {
+    pub name: String,
+    /// Index into [`Canopy::models`].
+    pub model: usize,
+    /// Where the model's origin goes.
+    pub position: Vec3,
+    /// Turn about the vertical, rad.
+    pub yaw_rad: f64,
+    pub scale: f64,
+}
+
+impl PlacedPlant {
+    /// A model's point in the world.
+    pub fn place(&self, p: Vec3) -> Vec3 {
+        self.position + DMat3::from_rotation_z(self.yaw_rad) * (self.scale * p)
+    }
+}
+
+/// Plants placed from a few models.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Canopy {
+    pub models: Vec<PlantModel>,
+    pub plants: Vec<PlacedPlant>,
+}
+
+/// A contiguous run of a surface's triangles that belongs to one organ of one plant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Organ {
+    pub plant: String,
+    pub name: String,
+    pub triangles: Range<u32>,
+}
+
+/// A canopy's world mesh: every plant's organs in world coordinates.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Surface {
+    pub vertices: Vec<Vec3>,
+    pub triangles: Vec<[u32; 3]>,
+    pub organs: Vec<Organ>,
+}
+
+impl Canopy {
+    /// One plant of `model`, placed as it is.
+    pub fn single(plant: &str, model: PlantModel) -> Self {
+        let plant = PlacedPlant {
+            name: plant.into(),
+            model: 0,
+            position: Vec3::ZERO,
+            yaw_rad: 0.0,
+            scale: 1.0,
+        };
+        Self { models: vec![model], plants: vec![plant] }
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.plants.iter().map(|p| self.models[p.model].triangle_count()).sum()
+    }
+
+    pub fn organ_count(&self) -> usize {
+        self.plants.iter().map(|p| self.models[p.model].organs.len()).sum()
+    }
+
+    /// The box around one plant as placed.
+    pub fn plant_bounds(&self, plant: &PlacedPlant) -> Aabb {
+        Aabb::around(self.models[plant.model].vertices().map(|v| plant.place(v)))
+    }
+
+    /// The box around every plant.
+    pub fn bounds(&self) -> Aabb {
+        self.plants.iter().map(|p| self.plant_bounds(p)).reduce(Aabb::union).unwrap_or_default()
+    }
+
+    /// Zero-area triangles dropped from the canopy's model files (once per file).
+    pub fn degenerate_triangles(&self) -> usize {
+        self.models.iter().map(|m| m.degenerate_triangles).sum()
+    }
+
+    /// Repeated faces dropped from the canopy's model files (once per file).
+    pub fn duplicate_triangles(&self) -> usize {
+        self.models.iter().map(|m| m.duplicate_triangles).sum()
+    }
+
+    /// The world mesh, plant after plant, organ after organ.
+    pub fn surface(&self) -> Surface {
+        let triangles = self.triangle_count();
+        let mut s = Surface {
+            vertices: Vec::new(),
+            triangles: Vec::with_capacity(triangles),
+            organs: Vec::with_capacity(self.organ_count()),
+        };
+        for plant in &self.plants {
+            for organ in &self.models[plant.model].organs {
+                let offset = s.vertices.len() as u32;
+                let first = s.triangles.len() as u32;
+                s.vertices.extend(organ.vertices.iter().map(|&v| plant.place(v)));
+                s.triangles.extend(organ.triangles.iter().map(|t| t.map(|i| i + offset)));
+                s.organs.push(Organ {
+                    plant: plant.name.clone(),
+                    name: organ.name.clone(),
+                    triangles: first..s.triangles.len() as u32,
+                });
+            }
+        }
+        s
+    }
+}

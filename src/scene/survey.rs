@@ -1,0 +1,146 @@
+//! What a user cannot see in a scene file: where the canopies stand, how high the nozzles
+//! and their generation planes are above them, and the likely mistakes (a unit mix-up, a
+//! Y-up model read as Z-up, plants sunk into the ground, droplets born inside the canopy,
+//! droplets that can never land). `dropcast check` prints it; `dropcast run` prints the
+//! warnings before it starts.
+
+use super::Scene;
+use crate::geometry::{Aabb, Canopy, TargetShape};
+use crate::nozzle::DiameterSampler;
+
+/// A canopy target as placed.
+#[derive(Clone, Debug)]
+pub struct CanopySurvey {
+    /// Index into [`Scene::targets`].
+    pub target: usize,
+    pub bounds: Aabb,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Survey {
+    pub canopies: Vec<CanopySurvey>,
+    pub warnings: Vec<String>,
+}
+
+/// Plants shorter or taller than this are no crop, m: most likely a unit mix-up.
+const SHORTEST_PLANT_M: f64 = 0.01;
+const TALLEST_PLANT_M: f64 = 10.0;
+/// Plants standing on the ground reach below it by round-off, not by a millimetre.
+const BELOW_GROUND_TOLERANCE_M: f64 = 1e-3;
+
+/// Surveys a scene.
+pub fn survey(scene: &Scene) -> Survey {
+    let mut s = Survey::default();
+    for (t, target) in scene.targets.iter().enumerate() {
+        let TargetShape::Canopy(canopy) = &target.shape else { continue };
+        let name = &target.name;
+        let plants: Vec<Aabb> = canopy.plants.iter().map(|p| canopy.plant_bounds(p)).collect();
+        let bounds = plants.iter().copied().reduce(Aabb::union).unwrap_or_default();
+        model_warnings(&mut s.warnings, name, canopy);
+        if let Some(ground) = scene.ground_z_m {
+            let below: Vec<f64> = plants
+                .iter()
+                .map(|b| ground - b.min.z)
+                .filter(|&depth| depth > BELOW_GROUND_TOLERANCE_M)
+                .collect();
+            if let Some(deepest) = below.iter().copied().reduce(f64::max) {
+                s.warnings.push(format!(
+                    "canopy `{name}`: {} of {} plants reach below the ground (by up to {deepest:.3} m): a plant's base should sit on the ground (z = {ground} m)",
+                    below.len(),
+                    plants.len()
+                ));
+            }
+        }
+        for n in &scene.nozzles {
+            let plane = n.generation_plane_centre();
+            let over = plane.x >= bounds.min.x
+                && plane.x <= bounds.max.x
+                && plane.y >= bounds.min.y
+                && plane.y <= bounds.max.y;
+            if over && plane.z < bounds.max.z {
+                s.warnings.push(format!(
+                    "nozzle `{}`: its generation plane (z = {:.3} m) lies inside canopy `{name}` (top at z = {:.3} m): droplets are born among the leaves, and leaves above the plane get none; raise the nozzle",
+                    n.name, plane.z, bounds.max.z
+                ));
+            }
+        }
+        s.canopies.push(CanopySurvey { target: t, bounds });
+    }
+    for n in &scene.nozzles {
+        for (k, p) in n.model.points.iter().enumerate() {
+            let held = p.diameter.held_fraction();
+            if held < DiameterSampler::MIN_HELD_FRACTION {
+                s.warnings.push(format!(
+                    "nozzle `{}`: at point {k} of its model `{}` the diameter distribution has only {:.1} % of itself inside the model's diameter range; a fit truncated to an instrument's range may do so, but a distribution written by hand is then mostly never drawn",
+                    n.name,
+                    n.model.name,
+                    100.0 * held
+                ));
+                break;
+            }
+        }
+    }
+    if !scene.effects.gravity {
+        let steps = scene.end_time_s / scene.accuracy.max_step_s;
+        let limit = if steps > scene.accuracy.max_steps as f64 {
+            format!(
+                "; after accuracy.max_steps = {} steps each is stopped and booked as airborne (summary.json counts them)",
+                scene.accuracy.max_steps
+            )
+        } else {
+            String::new()
+        };
+        s.warnings.push(format!(
+            "without gravity droplets settle nowhere: every droplet that misses the targets flies until end_time_s = {} s{limit}; a run can take up to {:.1e} steps",
+            scene.end_time_s,
+            scene.droplets as f64 * steps.min(scene.accuracy.max_steps as f64)
+        ));
+    }
+    s
+}
+
+/// Warnings about the models of one canopy: sizes no crop has, a model lying on its side,
+/// and faces repeated in the files.
+fn model_warnings(warnings: &mut Vec<String>, name: &str, canopy: &Canopy) {
+    for (m, model) in canopy.models.iter().enumerate() {
+        let scales = canopy.plants.iter().filter(|p| p.model == m).map(|p| p.scale);
+        let (lo, hi) = scales.fold((f64::INFINITY, 0.0f64), |(lo, hi), s| (lo.min(s), hi.max(s)));
+        if hi == 0.0 {
+            continue;
+        }
+        let b = model.bounds();
+        let size = b.size();
+        let (shortest, tallest) = (lo * size.z, hi * size.z);
+        let largest = size.max_element() * hi;
+        if largest < SHORTEST_PLANT_M || tallest > TALLEST_PLANT_M {
+            warnings.push(format!(
+                "canopy `{name}`: model {m} is {:.3e} m tall and {:.3e} m across as placed: no crop is that size; check unit_m (metres per unit of the file: 0.01 for centimetres, 0.001 for millimetres)",
+                tallest,
+                hi * size.x.max(size.y)
+            ));
+        } else if shortest < SHORTEST_PLANT_M {
+            warnings.push(format!(
+                "canopy `{name}`: model {m} is only {shortest:.3e} m tall as placed: check unit_m and up_axis"
+            ));
+        }
+        // On its side, a plant reaches far along one horizontal axis from its base (the
+        // model's origin) and is short; a rosette is wide but centred on its base.
+        for (axis, label) in [(0, "X"), (1, "Y")] {
+            let extent = size[axis];
+            let centre = 0.5 * (b.min[axis] + b.max[axis]);
+            if extent > 1.5 * size.z && centre.abs() > 0.3 * extent {
+                warnings.push(format!(
+                    "canopy `{name}`: model {m} looks as if it lies on its side: it reaches {extent:.3} m along {label} from its base but is {:.3} m tall; if the file's up axis is Y (Blender, CloudCompare), set up_axis = \"y\"",
+                    size.z
+                ));
+                break;
+            }
+        }
+        if model.duplicate_triangles > 0 {
+            warnings.push(format!(
+                "canopy `{name}`: {} faces of model {m} repeat an earlier face of the same organ and were dropped (a copy would split one surface's deposit and slow every droplet that meets it)",
+                model.duplicate_triangles
+            ));
+        }
+    }
+}

@@ -1,0 +1,60 @@
+//! What the end-to-end tests share: the binary, the committed scenes, and scratch folders.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+pub fn manifest() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn dropcast() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dropcast"))
+}
+
+/// Runs `dropcast` with `args`; fails the test if it has not ended within `limit` (a hang).
+pub fn run_within(args: &[&std::ffi::OsStr], limit: Duration) -> Output {
+    let mut child =
+        dropcast().args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > limit {
+            child.kill().unwrap();
+            panic!("dropcast {args:?} did not end within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// A committed scene's text, its `../assets/` paths made absolute so it can live anywhere.
+pub fn scene_text(name: &str) -> String {
+    let text = std::fs::read_to_string(manifest().join("scenes").join(name)).unwrap();
+    text.replace("\"../assets/", &format!("\"{}/assets/", manifest().display()))
+}
+
+/// Writes `text` as `name` into `dir`, returning its path.
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// The names in a folder, hidden ones included, sorted.
+pub fn listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
