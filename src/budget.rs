@@ -4,7 +4,8 @@
 //!
 //! The estimate adds the largest structures a run holds at once, per droplet and per
 //! triangle; the sizes of the types come from the compiler, the BVH's from parry's layout.
-//! `tests/robustness.rs` holds the estimate within a factor of the peak memory measured.
+//! Measured against peak resident memory (README, "Memory") it runs 1.3 times high for
+//! droplets and 1.6 times for triangles: on the side of refusing.
 
 use crate::Vec3;
 use crate::geometry::{TargetShape, plate_cells};

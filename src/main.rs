@@ -386,7 +386,7 @@ fn run(
     };
     bar.finish_and_clear();
     let report = dropcast::report::report(&scene, &run, timing);
-    dropcast::output::write_run(folder, &run, &report)?;
+    dropcast::output::write_run(folder, &run, &report, scene.top_view_scale)?;
     let s = &report.summary;
     let n = &s.numerics;
     if n.droplets_stopped_at_step_limit > 0 {

@@ -24,7 +24,7 @@ fn fails(edit: impl Fn(String) -> String) -> String {
         .output()
         .unwrap();
     assert_eq!(result.status.code(), Some(2), "{}", String::from_utf8_lossy(&result.stdout));
-    assert!(!out.exists() && !dir.path().join("out.partial").exists());
+    assert_eq!(common::listing(dir.path()), ["bad.toml"], "a refused run leaves nothing");
     let err = String::from_utf8(result.stderr).unwrap();
     assert!(err.contains("bad.toml"), "names no file: {err}");
     err

@@ -33,22 +33,19 @@ fn a_folder_dropcast_did_not_write_is_refused_and_kept() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("not a dropcast output"), "{}", stderr(&o));
     assert_eq!(listing(&thesis), ["chapter1.tex"]);
-    // Nothing is left beside it but the lock.
-    assert!(
-        listing(dir.path()).iter().all(|n| !n.contains("staging")),
-        "{:?}",
-        listing(dir.path())
-    );
+    // Nothing is left beside it either.
+    assert_eq!(listing(dir.path()), ["scene.toml", "thesis"]);
 }
 
 #[test]
 fn an_output_that_holds_the_scene_or_its_files_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let scenes = dir.path().join("scenes");
-    std::fs::create_dir(&scenes).unwrap();
+    let project = dir.path().join("project");
+    let scenes = project.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
     let scene = quick_scene(&scenes);
     let before = listing(&scenes);
-    for out in [scenes.clone(), dir.path().to_path_buf(), scenes.join(".")] {
+    for out in [scenes.clone(), project.clone(), scenes.join(".")] {
         let o = run(&scene, &out);
         assert_eq!(o.status.code(), Some(2), "{}: {}", out.display(), stderr(&o));
         assert!(
@@ -58,6 +55,7 @@ fn an_output_that_holds_the_scene_or_its_files_is_refused() {
             stderr(&o)
         );
         assert_eq!(listing(&scenes), before);
+        assert_eq!(listing(&project), ["scenes"], "nothing is left beside a refused folder");
     }
     // A nozzle file the scene names counts as well, and so does an OBJ model.
     let nozzles = dir.path().join("nozzles");

@@ -137,8 +137,6 @@ impl OutputFolder {
     /// Claims `dir` for a run that reads `inputs`: refused when it is not a folder, holds
     /// anything dropcast did not write, or holds an input; locked against a second run.
     pub fn claim(dir: &Path, inputs: &[PathBuf]) -> Result<Self, ClaimError> {
-        let beside = Beside::of(dir)?;
-        let lock = beside.take_lock(dir)?;
         if dir.exists() {
             let held = dir.canonicalize().map_err(io_error(dir))?;
             if let Some(input) =
@@ -147,6 +145,11 @@ impl OutputFolder {
                 return Err(ClaimError::HoldsInput { dir: dir.into(), input: input.clone() });
             }
         }
+        // Refused before a lock file is made beside a folder that is not ours; checked again
+        // under the lock, which is what counts.
+        check_replaceable(dir)?;
+        let beside = Beside::of(dir)?;
+        let lock = beside.take_lock(dir)?;
         check_replaceable(dir)?;
         recover_stale(dir, &beside);
         Ok(Self { dir: dir.into(), beside, _lock: lock })

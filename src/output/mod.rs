@@ -11,13 +11,7 @@ mod study_report;
 mod top_view;
 mod vtk;
 
-// TEMPORARY until colour.rs has it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ScaleKind {
-    Linear,
-    Log,
-}
+pub use colour::ScaleKind;
 pub use folder::{ClaimError, MARKER, OutputFolder, claim_file, write_file};
 
 use crate::fit::NozzleFit;
@@ -48,9 +42,15 @@ pub(crate) fn fail(path: &Path, e: impl std::fmt::Display) -> OutputError {
     OutputError::Write { path: path.into(), message: e.to_string() }
 }
 
-/// Writes every output of a run into its claimed folder, replacing a previous output.
-pub fn write_run(folder: OutputFolder, run: &Run, report: &Report) -> Result<(), OutputError> {
-    folder.write(|staging| write_all(staging, run, report))
+/// Writes every output of a run into its claimed folder, replacing a previous output;
+/// `top_view` is the colour scale of a canopy's top view.
+pub fn write_run(
+    folder: OutputFolder,
+    run: &Run,
+    report: &Report,
+    top_view: ScaleKind,
+) -> Result<(), OutputError> {
+    folder.write(|staging| write_all(staging, run, report, top_view))
 }
 
 /// Writes the report of a nozzle fit; `model` is the spectrum drawn from the fitted model,
@@ -85,7 +85,12 @@ pub fn write_plant(path: &Path, model: &PlantModel, comment: &str) -> Result<(),
     })
 }
 
-fn write_all(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputError> {
+fn write_all(
+    dir: &Path,
+    run: &Run,
+    report: &Report,
+    top_view: ScaleKind,
+) -> Result<(), OutputError> {
     let path = dir.join("summary.json");
     let mut json = serde_json::to_string_pretty(&report.summary).map_err(|e| fail(&path, e))?;
     json.push('\n');
@@ -112,13 +117,18 @@ fn write_all(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputError> 
         write_film(dir, run, t, name)?;
     }
     if !report.organs.is_empty() {
-        write_canopy(dir, run, report)?;
+        write_canopy(dir, run, report, top_view)?;
     }
     Ok(())
 }
 
 /// leaves.csv and leaves.json, a PLY per canopy coloured by deposit, and the top view.
-fn write_canopy(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputError> {
+fn write_canopy(
+    dir: &Path,
+    run: &Run,
+    report: &Report,
+    kind: ScaleKind,
+) -> Result<(), OutputError> {
     write_csv(&dir.join("leaves.csv"), &report.organs)?;
     let targets = &run.targets;
     let deposit_of =
@@ -128,18 +138,8 @@ fn write_canopy(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputErro
     let scale = colour::Scale::of(
         &canopy.iter().map(|&t| deposit_of(t)).collect::<Vec<_>>(),
         "deposit_ul_per_cm2",
+        kind,
     );
-
-    #[derive(Serialize)]
-    struct Leaves<'a> {
-        colour_scale: colour::Scale,
-        organs: &'a [crate::report::OrganRow],
-    }
-    let path = dir.join("leaves.json");
-    let json =
-        serde_json::to_string_pretty(&Leaves { colour_scale: scale, organs: &report.organs })
-            .map_err(|e| fail(&path, e))?;
-    std::fs::write(&path, json + "\n").map_err(|e| fail(&path, e))?;
 
     let organ_ids = organ_ids(run);
     for (t, name) in targets.names().iter().enumerate() {
@@ -165,8 +165,21 @@ fn write_canopy(dir: &Path, run: &Run, report: &Report) -> Result<(), OutputErro
     let all: Vec<u32> = (0..targets.triangle_count() as u32).collect();
     let triangles: Vec<_> = all.iter().map(|&i| targets.triangle(i)).collect();
     let deposit: Vec<f64> = all.iter().map(|&i| deposit_of(i)).collect();
-    let path = dir.join("deposit_top.png");
-    top_view::render(&triangles, &deposit, &scale).save(&path).map_err(|e| fail(&path, e))
+    let path = dir.join("deposit_top.svg");
+    let title = format!("Deposit on {} seen from above", report.summary.scene);
+    let top_view = top_view::write_svg(&path, &triangles, &deposit, &scale, &title)
+        .map_err(|e| fail(&path, e))?;
+
+    #[derive(Serialize)]
+    struct Leaves<'a> {
+        colour_scale: colour::Scale,
+        top_view: top_view::TopView,
+        organs: &'a [crate::report::OrganRow],
+    }
+    let path = dir.join("leaves.json");
+    let leaves = Leaves { colour_scale: scale, top_view, organs: &report.organs };
+    let json = serde_json::to_string_pretty(&leaves).map_err(|e| fail(&path, e))?;
+    std::fs::write(&path, json + "\n").map_err(|e| fail(&path, e))
 }
 
 /// Each triangle's organ, numbered within its target in the order of leaves.csv; -1 outside
