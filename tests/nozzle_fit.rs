@@ -233,3 +233,12 @@ fn a_malformed_csv_names_its_file_and_line() {
     assert!(err.contains("bad.csv:3") && err.contains("diameter_um"), "{err}");
     assert!(!dir.path().join("m.toml").exists() && !dir.path().join("r").exists());
 }
+
+#[test]
+fn a_device_given_as_measurements_is_refused_without_reading_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = fit_csv(Path::new("/dev/zero"), dir.path(), "x");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("/dev/zero") && err.contains("not a regular file"), "{err}");
+}

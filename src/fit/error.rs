@@ -26,8 +26,8 @@ pub(super) fn line_error(
 }
 
 pub(super) fn read(path: &std::path::Path) -> Result<String, MeasurementError> {
-    let bytes =
-        std::fs::read(path).map_err(|source| MeasurementError::Io { path: path.into(), source })?;
+    let bytes = crate::input::read_bounded(path, crate::input::MEASUREMENT_LIMIT_BYTES)
+        .map_err(|source| MeasurementError::Io { path: path.into(), source })?;
     // Instrument exports are often Windows-1252; the fields read here are ASCII.
     Ok(String::from_utf8_lossy(&bytes).into_owned())
 }

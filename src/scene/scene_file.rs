@@ -399,9 +399,6 @@ fn target_shape(
     inputs: &mut Vec<std::path::PathBuf>,
 ) -> Result<TargetShape, SceneError> {
     let k = |s: &str| format!("{key}{s}");
-    let needs = |present: bool, name: &str, kind: &str| {
-        if present { Ok(()) } else { Err(c.invalid(k(name), format!("is required for a {kind}"))) }
-    };
     let refuses = |present: bool, name: &str, kind: &str| {
         if present { Err(c.invalid(k(name), format!("is not a key of a {kind}"))) } else { Ok(()) }
     };
@@ -409,12 +406,10 @@ fn target_shape(
         TargetKind::Plate => {
             refuses(t.plants.is_some(), "plants", "plate")?;
             refuses(t.rows.is_some(), "rows", "plate")?;
-            let (Some(center_m), Some(size_m), Some(cell_mm)) = (t.center_m, t.size_m, t.cell_mm)
-            else {
-                needs(t.center_m.is_some(), "center_m", "plate")?;
-                needs(t.size_m.is_some(), "size_m", "plate")?;
-                return Err(c.invalid(k("cell_mm"), "is required for a plate"));
-            };
+            let required = |name: &str| c.invalid(k(name), "is required for a plate");
+            let center_m = t.center_m.ok_or_else(|| required("center_m"))?;
+            let size_m = t.size_m.ok_or_else(|| required("size_m"))?;
+            let cell_mm = t.cell_mm.ok_or_else(|| required("cell_mm"))?;
             let center = c.point(&k("center_m"), center_m)?;
             let size_m =
                 [c.positive(&k("size_m[0]"), size_m[0])?, c.positive(&k("size_m[1]"), size_m[1])?];
