@@ -167,7 +167,7 @@ fn a_droplet_starting_inside_a_closed_surface_lands_on_its_inside() {
         organs.push(ModelOrgan { name: name.into(), vertices, triangles: f });
     }
     let domain = Aabb { min: Vec3::splat(-10.0), max: Vec3::splat(10.0) };
-    let canopy = Canopy::single("box", PlantModel::new(organs));
+    let canopy = Canopy::single("box", PlantModel::new("box", organs));
     let target = Target { name: "box".into(), shape: TargetShape::Canopy(Arc::new(canopy)) };
     let t = Targets::build(&[target], 0.0, domain);
     let o = fly_one(
@@ -198,7 +198,7 @@ fn sliver_triangles_neither_leak_nor_break_the_film() {
     ];
     let f = vec![[0u32, 3, 1], [0, 1, 2], [0, 2, 4], [2, 1, 4]];
     let organ = ModelOrgan { name: "sliver".into(), vertices: v, triangles: f };
-    let s = Canopy::single("p", PlantModel::new(vec![organ]));
+    let s = Canopy::single("p", PlantModel::new("sliver", vec![organ]));
     let domain = Aabb { min: Vec3::splat(-10.0), max: Vec3::splat(10.0) };
     let t = Targets::build(
         &[Target { name: "s".into(), shape: TargetShape::Canopy(Arc::new(s)) }],

@@ -74,7 +74,7 @@ fn icosphere(centre: Vec3, radius: f64, levels: usize) -> (Vec<Vec3>, Vec<[u32; 
 
 fn targets(vertices: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Targets {
     let organ = ModelOrgan { name: "mesh".into(), vertices, triangles };
-    let canopy = Canopy::single("test", PlantModel::new(vec![organ]));
+    let canopy = Canopy::single("test", PlantModel::new("mesh", vec![organ]));
     let target = Target { name: "mesh".into(), shape: TargetShape::Canopy(Arc::new(canopy)) };
     let domain = Aabb { min: Vec3::splat(-10.0), max: Vec3::splat(10.0) };
     Targets::build(&[target], f64::NEG_INFINITY, domain)

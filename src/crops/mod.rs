@@ -22,7 +22,7 @@ pub fn generate(crop: Crop, bbch: u32, seed: u64) -> Result<PlantModel, String> 
         Crop::Wheat => wheat::plant(bbch, seed)?,
         Crop::SugarBeet => beet::plant(bbch, seed)?,
     };
-    Ok(PlantModel::new(organs))
+    Ok(PlantModel::new(format!("{crop:?} at BBCH {bbch}"), organs))
 }
 
 /// A surface swept along a centre line: cross-sections of `across` points (from one edge to

@@ -10,6 +10,8 @@ use std::ops::Range;
 /// A plant in its own frame (metres, Z up, the plant's base at the origin), organ by organ.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlantModel {
+    /// What users call it in messages: its file's name, or the crop it was generated as.
+    pub name: String,
     pub organs: Vec<ModelOrgan>,
     /// Zero-area triangles dropped on reading: they cannot carry film.
     pub degenerate_triangles: usize,
@@ -27,8 +29,8 @@ pub struct ModelOrgan {
 
 impl PlantModel {
     /// A model of these organs, with nothing dropped.
-    pub fn new(organs: Vec<ModelOrgan>) -> Self {
-        Self { organs, degenerate_triangles: 0, duplicate_triangles: 0 }
+    pub fn new(name: impl Into<String>, organs: Vec<ModelOrgan>) -> Self {
+        Self { name: name.into(), organs, degenerate_triangles: 0, duplicate_triangles: 0 }
     }
 
     pub fn triangle_count(&self) -> usize {

@@ -118,7 +118,15 @@ pub fn read_obj(path: &Path, options: ObjOptions) -> Result<PlantModel, SceneErr
             problem: "no face with an area: the file holds no surface".into(),
         });
     }
-    Ok(PlantModel { organs, degenerate_triangles: degenerate, duplicate_triangles: duplicate })
+    let name = path
+        .file_name()
+        .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+    Ok(PlantModel {
+        name,
+        organs,
+        degenerate_triangles: degenerate,
+        duplicate_triangles: duplicate,
+    })
 }
 
 /// The file as text: UTF-8 where it is, Latin-1 on the lines where it is not. OBJ keywords

@@ -104,23 +104,19 @@ pub fn survey(scene: &Scene) -> Survey {
 fn model_warnings(warnings: &mut Vec<String>, name: &str, canopy: &Canopy) {
     for (m, model) in canopy.models.iter().enumerate() {
         let scales = canopy.plants.iter().filter(|p| p.model == m).map(|p| p.scale);
-        let (lo, hi) = scales.fold((f64::INFINITY, 0.0f64), |(lo, hi), s| (lo.min(s), hi.max(s)));
+        let hi = scales.fold(0.0f64, f64::max);
         if hi == 0.0 {
             continue;
         }
         let b = model.bounds();
         let size = b.size();
-        let (shortest, tallest) = (lo * size.z, hi * size.z);
+        let tallest = hi * size.z;
         let largest = size.max_element() * hi;
+        let model_name = &model.name;
         if largest < SHORTEST_PLANT_M || tallest > TALLEST_PLANT_M {
             warnings.push(format!(
-                "canopy `{name}`: model {m} is {:.3e} m tall and {:.3e} m across as placed: no crop is that size; check unit_m (metres per unit of the file: 0.01 for centimetres, 0.001 for millimetres)",
-                tallest,
+                "canopy `{name}`: model `{model_name}` is {tallest:.3e} m tall and {:.3e} m across as placed: no crop is that size; check unit_m (metres per unit of the file: 0.01 for centimetres, 0.001 for millimetres)",
                 hi * size.x.max(size.y)
-            ));
-        } else if shortest < SHORTEST_PLANT_M {
-            warnings.push(format!(
-                "canopy `{name}`: model {m} is only {shortest:.3e} m tall as placed: check unit_m and up_axis"
             ));
         }
         // On its side, a plant reaches far along one horizontal axis from its base (the
@@ -130,7 +126,7 @@ fn model_warnings(warnings: &mut Vec<String>, name: &str, canopy: &Canopy) {
             let centre = 0.5 * (b.min[axis] + b.max[axis]);
             if extent > 1.5 * size.z && centre.abs() > 0.3 * extent {
                 warnings.push(format!(
-                    "canopy `{name}`: model {m} looks as if it lies on its side: it reaches {extent:.3} m along {label} from its base but is {:.3} m tall; if the file's up axis is Y (Blender, CloudCompare), set up_axis = \"y\"",
+                    "canopy `{name}`: model `{model_name}` looks as if it lies on its side: it reaches {extent:.3} m along {label} from its base but is {:.3} m tall; if the file's up axis is Y (Blender, CloudCompare), set up_axis = \"y\"",
                     size.z
                 ));
                 break;
@@ -138,7 +134,7 @@ fn model_warnings(warnings: &mut Vec<String>, name: &str, canopy: &Canopy) {
         }
         if model.duplicate_triangles > 0 {
             warnings.push(format!(
-                "canopy `{name}`: {} faces of model {m} repeat an earlier face of the same organ and were dropped (a copy would split one surface's deposit and slow every droplet that meets it)",
+                "canopy `{name}`: {} faces of model `{model_name}` repeat an earlier face of the same organ and were dropped (a copy would split one surface's deposit and slow every droplet that meets it)",
                 model.duplicate_triangles
             ));
         }
