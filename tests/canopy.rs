@@ -74,43 +74,13 @@ fn wheat_leaves_add_up_to_the_canopy_and_the_books_balance() {
 
 #[test]
 fn the_upper_side_is_the_one_that_faces_up_whatever_the_winding() {
-    let dir = tempfile::tempdir().unwrap();
     // A 20 cm square leaf 0.3 m up, written once counter-clockwise (normal up) and once
     // clockwise (normal down), under a nozzle in still air.
     for (name, faces) in [("up", "f 1 2 3\nf 1 3 4\n"), ("down", "f 1 3 2\nf 1 4 3\n")] {
-        let obj = dir.path().join(format!("{name}.obj"));
-        std::fs::write(
-            &obj,
-            format!("o leaf\nv -0.1 -0.1 0\nv 0.1 -0.1 0\nv 0.1 0.1 0\nv -0.1 0.1 0\n{faces}"),
-        )
-        .unwrap();
-        let scene = dir.path().join(format!("{name}.toml"));
-        let text = format!(
-            r#"seed = 1
-droplets = 4000
-spray_time_s = 1.0
-end_time_s = 100.0
-[physics]
-effects = ["gravity", "drag"]
-[domain]
-min_m = [-2.0, -2.0, 0.0]
-max_m = [2.0, 2.0, 1.5]
-[ground]
-z_m = 0.0
-[[nozzles]]
-parametric = {{ fan_angle_deg = 80.0, flow_rate_l_min = 1.0, pressure_bar = 3.0, dv10_um = 120.0, dv50_um = 250.0, dv90_um = 420.0 }}
-position_m = [0.0, 0.0, 0.8]
-[[targets]]
-kind = "canopy"
-name = "leaf"
-[[targets.plants]]
-model = "{}"
-position_m = [0.0, 0.0, 0.3]
-"#,
-            obj.display()
-        );
-        std::fs::write(&scene, text).unwrap();
-        let out = dir.path().join(format!("out-{name}"));
+        let dir = tempfile::tempdir().unwrap();
+        let nozzle = "parametric = { fan_angle_deg = 80.0, flow_rate_l_min = 1.0, pressure_bar = 3.0, dv10_um = 120.0, dv50_um = 250.0, dv90_um = 420.0 }";
+        let scene = leaves_scene(dir.path(), faces, &[[0.0, 0.0, 0.3]], 1.0, nozzle);
+        let out = dir.path().join("out");
         run(&scene, &out, &[]);
         let upper = column(&out.join("leaves.csv"), "upper_percent");
         let volume = column(&out.join("leaves.csv"), "volume_ul");
@@ -161,34 +131,17 @@ fn the_plant_generator_writes_models_that_read_back() {
     assert!(String::from_utf8_lossy(&r.stderr).contains("BBCH 21 to 69"));
 }
 
-/// A scene of square leaves (0.2 m, one OBJ model) at the given positions under a nozzle
-/// whose droplets are all of one size, sprayed for `spray_time_s`.
+/// A scene of 0.2 m square leaves (one OBJ model whose two triangles are `faces`) at
+/// `positions` 0.5 m below a nozzle (`nozzle` is its model key), sprayed for `spray_time_s`.
 fn leaves_scene(
     dir: &Path,
+    faces: &str,
     positions: &[[f64; 3]],
     spray_time_s: f64,
-    diameter_um: f64,
+    nozzle: &str,
 ) -> std::path::PathBuf {
-    let leaf = write(
-        dir,
-        "leaf.obj",
-        "o leaf\nv -0.1 -0.1 0\nv 0.1 -0.1 0\nv 0.1 0.1 0\nv -0.1 0.1 0\nf 1 2 3\nf 1 3 4\n",
-    );
-    // The catalogue nozzle with every point's spectrum narrowed to one diameter.
-    let catalogue =
-        std::fs::read_to_string(manifest().join("assets/nozzles/11003-3bar-catalogue.toml"))
-            .unwrap();
-    let one_size: String = catalogue
-        .lines()
-        .map(|l| {
-            if l.starts_with("diameter = ") {
-                format!("diameter = {{ family = \"log_normal\", measure = \"volume\", median_um = {diameter_um}, sigma_ln = 0.001 }}\n")
-            } else {
-                format!("{l}\n")
-            }
-        })
-        .collect();
-    let nozzle = write(dir, "one-size.toml", &one_size);
+    let corners = "v -0.1 -0.1 0\nv 0.1 -0.1 0\nv 0.1 0.1 0\nv -0.1 0.1 0\n";
+    let leaf = write(dir, "leaf.obj", &format!("o leaf\n{corners}{faces}"));
     let plants: String = positions
         .iter()
         .enumerate()
@@ -212,15 +165,33 @@ max_m = [2.0, 2.0, 1.5]
 [ground]
 z_m = 0.0
 [[nozzles]]
-file = "{}"
+{nozzle}
 position_m = [0.0, 0.0, 0.8]
 [[targets]]
 kind = "canopy"
 name = "leaves"
-{plants}"#,
-        nozzle.display()
+{plants}"#
     );
     write(dir, "leaves.toml", &text)
+}
+
+/// The catalogue nozzle with every point's spectrum narrowed to droplets of one diameter,
+/// written into `dir`; its `file` key.
+fn one_size_nozzle(dir: &Path, diameter_um: f64) -> String {
+    let catalogue =
+        std::fs::read_to_string(manifest().join("assets/nozzles/11003-3bar-catalogue.toml"))
+            .unwrap();
+    let one_size: String = catalogue
+        .lines()
+        .map(|l| {
+            if l.starts_with("diameter = ") {
+                format!("diameter = {{ family = \"log_normal\", measure = \"volume\", median_um = {diameter_um}, sigma_ln = 0.001 }}\n")
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    format!("file = \"{}\"", write(dir, "one-size.toml", &one_size).display())
 }
 
 fn rows(path: &Path) -> Vec<csv::StringRecord> {
@@ -235,12 +206,14 @@ fn field(path: &Path, name: &str) -> usize {
 fn coverage_is_the_stained_share_of_a_leaf_with_and_without_overlap() {
     // Droplets of 200 um spread to stains of 400 um (spread factor 2). From the volume on the
     // leaf: n = V / (pi/6 d^3) droplets, stains n pi/4 (2 d)^2, coverage 1 - exp(-stains/A).
-    // Sparse (about 2 % stained) the overlap is negligible; dense, it halves the naive sum.
+    // Sparse (about 2 % stained) the overlap is negligible; dense, stains adding up to the
+    // leaf's area leave 37 % of it bare.
     let d = 200e-6;
     for (spray_time_s, sparse) in [(0.01, true), (0.4, false)] {
         let dir = tempfile::tempdir().unwrap();
-        let scene =
-            leaves_scene(dir.path(), &[[0.0, 0.0, 0.3], [1.5, 1.5, 0.3]], spray_time_s, 200.0);
+        let nozzle = one_size_nozzle(dir.path(), 200.0);
+        let leaves = [[0.0, 0.0, 0.3], [1.5, 1.5, 0.3]];
+        let scene = leaves_scene(dir.path(), "f 1 2 3\nf 1 3 4\n", &leaves, spray_time_s, &nozzle);
         let out = dir.path().join("out");
         run(&scene, &out, &[]);
         let csv = out.join("leaves.csv");
