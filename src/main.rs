@@ -366,10 +366,10 @@ fn run(
     memory: &MemoryArgs,
 ) -> Result<(), Failure> {
     let scene = load(path, droplets, seed)?;
+    fits(path, &Footprint::of_run(&scene, rayon::current_num_threads()), memory_limit(memory)?)?;
     for w in survey(&scene).warnings {
         warn(&w);
     }
-    fits(path, &Footprint::of_run(&scene, rayon::current_num_threads()), memory_limit(memory)?)?;
     let folder = OutputFolder::claim(out, &scene.inputs)?;
     let bar = ProgressBar::new(scene.droplets as u64).with_style(
         ProgressStyle::with_template(

@@ -37,6 +37,10 @@ pub enum ClaimError {
     )]
     HoldsInput { dir: PathBuf, input: PathBuf },
 
+    /// The output file would replace a file the run reads: write it elsewhere.
+    #[error("{0}: is an input of this run; choose another output path")]
+    IsInput(PathBuf),
+
     /// Another dropcast run writes the same output now: wait for it, or choose another path.
     #[error(
         "{dir}: another dropcast run is writing it (it holds {lock}); wait for it to end or choose another output path"
@@ -319,8 +323,8 @@ pub fn claim_file(path: &Path, inputs: &[PathBuf]) -> Result<(), ClaimError> {
         Err(e) => return Err(io_error(path)(e)),
     };
     let canonical = path.canonicalize().ok();
-    if let Some(input) = inputs.iter().find(|i| i.canonicalize().ok() == canonical) {
-        return Err(ClaimError::HoldsInput { dir: path.into(), input: input.clone() });
+    if inputs.iter().any(|i| i.canonicalize().ok() == canonical) {
+        return Err(ClaimError::IsInput(path.into()));
     }
     if !meta.is_file() {
         return Err(ClaimError::NotOurs { dir: path.into(), why: "is not a regular file".into() });
