@@ -279,6 +279,21 @@ fn check_shows_where_the_canopy_stands_and_warns_of_likely_mistakes() {
             tall.display()
         )
     };
+    // 500 stacked faces, each half its bounding square: 250 layers (not exact repeats, so
+    // not dropped), which every droplet would test.
+    let mut stacked = String::from("o leaf\n");
+    for i in 0..500 {
+        let z = 0.3 + 1e-6 * i as f64;
+        stacked += &format!("v -0.1 -0.1 {z}\nv 0.1 -0.1 {z}\nv 0 0.1 {z}\nf -3 -2 -1\n");
+    }
+    let stacked = write(dir.path(), "stacked.obj", &stacked);
+    let cut = wheat.find("[[targets.rows]]").unwrap();
+    let text = format!(
+        "{}[[targets.plants]]\nmodel = \"{}\"\nposition_m = [0.0, 0.0, 0.0]\n",
+        &wheat[..cut],
+        stacked.display()
+    );
+    assert!(check(&text).contains("250 layers deep"), "{}", check(&text));
     let out = check(&single(""));
     assert!(out.contains("lies on its side") && out.contains("up_axis = \"y\""), "{out}");
     assert!(!check(&single("up_axis = \"y\"\n")).contains("lies on its side"));

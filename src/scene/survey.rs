@@ -25,6 +25,9 @@ pub struct Survey {
 /// Plants shorter or taller than this are no crop, m: most likely a unit mix-up.
 const SHORTEST_PLANT_M: f64 = 0.01;
 const TALLEST_PLANT_M: f64 = 10.0;
+/// More layers of surface than this over the ground is no canopy (a leaf area index is
+/// rarely above 10) but stacked copies of faces.
+const MAX_LAYERS: f64 = 100.0;
 /// Plants standing on the ground reach below it by round-off, not by a millimetre.
 const BELOW_GROUND_TOLERANCE_M: f64 = 1e-3;
 
@@ -37,6 +40,13 @@ pub fn survey(scene: &Scene) -> Survey {
         let plants: Vec<Aabb> = canopy.plants.iter().map(|p| canopy.plant_bounds(p)).collect();
         let bounds = plants.iter().copied().reduce(Aabb::union).unwrap_or_default();
         model_warnings(&mut s.warnings, name, canopy);
+        let size = bounds.size();
+        let layers = projected_area_m2(canopy) / (size.x * size.y).max(f64::MIN_POSITIVE);
+        if layers > MAX_LAYERS {
+            s.warnings.push(format!(
+                "canopy `{name}`: its triangles lie {layers:.0} layers deep on average over the ground they cover (a crop's leaves lie a few, under {MAX_LAYERS}): every droplet that crosses them tests most of them and the run will be slow; look for stacked or repeated faces in its models"
+            ));
+        }
         if let Some(ground) = scene.ground_z_m {
             let below: Vec<f64> = plants
                 .iter()
@@ -139,4 +149,20 @@ fn model_warnings(warnings: &mut Vec<String>, name: &str, canopy: &Canopy) {
             ));
         }
     }
+}
+
+/// The area of every plant's triangles seen from above, m2.
+fn projected_area_m2(canopy: &Canopy) -> f64 {
+    let per_model: Vec<f64> = canopy
+        .models
+        .iter()
+        .map(|m| {
+            m.organs
+                .iter()
+                .flat_map(|o| o.triangles.iter().map(|t| t.map(|v| o.vertices[v as usize])))
+                .map(|[a, b, c]| 0.5 * (b - a).cross(c - a).z.abs())
+                .sum()
+        })
+        .collect();
+    canopy.plants.iter().map(|p| per_model[p.model] * p.scale * p.scale).sum()
 }
