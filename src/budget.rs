@@ -45,13 +45,7 @@ impl Footprint {
                     (nx + 1) * (ny + 1)
                 }
                 // Built once into the canopy's surface and copied into the merged mesh.
-                TargetShape::Canopy(c) => {
-                    2 * c
-                        .plants
-                        .iter()
-                        .map(|p| c.models[p.model].vertices().count() as u64)
-                        .sum::<u64>()
-                }
+                TargetShape::Canopy(c) => 2 * c.vertex_count() as u64,
             })
             .sum();
         // Births with the draws they are made from, outcomes, and the spectra and transverse

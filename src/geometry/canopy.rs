@@ -37,6 +37,10 @@ impl PlantModel {
         self.organs.iter().map(|o| o.triangles.len()).sum()
     }
 
+    pub fn vertex_count(&self) -> usize {
+        self.organs.iter().map(|o| o.vertices.len()).sum()
+    }
+
     /// Every vertex of every organ.
     pub fn vertices(&self) -> impl Iterator<Item = Vec3> + '_ {
         self.organs.iter().flat_map(|o| o.vertices.iter().copied())
@@ -108,6 +112,11 @@ impl Canopy {
         self.plants.iter().map(|p| self.models[p.model].triangle_count()).sum()
     }
 
+    /// Vertices of the world surface: each plant's own copy of its model's.
+    pub fn vertex_count(&self) -> usize {
+        self.plants.iter().map(|p| self.models[p.model].vertex_count()).sum()
+    }
+
     pub fn organ_count(&self) -> usize {
         self.plants.iter().map(|p| self.models[p.model].organs.len()).sum()
     }
@@ -136,7 +145,7 @@ impl Canopy {
     pub fn surface(&self) -> Surface {
         let triangles = self.triangle_count();
         let mut s = Surface {
-            vertices: Vec::new(),
+            vertices: Vec::with_capacity(self.vertex_count()),
             triangles: Vec::with_capacity(triangles),
             organs: Vec::with_capacity(self.organ_count()),
         };

@@ -6,7 +6,6 @@ use super::canopy_file::{self, PlantEntry, RowEntry};
 use super::error::{Check, exactly};
 use super::nozzle_file::{check_held, diameter_range, l_min_to_m3_s, read_nozzle_file, read_text};
 use super::{Scene, SceneError, Transverse};
-use crate::Vec3;
 use crate::geometry::{Aabb, Target, TargetShape};
 use crate::nozzle::{FamilyKind, Measure, Nozzle, NozzleModel, Parametric};
 use crate::output::ScaleKind;
@@ -528,7 +527,14 @@ fn nozzle(
         c.finite(&key("fan_yaw_deg"), n.fan_yaw_deg)?.to_radians(),
         c.within(&key("tilt_deg"), n.tilt_deg, -90.0, 90.0)?.to_radians(),
     );
-    let plane_centre = position + orientation * Vec3::new(0.0, 0.0, -model.generation_depth_m);
+    let nozzle = Nozzle {
+        name: n.name.clone().unwrap_or_else(|| format!("nozzle{i}")),
+        model,
+        position,
+        orientation,
+        flow_rate_m3_s,
+    };
+    let plane_centre = nozzle.generation_plane_centre();
     if !domain.contains(position) || !domain.contains(plane_centre) {
         return Err(c.invalid(
             key("position_m"),
@@ -540,13 +546,7 @@ fn nozzle(
             c.invalid(key("position_m"), "puts the generation plane at or below the ground")
         );
     }
-    Ok(Nozzle {
-        name: n.name.clone().unwrap_or_else(|| format!("nozzle{i}")),
-        model,
-        position,
-        orientation,
-        flow_rate_m3_s,
-    })
+    Ok(nozzle)
 }
 
 fn parametric(
