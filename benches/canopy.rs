@@ -3,7 +3,7 @@
 //! `cargo bench --bench canopy`.
 
 use dropcast::Vec3;
-use dropcast::geometry::{Surface, TargetShape, Targets};
+use dropcast::geometry::{Surface, World};
 use dropcast::scene::{Scene, read_scene};
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
 use parry3d_f64::query::{Ray, RayCast};
@@ -94,14 +94,11 @@ fn fixture() -> &'static Fixture {
 
 fn canopy_of(path: &Path) -> Surface {
     let scene = read_scene(path).unwrap();
-    match &scene.targets[0].shape {
-        TargetShape::Canopy(c) => c.surface(),
-        TargetShape::Plate { .. } => unreachable!("the fixture is a canopy"),
-    }
+    scene.targets()[0].shape.canopy().expect("the fixture is a canopy").surface()
 }
 
-fn build(scene: &Scene) -> Targets {
-    Targets::build(&scene.targets, scene.ground_z_m(), scene.domain)
+fn build(scene: &Scene) -> World {
+    scene.world()
 }
 
 /// Reading the scene (and its model), placing the plants, merging and building the BVH.

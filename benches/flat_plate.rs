@@ -13,10 +13,13 @@ fn main() {
 fn bench_scene(bencher: divan::Bencher, file: &str, droplets: Option<usize>) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(file);
     let mut scene = read_scene(&path).expect("the committed scene is valid");
-    scene.droplets = droplets.unwrap_or(scene.droplets);
+    if let Some(n) = droplets {
+        scene = scene.with_droplets(n).expect("enough droplets for the scene's nozzles");
+    }
+    // A whole run: the world is built, then the droplets flown.
     bencher
-        .counter(divan::counter::ItemsCount::new(scene.droplets))
-        .bench(|| simulate(&scene, &|_| ()));
+        .counter(divan::counter::ItemsCount::new(scene.droplets()))
+        .bench(|| simulate(&scene, &scene.world(), &|_| ()));
 }
 
 #[divan::bench(sample_count = 10)]

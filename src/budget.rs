@@ -2,15 +2,16 @@
 //! run too large for the machine is refused with the figure instead of aborting later
 //! ("memory allocation failed") or being killed after hours.
 //!
-//! The estimate adds the largest structures a run holds at once, per droplet and per
-//! triangle; the sizes of the types come from the compiler, the BVH's from parry's layout.
-//! Measured against peak resident memory (README, "Memory") it runs 1.3 times high for
-//! droplets and 1.6 times for triangles: on the side of refusing.
+//! The estimate adds the largest structures a run holds at once: the world (per triangle),
+//! the books (one per busy thread and the one they merge into: per triangle, per organ, and
+//! the classes of their distributions), and per droplet only what a scene asks to keep
+//! (droplets.csv). The sizes of the types come from the compiler, the BVH's from parry's
+//! layout. README, "Memory", gives it against measured peak resident memory.
 
 use crate::Vec3;
-use crate::geometry::{TargetShape, plate_cells};
+use crate::report::{DropletRow, FilmRow};
 use crate::scene::Scene;
-use crate::spray::{Birth, Outcome, TriangleDeposit};
+use crate::spray::{Birth, Books, OrganBook, Outcome, SpectrumClass, TriangleDeposit, Volume};
 use std::mem::size_of;
 
 /// One line of the estimate: what, how many, and the bytes they take.
@@ -34,41 +35,48 @@ const BVH_BYTES_PER_TRIANGLE: u64 = 2 * 56 + 16 + 32;
 impl Footprint {
     /// The estimate for one run of `scene` on `threads` threads.
     pub fn of_run(scene: &Scene, threads: usize) -> Self {
-        let droplets = scene.droplets as u64;
+        let books = threads as u64 + 1;
+        let kept = if scene.keep_droplets { scene.droplets as u64 } else { 0 };
         let triangles: u64 = scene.targets.iter().map(|t| t.shape.triangle_count()).sum();
+        let organs: u64 = scene
+            .targets
+            .iter()
+            .filter_map(|t| t.shape.canopy())
+            .map(|c| c.organ_count() as u64)
+            .sum();
+        // A canopy's surface is built once and copied into the world's mesh.
         let vertices: u64 = scene
             .targets
             .iter()
-            .map(|t| match &t.shape {
-                TargetShape::Plate { size_m, cell_m, .. } => {
-                    let (nx, ny) = plate_cells(*size_m, *cell_m);
-                    (nx + 1) * (ny + 1)
-                }
-                // Built once into the canopy's surface and copied into the merged mesh.
-                TargetShape::Canopy(c) => 2 * c.vertex_count() as u64,
-            })
+            .map(|t| t.shape.vertex_count() * if t.shape.canopy().is_some() { 2 } else { 1 })
             .sum();
-        // Births with the draws they are made from, outcomes, and the spectra and transverse
-        // deposits of the report (a droplet is in at most two).
-        let per_droplet =
-            2 * size_of::<Birth>() + size_of::<Outcome>() + 3 * size_of::<(f64, f64)>();
-        // The merged mesh and its boxes, areas and maps; the per-thread books (and the one
-        // they merge into); the report's organ map; one target's film rows as written.
+        // Kept droplets, the copy a merge makes of them, and their rows in the report.
+        let per_droplet = 2 * size_of::<(Birth, Outcome)>() + size_of::<DropletRow>() + 16;
+        // The world's mesh, boxes, areas and maps; the books; the report's film rows with
+        // their triangles and organ numbers.
         let per_triangle = size_of::<[u32; 3]>()
             + size_of::<[Vec3; 2]>()
-            + 2 * size_of::<f64>()
-            + size_of::<u32>()
-            + (threads + 2) * size_of::<TriangleDeposit>()
-            + size_of::<u32>()
+            + size_of::<f64>()
+            + 2 * size_of::<u32>()
+            + 1
+            + books as usize * size_of::<TriangleDeposit>()
+            + size_of::<FilmRow>()
             + size_of::<[Vec3; 3]>()
-            + 15 * size_of::<f64>();
-        let gutters = scene
-            .transverse
-            .as_ref()
-            .map_or(0, |t| (t.size_m[1] / t.gutter_width_m).ceil() as u64 + 1);
+            + size_of::<i64>();
+        // The spectra (generation and one per target) and arrival times in every book.
+        let one_book = Books::new(&scene.book_layout_sized(0, 0));
+        let classes = (one_book.generation.classes.len() * (1 + scene.targets.len())) as u64;
+        let distributions = classes * size_of::<SpectrumClass>() as u64
+            + one_book.arrival.iter().map(|a| a.flight_log10_s.bins() as u64).sum::<u64>()
+                * size_of::<Volume>() as u64
+            + one_book
+                .transverse
+                .as_ref()
+                .map_or(0, |t| (t.across.bins() + t.gutters.len()) as u64)
+                * size_of::<Volume>() as u64;
         Self {
             needs: vec![
-                Need { what: "droplets", count: droplets, bytes: droplets * per_droplet as u64 },
+                Need { what: "kept droplets", count: kept, bytes: kept * per_droplet as u64 },
                 Need {
                     what: "triangles",
                     count: triangles,
@@ -79,7 +87,12 @@ impl Footprint {
                     count: vertices,
                     bytes: vertices * size_of::<Vec3>() as u64,
                 },
-                Need { what: "gutters", count: gutters, bytes: gutters * 4 * 8 },
+                Need {
+                    what: "organs",
+                    count: organs,
+                    bytes: organs * books * size_of::<OrganBook>() as u64,
+                },
+                Need { what: "books", count: books, bytes: books * distributions },
             ],
         }
     }

@@ -3,11 +3,10 @@
 use clap::{Parser, Subcommand};
 use dropcast::Vec3;
 use dropcast::budget::{Footprint, gigabytes};
-use dropcast::geometry::{Aabb, TargetShape, Targets};
+use dropcast::geometry::{Aabb, World};
 use dropcast::output::{ClaimError, OutputError, OutputFolder};
 use dropcast::physics::{
-    Air, DragLaw, Effects, FlightModel, Integrator, Liquid, STANDARD_GRAVITY_M_S2,
-    terminal_velocity,
+    Air, DragLaw, Effects, Liquid, STANDARD_GRAVITY_M_S2, Terms, terminal_velocity,
 };
 use dropcast::scene::{Scene, read_scene, survey};
 use dropcast::spray::{self, Accuracy, Birth, Fate, Volume};
@@ -298,27 +297,20 @@ fn load(path: &Path, droplets: Option<usize>, seed: Option<u64>) -> Result<Scene
     let mut scene = read_scene(path).map_err(|e| Failure::Input(e.to_string()))?;
     if let Some(n) = droplets {
         droplet_count(&scene, "--droplets", n)?;
-        scene.droplets = n;
+        scene = scene.with_droplets(n).expect("checked");
     }
     if let Some(s) = seed {
-        scene.seed = s;
+        scene = scene.with_seed(s);
     }
     Ok(scene)
 }
 
-/// Refuses a droplet count the scene cannot run: fewer than one per nozzle would leave a
-/// nozzle's flow unemitted.
+/// Refuses a droplet count the scene cannot run, as the scene itself would.
 fn droplet_count(scene: &Scene, flag: &str, n: usize) -> Result<(), Failure> {
-    let allowed = Scene::droplet_range(scene.nozzles.len());
-    if allowed.contains(&n) {
-        return Ok(());
+    match scene.clone().with_droplets(n) {
+        Ok(_) => Ok(()),
+        Err(e) => Err(Failure::Input(format!("{flag} {e}"))),
     }
-    Err(Failure::Input(format!(
-        "{flag} must lie in [{}, {}] (at least one droplet per nozzle of `{}`), got {n}",
-        allowed.start(),
-        allowed.end(),
-        scene.name
-    )))
 }
 
 /// The memory a run may use: `--memory-limit-gb`, or what the machine (and its cgroup) has
@@ -369,8 +361,8 @@ fn run(
     for w in survey(&scene).warnings {
         warn(&w);
     }
-    let folder = OutputFolder::claim(out, &scene.inputs)?;
-    let bar = ProgressBar::new(scene.droplets as u64).with_style(
+    let folder = OutputFolder::claim(out, &scene.inputs())?;
+    let bar = ProgressBar::new(scene.droplets() as u64).with_style(
         ProgressStyle::with_template(
             "{elapsed_precise} [{bar:40}] {pos}/{len} droplets ({per_sec}, eta {eta})",
         )
@@ -378,14 +370,16 @@ fn run(
         .progress_chars("=> "),
     );
     let start = Instant::now();
-    let run = spray::simulate(&scene, &|n| bar.inc(n as u64));
+    let world = scene.world();
+    let books = spray::simulate(&scene, &world, &|n| bar.inc(n as u64));
     let timing = dropcast::report::Timing {
         wall_time_s: start.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
     };
     bar.finish_and_clear();
-    let report = dropcast::report::report(&scene, &run, timing);
-    dropcast::output::write_run(folder, &run, &report, scene.top_view_scale)?;
+    let report = dropcast::report::report(&scene, &world, &books, timing);
+    drop((world, books));
+    dropcast::output::write_run(folder, &report)?;
     let s = &report.summary;
     let n = &s.numerics;
     if n.droplets_stopped_at_step_limit > 0 {
@@ -393,7 +387,7 @@ fn run(
             "{} droplets ({:.3} % of the emitted volume) were still flying after accuracy.max_steps = {} steps: they were stopped and booked as airborne where they were; raise max_steps or lower end_time_s",
             n.droplets_stopped_at_step_limit,
             100.0 * n.fraction_stopped_at_step_limit,
-            scene.accuracy.max_steps
+            scene.accuracy().max_steps
         ));
     }
     say!(
@@ -412,41 +406,41 @@ fn run(
 
 fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
     let scene = load(path, None, None)?;
-    let e = scene.effects;
+    let e = scene.effects();
     let effects: Vec<&str> = [(e.gravity, "gravity"), (e.drag, "drag"), (e.buoyancy, "buoyancy")]
         .iter()
         .filter_map(|(on, name)| on.then_some(*name))
         .collect();
-    say!("scene `{}` ({}) is valid", scene.name, path.display())?;
+    say!("scene `{}` ({}) is valid", scene.name(), path.display())?;
     say!(
         "  {} droplets, seed {}, spray {} s, end {} s",
-        scene.droplets,
-        scene.seed,
-        scene.spray_time_s,
-        scene.end_time_s
+        scene.droplets(),
+        scene.seed(),
+        scene.spray_time_s(),
+        scene.end_time_s()
     )?;
     say!(
         "  effects: {}",
         if effects.is_empty() { "none".to_string() } else { effects.join(", ") }
     )?;
-    if !e.drag && scene.wind_m_s != Vec3::ZERO {
+    if !e.drag && scene.wind_m_s() != Vec3::ZERO {
         say!("  note: without drag the wind does not act on droplets")?;
     }
     say!(
         "  air {} kg/m3, {} Pa s, wind {:?} m/s",
-        scene.air.density_kg_m3,
-        scene.air.viscosity_pa_s,
-        scene.wind_m_s.to_array()
+        scene.air().density_kg_m3,
+        scene.air().viscosity_pa_s,
+        scene.wind_m_s().to_array()
     )?;
     say!(
         "  accuracy: {:?} integrator, tolerance {} m, max step {} s, {:?} collisions",
-        scene.accuracy.integrator,
-        scene.accuracy.tolerance_m,
-        scene.accuracy.max_step_s,
-        scene.accuracy.collision
+        scene.accuracy().integrator,
+        scene.accuracy().tolerance_m,
+        scene.accuracy().max_step_s,
+        scene.accuracy().collision
     )?;
     let survey = survey(&scene);
-    for n in &scene.nozzles {
+    for n in scene.nozzles() {
         say!(
             "  nozzle `{}` at {:?} m: `{}` ({}), {:.3} L/min, {} bar, {} supporting points, generation plane {} m below",
             n.name,
@@ -463,18 +457,16 @@ fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
             say!(
                 "    {:.3} m above the top of canopy `{}`; its generation plane {:.3} m above it",
                 n.position.z - c.bounds.max.z,
-                scene.targets[c.target].name,
+                scene.targets()[c.target].name,
                 plane.z - c.bounds.max.z
             )?;
         }
     }
-    for (t, target) in scene.targets.iter().enumerate() {
+    for (t, target) in scene.targets().iter().enumerate() {
         let triangles = target.shape.triangle_count();
-        match &target.shape {
-            TargetShape::Plate { .. } => {
-                say!("  target `{}`: plate of {triangles} triangles", target.name)?
-            }
-            TargetShape::Canopy(c) => {
+        match target.shape.canopy() {
+            None => say!("  target `{}`: plate of {triangles} triangles", target.name)?,
+            Some(c) => {
                 say!(
                     "  target `{}`: canopy of {} plants, {} organs, {triangles} triangles ({} zero-area and {} repeated triangles dropped from its model files)",
                     target.name,
@@ -499,14 +491,14 @@ fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
             }
         }
     }
-    match scene.ground_z_m {
+    match scene.ground_z_m().is_finite().then(|| scene.ground_z_m()) {
         Some(z) => say!("  ground at z = {z} m")?,
         None => say!("  no ground: droplets leave through the domain floor")?,
     }
-    if let Some(t) = &scene.transverse {
+    if let Some(t) = &scene.transverse() {
         say!(
             "  transverse distribution on `{}`, {} mm gutters",
-            scene.targets[t.target].name,
+            scene.targets()[t.target].name,
             1e3 * t.gutter_width_m
         )?;
     }
@@ -544,8 +536,10 @@ fn trace(a: &TraceArgs) -> Result<(), Failure> {
         density_kg_m3: positive("air-density-kg-m3", a.air_density_kg_m3)?,
         viscosity_pa_s: positive("air-viscosity-pa-s", a.air_viscosity_pa_s)?,
     };
-    let liquid =
-        Liquid { density_kg_m3: positive("liquid-density-kg-m3", a.liquid_density_kg_m3)? };
+    let liquid = Liquid {
+        density_kg_m3: positive("liquid-density-kg-m3", a.liquid_density_kg_m3)?,
+        ..Liquid::default()
+    };
     let tolerance_m = positive("tolerance-m", a.tolerance_m)?;
     if tolerance_m > Accuracy::LOOSEST_TOLERANCE_M {
         return Err(bad(
@@ -559,27 +553,29 @@ fn trace(a: &TraceArgs) -> Result<(), Failure> {
     }
     let effects = Effects { gravity: true, drag: true, buoyancy: false };
     let wind = Vec3::new(a.wind_m_s, 0.0, 0.0);
-    let model = FlightModel::new(effects, air, liquid, wind);
+    let terms = Terms::of(effects, air, liquid);
     let far = 1e9;
     let domain = Aabb { min: Vec3::new(-far, -far, 0.0), max: Vec3::new(far, far, far) };
-    let targets = Targets::build(&[], 0.0, domain);
+    let world = World::build(&[], 0.0, domain);
     let velocity = a.velocity_m_s.unwrap_or(Vec3::ZERO);
     let birth = Birth {
+        index: 0,
         nozzle: 0,
         time_s: 0.0,
         position: Vec3::new(0.0, 0.0, height_m),
         velocity,
         diameter_m,
+        nonvolatile_kg: 0.0,
         volume: Volume::default(),
     };
     let accuracy = Accuracy {
         tolerance_m,
         max_step_s,
         max_steps: u32::MAX,
-        integrator: Integrator::Exponential,
+        integrator: dropcast::physics::Integrator::Exponential,
         collision: dropcast::spray::Collision::Ray,
     };
-    let outcome = spray::fly_one(&model, &targets, &accuracy, &birth, 1e9);
+    let outcome = spray::fly_one(&terms, wind, &world, &accuracy, (&birth, 0), 1e9);
     let landed = outcome.fate == Fate::Ground;
     let vt = terminal_velocity(&DragLaw::new(diameter_m, &air, &liquid), STANDARD_GRAVITY_M_S2);
     let json = serde_json::json!({
@@ -745,14 +741,14 @@ fn study(a: &StudyArgs) -> Result<(), Failure> {
     // The statistical study holds its reference beside each run it compares.
     let threads = rayon::current_num_threads();
     let largest = a.counts.iter().copied().chain([a.droplets, a.collision_droplets]).max();
+    // The integrator and collision studies keep every droplet to compare landings.
     let with = |n: usize| {
-        let mut s = scene.clone();
-        s.droplets = n;
-        Footprint::of_run(&s, threads)
+        let s = scene.clone().with_droplets(n).expect("checked above");
+        Footprint::of_run(&s.keeping_droplets(), threads)
     };
     let footprint = Footprint::together([with(a.reference_droplets), with(largest.unwrap_or(1))]);
     fits(&a.scene, &footprint, memory_limit(&a.memory)?)?;
-    let folder = OutputFolder::claim(&a.out, &scene.inputs)?;
+    let folder = OutputFolder::claim(&a.out, &scene.inputs())?;
     let start = Instant::now();
     let show = |r: &dropcast::study::StudyRow| {
         let _ = writeln!(
@@ -791,7 +787,7 @@ fn study(a: &StudyArgs) -> Result<(), Failure> {
     }
     say!(
         "study of {} finished in {:.1} s; outputs in {}",
-        scene.name,
+        scene.name(),
         start.elapsed().as_secs_f64(),
         a.out.display()
     )

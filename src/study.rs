@@ -6,10 +6,11 @@
 //! by Dormand-Prince at a very tight tolerance for the integrators, many more droplets for
 //! the count.
 
+use crate::geometry::World;
 use crate::physics::Integrator;
 use crate::report::{TransverseProfile, organ_rows};
 use crate::scene::Scene;
-use crate::spray::{Collision, Run, simulate};
+use crate::spray::{Books, Collision, simulate};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -71,20 +72,20 @@ fn with(scene: &Scene, integrator: Integrator, setting: f64, droplets: usize, se
     s
 }
 
-fn timed(scene: &Scene) -> (Run, f64) {
+fn timed(scene: &Scene, world: &World) -> (Books, f64) {
     let start = Instant::now();
-    let run = simulate(scene, &|_| ());
-    (run, start.elapsed().as_secs_f64())
+    let books = simulate(scene, world, &|_| ());
+    (books, start.elapsed().as_secs_f64())
 }
 
 /// Gutter fractions of the transverse distribution, if the scene collects one.
-fn transverse(scene: &Scene, run: &Run) -> Option<Vec<f64>> {
-    let t = scene.transverse.as_ref()?;
-    Some(TransverseProfile::collect(scene, run, t).gutters.iter().map(|g| g.fraction).collect())
+fn transverse(scene: &Scene, books: &Books) -> Option<Vec<f64>> {
+    let t = books.transverse.as_ref()?;
+    Some(TransverseProfile::of(t, scene).gutters.iter().map(|g| g.fraction).collect())
 }
 
-fn leaves(scene: &Scene, run: &Run) -> Option<Vec<f64>> {
-    let rows = organ_rows(scene, run);
+fn leaves(world: &World, books: &Books) -> Option<Vec<f64>> {
+    let rows = organ_rows(world, books);
     (!rows.is_empty()).then(|| rows.iter().map(|r| r.volume_ul).collect())
 }
 
@@ -96,15 +97,16 @@ fn relative_l1(a: &[f64], reference: &[f64]) -> f64 {
     l1(a, reference) / reference.iter().sum::<f64>().max(f64::MIN_POSITIVE)
 }
 
-struct Reference {
-    run: Run,
+struct Reference<'w> {
+    books: Books,
+    world: &'w World,
     transverse: Option<Vec<f64>>,
     leaves: Option<Vec<f64>>,
 }
 
-impl Reference {
-    fn new(scene: &Scene, run: Run) -> Self {
-        Self { transverse: transverse(scene, &run), leaves: leaves(scene, &run), run }
+impl<'w> Reference<'w> {
+    fn new(scene: &Scene, world: &'w World, books: Books) -> Self {
+        Self { transverse: transverse(scene, &books), leaves: leaves(world, &books), books, world }
     }
 }
 
@@ -112,14 +114,15 @@ fn row(
     study: &'static str,
     scene: &Scene,
     setting: f64,
-    run: &Run,
+    books: &Books,
     time: f64,
     reference: &Reference,
-    landing: bool,
 ) -> StudyRow {
     let (mut sum, mut max, mut same, mut mismatches) = (0.0, 0.0f64, 0usize, 0usize);
-    if landing {
-        for (o, r) in run.outcomes.iter().zip(&reference.run.outcomes) {
+    // Landing errors need every droplet, which the integrator and collision studies keep.
+    let landing = books.droplets.as_ref().zip(reference.books.droplets.as_ref());
+    if let Some((droplets, reference)) = landing {
+        for ((_, o), (_, r)) in droplets.iter().zip(reference) {
             if std::mem::discriminant(&o.fate) == std::mem::discriminant(&r.fate)
                 && !o.stopped
                 && !r.stopped
@@ -133,25 +136,25 @@ fn row(
             }
         }
     }
-    let steps: u64 = run.outcomes.iter().map(|o| o.steps as u64).sum();
+    let droplets = books.emitted.droplets as usize;
     StudyRow {
         study,
         integrator: scene.accuracy.integrator,
         setting,
-        droplets: run.births.len(),
+        droplets,
         wall_time_s: time,
-        landing_error_mean_m: (landing && same > 0).then(|| sum / same as f64),
-        landing_error_max_m: (landing && same > 0).then_some(max),
+        landing_error_mean_m: (landing.is_some() && same > 0).then(|| sum / same as f64),
+        landing_error_max_m: (landing.is_some() && same > 0).then_some(max),
         fate_mismatches: mismatches,
-        transverse_l1: transverse(scene, run)
+        transverse_l1: transverse(scene, books)
             .zip(reference.transverse.as_ref())
             .map(|(a, b)| l1(&a, b)),
-        leaf_error: leaves(scene, run)
+        leaf_error: leaves(reference.world, books)
             .zip(reference.leaves.as_ref())
             .map(|(a, b)| relative_l1(&a, b)),
-        steps_per_droplet: steps as f64 / run.births.len() as f64,
-        stopped: run.outcomes.iter().filter(|o| o.stopped).count(),
-        diverged: run.outcomes.iter().filter(|o| o.diverged).count(),
+        steps_per_droplet: books.work.steps as f64 / droplets as f64,
+        stopped: (books.work.stopped.droplets + books.work.diverged) as usize,
+        diverged: books.work.diverged as usize,
     }
 }
 
@@ -163,27 +166,27 @@ pub fn integrators(
     end_time_s: f64,
     report: &dyn Fn(&StudyRow),
 ) -> Vec<StudyRow> {
-    let mut base = scene.clone();
+    let world = scene.world();
+    let mut base = scene.clone().keeping_droplets();
     base.end_time_s = end_time_s.min(scene.end_time_s).max(scene.spray_time_s);
     base.accuracy.max_steps = u32::MAX;
     let reference_scene =
         with(&base, Integrator::Dopri5, REFERENCE_TOLERANCE_M, droplets, scene.seed);
-    let (reference_run, reference_time) = timed(&reference_scene);
-    let reference = Reference::new(&reference_scene, reference_run);
+    let (reference_books, reference_time) = timed(&reference_scene, &world);
+    let reference = Reference::new(&reference_scene, &world, reference_books);
     let mut rows = vec![row(
         "reference",
         &reference_scene,
         REFERENCE_TOLERANCE_M,
-        &reference.run,
+        &reference.books,
         reference_time,
         &reference,
-        true,
     )];
     report(&rows[0]);
     for &(integrator, setting) in &INTEGRATOR_SETTINGS {
         let s = with(&base, integrator, setting, droplets, scene.seed);
-        let (run, time) = timed(&s);
-        rows.push(row("integrator", &s, setting, &run, time, &reference, true));
+        let (books, time) = timed(&s, &world);
+        rows.push(row("integrator", &s, setting, &books, time, &reference));
         report(rows.last().expect("just pushed"));
     }
     rows
@@ -193,17 +196,18 @@ pub fn integrators(
 /// each, and how far the ray's deposits are from the sphere's (the `setting` is 1 for
 /// spheres, 0 for rays).
 pub fn collisions(scene: &Scene, droplets: usize, report: &dyn Fn(&StudyRow)) -> Vec<StudyRow> {
-    let mut sphere = scene.clone();
+    let world = scene.world();
+    let mut sphere = scene.clone().keeping_droplets();
     sphere.droplets = droplets;
     sphere.accuracy.collision = Collision::Sphere;
-    let (sphere_run, sphere_time) = timed(&sphere);
-    let reference = Reference::new(&sphere, sphere_run);
+    let (sphere_books, sphere_time) = timed(&sphere, &world);
+    let reference = Reference::new(&sphere, &world, sphere_books);
     let mut ray = sphere.clone();
     ray.accuracy.collision = Collision::Ray;
-    let (ray_run, ray_time) = timed(&ray);
+    let (ray_books, ray_time) = timed(&ray, &world);
     let rows = vec![
-        row("collision", &sphere, 1.0, &reference.run, sphere_time, &reference, true),
-        row("collision", &ray, 0.0, &ray_run, ray_time, &reference, true),
+        row("collision", &sphere, 1.0, &reference.books, sphere_time, &reference),
+        row("collision", &ray, 0.0, &ray_books, ray_time, &reference),
     ];
     rows.iter().for_each(report);
     rows
@@ -220,17 +224,18 @@ pub fn droplet_counts(
 ) -> Vec<StudyRow> {
     let integrator = scene.accuracy.integrator;
     let setting = scene.accuracy.tolerance_m;
+    let world = scene.world();
     let reference_scene =
         with(scene, integrator, setting, reference_droplets, scene.seed.wrapping_add(1_000_000));
-    let (reference_run, _) = timed(&reference_scene);
-    let reference = Reference::new(&reference_scene, reference_run);
+    let (reference_books, _) = timed(&reference_scene, &world);
+    let reference = Reference::new(&reference_scene, &world, reference_books);
     let mut rows = Vec::new();
     for &n in counts {
         let runs: Vec<StudyRow> = (0..repeats as u64)
             .map(|k| {
                 let s = with(scene, integrator, setting, n, scene.seed.wrapping_add(k));
-                let (run, time) = timed(&s);
-                row("droplets", &s, n as f64, &run, time, &reference, false)
+                let (books, time) = timed(&s, &world);
+                row("droplets", &s, n as f64, &books, time, &reference)
             })
             .collect();
         let mean = |f: &dyn Fn(&StudyRow) -> Option<f64>| {

@@ -2,10 +2,10 @@
 
 use dropcast::Vec3;
 use dropcast::geometry::{
-    Aabb, Canopy, Crossing, ModelOrgan, PlantModel, Target, TargetShape, Targets,
+    Aabb, Canopy, Crossing, ModelOrgan, Placement, PlantModel, Target, TargetShape, World,
 };
-use dropcast::physics::{Air, Effects, FlightModel, Liquid, STANDARD_GRAVITY_M_S2};
-use dropcast::spray::{Accuracy, Birth, Fate, Outcome, Volume, fly_one};
+use dropcast::physics::{Air, Effects, Liquid, STANDARD_GRAVITY_M_S2, Terms};
+use dropcast::spray::{Accuracy, Birth, Fate, Outcome, Volume};
 use std::sync::Arc;
 
 const LOOSEST: Accuracy = Accuracy {
@@ -16,22 +16,29 @@ const LOOSEST: Accuracy = Accuracy {
     collision: dropcast::spray::Collision::Ray,
 };
 
-fn model(gravity: bool, wind: Vec3) -> FlightModel {
-    FlightModel::new(
-        Effects { gravity, drag: true, buoyancy: false },
-        Air::default(),
-        Liquid::default(),
-        wind,
-    )
+/// Flies a droplet under drag (and gravity if asked) in a uniform wind at the loosest accuracy.
+fn fly_one(gravity: bool, wind: Vec3, world: &World, birth: &Birth, end_time_s: f64) -> Outcome {
+    let effects = Effects { gravity, drag: true, buoyancy: false };
+    let terms = Terms::of(effects, Air::default(), Liquid::default());
+    dropcast::spray::fly_one(&terms, wind, world, &LOOSEST, (birth, 0), end_time_s)
 }
 
-fn open_air(ground: f64) -> Targets {
+fn open_air(ground: f64) -> World {
     let far = 1e7;
-    Targets::build(&[], ground, Aabb { min: Vec3::new(-far, -far, -far), max: Vec3::splat(far) })
+    World::build(&[], ground, Aabb { min: Vec3::new(-far, -far, -far), max: Vec3::splat(far) })
 }
 
 fn birth(position: Vec3, velocity: Vec3, diameter_m: f64) -> Birth {
-    Birth { nozzle: 0, time_s: 0.0, position, velocity, diameter_m, volume: Volume::from_m3(1e-12) }
+    Birth {
+        index: 0,
+        nozzle: 0,
+        time_s: 0.0,
+        position,
+        velocity,
+        diameter_m,
+        nonvolatile_kg: 0.0,
+        volume: Volume::from_m3(1e-12),
+    }
 }
 
 fn finite(o: &Outcome) -> bool {
@@ -42,9 +49,9 @@ fn finite(o: &Outcome) -> bool {
 fn zero_relative_velocity_is_regular() {
     // At rest in still air without gravity: Re = 0 for the whole flight; nothing moves.
     let at_rest = fly_one(
-        &model(false, Vec3::ZERO),
+        false,
+        Vec3::ZERO,
         &open_air(f64::NEG_INFINITY),
-        &LOOSEST,
         &birth(Vec3::Z, Vec3::ZERO, 50e-6),
         100.0,
     );
@@ -52,13 +59,8 @@ fn zero_relative_velocity_is_regular() {
     assert_eq!(at_rest.position, Vec3::Z);
     // Carried by the wind at exactly its speed: the droplet moves with it, drag stays zero.
     let wind = Vec3::new(3.0, -1.0, 0.0);
-    let carried = fly_one(
-        &model(false, wind),
-        &open_air(f64::NEG_INFINITY),
-        &LOOSEST,
-        &birth(Vec3::Z, wind, 50e-6),
-        10.0,
-    );
+    let carried =
+        fly_one(false, wind, &open_air(f64::NEG_INFINITY), &birth(Vec3::Z, wind, 50e-6), 10.0);
     assert!((carried.position - (Vec3::Z + wind * 10.0)).length() < 1e-9, "{carried:?}");
 }
 
@@ -66,9 +68,9 @@ fn zero_relative_velocity_is_regular() {
 fn a_thirty_metre_per_second_wind_carries_droplets_without_blow_up() {
     for d in [1e-6, 20e-6, 200e-6, 3e-3] {
         let o = fly_one(
-            &model(true, Vec3::new(30.0, 0.0, 0.0)),
+            true,
+            Vec3::new(30.0, 0.0, 0.0),
             &open_air(0.0),
-            &LOOSEST,
             &birth(Vec3::Z, Vec3::ZERO, d),
             1e6,
         );
@@ -87,9 +89,9 @@ fn a_thirty_metre_per_second_wind_carries_droplets_without_blow_up() {
 fn ten_minutes_of_flight_for_a_fine_droplet_settle_at_its_terminal_speed() {
     let d = 3e-6;
     let o = fly_one(
-        &model(true, Vec3::ZERO),
+        true,
+        Vec3::ZERO,
         &open_air(0.0),
-        &LOOSEST,
         &birth(Vec3::Z, Vec3::new(0.0, 0.0, -5.0), d),
         600.0,
     );
@@ -111,23 +113,25 @@ fn plate(center: Vec3, size: f64, cell: f64) -> Target {
     Target {
         name: "plate".into(),
         shape: TargetShape::Plate { center, size_m: [size, size], cell_m: cell },
+        placement: Placement::Fixed,
     }
 }
 
 #[test]
 fn grazing_rays_hit_where_they_cross_and_coplanar_ones_stay_finite() {
     let domain = Aabb { min: Vec3::splat(-10.0), max: Vec3::splat(10.0) };
-    let t = Targets::build(&[plate(Vec3::ZERO, 1.0, 0.01)], f64::NEG_INFINITY, domain);
+    let t = World::build(&[plate(Vec3::ZERO, 1.0, 0.01)], f64::NEG_INFINITY, domain);
     // Falling 1e-6 over 1 m of travel: crosses z = 0 at x = 0.
-    let c = t.first_crossing(Vec3::new(-0.4, 0.1, 0.4e-6), Vec3::new(0.6, 0.1, -0.6e-6));
+    let c = t.first_crossing(Vec3::new(-0.4, 0.1, 0.4e-6), Vec3::new(0.6, 0.1, -0.6e-6), 0.0, 1.0);
     match c {
-        Some(Crossing::Surface { fraction, .. }) => {
-            assert!((fraction - 0.4).abs() < 1e-9, "{fraction}")
+        Some(Crossing::Surface(c)) => {
+            assert!((c.fraction - 0.4).abs() < 1e-9, "{}", c.fraction)
         }
         other => panic!("{other:?}"),
     }
     // In the plate's plane: a miss, not a NaN.
-    assert_eq!(t.first_crossing(Vec3::new(-0.4, 0.1, 0.0), Vec3::new(0.6, 0.1, 0.0)), None);
+    let coplanar = t.first_crossing(Vec3::new(-0.4, 0.1, 0.0), Vec3::new(0.6, 0.1, 0.0), 0.0, 1.0);
+    assert_eq!(coplanar, None);
 }
 
 #[test]
@@ -168,15 +172,14 @@ fn a_droplet_starting_inside_a_closed_surface_lands_on_its_inside() {
     }
     let domain = Aabb { min: Vec3::splat(-10.0), max: Vec3::splat(10.0) };
     let canopy = Canopy::single("box", PlantModel::new("box", organs));
-    let target = Target { name: "box".into(), shape: TargetShape::Canopy(Arc::new(canopy)) };
-    let t = Targets::build(&[target], 0.0, domain);
-    let o = fly_one(
-        &model(true, Vec3::ZERO),
-        &t,
-        &LOOSEST,
-        &birth(Vec3::new(0.0, 0.0, 1.0), Vec3::ZERO, 100e-6),
-        100.0,
-    );
+    let target = Target {
+        name: "box".into(),
+        shape: TargetShape::Canopy(Arc::new(canopy)),
+        placement: Placement::Fixed,
+    };
+    let t = World::build(&[target], 0.0, domain);
+    let o =
+        fly_one(true, Vec3::ZERO, &t, &birth(Vec3::new(0.0, 0.0, 1.0), Vec3::ZERO, 100e-6), 100.0);
     match o.fate {
         // Falls onto the bottom, hit from above: the bottom's normal points down (outward).
         Fate::Deposited { backface, .. } => {
@@ -200,16 +203,20 @@ fn sliver_triangles_neither_leak_nor_break_the_film() {
     let organ = ModelOrgan { name: "sliver".into(), vertices: v, triangles: f };
     let s = Canopy::single("p", PlantModel::new("sliver", vec![organ]));
     let domain = Aabb { min: Vec3::splat(-10.0), max: Vec3::splat(10.0) };
-    let t = Targets::build(
-        &[Target { name: "s".into(), shape: TargetShape::Canopy(Arc::new(s)) }],
+    let t = World::build(
+        &[Target {
+            name: "s".into(),
+            shape: TargetShape::Canopy(Arc::new(s)),
+            placement: Placement::Fixed,
+        }],
         f64::NEG_INFINITY,
         domain,
     );
     for k in 0..1000 {
         let x = 0.001 + 0.998 * k as f64 / 1000.0;
         for y in [0.0, 0.5e-9, 1e-9, -1e-12] {
-            let hit = t.first_crossing(Vec3::new(x, y, 1.0), Vec3::new(x, y, -1.0));
-            assert!(matches!(hit, Some(Crossing::Surface { .. })), "leak at ({x}, {y})");
+            let hit = t.first_crossing(Vec3::new(x, y, 1.0), Vec3::new(x, y, -1.0), 0.0, 1.0);
+            assert!(matches!(hit, Some(Crossing::Surface(_))), "leak at ({x}, {y})");
         }
     }
     assert!((0..4).all(|i| t.area_m2(i) > 0.0 && t.area_m2(i).is_finite()));
@@ -220,16 +227,13 @@ fn a_canopy_ten_kilometres_from_the_origin_keeps_millimetre_accuracy() {
     let flight = |origin: Vec3| {
         let domain =
             Aabb { min: origin - Vec3::new(5.0, 5.0, 0.0), max: origin + Vec3::new(5.0, 5.0, 3.0) };
-        let t = Targets::build(
-            &[plate(origin + Vec3::new(0.0, 0.0, 0.3), 6.0, 0.05)],
-            origin.z,
-            domain,
-        );
+        let t =
+            World::build(&[plate(origin + Vec3::new(0.0, 0.0, 0.3), 6.0, 0.05)], origin.z, domain);
         let start = origin + Vec3::new(0.01, -0.02, 1.0);
         let o = fly_one(
-            &model(true, Vec3::new(1.5, 0.5, 0.0)),
+            true,
+            Vec3::new(1.5, 0.5, 0.0),
             &t,
-            &LOOSEST,
             &birth(start, Vec3::new(0.0, 3.0, -8.0), 150e-6),
             100.0,
         );

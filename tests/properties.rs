@@ -69,16 +69,19 @@ proptest! {
         let path = dir.path().join("scene.toml");
         let integrator = if dopri { "dopri5" } else { "exponential" };
         std::fs::write(&path, scene_text(droplets, seed, wind, plate_z, plate_size, nozzle_z, 10f64.powf(tolerance_exp), integrator)).unwrap();
-        let scene = read_scene(&path).unwrap();
-        let one = on_threads(1, || simulate(&scene, &|_| ()));
-        let two = on_threads(2, || simulate(&scene, &|_| ()));
-        let b = &one.books;
+        // Keep every droplet, to check each one's outcome on both thread counts.
+        let scene = read_scene(&path).unwrap().keeping_droplets();
+        let world = scene.world();
+        let one = on_threads(1, || simulate(&scene, &world, &|_| ()));
+        let two = on_threads(2, || simulate(&scene, &world, &|_| ()));
+        let b = &one;
         prop_assert_eq!(b.emitted.droplets, droplets as u64);
-        let fates = b.deposited().volume + b.ground.volume + b.left_domain.volume + b.airborne.volume;
+        let fates = b.deposited_total().volume + b.ground.volume + b.left_domain.volume + b.airborne.volume;
         prop_assert_eq!(fates, b.emitted.volume);
-        prop_assert_eq!(b.deposited().droplets + b.ground.droplets + b.left_domain.droplets + b.airborne.droplets, droplets as u64);
-        prop_assert!(one.outcomes.iter().all(|o| o.position.is_finite() && o.time_s.is_finite()));
-        prop_assert_eq!(&one.books, &two.books);
-        prop_assert_eq!(&one.outcomes, &two.outcomes);
+        prop_assert_eq!(b.deposited_total().droplets + b.ground.droplets + b.left_domain.droplets + b.airborne.droplets, droplets as u64);
+        let kept = one.droplets.as_ref().unwrap();
+        prop_assert_eq!(kept.len(), droplets);
+        prop_assert!(kept.iter().all(|(_, o)| o.position.is_finite() && o.time_s.is_finite()));
+        prop_assert_eq!(&one, &two);
     }
 }

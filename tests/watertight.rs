@@ -4,7 +4,7 @@
 
 use dropcast::Vec3;
 use dropcast::geometry::{
-    Aabb, Canopy, Crossing, ModelOrgan, PlantModel, Target, TargetShape, Targets,
+    Aabb, Canopy, Crossing, ModelOrgan, Placement, PlantModel, Target, TargetShape, World,
 };
 use rand::{RngExt, SeedableRng};
 use std::collections::BTreeSet;
@@ -72,12 +72,13 @@ fn icosphere(centre: Vec3, radius: f64, levels: usize) -> (Vec<Vec3>, Vec<[u32; 
     (v.iter().map(|p| centre + *p * radius).collect(), f)
 }
 
-fn targets(vertices: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Targets {
+fn targets(vertices: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> World {
     let organ = ModelOrgan { name: "mesh".into(), vertices, triangles };
     let canopy = Canopy::single("test", PlantModel::new("mesh", vec![organ]));
-    let target = Target { name: "mesh".into(), shape: TargetShape::Canopy(Arc::new(canopy)) };
+    let shape = TargetShape::Canopy(Arc::new(canopy));
+    let target = Target { name: "mesh".into(), shape, placement: Placement::Fixed };
     let domain = Aabb { min: Vec3::splat(-10.0), max: Vec3::splat(10.0) };
-    Targets::build(&[target], f64::NEG_INFINITY, domain)
+    World::build(&[target], f64::NEG_INFINITY, domain)
 }
 
 /// Points on every vertex and along every edge (at its middle and at random), each with the
@@ -109,7 +110,7 @@ fn aimed_points(
 /// Casts a segment from outside through each point (the point at its middle) and counts the
 /// rays whose first crossing is not at the point.
 fn leaks(
-    targets: &Targets,
+    targets: &World,
     points: &[(Vec3, Vec3)],
     rays_per_point: usize,
     rng: &mut impl rand::Rng,
@@ -126,8 +127,8 @@ fn leaks(
             let from = p + (out + tilt - out * out.dot(tilt)).normalize() * 0.05;
             let to = p + (p - from);
             rays += 1;
-            match targets.first_crossing(from, to) {
-                Some(Crossing::Surface { fraction, .. }) if (fraction - 0.5).abs() < 1e-6 => {}
+            match targets.first_crossing(from, to, 0.0, 1.0) {
+                Some(Crossing::Surface(c)) if (c.fraction - 0.5).abs() < 1e-6 => {}
                 _ => leaks += 1,
             }
         }

@@ -1,22 +1,22 @@
-//! Targets as one triangle mesh with its BVH (parry's, over loosened boxes) and a
-//! watertight ray-triangle test, the ground plane and the domain bounds, and the
-//! query the flight loop asks of them: where does a segment first cross something?
+//! The world droplets fly through: targets (plates, canopies) fixed or moving, the ground
+//! and the domain bounds, and the one query a flight asks of them: where does a segment,
+//! travelled between two times, first meet something? (`world.rs`; the BVH casts are in
+//! `mesh.rs`, the watertight segment-triangle test in `ray_triangle.rs`.)
 //!
 //! Geometry knows nothing of droplets: it answers for segments.
 
 mod canopy;
+mod mesh;
 mod plate;
 mod ray_triangle;
+mod world;
 
 pub use canopy::{Canopy, ModelOrgan, Organ, PlacedPlant, PlantModel, Surface};
 pub use plate::plate_cells;
+pub use world::{Contact, Crossing, NO_ORGAN, PlacedOrgan, World};
 
 use crate::Vec3;
-use parry3d_f64::bounding_volume::Aabb as BoxAabb;
-use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
-use parry3d_f64::query::Ray;
-use ray_triangle::ShearedRay;
-use std::ops::Range;
+use parry3d_f64::math::Pose;
 use std::sync::Arc;
 
 /// An axis-aligned box, m.
@@ -86,6 +86,41 @@ impl TargetShape {
         }
     }
 
+    /// The canopy, if the shape is one.
+    pub fn canopy(&self) -> Option<&Canopy> {
+        match self {
+            TargetShape::Canopy(canopy) => Some(canopy),
+            TargetShape::Plate { .. } => None,
+        }
+    }
+
+    /// Centre and size of the plate, if the shape is one.
+    pub fn plate(&self) -> Option<(Vec3, [f64; 2])> {
+        match self {
+            TargetShape::Plate { center, size_m, .. } => Some((*center, *size_m)),
+            TargetShape::Canopy(_) => None,
+        }
+    }
+
+    /// How many vertices the shape's mesh has, known without building it.
+    pub fn vertex_count(&self) -> u64 {
+        match self {
+            TargetShape::Plate { size_m, cell_m, .. } => {
+                let (nx, ny) = plate_cells(*size_m, *cell_m);
+                (nx + 1) * (ny + 1)
+            }
+            TargetShape::Canopy(canopy) => canopy.vertex_count() as u64,
+        }
+    }
+
+    /// Zero-area and repeated triangles dropped from the shape's model files.
+    pub fn dropped_triangles(&self) -> (usize, usize) {
+        match self {
+            TargetShape::Plate { .. } => (0, 0),
+            TargetShape::Canopy(c) => (c.degenerate_triangles(), c.duplicate_triangles()),
+        }
+    }
+
     /// Vertices, triangles and organs (as local triangle ranges) of the shape.
     fn mesh(&self) -> Surface {
         match self {
@@ -98,287 +133,108 @@ impl TargetShape {
     }
 }
 
-/// A named target surface.
+/// A named target surface, placed in the world.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Target {
     pub name: String,
     pub shape: TargetShape,
+    pub placement: Placement,
 }
 
-/// The first thing a segment crosses, as the fraction of the segment travelled to it.
+/// How a target is placed over time. Its shape is given where it is at time zero.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Crossing {
-    Surface { triangle: u32, fraction: f64, backface: bool },
-    Ground { fraction: f64 },
-    Exit { fraction: f64 },
+pub enum Placement {
+    /// At rest: merged with the other fixed targets into one mesh.
+    Fixed,
+    /// Carried at a constant velocity, as a plate on a track under a fixed nozzle.
+    Travel { velocity_m_s: Vec3 },
 }
 
-/// All targets of a scene merged into one mesh (one BVH, one cast per step), with the
-/// triangle-to-target map and the triangle areas the deposit books need.
-pub struct Targets {
-    vertices: Vec<Vec3>,
-    indices: Vec<[u32; 3]>,
-    /// Over the triangles' boxes, loosened so that a ray through a triangle's edge or corner
-    /// on the box's face is never culled by round-off.
-    bvh: Bvh,
-    triangle_target: Vec<u32>,
-    areas_m2: Vec<f64>,
-    /// Whether each triangle's front face looks up (its normal has z >= 0).
-    front_up: Vec<bool>,
-    ranges: Vec<Range<u32>>,
-    names: Vec<String>,
-    /// Every organ of every canopy, with triangle ranges into the merged mesh.
-    organs: Vec<PlacedOrgan>,
-    ground_z: f64,
-    domain: Aabb,
-}
-
-/// An organ in the merged mesh.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PlacedOrgan {
-    pub target: u32,
-    pub organ: Organ,
-}
-
-impl Targets {
-    /// Merges the targets' meshes. `ground_z` is the ground's height, or -inf without ground.
-    pub fn build(targets: &[Target], ground_z: f64, domain: Aabb) -> Self {
-        let (mut vertices, mut indices) = (Vec::new(), Vec::new());
-        let (mut triangle_target, mut ranges, mut organs) = (Vec::new(), Vec::new(), Vec::new());
-        for (t, target) in targets.iter().enumerate() {
-            let mesh = target.shape.mesh();
-            let offset = vertices.len() as u32;
-            let first = indices.len() as u32;
-            vertices.extend(mesh.vertices);
-            indices.extend(mesh.triangles.iter().map(|f| f.map(|i| i + offset)));
-            triangle_target.resize(indices.len(), t as u32);
-            ranges.push(first..indices.len() as u32);
-            organs.extend(mesh.organs.iter().map(|o| PlacedOrgan {
-                target: t as u32,
-                organ: Organ {
-                    triangles: o.triangles.start + first..o.triangles.end + first,
-                    ..o.clone()
-                },
-            }));
-        }
-        let normals: Vec<Vec3> = indices
-            .iter()
-            .map(|&[a, b, c]: &[u32; 3]| {
-                let (a, b, c) = (vertices[a as usize], vertices[b as usize], vertices[c as usize]);
-                (b - a).cross(c - a)
-            })
-            .collect();
-        let areas_m2 = normals.iter().map(|n| 0.5 * n.length()).collect();
-        let front_up = normals.iter().map(|n| n.z >= 0.0).collect();
-        let boxes: Vec<BoxAabb> = indices
-            .iter()
-            .map(|t: &[u32; 3]| {
-                let [a, b, c] = t.map(|i| vertices[i as usize]);
-                let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
-                let margin =
-                    BOX_SLACK * (lo.abs().max(hi.abs()).max_element() + (hi - lo).max_element());
-                BoxAabb::new(lo - Vec3::splat(margin), hi + Vec3::splat(margin))
-            })
-            .collect();
-        let bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &boxes);
-        Self {
-            vertices,
-            indices,
-            bvh,
-            triangle_target,
-            areas_m2,
-            front_up,
-            ranges,
-            organs,
-            names: targets.iter().map(|t| t.name.clone()).collect(),
-            ground_z,
-            domain,
-        }
+impl Placement {
+    pub fn is_fixed(&self) -> bool {
+        matches!(self, Placement::Fixed)
     }
 
-    /// The first crossing of the segment `from -> to`: a target surface, the ground, or the
-    /// domain boundary; `None` when the segment stays clear. On a tie the surface wins.
+    /// The target's pose at `time_s`: its frame is the world's at time zero.
     #[inline]
-    pub fn first_crossing(&self, from: Vec3, to: Vec3) -> Option<Crossing> {
-        let step = to - from;
-        let (bounds, best) = self.first_crossing_bounds(from, to);
-        // The BVH proposes candidates; the watertight test decides.
-        let ray = Ray::new(from, step);
-        let sheared = ShearedRay::new(from, step);
-        let hit = self.bvh.cast_ray(&ray, best, |t, nearest| {
-            let [a, b, c] = self.triangle(t);
-            sheared.hit(a, b, c, nearest)
-        });
-        hit.map(|(triangle, fraction)| self.surface(triangle, fraction, step)).or(bounds)
-    }
-
-    /// As [`Targets::first_crossing`], for a ball of `radius` swept along the segment: the
-    /// surface is met where the ball first touches it (the ground and the boundary still by
-    /// its centre).
-    pub fn first_crossing_ball(&self, from: Vec3, to: Vec3, radius: f64) -> Option<Crossing> {
-        use parry3d_f64::query::{ShapeCastOptions, cast_shapes};
-        use parry3d_f64::shape::{Ball, Triangle};
-        let step = to - from;
-        let (bounds, best) = self.first_crossing_bounds(from, to);
-        let reach = Vec3::splat(radius);
-        let swept = BoxAabb::new(from.min(to) - reach, from.max(to) + reach);
-        let ball = Ball::new(radius);
-        let start = parry3d_f64::math::Pose::from_translation(from);
-        let options = ShapeCastOptions::with_max_time_of_impact(best);
-        let mut nearest: Option<(u32, f64)> = None;
-        for t in self.bvh.intersect_aabb(&swept) {
-            let [a, b, c] = self.triangle(t);
-            let hit = cast_shapes(
-                &start,
-                step,
-                &ball,
-                &parry3d_f64::math::Pose::IDENTITY,
-                Vec3::ZERO,
-                &Triangle::new(a, b, c),
-                options,
-            );
-            if let Ok(Some(hit)) = hit
-                && nearest.is_none_or(|(_, f)| hit.time_of_impact < f)
-            {
-                nearest = Some((t, hit.time_of_impact));
-            }
-        }
-        nearest.map(|(triangle, fraction)| self.surface(triangle, fraction, step)).or(bounds)
-    }
-
-    /// A hit on `triangle` at `fraction` of `step`, on the side the step comes from.
-    #[inline]
-    fn surface(&self, triangle: u32, fraction: f64, step: Vec3) -> Crossing {
-        let [a, b, c] = self.triangle(triangle);
-        let backface = (b - a).cross(c - a).dot(step) > 0.0;
-        Crossing::Surface { triangle, fraction, backface }
-    }
-
-    pub fn target_of(&self, triangle: u32) -> u32 {
-        self.triangle_target[triangle as usize]
-    }
-
-    pub fn names(&self) -> &[String] {
-        &self.names
-    }
-
-    /// The triangles of target `t`, as a range of triangle indices.
-    pub fn triangles_of(&self, t: usize) -> Range<u32> {
-        self.ranges[t].clone()
-    }
-
-    pub fn triangle_count(&self) -> usize {
-        self.areas_m2.len()
-    }
-
-    pub fn area_m2(&self, triangle: u32) -> f64 {
-        self.areas_m2[triangle as usize]
-    }
-
-    /// Whether a hit on the given side of a triangle lands on its upper side (the side whose
-    /// outward normal points up).
-    pub fn is_upper_side(&self, triangle: u32, backface: bool) -> bool {
-        self.front_up[triangle as usize] != backface
-    }
-
-    /// The first of the ground and the domain boundary that the segment crosses, and the
-    /// fraction of the segment a surface must be met within to come first (1 when neither
-    /// is crossed).
-    #[inline]
-    fn first_crossing_bounds(&self, from: Vec3, to: Vec3) -> (Option<Crossing>, f64) {
-        let mut first = None;
-        let mut best = 1.0;
-        if !self.domain.contains(to) {
-            best = exit_fraction(&self.domain, from, to - from);
-            first = Some(Crossing::Exit { fraction: best });
-        }
-        if to.z <= self.ground_z {
-            let fraction = ((from.z - self.ground_z) / (from.z - to.z)).clamp(0.0, 1.0);
-            if fraction <= best {
-                best = fraction;
-                first = Some(Crossing::Ground { fraction });
-            }
-        }
-        (first, best)
-    }
-
-    /// Every organ of every canopy target.
-    pub fn organs(&self) -> &[PlacedOrgan] {
-        &self.organs
-    }
-
-    /// Corner positions of a triangle.
-    #[inline]
-    pub fn triangle(&self, triangle: u32) -> [Vec3; 3] {
-        self.indices[triangle as usize].map(|i| self.vertices[i as usize])
-    }
-}
-
-/// Relative loosening of the triangles' boxes: far above round-off (1e-16), far below any
-/// triangle (a millimetre at 1 000 km from the origin).
-const BOX_SLACK: f64 = 1e-9;
-
-/// Fraction of `step` at which a segment starting inside `domain` leaves it.
-fn exit_fraction(domain: &Aabb, from: Vec3, step: Vec3) -> f64 {
-    let mut fraction: f64 = 1.0;
-    for axis in 0..3 {
-        let (p, d) = (from[axis], step[axis]);
-        let bound = if d > 0.0 { domain.max[axis] } else { domain.min[axis] };
-        if d != 0.0 {
-            fraction = fraction.min(((bound - p) / d).max(0.0));
+    pub fn pose_at(&self, time_s: f64) -> Pose {
+        match self {
+            Placement::Fixed => Pose::IDENTITY,
+            Placement::Travel { velocity_m_s } => Pose::from_translation(*velocity_m_s * time_s),
         }
     }
-    fraction
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn scene() -> Targets {
-        let plate = Target {
+    fn plate(placement: Placement) -> Target {
+        Target {
             name: "plate".into(),
             shape: TargetShape::Plate {
                 center: Vec3::new(0.0, 0.0, 0.5),
                 size_m: [1.0, 2.0],
                 cell_m: 0.1,
             },
-        };
+            placement,
+        }
+    }
+
+    fn world(placement: Placement) -> World {
         let domain = Aabb { min: Vec3::new(-2.0, -2.0, 0.0), max: Vec3::new(2.0, 2.0, 2.0) };
-        Targets::build(&[plate], 0.0, domain)
+        World::build(&[plate(placement)], 0.0, domain)
     }
 
     #[test]
     fn plate_area_is_its_size_and_every_triangle_belongs_to_it() {
-        let t = scene();
+        let t = world(Placement::Fixed);
         let area: f64 = (0..t.triangle_count() as u32).map(|i| t.area_m2(i)).sum();
         assert!((area - 2.0).abs() < 1e-12);
         assert_eq!(t.triangles_of(0), 0..400);
-        assert!((0..400).all(|i| t.target_of(i) == 0));
+        assert!((0..400).all(|i| t.target_of(i) == 0 && t.organ_of(i) == NO_ORGAN));
     }
 
     #[test]
     fn a_segment_through_the_plate_hits_its_front_at_the_right_fraction() {
-        let t = scene();
-        let c = t.first_crossing(Vec3::new(0.03, 0.01, 0.6), Vec3::new(0.03, 0.01, 0.1));
+        let t = world(Placement::Fixed);
+        let c = t.first_crossing(Vec3::new(0.03, 0.01, 0.6), Vec3::new(0.03, 0.01, 0.1), 0.0, 1.0);
         match c {
-            Some(Crossing::Surface { fraction, backface, .. }) => {
-                assert!((fraction - 0.2).abs() < 1e-12);
-                assert!(!backface);
+            Some(Crossing::Surface(c)) => {
+                assert!((c.fraction - 0.2).abs() < 1e-12);
+                assert!(!c.backface);
+                assert_eq!(c.normal, Vec3::Z);
             }
             other => panic!("{other:?}"),
         }
-        let up = t.first_crossing(Vec3::new(0.03, 0.01, 0.4), Vec3::new(0.03, 0.01, 0.6));
-        assert!(matches!(up, Some(Crossing::Surface { backface: true, .. })));
+        let up = t.first_crossing(Vec3::new(0.03, 0.01, 0.4), Vec3::new(0.03, 0.01, 0.6), 0.0, 1.0);
+        assert!(matches!(up, Some(Crossing::Surface(Contact { backface: true, .. }))));
     }
 
     #[test]
     fn beside_the_plate_the_ground_or_the_boundary_comes_first() {
-        let t = scene();
-        let g = t.first_crossing(Vec3::new(1.5, 0.0, 0.2), Vec3::new(1.5, 0.0, -0.2));
+        let t = world(Placement::Fixed);
+        let cross = |a: Vec3, b: Vec3| t.first_crossing(a, b, 0.0, 1.0);
+        let g = cross(Vec3::new(1.5, 0.0, 0.2), Vec3::new(1.5, 0.0, -0.2));
         assert_eq!(g, Some(Crossing::Ground { fraction: 0.5 }));
-        let e = t.first_crossing(Vec3::new(1.5, 0.0, 0.2), Vec3::new(2.5, 0.0, 0.2));
+        let e = cross(Vec3::new(1.5, 0.0, 0.2), Vec3::new(2.5, 0.0, 0.2));
         assert_eq!(e, Some(Crossing::Exit { fraction: 0.5 }));
-        assert_eq!(t.first_crossing(Vec3::new(1.5, 0.0, 0.2), Vec3::new(1.6, 0.0, 0.2)), None);
+        assert_eq!(cross(Vec3::new(1.5, 0.0, 0.2), Vec3::new(1.6, 0.0, 0.2)), None);
+    }
+
+    #[test]
+    fn a_travelling_plate_is_met_where_it_is_at_the_segment_time() {
+        // The plate spans x in [-0.5, 0.5] at time zero and moves +1 m/s along X: at t = 1 s
+        // a vertical segment at x = 1.2 misses it, at t = 1 s... 2 s it meets it.
+        let t = world(Placement::Travel { velocity_m_s: Vec3::X });
+        let (from, to) = (Vec3::new(1.2, 0.0, 0.6), Vec3::new(1.2, 0.0, 0.4));
+        assert_eq!(t.first_crossing(from, to, 0.5, 0.6), None);
+        match t.first_crossing(from, to, 2.0, 2.1) {
+            Some(Crossing::Surface(c)) => {
+                assert!((c.fraction - 0.5).abs() < 1e-12, "{c:?}");
+                assert!((c.surface_velocity_m_s - Vec3::X).length() < 1e-9, "{c:?}");
+            }
+            other => panic!("{other:?}"),
+        }
     }
 }

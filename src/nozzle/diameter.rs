@@ -200,6 +200,11 @@ impl DiameterSampler {
         Some(Self { ln_d, cdf, held_fraction })
     }
 
+    /// The largest diameter drawn, m.
+    pub fn largest_m(&self) -> f64 {
+        self.ln_d[GRID - 1].exp()
+    }
+
     /// The share of the distribution (by its own measure) inside the range drawn from.
     pub fn held_fraction(&self) -> f64 {
         self.held_fraction

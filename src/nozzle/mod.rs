@@ -147,6 +147,12 @@ pub struct LocalBirth {
 }
 
 impl NozzleModel {
+    /// The largest diameter any supporting point draws (a blend of two points' draws lies
+    /// between them), m.
+    pub fn largest_diameter_m(&self) -> f64 {
+        self.points.iter().map(|p| p.diameter.largest_m()).fold(0.0, f64::max)
+    }
+
     /// Draws one droplet. The two nearest supporting points are blended with inverse-distance
     /// weights. Both points are read at the same random quantile (and the same normal
     /// deviates for speed and angle): blending two independent draws would narrow the

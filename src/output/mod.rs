@@ -16,8 +16,7 @@ pub use folder::{ClaimError, MARKER, OutputFolder, claim_file, write_file};
 
 use crate::fit::NozzleFit;
 use crate::geometry::PlantModel;
-use crate::report::{Report, Spectrum, film};
-use crate::spray::Run;
+use crate::report::{Film, Report, Spectrum};
 use serde::Serialize;
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -42,15 +41,10 @@ pub(crate) fn fail(path: &Path, e: impl std::fmt::Display) -> OutputError {
     OutputError::Write { path: path.into(), message: e.to_string() }
 }
 
-/// Writes every output of a run into its claimed folder, replacing a previous output;
-/// `top_view` is the colour scale of a canopy's top view.
-pub fn write_run(
-    folder: OutputFolder,
-    run: &Run,
-    report: &Report,
-    top_view: ScaleKind,
-) -> Result<(), OutputError> {
-    folder.write(|staging| write_all(staging, run, report, top_view))
+/// Writes every output of a run's report into its claimed folder, replacing a previous
+/// output.
+pub fn write_run(folder: OutputFolder, report: &Report) -> Result<(), OutputError> {
+    folder.write(|staging| write_all(staging, report))
 }
 
 /// Writes the report of a nozzle fit; `model` is the spectrum drawn from the fitted model,
@@ -85,12 +79,7 @@ pub fn write_plant(path: &Path, model: &PlantModel, comment: &str) -> Result<(),
     })
 }
 
-fn write_all(
-    dir: &Path,
-    run: &Run,
-    report: &Report,
-    top_view: ScaleKind,
-) -> Result<(), OutputError> {
+fn write_all(dir: &Path, report: &Report) -> Result<(), OutputError> {
     let path = dir.join("summary.json");
     let mut json = serde_json::to_string_pretty(&report.summary).map_err(|e| fail(&path, e))?;
     json.push('\n');
@@ -113,58 +102,38 @@ fn write_all(
     let path = dir.join("spectrum.svg");
     plots::spectra(&path, &report.spectra, SPECTRUM_BIN_M, bins).map_err(|e| fail(&path, e))?;
 
-    for (t, name) in run.targets.names().iter().enumerate() {
-        write_film(dir, run, t, name)?;
+    for film in &report.films {
+        write_film(dir, film)?;
     }
     if !report.organs.is_empty() {
-        write_canopy(dir, run, report, top_view)?;
+        write_canopy(dir, report)?;
+    }
+    if let Some(droplets) = &report.droplets {
+        write_csv(&dir.join("droplets.csv"), droplets)?;
     }
     Ok(())
 }
 
 /// leaves.csv and leaves.json, a PLY per canopy coloured by deposit, and the top view.
-fn write_canopy(
-    dir: &Path,
-    run: &Run,
-    report: &Report,
-    kind: ScaleKind,
-) -> Result<(), OutputError> {
+fn write_canopy(dir: &Path, report: &Report) -> Result<(), OutputError> {
     write_csv(&dir.join("leaves.csv"), &report.organs)?;
-    let targets = &run.targets;
-    let deposit_of =
-        |t: u32| film(run.books.triangles[t as usize].total().volume.m3(), targets.area_m2(t)).1;
-    let canopy: Vec<u32> =
-        targets.organs().iter().flat_map(|o| o.organ.triangles.clone()).collect();
-    let scale = colour::Scale::of(
-        &canopy.iter().map(|&t| deposit_of(t)).collect::<Vec<_>>(),
-        "deposit_ul_per_cm2",
-        kind,
-    );
+    let deposit = |f: &Film| f.rows.iter().map(|r| r.deposit_ul_per_cm2).collect::<Vec<_>>();
+    let canopy: Vec<f64> = report.films.iter().filter(|f| f.canopy).flat_map(deposit).collect();
+    let scale = colour::Scale::of(&canopy, "deposit_ul_per_cm2", report.top_view_scale);
 
-    let organ_ids = organ_ids(run);
-    for (t, name) in targets.names().iter().enumerate() {
-        let range = targets.triangles_of(t);
-        if !targets.organs().iter().any(|o| o.target as usize == t) {
-            continue;
-        }
-        let triangles: Vec<_> = range.clone().map(|i| targets.triangle(i)).collect();
-        let colours: Vec<[u8; 3]> = range.clone().map(|i| scale.colour(deposit_of(i))).collect();
-        let path = dir.join(format!("film_{name}.ply"));
+    for film in report.films.iter().filter(|f| f.canopy) {
+        let colours: Vec<[u8; 3]> =
+            film.rows.iter().map(|r| scale.colour(r.deposit_ul_per_cm2)).collect();
+        let path = dir.join(format!("film_{}.ply", film.target));
         let file = File::create(&path).map_err(|e| fail(&path, e))?;
         let mut w = BufWriter::new(file);
-        ply::write(
-            &mut w,
-            &triangles,
-            &colours,
-            &organ_ids[range.start as usize..range.end as usize],
-        )
-        .and_then(|_| w.flush())
-        .map_err(|e| fail(&path, e))?;
+        ply::write(&mut w, &film.triangles, &colours, &film.organ)
+            .and_then(|_| w.flush())
+            .map_err(|e| fail(&path, e))?;
     }
 
-    let all: Vec<u32> = (0..targets.triangle_count() as u32).collect();
-    let triangles: Vec<_> = all.iter().map(|&i| targets.triangle(i)).collect();
-    let deposit: Vec<f64> = all.iter().map(|&i| deposit_of(i)).collect();
+    let triangles: Vec<_> = report.films.iter().flat_map(|f| f.triangles.iter().copied()).collect();
+    let deposit: Vec<f64> = report.films.iter().flat_map(deposit).collect();
     let path = dir.join("deposit_top.svg");
     let title = format!("Deposit on {} seen from above", report.summary.scene);
     let top_view = top_view::write_svg(&path, &triangles, &deposit, &scale, &title)
@@ -180,19 +149,6 @@ fn write_canopy(
     let leaves = Leaves { colour_scale: scale, top_view, organs: &report.organs };
     let json = serde_json::to_string_pretty(&leaves).map_err(|e| fail(&path, e))?;
     std::fs::write(&path, json + "\n").map_err(|e| fail(&path, e))
-}
-
-/// Each triangle's organ, numbered within its target in the order of leaves.csv; -1 outside
-/// organs (plates).
-fn organ_ids(run: &Run) -> Vec<i64> {
-    let mut ids = vec![-1; run.targets.triangle_count()];
-    let mut next = vec![0i64; run.targets.names().len()];
-    for o in run.targets.organs() {
-        let id = &mut next[o.target as usize];
-        ids[o.organ.triangles.start as usize..o.organ.triangles.end as usize].fill(*id);
-        *id += 1;
-    }
-    ids
 }
 
 #[derive(Serialize)]
@@ -220,68 +176,21 @@ fn spectrum_rows(report: &Report, bins: usize) -> Vec<SpectrumRow<'_>> {
     rows
 }
 
-#[derive(Serialize)]
-struct FilmRow {
-    triangle: u32,
-    centroid_x_m: f64,
-    centroid_y_m: f64,
-    centroid_z_m: f64,
-    area_m2: f64,
-    volume_m3: f64,
-    film_um: f64,
-    deposit_ul_per_cm2: f64,
-    droplets: u64,
-    front_volume_m3: f64,
-    back_volume_m3: f64,
-}
-
 /// film_<target>.csv and film_<target>.vtk: per-triangle film of one target.
-fn write_film(dir: &Path, run: &Run, t: usize, name: &str) -> Result<(), OutputError> {
-    let tri = run.targets.triangles_of(t);
-    let (tri_start, tri_end) = (tri.start, tri.end);
-    let rows: Vec<FilmRow> = tri
-        .clone()
-        .map(|i| {
-            let d = run.books.triangles[i as usize];
-            let [a, b, c] = run.targets.triangle(i);
-            let centroid = (a + b + c) / 3.0;
-            let area = run.targets.area_m2(i);
-            let total = d.total();
-            let (film_um, deposit) = film(total.volume.m3(), area);
-            FilmRow {
-                triangle: i - tri.start,
-                centroid_x_m: centroid.x,
-                centroid_y_m: centroid.y,
-                centroid_z_m: centroid.z,
-                area_m2: area,
-                volume_m3: total.volume.m3(),
-                film_um,
-                deposit_ul_per_cm2: deposit,
-                droplets: total.droplets,
-                front_volume_m3: d.front.volume.m3(),
-                back_volume_m3: d.back.volume.m3(),
-            }
-        })
-        .collect();
-    write_csv(&dir.join(format!("film_{name}.csv")), &rows)?;
-
-    let triangles: Vec<_> = tri.map(|i| run.targets.triangle(i)).collect();
+fn write_film(dir: &Path, film: &Film) -> Result<(), OutputError> {
+    let name = &film.target;
+    write_csv(&dir.join(format!("film_{name}.csv")), &film.rows)?;
+    let rows = &film.rows;
     let fields = [
         ("film_um", rows.iter().map(|r| r.film_um).collect()),
         ("deposit_ul_per_cm2", rows.iter().map(|r| r.deposit_ul_per_cm2).collect()),
         ("droplets", rows.iter().map(|r| r.droplets as f64).collect()),
-        (
-            "organ",
-            organ_ids(run)[tri_start as usize..tri_end as usize]
-                .iter()
-                .map(|&o| o as f64)
-                .collect(),
-        ),
+        ("organ", film.organ.iter().map(|&o| o as f64).collect()),
     ];
     let path = dir.join(format!("film_{name}.vtk"));
     let mesh = vtk::CellMesh {
         title: &format!("dropcast film on {name}"),
-        triangles: &triangles,
+        triangles: &film.triangles,
         fields: &fields,
     };
     let file = File::create(&path).map_err(|e| fail(&path, e))?;

@@ -1,6 +1,32 @@
-//! The Holterman drag correlation for a sphere, in a form that is regular at Re = 0.
+//! Drag: the Holterman correlation for a sphere, in a form that is regular at Re = 0, and
+//! the force term that relaxes a droplet toward the air's velocity.
 
-use super::{Air, Liquid};
+use super::{Air, Droplet, Force, Liquid, State, SuSp};
+use crate::Vec3;
+
+/// Drag in still or moving air: the implicit term sp = 1/tau(|u_air - v|).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drag {
+    pub air: Air,
+    pub liquid: Liquid,
+}
+
+impl Force for Drag {
+    const IMPLICIT: bool = true;
+    const STOCHASTIC: bool = false;
+    type Frozen = DragLaw;
+
+    #[inline]
+    fn freeze(&self, droplet: &Droplet) -> DragLaw {
+        DragLaw::new(droplet.diameter_m, &self.air, &self.liquid)
+    }
+
+    #[inline]
+    fn su_sp(&self, law: &DragLaw, state: &State, air_m_s: Vec3, _: Vec3) -> SuSp {
+        let tau = law.relaxation_time_s((air_m_s - state.velocity).length());
+        SuSp { su: Vec3::ZERO, sp: 1.0 / tau }
+    }
+}
 
 /// Drag of a droplet of one diameter in one air, reduced to the two constants the flight loop
 /// needs: the Stokes relaxation time and the Reynolds number per unit relative speed.

@@ -2,7 +2,10 @@
 //! scheme is the default; explicit Euler and classic RK4 with a fixed step, and the
 //! adaptive Dormand-Prince 5(4), are there to show what accuracy costs (`dropcast study`).
 
-use super::motion::{Advance, Motion, State};
+use super::{Advance, Force, Frozen, Motion, State, Wind};
+
+/// The step's motion, frozen terms, start state and start time: what every scheme reads.
+type Start<'a, F, W> = (&'a Motion<F, W>, &'a Frozen<<F as Force>::Frozen>, &'a State, f64);
 
 /// One step of a scheme. The flight loop is generic over it.
 pub trait Stepper: Copy + Sync {
@@ -13,7 +16,8 @@ pub trait Stepper: Copy + Sync {
     /// The power of h by which the error estimate shrinks, for step control.
     const ERROR_ORDER: f64;
 
-    fn advance<M: Motion>(&self, motion: &M, droplet: &M::Droplet, s: &State, h: f64) -> Advance;
+    /// Advances the start state by `h` seconds.
+    fn advance<F: Force, W: Wind>(&self, start: Start<'_, F, W>, h: f64) -> Advance;
 }
 
 /// The motion's own scheme: exact relaxation toward the local terminal state.
@@ -26,8 +30,8 @@ impl Stepper for Exponential {
     const ERROR_ORDER: f64 = 3.0;
 
     #[inline]
-    fn advance<M: Motion>(&self, motion: &M, droplet: &M::Droplet, s: &State, h: f64) -> Advance {
-        motion.advance(droplet, s, h)
+    fn advance<F: Force, W: Wind>(&self, (m, frozen, s, t): Start<'_, F, W>, h: f64) -> Advance {
+        m.relax(frozen, s, t, h)
     }
 }
 
@@ -41,8 +45,8 @@ impl Stepper for ExplicitEuler {
     const ERROR_ORDER: f64 = 2.0;
 
     #[inline]
-    fn advance<M: Motion>(&self, motion: &M, droplet: &M::Droplet, s: &State, h: f64) -> Advance {
-        let a = motion.acceleration(droplet, s);
+    fn advance<F: Force, W: Wind>(&self, (m, frozen, s, t): Start<'_, F, W>, h: f64) -> Advance {
+        let a = m.acceleration(frozen, s, t);
         let state = State { position: s.position + s.velocity * h, velocity: s.velocity + a * h };
         Advance { state, error_m: 0.0 }
     }
@@ -58,16 +62,16 @@ impl Stepper for Rk4 {
     const ERROR_ORDER: f64 = 5.0;
 
     #[inline]
-    fn advance<M: Motion>(&self, motion: &M, droplet: &M::Droplet, s: &State, h: f64) -> Advance {
-        let f = |st: &State| (st.velocity, motion.acceleration(droplet, st));
+    fn advance<F: Force, W: Wind>(&self, (m, frozen, s, t): Start<'_, F, W>, h: f64) -> Advance {
+        let f = |st: &State, c: f64| (st.velocity, m.acceleration(frozen, st, t + c));
         let at = |k: (crate::Vec3, crate::Vec3), c: f64| State {
             position: s.position + k.0 * c,
             velocity: s.velocity + k.1 * c,
         };
-        let k1 = f(s);
-        let k2 = f(&at(k1, 0.5 * h));
-        let k3 = f(&at(k2, 0.5 * h));
-        let k4 = f(&at(k3, h));
+        let k1 = f(s, 0.0);
+        let k2 = f(&at(k1, 0.5 * h), 0.5 * h);
+        let k3 = f(&at(k2, 0.5 * h), 0.5 * h);
+        let k4 = f(&at(k3, h), h);
         let state = State {
             position: s.position + (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0) * (h / 6.0),
             velocity: s.velocity + (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1) * (h / 6.0),
@@ -81,6 +85,8 @@ impl Stepper for Rk4 {
 #[derive(Clone, Copy, Debug)]
 pub struct DormandPrince;
 
+/// Stage times as fractions of the step.
+const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
 const A: [[f64; 6]; 6] = [
     [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
     [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
@@ -106,9 +112,9 @@ impl Stepper for DormandPrince {
     const CAN_DIVERGE: bool = true;
     const ERROR_ORDER: f64 = 5.0;
 
-    fn advance<M: Motion>(&self, motion: &M, droplet: &M::Droplet, s: &State, h: f64) -> Advance {
+    fn advance<F: Force, W: Wind>(&self, (m, frozen, s, t): Start<'_, F, W>, h: f64) -> Advance {
         let mut k = [(crate::Vec3::ZERO, crate::Vec3::ZERO); 7];
-        k[0] = (s.velocity, motion.acceleration(droplet, s));
+        k[0] = (s.velocity, m.acceleration(frozen, s, t));
         for stage in 1..7 {
             let (mut dx, mut dv) = (crate::Vec3::ZERO, crate::Vec3::ZERO);
             for (j, a) in A[stage - 1].iter().enumerate().take(stage) {
@@ -116,7 +122,7 @@ impl Stepper for DormandPrince {
                 dv += k[j].1 * a;
             }
             let st = State { position: s.position + dx * h, velocity: s.velocity + dv * h };
-            k[stage] = (st.velocity, motion.acceleration(droplet, &st));
+            k[stage] = (st.velocity, m.acceleration(frozen, &st, t + C[stage] * h));
         }
         let combine = |b: &[f64; 7]| {
             let (mut dx, mut dv) = (crate::Vec3::ZERO, crate::Vec3::ZERO);
@@ -145,24 +151,18 @@ pub enum Integrator {
 mod tests {
     use super::*;
     use crate::Vec3;
-    use crate::physics::{Air, Ballistic, DragFlight, Liquid, UniformWind};
+    use crate::physics::motion::tests::{droplet, still_air};
+    use crate::physics::{Gravity, UniformWind};
 
-    fn drag() -> DragFlight<UniformWind> {
-        DragFlight {
-            acceleration: Vec3::new(0.0, 0.0, -9.80665),
-            wind: UniformWind(Vec3::new(2.0, 0.0, 0.0)),
-            air: Air::default(),
-            liquid: Liquid::default(),
-        }
-    }
-
-    /// Flies 0.05 s in n steps; returns the final position.
+    /// Flies 0.05 s in n steps in a 2 m/s wind; returns the final position.
     fn fly<S: Stepper>(stepper: S, n: usize) -> Vec3 {
-        let m = drag();
-        let d = m.droplet(200e-6);
-        let mut s = State { position: Vec3::ZERO, velocity: Vec3::new(0.0, 5.0, -15.0) };
-        for _ in 0..n {
-            s = stepper.advance(&m, &d, &s, 0.05 / n as f64).state;
+        let m = Motion { wind: UniformWind(Vec3::new(2.0, 0.0, 0.0)), ..still_air() };
+        let d = droplet(200e-6, Vec3::ZERO, Vec3::new(0.0, 5.0, -15.0));
+        let frozen = m.freeze(&d, Vec3::ZERO);
+        let mut s = d.state;
+        for i in 0..n {
+            let h = 0.05 / n as f64;
+            s = stepper.advance((&m, &frozen, &s, i as f64 * h), h).state;
         }
         s.position
     }
@@ -187,12 +187,15 @@ mod tests {
 
     #[test]
     fn ballistic_flight_is_exact_for_every_scheme() {
-        let m = Ballistic { acceleration: Vec3::new(0.0, 0.0, -10.0) };
-        let s = State { position: Vec3::ZERO, velocity: Vec3::new(1.0, 0.0, 0.0) };
-        let exact = m.advance(&(), &s, 0.1).state;
-        for got in
-            [Rk4.advance(&m, &(), &s, 0.1).state, DormandPrince.advance(&m, &(), &s, 0.1).state]
-        {
+        let m = Motion {
+            forces: Gravity { acceleration_m_s2: Vec3::new(0.0, 0.0, -10.0) },
+            wind: UniformWind(Vec3::ZERO),
+        };
+        let d = droplet(1e-4, Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0));
+        let frozen = m.freeze(&d, Vec3::ZERO);
+        let start = (&m, &frozen, &d.state, 0.0);
+        let exact = Exponential.advance(start, 0.1).state;
+        for got in [Rk4.advance(start, 0.1).state, DormandPrince.advance(start, 0.1).state] {
             assert!((got.position - exact.position).length() < 1e-15);
         }
     }

@@ -1,14 +1,21 @@
 //! The physics of a droplet in flight: air, drag law, equation of motion and its integrator.
 //!
-//! Everything here is SI and knows nothing of files, targets or fates.
+//! Everything here is SI and knows nothing of files, targets or fates. To add an effect: a
+//! file with its [`Force`] term, its stage in [`Terms::compose`], and its scene key.
 
 mod drag;
+mod droplet;
+mod forces;
+mod gravity;
 mod integrators;
 mod motion;
 
-pub use drag::{DragLaw, terminal_velocity};
+pub use drag::{Drag, DragLaw, terminal_velocity};
+pub use droplet::{Droplet, State};
+pub use forces::{Force, SuSp, Terms, WithForces};
+pub use gravity::{Buoyancy, Gravity};
 pub use integrators::{DormandPrince, ExplicitEuler, Exponential, Integrator, Rk4, Stepper};
-pub use motion::{Advance, Ballistic, DragFlight, FlightModel, Motion, State, UniformWind, Wind};
+pub use motion::{Advance, Frozen, Motion, UniformWind, Wind};
 
 /// Standard gravity, m/s2, acting along -Z.
 pub const STANDARD_GRAVITY_M_S2: f64 = 9.806_65;
@@ -31,17 +38,19 @@ impl Default for Air {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Liquid {
     pub density_kg_m3: f64,
+    /// Mass of what does not evaporate per volume of liquid, kg/m3 (g/L).
+    pub nonvolatile_kg_m3: f64,
 }
 
 impl Default for Liquid {
-    /// Water at 20 C.
+    /// Water at 20 C, nothing dissolved.
     fn default() -> Self {
-        Self { density_kg_m3: 998.0 }
+        Self { density_kg_m3: 998.0, nonvolatile_kg_m3: 0.0 }
     }
 }
 
 /// The effects a scene may ask for. Each one left out costs nothing in the flight loop: the
-/// [`FlightModel`] built from this set contains only the terms that were asked for.
+/// [`Terms`] built from this set compose only the terms that were asked for.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Effects {
     pub gravity: bool,

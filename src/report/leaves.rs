@@ -1,7 +1,8 @@
 //! Per-organ (per-leaf) deposit and coverage, and the canopy's totals.
 
+use crate::geometry::World;
 use crate::scene::Scene;
-use crate::spray::{Fate, Run, Volume, sphere_volume_m3};
+use crate::spray::{Books, Volume};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -58,57 +59,37 @@ const UL_PER_M3: f64 = 1e9;
 const CM2_PER_M2: f64 = 1e4;
 
 /// Rows for every organ of every canopy target, in the order of the scene.
-pub fn organ_rows(scene: &Scene, run: &Run) -> Vec<OrganRow> {
-    let targets = &run.targets;
-    let organs = targets.organs();
-    let mut organ_of = vec![u32::MAX; targets.triangle_count()];
-    for (k, o) in organs.iter().enumerate() {
-        organ_of[o.organ.triangles.start as usize..o.organ.triangles.end as usize].fill(k as u32);
-    }
-    // Real droplets and their stain areas, from the droplets themselves.
-    let spread = scene.spread_factor;
-    let (mut real, mut stain_m2, mut simulated) =
-        (vec![0.0; organs.len()], vec![0.0; organs.len()], vec![0u64; organs.len()]);
-    for (b, o) in run.births.iter().zip(&run.outcomes) {
-        if let Fate::Deposited { triangle, .. } = o.fate {
-            let k = organ_of[triangle as usize];
-            if k != u32::MAX {
-                let n = b.volume.m3() / sphere_volume_m3(b.diameter_m);
-                real[k as usize] += n;
-                stain_m2[k as usize] +=
-                    n * std::f64::consts::FRAC_PI_4 * (spread * b.diameter_m).powi(2);
-                simulated[k as usize] += 1;
-            }
-        }
-    }
-    organs
+pub fn organ_rows(world: &World, books: &Books) -> Vec<OrganRow> {
+    world
+        .organs()
         .iter()
-        .enumerate()
-        .map(|(k, placed)| {
+        .zip(&books.organs)
+        .map(|(placed, reached)| {
             let (mut area, mut film_max) = (0.0, 0.0f64);
             let (mut volume, mut upper) = (Volume::default(), Volume::default());
             let (mut z_min, mut z_max) = (f64::INFINITY, f64::NEG_INFINITY);
             for t in placed.organ.triangles.clone() {
-                let d = run.books.triangles[t as usize];
-                let a = targets.area_m2(t);
+                let d = books.triangles[t as usize];
+                let a = world.area_m2(t);
                 let v = d.total().volume;
                 area += a;
                 volume += v;
                 film_max = film_max.max(v.m3() / a);
                 for (side, backface) in [(d.front, false), (d.back, true)] {
-                    if targets.is_upper_side(t, backface) {
+                    if world.is_upper_side(t, backface) {
                         upper += side.volume;
                     }
                 }
-                for p in targets.triangle(t) {
+                for p in world.triangle(t) {
                     (z_min, z_max) = (z_min.min(p.z), z_max.max(p.z));
                 }
             }
             // Sums of exact integers, so the sides add up and the share never exceeds 100.
             let (volume_m3, upper_m3) = (volume.m3(), upper.m3());
             let lower_m3 = volume.saturating_sub(upper).m3();
+            let real = reached.real.si();
             OrganRow {
-                target: targets.names()[placed.target as usize].clone(),
+                target: world.names()[placed.target as usize].clone(),
                 plant: placed.organ.plant.clone(),
                 organ: placed.organ.name.clone(),
                 z_min_m: z_min,
@@ -118,13 +99,13 @@ pub fn organ_rows(scene: &Scene, run: &Run) -> Vec<OrganRow> {
                 deposit_ul_per_cm2: UL_PER_M3 * volume_m3 / (CM2_PER_M2 * area),
                 film_mean_um: 1e6 * volume_m3 / area,
                 film_max_um: 1e6 * film_max,
-                expected_droplets: real[k],
-                expected_droplets_per_cm2: real[k] / (CM2_PER_M2 * area),
-                coverage_percent: 100.0 * coverage(stain_m2[k], area),
+                expected_droplets: real,
+                expected_droplets_per_cm2: real / (CM2_PER_M2 * area),
+                coverage_percent: 100.0 * coverage(reached.stains.si(), area),
                 upper_volume_ul: UL_PER_M3 * upper_m3,
                 lower_volume_ul: UL_PER_M3 * lower_m3,
                 upper_percent: (volume > Volume::default()).then(|| 100.0 * upper.ratio(volume)),
-                simulated_droplets: simulated[k],
+                simulated_droplets: reached.simulated,
             }
         })
         .collect()
@@ -138,11 +119,16 @@ pub fn coverage(stains_m2: f64, area_m2: f64) -> f64 {
 }
 
 /// The canopy totals, or `None` for a scene without canopies.
-pub fn canopy_figures(scene: &Scene, run: &Run, rows: &[OrganRow]) -> Option<CanopyFigures> {
+pub fn canopy_figures(
+    scene: &Scene,
+    world: &World,
+    books: &Books,
+    rows: &[OrganRow],
+) -> Option<CanopyFigures> {
     if rows.is_empty() {
         return None;
     }
-    let emitted = run.books.emitted.volume.m3();
+    let emitted = books.emitted.volume.m3();
     let mut plants: BTreeMap<String, PlantFigures> = BTreeMap::new();
     for r in rows {
         let p = plants.entry(format!("{}/{}", r.target, r.plant)).or_insert(PlantFigures {
@@ -159,23 +145,20 @@ pub fn canopy_figures(scene: &Scene, run: &Run, rows: &[OrganRow]) -> Option<Can
         p.deposit_ul_per_cm2 = p.volume_ul / p.area_cm2;
     }
     let canopy_targets: Vec<u32> = {
-        let mut t: Vec<u32> = run.targets.organs().iter().map(|o| o.target).collect();
+        let mut t: Vec<u32> = world.organs().iter().map(|o| o.target).collect();
         t.dedup();
         t
     };
     let intercepted: f64 =
-        canopy_targets.iter().map(|&t| run.books.targets[t as usize].volume.m3()).sum();
+        canopy_targets.iter().map(|&t| books.targets[t as usize].volume.m3()).sum();
     Some(CanopyFigures {
         intercepted_fraction: intercepted / emitted,
-        ground_fraction: run.books.ground.volume.m3() / emitted,
+        ground_fraction: books.ground.volume.m3() / emitted,
         spread_factor: scene.spread_factor,
         degenerate_triangles_dropped: scene
             .targets
             .iter()
-            .map(|t| match &t.shape {
-                crate::geometry::TargetShape::Canopy(c) => c.degenerate_triangles(),
-                crate::geometry::TargetShape::Plate { .. } => 0,
-            })
+            .map(|t| t.shape.dropped_triangles().0)
             .sum(),
         plants,
     })

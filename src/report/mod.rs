@@ -1,16 +1,22 @@
 //! The figures users read off a run: fates, spectra, the transverse distribution, arrival
-//! times and the integrator's work. Pure functions of a scene and its run.
+//! times, per-leaf deposits and the integrator's work. Pure functions of a scene, its world
+//! and the run's books; the report holds everything the output writers write.
 
+mod droplets;
+mod films;
 mod leaves;
 mod spectrum;
 mod transverse;
 
+pub use droplets::DropletRow;
+pub use films::{Film, FilmRow};
 pub use leaves::{CanopyFigures, OrganRow, PlantFigures, organ_rows};
 pub use spectrum::Spectrum;
 pub use transverse::{Gutter, TransverseProfile};
 
+use crate::geometry::World;
 use crate::scene::Scene;
-use crate::spray::{Fate, Run, Tally, Volume};
+use crate::spray::{ArrivalBook, Books, Tally};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -119,6 +125,12 @@ pub struct Report {
     pub spectra: Vec<(String, Spectrum)>,
     /// One row per organ of every canopy.
     pub organs: Vec<OrganRow>,
+    /// Per-triangle film of each target, in the scene's order.
+    pub films: Vec<Film>,
+    /// How the top view of a canopy's deposit maps values to colours.
+    pub top_view_scale: crate::output::ScaleKind,
+    /// Every droplet's birth and fate, when the scene asks for droplets.csv.
+    pub droplets: Option<Vec<DropletRow>>,
 }
 
 pub const GENERATION: &str = "generation";
@@ -129,18 +141,17 @@ pub fn film(volume_m3: f64, area_m2: f64) -> (f64, f64) {
     (1e6 * h, 1e5 * h)
 }
 
-pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
-    let books = &run.books;
+pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Report {
     let emitted = books.emitted.volume.m3();
     let figures = |t: &Tally| FateFigures {
         volume_m3: t.volume.m3(),
         fraction: if emitted > 0.0 { t.volume.m3() / emitted } else { 0.0 },
         droplets: t.droplets,
     };
-    let names = run.targets.names();
+    let names = world.names();
     let fates = Fates {
         deposited: Deposited {
-            all: figures(&books.deposited()),
+            all: figures(&books.deposited_total()),
             targets: names.iter().cloned().zip(books.targets.iter().map(figures)).collect(),
         },
         ground: figures(&books.ground),
@@ -148,33 +159,18 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
         airborne: figures(&books.airborne),
     };
 
-    let mut spectra = vec![(
-        GENERATION.to_string(),
-        Spectrum::new(run.births.iter().map(|b| (b.diameter_m, b.volume.m3())).collect()),
-    )];
-    // Each target's deposits as (diameter, volume, flight time), gathered in one pass.
-    let mut hits: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); names.len()];
-    for (b, o) in run.births.iter().zip(&run.outcomes) {
-        if let Fate::Deposited { target, .. } = o.fate {
-            hits[target as usize].push((b.diameter_m, b.volume.m3(), o.time_s - b.time_s));
-        }
-    }
-    let mut arrival = BTreeMap::new();
-    for (name, hits) in names.iter().zip(&hits) {
-        if let Some(a) = arrival_of(hits) {
-            arrival.insert(name.clone(), a);
-        }
-        spectra.push((name.clone(), Spectrum::new(hits.iter().map(|h| (h.0, h.1)).collect())));
-    }
+    let mut spectra = vec![(GENERATION.to_string(), Spectrum::of_classes(&books.generation))];
+    spectra.extend(names.iter().cloned().zip(books.deposited.iter().map(Spectrum::of_classes)));
+    let arrival = names
+        .iter()
+        .zip(&books.arrival)
+        .filter_map(|(name, a)| Some((name.clone(), arrival_of(a)?)))
+        .collect();
 
-    let transverse = scene.transverse.as_ref().map(|t| TransverseProfile::collect(scene, run, t));
-    let at_step_limit =
-        run.births.iter().zip(&run.outcomes).filter(|(_, o)| o.stopped && !o.diverged);
-    let (stopped_droplets, stopped_volume) =
-        at_step_limit.fold((0u64, Volume::default()), |(n, v), (b, _)| (n + 1, v + b.volume));
-    let steps: u64 = run.outcomes.iter().map(|o| o.steps as u64).sum();
-    let droplets = run.births.len() as u64;
-    let organs = leaves::organ_rows(scene, run);
+    let transverse = books.transverse.as_ref().map(|t| TransverseProfile::of(t, scene));
+    let organs = leaves::organ_rows(world, books);
+    let work = &books.work;
+    let droplets = books.emitted.droplets;
     let summary = Summary {
         scene: scene.name.clone(),
         seed: scene.seed,
@@ -190,27 +186,35 @@ pub fn report(scene: &Scene, run: &Run, timing: Timing) -> Report {
             .collect(),
         transverse: transverse.as_ref().map(|p| p.figures()),
         arrival,
-        canopy: leaves::canopy_figures(scene, run, &organs),
+        canopy: leaves::canopy_figures(scene, world, books, &organs),
         numerics: Numerics {
             tolerance_m: scene.accuracy.tolerance_m,
             max_step_s: scene.accuracy.max_step_s,
-            steps,
-            rejected_steps: run.outcomes.iter().map(|o| o.rejected_steps as u64).sum(),
-            mean_steps_per_droplet: steps as f64 / droplets as f64,
+            steps: work.steps,
+            rejected_steps: work.rejected_steps,
+            mean_steps_per_droplet: work.steps as f64 / droplets as f64,
             integrator: scene.accuracy.integrator,
-            droplets_stopped_at_step_limit: stopped_droplets,
+            droplets_stopped_at_step_limit: work.stopped.droplets,
             fraction_stopped_at_step_limit: if emitted > 0.0 {
-                stopped_volume.m3() / emitted
+                work.stopped.volume.m3() / emitted
             } else {
                 0.0
             },
-            droplets_stopped_diverged: run.outcomes.iter().filter(|o| o.diverged).count() as u64,
+            droplets_stopped_diverged: work.diverged,
         },
         threads: timing.threads,
         wall_time_s: timing.wall_time_s,
         droplets_per_s: droplets as f64 / timing.wall_time_s,
     };
-    Report { summary, transverse, spectra, organs }
+    Report {
+        summary,
+        transverse,
+        spectra,
+        organs,
+        films: films::films(world, books),
+        top_view_scale: scene.top_view_scale,
+        droplets: books.droplets.as_ref().map(|d| droplets::rows(world, d)),
+    }
 }
 
 fn spectrum_figures(s: &Spectrum) -> SpectrumFigures {
@@ -225,27 +229,14 @@ fn spectrum_figures(s: &Spectrum) -> SpectrumFigures {
     }
 }
 
-/// Arrival figures from (diameter, volume, flight time) of a target's deposits.
-fn arrival_of(hits: &[(f64, f64, f64)]) -> Option<Arrival> {
-    let by_size = |a: &&(f64, f64, f64), b: &&(f64, f64, f64)| a.0.total_cmp(&b.0);
-    let largest = hits.iter().max_by(by_size)?;
-    let smallest = hits.iter().min_by(by_size)?;
-    let mut by_time: Vec<(f64, f64)> = hits.iter().map(|h| (h.2, h.1)).collect();
-    by_time.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let total: f64 = by_time.iter().map(|x| x.1).sum();
-    let mut acc = 0.0;
-    let t90 = by_time
-        .iter()
-        .find(|x| {
-            acc += x.1;
-            acc >= 0.9 * total
-        })
-        .map_or(f64::NAN, |x| x.0);
+/// Arrival figures of a target's deposits, `None` when none arrived.
+fn arrival_of(a: &ArrivalBook) -> Option<Arrival> {
+    let (largest, smallest) = (a.largest?, a.smallest?);
     Some(Arrival {
-        largest_droplet_um: 1e6 * largest.0,
-        largest_droplet_flight_s: largest.2,
-        smallest_droplet_um: 1e6 * smallest.0,
-        smallest_droplet_flight_s: smallest.2,
-        flight_s_for_90pct_volume: t90,
+        largest_droplet_um: 1e6 * largest.diameter_m(),
+        largest_droplet_flight_s: largest.flight_s(),
+        smallest_droplet_um: 1e6 * smallest.diameter_m(),
+        smallest_droplet_flight_s: smallest.flight_s(),
+        flight_s_for_90pct_volume: 10f64.powf(a.flight_log10_s.quantile(0.9)),
     })
 }

@@ -1,8 +1,8 @@
 //! The transverse distribution: deposit on a plate collected in gutters across the fan.
 
 use super::TransverseFigures;
-use crate::scene::{Scene, Transverse};
-use crate::spray::{Fate, Run};
+use crate::scene::Scene;
+use crate::spray::{TransverseBook, Volume};
 
 /// One gutter of the patternator; a row of transverse.csv.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -26,54 +26,31 @@ pub struct TransverseProfile {
 }
 
 impl TransverseProfile {
-    pub fn collect(scene: &Scene, run: &Run, t: &Transverse) -> Self {
-        let target = &scene.targets[t.target];
-        let (center, size_m) = (t.center, t.size_m);
-        let w = t.gutter_width_m;
+    pub fn of(book: &TransverseBook, scene: &Scene) -> Self {
+        let t = &book.spec;
+        let (center, size_m, w) = (t.center, t.size_m, t.gutter_width_m);
         let (y_lo, y_hi) = (center.y - 0.5 * size_m[1], center.y + 0.5 * size_m[1]);
-        let first = ((y_lo - center.y) / w).floor() as i64;
-        let last = ((y_hi - center.y) / w).ceil() as i64;
-        let mut volumes = vec![0.0; (last - first) as usize];
-        let mut deposits: Vec<(f64, f64)> = Vec::new();
-        for (b, o) in run.births.iter().zip(&run.outcomes) {
-            if matches!(o.fate, Fate::Deposited { target, .. } if target as usize == t.target) {
-                let y = o.position.y - center.y;
-                let i = (((y / w).floor() as i64 - first).max(0) as usize).min(volumes.len() - 1);
-                volumes[i] += b.volume.m3();
-                deposits.push((y, b.volume.m3()));
-            }
-        }
-        let total: f64 = volumes.iter().sum();
-        let gutters = volumes
+        let total = book.gutters.iter().fold(Volume::default(), |a, &v| a + v);
+        let gutters = book
+            .gutters
             .iter()
             .enumerate()
             .map(|(i, &v)| {
-                let lo = center.y + (first + i as i64) as f64 * w;
+                let lo = center.y + (book.first_gutter + i as i64) as f64 * w;
                 let width = (lo + w).min(y_hi) - lo.max(y_lo);
                 Gutter {
                     gutter_center_m: lo + 0.5 * w,
-                    volume_m3: v,
-                    deposit_ul_per_cm2: super::film(v, width * size_m[0]).1,
-                    fraction: if total > 0.0 { v / total } else { 0.0 },
+                    volume_m3: v.m3(),
+                    deposit_ul_per_cm2: super::film(v.m3(), width * size_m[0]).1,
+                    fraction: if total > Volume::default() { v.ratio(total) } else { 0.0 },
                 }
             })
             .collect();
-        deposits.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let quantile = |p: f64| {
-            let mut acc = 0.0;
-            deposits
-                .iter()
-                .find(|d| {
-                    acc += d.1;
-                    acc >= p * total
-                })
-                .map_or(f64::NAN, |d| d.0)
-        };
         Self {
-            target: target.name.clone(),
+            target: scene.targets[t.target].name.clone(),
             gutter_width_m: w,
             gutters,
-            band_99_m: (quantile(0.005), quantile(0.995)),
+            band_99_m: (book.across.quantile(0.005), book.across.quantile(0.995)),
         }
     }
 

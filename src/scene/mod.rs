@@ -20,42 +20,55 @@ pub use scene_file::read_scene;
 pub use survey::{CanopySurvey, Survey, survey};
 
 use crate::Vec3;
-use crate::geometry::{Aabb, Target};
+use crate::geometry::{Aabb, Target, World};
 use crate::nozzle::Nozzle;
 use crate::output::ScaleKind;
-use crate::physics::{Air, Effects, Liquid};
-use crate::spray::Accuracy;
+use crate::physics::{Air, Effects, Liquid, Terms};
+use crate::spray::{Accuracy, Layout};
 use std::ops::RangeInclusive;
 use std::path::PathBuf;
 
-/// A validated scene.
+/// A validated scene. Built only by [`read_scene`]; its fields are the crate's to read, and
+/// the few things a user may change for one run (droplets, seed) go through methods that
+/// check them again.
 #[derive(Clone, Debug)]
 pub struct Scene {
-    pub name: String,
-    pub seed: u64,
-    pub droplets: usize,
+    pub(crate) name: String,
+    pub(crate) seed: u64,
+    pub(crate) droplets: usize,
     /// Droplets are created uniformly over [0, spray_time_s].
-    pub spray_time_s: f64,
+    pub(crate) spray_time_s: f64,
     /// Droplets still in the air then are booked as airborne.
-    pub end_time_s: f64,
-    pub air: Air,
-    pub wind_m_s: Vec3,
-    pub liquid: Liquid,
-    pub effects: Effects,
-    pub accuracy: Accuracy,
-    pub domain: Aabb,
+    pub(crate) end_time_s: f64,
+    pub(crate) air: Air,
+    pub(crate) wind_m_s: Vec3,
+    pub(crate) liquid: Liquid,
+    pub(crate) effects: Effects,
+    pub(crate) accuracy: Accuracy,
+    pub(crate) domain: Aabb,
     /// Height of the ground plane, if the scene has one; without it droplets leave through the
     /// domain's floor.
-    pub ground_z_m: Option<f64>,
-    pub nozzles: Vec<Nozzle>,
-    pub targets: Vec<Target>,
-    pub transverse: Option<Transverse>,
+    pub(crate) ground_z_m: Option<f64>,
+    pub(crate) nozzles: Vec<Nozzle>,
+    pub(crate) targets: Vec<Target>,
+    pub(crate) transverse: Option<Transverse>,
     /// Stain diameter over droplet diameter, for leaf coverage.
-    pub spread_factor: f64,
+    pub(crate) spread_factor: f64,
     /// How the top view of a canopy's deposit maps values to colours.
-    pub top_view_scale: ScaleKind,
+    pub(crate) top_view_scale: ScaleKind,
+    /// Whether droplets.csv (every droplet's birth and fate) is kept and written.
+    pub(crate) keep_droplets: bool,
     /// Every file the scene was read from: the scene file, nozzle files and OBJ models.
-    pub inputs: Vec<PathBuf>,
+    pub(crate) inputs: Vec<PathBuf>,
+}
+
+/// A change to a scene that its checks refuse.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneChange {
+    /// Fewer droplets than nozzles would leave a nozzle's flow unemitted: ask for at least
+    /// one droplet per nozzle.
+    #[error("must lie in [{}, {}] (at least one droplet per nozzle of `{scene}`), got {got}", allowed.start(), allowed.end())]
+    Droplets { scene: String, allowed: RangeInclusive<usize>, got: usize },
 }
 
 /// Where and how finely the transverse distribution is collected, as on a patternator.
@@ -79,5 +92,115 @@ impl Scene {
     /// The ground's height for the geometry: -inf when there is no ground.
     pub fn ground_z_m(&self) -> f64 {
         self.ground_z_m.unwrap_or(f64::NEG_INFINITY)
+    }
+
+    /// The same scene with `droplets` droplets.
+    pub fn with_droplets(mut self, droplets: usize) -> Result<Self, SceneChange> {
+        let allowed = Self::droplet_range(self.nozzles.len());
+        if !allowed.contains(&droplets) {
+            return Err(SceneChange::Droplets { scene: self.name, allowed, got: droplets });
+        }
+        self.droplets = droplets;
+        Ok(self)
+    }
+
+    /// The same scene with another seed.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// The same scene keeping every droplet's birth and outcome in its books.
+    pub fn keeping_droplets(mut self) -> Self {
+        self.keep_droplets = true;
+        self
+    }
+
+    /// Builds the scene's world: the targets' meshes and BVHs, the ground and the domain.
+    /// The largest structure of a run: check [`crate::budget::Footprint`] first.
+    pub fn world(&self) -> World {
+        World::build(&self.targets, self.ground_z_m(), self.domain)
+    }
+
+    /// The force terms the scene's effects name.
+    pub fn terms(&self) -> Terms {
+        Terms::of(self.effects, self.air, self.liquid)
+    }
+
+    /// The largest diameter any nozzle draws, m.
+    pub fn largest_diameter_m(&self) -> f64 {
+        self.nozzles.iter().map(|n| n.model.largest_diameter_m()).fold(0.0, f64::max)
+    }
+
+    /// What the run's books hold, in this scene's world.
+    pub fn book_layout(&self, world: &World) -> Layout {
+        self.book_layout_sized(world.triangle_count(), world.organs().len())
+    }
+
+    /// The books' layout for a world of `triangles` triangles in `organs` organs.
+    pub(crate) fn book_layout_sized(&self, triangles: usize, organs: usize) -> Layout {
+        Layout {
+            targets: self.targets.len(),
+            triangles,
+            organs,
+            largest_diameter_m: self.largest_diameter_m(),
+            end_time_s: self.end_time_s,
+            transverse: self.transverse.clone(),
+            spread_factor: self.spread_factor,
+            keep_droplets: self.keep_droplets,
+        }
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+    pub fn droplets(&self) -> usize {
+        self.droplets
+    }
+    pub fn spray_time_s(&self) -> f64 {
+        self.spray_time_s
+    }
+    pub fn end_time_s(&self) -> f64 {
+        self.end_time_s
+    }
+    pub fn air(&self) -> Air {
+        self.air
+    }
+    pub fn wind_m_s(&self) -> Vec3 {
+        self.wind_m_s
+    }
+    pub fn liquid(&self) -> Liquid {
+        self.liquid
+    }
+    pub fn effects(&self) -> Effects {
+        self.effects
+    }
+    pub fn accuracy(&self) -> &Accuracy {
+        &self.accuracy
+    }
+    pub fn domain(&self) -> Aabb {
+        self.domain
+    }
+    pub fn nozzles(&self) -> &[Nozzle] {
+        &self.nozzles
+    }
+    pub fn targets(&self) -> &[Target] {
+        &self.targets
+    }
+    pub fn transverse(&self) -> Option<&Transverse> {
+        self.transverse.as_ref()
+    }
+    pub fn top_view_scale(&self) -> ScaleKind {
+        self.top_view_scale
+    }
+    pub fn keeps_droplets(&self) -> bool {
+        self.keep_droplets
+    }
+    /// Every file the scene was read from.
+    pub fn inputs(&self) -> &[PathBuf] {
+        &self.inputs
     }
 }

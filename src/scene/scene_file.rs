@@ -6,7 +6,7 @@ use super::canopy_file::{self, PlantEntry, RowEntry};
 use super::error::{Check, exactly};
 use super::nozzle_file::{check_held, diameter_range, l_min_to_m3_s, read_nozzle_file, read_text};
 use super::{Scene, SceneError, Transverse};
-use crate::geometry::{Aabb, Target, TargetShape};
+use crate::geometry::{Aabb, Placement, Target, TargetShape};
 use crate::nozzle::{FamilyKind, Measure, Nozzle, NozzleModel, Parametric};
 use crate::output::ScaleKind;
 use crate::physics::{Air, Effects, Integrator, Liquid};
@@ -62,11 +62,13 @@ impl Default for AirFile {
 #[serde(deny_unknown_fields, default)]
 struct LiquidFile {
     density_kg_m3: f64,
+    /// Concentration of what does not evaporate (active ingredient, adjuvants, tracer).
+    nonvolatile_g_per_l: f64,
 }
 
 impl Default for LiquidFile {
     fn default() -> Self {
-        Self { density_kg_m3: Liquid::default().density_kg_m3 }
+        Self { density_kg_m3: Liquid::default().density_kg_m3, nonvolatile_g_per_l: 0.0 }
     }
 }
 
@@ -211,6 +213,9 @@ struct OutputsFile {
     spread_factor: f64,
     #[serde(default = "default_top_view_scale")]
     top_view_scale: ScaleKind,
+    /// Write droplets.csv: every droplet's birth and fate.
+    #[serde(default)]
+    droplets: bool,
 }
 
 impl Default for OutputsFile {
@@ -219,6 +224,7 @@ impl Default for OutputsFile {
             transverse: None,
             spread_factor: default_spread_factor(),
             top_view_scale: default_top_view_scale(),
+            droplets: false,
         }
     }
 }
@@ -260,8 +266,17 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         viscosity_pa_s: c.positive("air.viscosity_pa_s", file.air.viscosity_pa_s)?,
     };
     let wind_m_s = c.point("air.wind_m_s", file.air.wind_m_s)?;
-    let liquid =
-        Liquid { density_kg_m3: c.positive("liquid.density_kg_m3", file.liquid.density_kg_m3)? };
+    let density_kg_m3 = c.positive("liquid.density_kg_m3", file.liquid.density_kg_m3)?;
+    let liquid = Liquid {
+        density_kg_m3,
+        // g/L is kg/m3; what is dissolved cannot weigh more than the liquid.
+        nonvolatile_kg_m3: c.within(
+            "liquid.nonvolatile_g_per_l",
+            file.liquid.nonvolatile_g_per_l,
+            0.0,
+            density_kg_m3,
+        )?,
+    };
     let has = |e| file.physics.effects.contains(&e);
     let effects = Effects {
         gravity: has(Effect::Gravity),
@@ -320,7 +335,7 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
             // Film files are named after targets, and some file systems ignore case.
             return Err(c.invalid(key, format!("`{}` is used by target `{}`", t.name, other.name)));
         }
-        targets.push(Target { name: t.name.clone(), shape });
+        targets.push(Target { name: t.name.clone(), shape, placement: Placement::Fixed });
     }
 
     let nozzles = file
@@ -370,6 +385,7 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         transverse,
         spread_factor: c.within("outputs.spread_factor", file.outputs.spread_factor, 1.0, 10.0)?,
         top_view_scale: file.outputs.top_view_scale,
+        keep_droplets: file.outputs.droplets,
         inputs,
     })
 }
@@ -457,11 +473,9 @@ fn transverse(
     file: Option<&TransverseFile>,
     targets: &[Target],
 ) -> Result<Option<Transverse>, SceneError> {
-    let plate = |i: usize, gutter_width_m: f64| match targets[i].shape {
-        TargetShape::Plate { center, size_m, .. } => {
-            Some(Transverse { target: i, center, size_m, gutter_width_m })
-        }
-        TargetShape::Canopy(_) => None,
+    let plate = |i: usize, gutter_width_m: f64| {
+        let (center, size_m) = targets[i].shape.plate()?;
+        Some(Transverse { target: i, center, size_m, gutter_width_m })
     };
     let Some(t) = file else {
         return Ok((0..targets.len()).find_map(|i| plate(i, 1e-3 * default_gutter_mm())));

@@ -5,7 +5,7 @@
 //! warnings before it starts.
 
 use super::Scene;
-use crate::geometry::{Aabb, Canopy, TargetShape};
+use crate::geometry::{Aabb, Canopy};
 use crate::nozzle::DiameterSampler;
 
 /// A canopy target as placed.
@@ -35,7 +35,7 @@ const BELOW_GROUND_TOLERANCE_M: f64 = 1e-3;
 pub fn survey(scene: &Scene) -> Survey {
     let mut s = Survey::default();
     for (t, target) in scene.targets.iter().enumerate() {
-        let TargetShape::Canopy(canopy) = &target.shape else { continue };
+        let Some(canopy) = target.shape.canopy() else { continue };
         let name = &target.name;
         let plants: Vec<Aabb> = canopy.plants.iter().map(|p| canopy.plant_bounds(p)).collect();
         let bounds = plants.iter().copied().reduce(Aabb::union).unwrap_or_default();

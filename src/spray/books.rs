@@ -1,48 +1,130 @@
-//! The deposit books: where every droplet's volume ended, kept in exact integer units.
+//! The books: every figure a run reports, kept as accumulators that merge exactly.
 //!
-//! Volumes are counted in cubic nanometres (1e-27 m3) as u128, so adding is exact and
-//! associative: books filled in any order, on any number of threads or in separate shards,
-//! merge to the same bits, and the fates add up to the emitted volume exactly.
+//! Volumes are counted in cubic nanometres (1e-27 m3), expected droplet numbers and stain
+//! areas in equally fine fixed units, all as u128, so adding is exact and associative: books
+//! filled in any order, on any number of threads or in separate shards, merge to the same
+//! bits, and the fates add up to the emitted volume exactly. Distributions (spectra, flight
+//! times, positions across a patternator) are histograms of such volumes, fine enough that
+//! their quantiles differ from the droplets' own by less than a bin.
 
-use super::{Birth, Fate, Outcome};
+use super::{Birth, Fate, Outcome, sphere_volume_m3};
+use crate::geometry::{NO_ORGAN, World};
+use crate::scene::Transverse;
+use std::marker::PhantomData;
 use std::ops::{Add, AddAssign};
 
-/// A liquid volume in exact integer units of 1e-27 m3.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord)]
-pub struct Volume(u128);
+/// The unit of an exact quantity, in SI.
+pub trait Unit {
+    const SI_PER_UNIT: f64;
+}
 
-const M3_PER_UNIT: f64 = 1e-27;
+/// A non-negative quantity in exact integer units.
+pub struct Exact<U>(u128, PhantomData<U>);
 
-impl Volume {
-    /// The nearest representable volume; `m3` must be finite and non-negative.
-    pub fn from_m3(m3: f64) -> Self {
-        Volume((m3 / M3_PER_UNIT).round() as u128)
+/// 1e-27 m3.
+#[derive(Debug)]
+pub struct CubicNanometre;
+impl Unit for CubicNanometre {
+    const SI_PER_UNIT: f64 = 1e-27;
+}
+
+/// 1e-12 of a droplet: expected numbers of real droplets are fractional.
+#[derive(Debug)]
+pub struct PicoDroplet;
+impl Unit for PicoDroplet {
+    const SI_PER_UNIT: f64 = 1e-12;
+}
+
+/// 1e-18 m2 (a millionth of a square micrometre).
+#[derive(Debug)]
+pub struct SquareNanometreMilli;
+impl Unit for SquareNanometreMilli {
+    const SI_PER_UNIT: f64 = 1e-18;
+}
+
+/// A liquid volume.
+pub type Volume = Exact<CubicNanometre>;
+/// An expected number of real droplets.
+pub type Droplets = Exact<PicoDroplet>;
+/// An area of stains.
+pub type StainArea = Exact<SquareNanometreMilli>;
+
+impl<U> Clone for Exact<U> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<U> Copy for Exact<U> {}
+impl<U> Default for Exact<U> {
+    fn default() -> Self {
+        Exact(0, PhantomData)
+    }
+}
+impl<U> PartialEq for Exact<U> {
+    fn eq(&self, other: &Self) -> bool {
+        self.0 == other.0
+    }
+}
+impl<U> Eq for Exact<U> {}
+impl<U> PartialOrd for Exact<U> {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl<U> Ord for Exact<U> {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.cmp(&other.0)
+    }
+}
+impl<U> std::fmt::Debug for Exact<U> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} units", self.0)
+    }
+}
+
+impl<U: Unit> Exact<U> {
+    /// The nearest representable quantity; `si` must be finite and non-negative.
+    #[inline]
+    pub fn from_si(si: f64) -> Self {
+        Exact((si / U::SI_PER_UNIT).round() as u128, PhantomData)
     }
 
-    pub fn m3(self) -> f64 {
-        self.0 as f64 * M3_PER_UNIT
+    pub fn si(self) -> f64 {
+        self.0 as f64 * U::SI_PER_UNIT
     }
 
     /// `self - other`, or zero when `other` is larger.
-    pub fn saturating_sub(self, other: Volume) -> Volume {
-        Volume(self.0.saturating_sub(other.0))
+    pub fn saturating_sub(self, other: Self) -> Self {
+        Exact(self.0.saturating_sub(other.0), PhantomData)
     }
 
     /// `self / whole`, never above 1 when `self <= whole` (both are rounded the same way).
-    pub fn ratio(self, whole: Volume) -> f64 {
+    pub fn ratio(self, whole: Self) -> f64 {
         self.0 as f64 / whole.0 as f64
     }
 }
 
-impl Add for Volume {
-    type Output = Volume;
-    fn add(self, rhs: Volume) -> Volume {
-        Volume(self.0 + rhs.0)
+impl Volume {
+    pub fn from_m3(m3: f64) -> Self {
+        Self::from_si(m3)
+    }
+
+    pub fn m3(self) -> f64 {
+        self.si()
     }
 }
 
-impl AddAssign for Volume {
-    fn add_assign(&mut self, rhs: Volume) {
+impl<U> Add for Exact<U> {
+    type Output = Self;
+    #[inline]
+    fn add(self, rhs: Self) -> Self {
+        Exact(self.0 + rhs.0, PhantomData)
+    }
+}
+
+impl<U> AddAssign for Exact<U> {
+    #[inline]
+    fn add_assign(&mut self, rhs: Self) {
         self.0 += rhs.0;
     }
 }
@@ -55,6 +137,7 @@ pub struct Tally {
 }
 
 impl Tally {
+    #[inline]
     fn add(&mut self, volume: Volume) {
         self.volume += volume;
         self.droplets += 1;
@@ -81,8 +164,291 @@ impl TriangleDeposit {
     }
 }
 
-/// Every fate's account, per target and per triangle.
+/// Volumes over equal bins of a variable, for volume-weighted quantiles.
 #[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Histogram {
+    lo: Bits,
+    bin: Bits,
+    volumes: Vec<Volume>,
+    /// Values below `lo` when they are kept apart, and the value quantiles report for them.
+    below: Option<(Volume, Bits)>,
+}
+
+/// An f64 kept by its bits, so that books compare exactly.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Bits(u64);
+
+impl Bits {
+    fn of(x: f64) -> Self {
+        Bits(x.to_bits())
+    }
+    fn get(self) -> f64 {
+        f64::from_bits(self.0)
+    }
+}
+
+impl Histogram {
+    /// `bins` bins of `bin` from `lo`; values outside fall in the first or last bin.
+    pub fn new(lo: f64, bin: f64, bins: usize) -> Self {
+        let volumes = vec![Volume::default(); bins];
+        Self { lo: Bits::of(lo), bin: Bits::of(bin), volumes, below: None }
+    }
+
+    /// As [`Histogram::new`], with the values below `lo` kept apart and reported as `floor`.
+    pub fn with_floor(lo: f64, bin: f64, bins: usize, floor: f64) -> Self {
+        Self { below: Some((Volume::default(), Bits::of(floor))), ..Self::new(lo, bin, bins) }
+    }
+
+    pub fn bins(&self) -> usize {
+        self.volumes.len()
+    }
+
+    #[inline]
+    fn index(&self, x: f64) -> usize {
+        let i = ((x - self.lo.get()) / self.bin.get()).floor();
+        (i.max(0.0) as usize).min(self.volumes.len() - 1)
+    }
+
+    #[inline]
+    fn add(&mut self, x: f64, volume: Volume) {
+        if let Some((below, _)) = &mut self.below
+            && x < self.lo.get()
+        {
+            *below += volume;
+            return;
+        }
+        let i = self.index(x);
+        self.volumes[i] += volume;
+    }
+
+    fn merge(&mut self, other: &Histogram) {
+        self.volumes.iter_mut().zip(&other.volumes).for_each(|(a, b)| *a += *b);
+        if let (Some(a), Some(b)) = (&mut self.below, other.below) {
+            a.0 += b.0;
+        }
+    }
+
+    /// The value below which the fraction `p` of the volume lies, interpolated linearly
+    /// within its bin; NaN when empty.
+    pub fn quantile(&self, p: f64) -> f64 {
+        let apart = self.below.map_or(Volume::default(), |b| b.0);
+        let total: Volume = self.volumes.iter().fold(apart, |a, &v| a + v);
+        if total == Volume::default() {
+            return f64::NAN;
+        }
+        let target = p * total.m3();
+        if let Some((_, floor)) = self.below
+            && apart.m3() >= target
+        {
+            return floor.get();
+        }
+        let mut below = apart.m3();
+        for (i, v) in self.volumes.iter().enumerate() {
+            let v = v.m3();
+            if v > 0.0 && below + v >= target {
+                let within = ((target - below) / v).clamp(0.0, 1.0);
+                return self.lo.get() + (i as f64 + within) * self.bin.get();
+            }
+            below += v;
+        }
+        self.lo.get() + self.volumes.len() as f64 * self.bin.get()
+    }
+}
+
+/// One diameter class of a spectrum.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SpectrumClass {
+    pub volume: Volume,
+    /// Real droplets the class's simulated droplets stand for.
+    pub real: Droplets,
+    pub simulated: u64,
+}
+
+/// A droplet spectrum in diameter classes of [`SpectrumBook::CLASS_M`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SpectrumBook {
+    pub classes: Vec<SpectrumClass>,
+}
+
+impl SpectrumBook {
+    /// Width of a class: percentiles read off it are within a tenth of a micrometre.
+    pub const CLASS_M: f64 = 0.1e-6;
+
+    fn new(largest_diameter_m: f64) -> Self {
+        let classes = (largest_diameter_m / Self::CLASS_M).floor() as usize + 1;
+        Self { classes: vec![SpectrumClass::default(); classes] }
+    }
+
+    #[inline]
+    fn add(&mut self, diameter_m: f64, volume: Volume) {
+        let i = ((diameter_m / Self::CLASS_M) as usize).min(self.classes.len() - 1);
+        let c = &mut self.classes[i];
+        c.volume += volume;
+        c.real += Droplets::from_si(volume.m3() / sphere_volume_m3(diameter_m));
+        c.simulated += 1;
+    }
+
+    fn merge(&mut self, other: &SpectrumBook) {
+        for (a, b) in self.classes.iter_mut().zip(&other.classes) {
+            a.volume += b.volume;
+            a.real += b.real;
+            a.simulated += b.simulated;
+        }
+    }
+}
+
+/// A droplet's diameter and flight time, ordered by diameter then time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Flown {
+    diameter: Bits,
+    flight: Bits,
+}
+
+impl Flown {
+    pub fn diameter_m(&self) -> f64 {
+        self.diameter.get()
+    }
+    pub fn flight_s(&self) -> f64 {
+        self.flight.get()
+    }
+    fn key(&self) -> (f64, f64) {
+        (self.diameter.get(), self.flight.get())
+    }
+    fn larger(a: Flown, b: Flown) -> Flown {
+        let (ka, kb) = (a.key(), b.key());
+        if kb.0.total_cmp(&ka.0).then(kb.1.total_cmp(&ka.1)).is_gt() { b } else { a }
+    }
+    fn smaller(a: Flown, b: Flown) -> Flown {
+        if Flown::larger(a, b) == a { b } else { a }
+    }
+}
+
+/// Flight times of the droplets that reached one target.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ArrivalBook {
+    pub largest: Option<Flown>,
+    pub smallest: Option<Flown>,
+    /// Volume by log10 of the flight time.
+    pub flight_log10_s: Histogram,
+}
+
+/// Flight times are classed from 1 us, 1 000 classes a decade (0.23 % apart); shorter ones
+/// (a target at the generation plane) count as instant.
+const FLIGHT_LOG10_FROM: f64 = -6.0;
+const FLIGHT_CLASSES_PER_DECADE: f64 = 1000.0;
+
+impl ArrivalBook {
+    fn new(end_time_s: f64) -> Self {
+        let decades = (end_time_s.log10() - FLIGHT_LOG10_FROM).max(1.0);
+        let bins = (decades * FLIGHT_CLASSES_PER_DECADE).ceil() as usize + 1;
+        Self {
+            largest: None,
+            smallest: None,
+            flight_log10_s: Histogram::with_floor(
+                FLIGHT_LOG10_FROM,
+                1.0 / FLIGHT_CLASSES_PER_DECADE,
+                bins,
+                f64::NEG_INFINITY,
+            ),
+        }
+    }
+
+    fn add(&mut self, diameter_m: f64, flight_s: f64, volume: Volume) {
+        let f = Flown { diameter: Bits::of(diameter_m), flight: Bits::of(flight_s) };
+        self.largest = Some(self.largest.map_or(f, |l| Flown::larger(l, f)));
+        self.smallest = Some(self.smallest.map_or(f, |s| Flown::smaller(s, f)));
+        self.flight_log10_s.add(flight_s.log10(), volume);
+    }
+
+    fn merge(&mut self, other: &ArrivalBook) {
+        let pick = |a: Option<Flown>, b: Option<Flown>, f: fn(Flown, Flown) -> Flown| match (a, b) {
+            (Some(a), Some(b)) => Some(f(a, b)),
+            (a, b) => a.or(b),
+        };
+        self.largest = pick(self.largest, other.largest, Flown::larger);
+        self.smallest = pick(self.smallest, other.smallest, Flown::smaller);
+        self.flight_log10_s.merge(&other.flight_log10_s);
+    }
+}
+
+/// The deposit on the patternator plate, gutter by gutter, and its spread across the fan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TransverseBook {
+    pub spec: Transverse,
+    /// Index of the first gutter edge from the centre line, in gutter widths.
+    pub first_gutter: i64,
+    pub gutters: Vec<Volume>,
+    /// Volume by distance from the centre line, m, in classes of at most 0.1 mm.
+    pub across: Histogram,
+}
+
+impl TransverseBook {
+    fn new(spec: &Transverse) -> Self {
+        let w = spec.gutter_width_m;
+        let half = 0.5 * spec.size_m[1];
+        let first = (-half / w).floor() as i64;
+        let last = (half / w).ceil() as i64;
+        let classes = ((2.0 * half / 1e-4).ceil() as usize).clamp(1, 100_000);
+        Self {
+            spec: spec.clone(),
+            first_gutter: first,
+            gutters: vec![Volume::default(); (last - first) as usize],
+            across: Histogram::new(-half, 2.0 * half / classes as f64, classes),
+        }
+    }
+
+    fn add(&mut self, y_m: f64, volume: Volume) {
+        let y = y_m - self.spec.center.y;
+        let w = self.spec.gutter_width_m;
+        let last = self.gutters.len() - 1;
+        let i = ((y / w).floor() as i64 - self.first_gutter).max(0) as usize;
+        self.gutters[i.min(last)] += volume;
+        self.across.add(y, volume);
+    }
+
+    fn merge(&mut self, other: &TransverseBook) {
+        self.gutters.iter_mut().zip(&other.gutters).for_each(|(a, b)| *a += *b);
+        self.across.merge(&other.across);
+    }
+}
+
+/// What reached one organ: the real droplets it stands for, and their stains.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct OrganBook {
+    pub real: Droplets,
+    pub stains: StainArea,
+    pub simulated: u64,
+}
+
+/// The integrator's work.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Work {
+    pub steps: u64,
+    pub rejected_steps: u64,
+    /// Stopped at the step limit before the end time (booked as airborne).
+    pub stopped: Tally,
+    /// Stopped because an explicit scheme blew up (booked as airborne).
+    pub diverged: u64,
+}
+
+/// What the books are laid out for: the scene's targets, triangles and organs, and the
+/// ranges its distributions span.
+#[derive(Clone, Debug)]
+pub struct Layout {
+    pub targets: usize,
+    pub triangles: usize,
+    pub organs: usize,
+    pub largest_diameter_m: f64,
+    pub end_time_s: f64,
+    pub transverse: Option<Transverse>,
+    /// Stain diameter over droplet diameter.
+    pub spread_factor: f64,
+    /// Keep every droplet's birth and outcome (droplets.csv).
+    pub keep_droplets: bool,
+}
+
+/// Every account of a run.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Books {
     pub emitted: Tally,
     pub ground: Tally,
@@ -90,38 +456,89 @@ pub struct Books {
     pub airborne: Tally,
     pub targets: Vec<Tally>,
     pub triangles: Vec<TriangleDeposit>,
+    pub organs: Vec<OrganBook>,
+    /// The spectrum at the generation plane (as born), and that of each target's deposit.
+    pub generation: SpectrumBook,
+    pub deposited: Vec<SpectrumBook>,
+    pub arrival: Vec<ArrivalBook>,
+    pub transverse: Option<TransverseBook>,
+    pub work: Work,
+    /// Every droplet's birth and outcome, in birth order, when the layout keeps them.
+    pub droplets: Option<Vec<(Birth, Outcome)>>,
+    spread_factor: f64,
 }
 
 impl Books {
-    pub fn new(targets: usize, triangles: usize) -> Self {
+    pub fn new(layout: &Layout) -> Self {
+        let spectrum = SpectrumBook::new(layout.largest_diameter_m);
         Self {
             emitted: Tally::default(),
             ground: Tally::default(),
             left_domain: Tally::default(),
             airborne: Tally::default(),
-            targets: vec![Tally::default(); targets],
-            triangles: vec![TriangleDeposit::default(); triangles],
+            targets: vec![Tally::default(); layout.targets],
+            triangles: vec![TriangleDeposit::default(); layout.triangles],
+            organs: vec![OrganBook::default(); layout.organs],
+            deposited: vec![spectrum.clone(); layout.targets],
+            generation: spectrum,
+            arrival: vec![ArrivalBook::new(layout.end_time_s); layout.targets],
+            transverse: layout.transverse.as_ref().map(TransverseBook::new),
+            work: Work::default(),
+            droplets: layout.keep_droplets.then(Vec::new),
+            spread_factor: layout.spread_factor,
         }
     }
 
     /// Books one droplet's birth and its single fate.
-    pub fn record(&mut self, birth: &Birth, outcome: &Outcome) {
+    pub fn record(&mut self, birth: &Birth, outcome: &Outcome, world: &World) {
         let v = birth.volume;
         self.emitted.add(v);
+        self.generation.add(birth.diameter_m, v);
         match outcome.fate {
             Fate::Deposited { target, triangle, backface } => {
+                let d = outcome.diameter_m;
                 self.targets[target as usize].add(v);
                 let t = &mut self.triangles[triangle as usize];
-                if backface { t.back.add(v) } else { t.front.add(v) }
+                if backface {
+                    t.back.add(v)
+                } else {
+                    t.front.add(v)
+                }
+                self.deposited[target as usize].add(d, v);
+                self.arrival[target as usize].add(d, outcome.time_s - birth.time_s, v);
+                if let Some(tr) = &mut self.transverse
+                    && tr.spec.target == target as usize
+                {
+                    tr.add(outcome.position.y, v);
+                }
+                let organ = world.organ_of(triangle);
+                if organ != NO_ORGAN {
+                    let real = v.m3() / sphere_volume_m3(d);
+                    let stain = std::f64::consts::FRAC_PI_4 * (self.spread_factor * d).powi(2);
+                    let o = &mut self.organs[organ as usize];
+                    o.real += Droplets::from_si(real);
+                    o.stains += StainArea::from_si(real * stain);
+                    o.simulated += 1;
+                }
             }
             Fate::Ground => self.ground.add(v),
             Fate::LeftDomain => self.left_domain.add(v),
             Fate::Airborne => self.airborne.add(v),
         }
+        self.work.steps += outcome.steps as u64;
+        self.work.rejected_steps += outcome.rejected_steps as u64;
+        if outcome.diverged {
+            self.work.diverged += 1;
+        } else if outcome.stopped {
+            self.work.stopped.add(v);
+        }
+        if let Some(droplets) = &mut self.droplets {
+            droplets.push((*birth, *outcome));
+        }
     }
 
-    /// Adds another book of the same scene; exact, so the order of merges does not matter.
-    pub fn merge(mut self, other: &Books) -> Self {
+    /// Adds another book of the same layout; exact, so the order of merges does not matter.
+    pub fn merge(mut self, other: Books) -> Self {
         self.emitted.merge(&other.emitted);
         self.ground.merge(&other.ground);
         self.left_domain.merge(&other.left_domain);
@@ -131,11 +548,30 @@ impl Books {
             a.front.merge(&b.front);
             a.back.merge(&b.back);
         }
+        for (a, b) in self.organs.iter_mut().zip(&other.organs) {
+            a.real += b.real;
+            a.stains += b.stains;
+            a.simulated += b.simulated;
+        }
+        self.generation.merge(&other.generation);
+        self.deposited.iter_mut().zip(&other.deposited).for_each(|(a, b)| a.merge(b));
+        self.arrival.iter_mut().zip(&other.arrival).for_each(|(a, b)| a.merge(b));
+        if let (Some(a), Some(b)) = (&mut self.transverse, &other.transverse) {
+            a.merge(b);
+        }
+        self.work.steps += other.work.steps;
+        self.work.rejected_steps += other.work.rejected_steps;
+        self.work.stopped.merge(&other.work.stopped);
+        self.work.diverged += other.work.diverged;
+        if let (Some(a), Some(b)) = (&mut self.droplets, other.droplets) {
+            a.extend(b);
+            a.sort_by_key(|(birth, _)| birth.index);
+        }
         self
     }
 
     /// All deposits on targets together.
-    pub fn deposited(&self) -> Tally {
+    pub fn deposited_total(&self) -> Tally {
         let mut t = Tally::default();
         self.targets.iter().for_each(|x| t.merge(x));
         t
@@ -143,63 +579,11 @@ impl Books {
 
     /// |emitted - sum of fates| / emitted, from the exact books converted once to f64.
     pub fn mass_balance_rel_error(&self) -> f64 {
-        let fates = self.deposited().volume
+        let fates = self.deposited_total().volume
             + self.ground.volume
             + self.left_domain.volume
             + self.airborne.volume;
         let (e, f) = (self.emitted.volume.m3(), fates.m3());
         if e == 0.0 { 0.0 } else { (e - f).abs() / e }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::Vec3;
-
-    fn droplet(i: u32) -> (Birth, Outcome) {
-        let fate = match i % 4 {
-            0 => Fate::Deposited { target: i % 2, triangle: i % 7, backface: i.is_multiple_of(3) },
-            1 => Fate::Ground,
-            2 => Fate::LeftDomain,
-            _ => Fate::Airborne,
-        };
-        let birth = Birth {
-            nozzle: 0,
-            time_s: 0.0,
-            position: Vec3::ZERO,
-            velocity: Vec3::ZERO,
-            diameter_m: 1e-4,
-            volume: Volume::from_m3(1e-12 * (1.0 + (i as f64).sin().abs())),
-        };
-        let outcome = Outcome {
-            fate,
-            time_s: 1.0,
-            position: Vec3::ZERO,
-            steps: 1,
-            rejected_steps: 0,
-            stopped: false,
-            diverged: false,
-        };
-        (birth, outcome)
-    }
-
-    fn book(range: impl Iterator<Item = u32>) -> Books {
-        let mut b = Books::new(2, 7);
-        for i in range {
-            let (birth, outcome) = droplet(i);
-            b.record(&birth, &outcome);
-        }
-        b
-    }
-
-    #[test]
-    fn shards_merge_to_the_same_books_in_any_order() {
-        let whole = book(0..1000);
-        let (a, b, c) = (book(0..137), book(137..600), book(600..1000));
-        assert_eq!(a.clone().merge(&b).merge(&c), whole);
-        assert_eq!(c.merge(&a).merge(&b), whole);
-        assert_eq!(whole.emitted.droplets, 1000);
-        assert_eq!(whole.mass_balance_rel_error(), 0.0);
     }
 }

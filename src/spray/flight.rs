@@ -1,9 +1,12 @@
 //! One droplet's flight: adaptive steps of the motion, each step's segment cast against the
-//! targets, until the droplet meets its fate.
+//! world at the step's times, until the droplet meets its fate. Stages of a step: advance
+//! (the integrator), contact (the world), impact (the impact model).
 
+use super::impact::{Impact, ImpactModel, ImpactOutcome};
 use super::{Birth, Fate, Outcome};
-use crate::geometry::{Crossing, Targets};
-use crate::physics::{Integrator, Motion, State, Stepper};
+use crate::Vec3;
+use crate::geometry::{Crossing, World};
+use crate::physics::{Droplet, Force, Integrator, Motion, Stepper, Wind};
 
 /// How accurately flights are integrated.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,7 +43,7 @@ const DIVERGED_SPEED_M_S: f64 = 1e3;
 
 /// Whether an explicit scheme's velocity has left physics behind (or overflowed).
 #[inline]
-fn diverged(velocity: crate::Vec3) -> bool {
+fn diverged(velocity: Vec3) -> bool {
     let speed = velocity.length();
     !speed.is_finite() || speed > DIVERGED_SPEED_M_S
 }
@@ -49,79 +52,147 @@ fn diverged(velocity: crate::Vec3) -> bool {
 /// stable for any step, so this only bounds the work a pathological case can cost.
 const SHORTEST_STEP_S: f64 = 1e-9;
 
-/// Flies one droplet from its birth to its fate, or to `end_time_s`.
-pub fn fly<M: Motion, S: Stepper>(
-    motion: &M,
-    stepper: S,
-    targets: &Targets,
-    accuracy: &Accuracy,
-    birth: &Birth,
-    end_time_s: f64,
-) -> Outcome {
-    let droplet = motion.droplet(birth.diameter_m);
-    let mut state = State { position: birth.position, velocity: birth.velocity };
-    let mut t = birth.time_s;
-    let mut h = accuracy.max_step_s;
-    let mut work = Work::default();
-    loop {
-        let remaining = end_time_s - t;
-        if remaining <= 0.0 || work.steps >= accuracy.max_steps {
-            return work.end(Fate::Airborne, t, state.position, remaining > 0.0, false);
-        }
-        let step = h.min(remaining);
-        let advance = stepper.advance(motion, &droplet, &state, step);
-        let growth = if S::ADAPTIVE {
-            step_growth(advance.error_m, accuracy.tolerance_m, S::ERROR_ORDER)
-        } else {
-            1.0
-        };
-        if growth < 1.0 && step > SHORTEST_STEP_S {
-            h = step * growth;
-            work.rejected_steps += 1;
-            continue;
-        }
-        if S::CAN_DIVERGE && diverged(advance.state.velocity) {
-            // An accepted step blew up (an explicit step beyond the stability limit): stop
-            // the droplet where it last was, and report it.
-            return work.end(Fate::Airborne, t, state.position, true, true);
-        }
-        work.steps += 1;
-        let (from, to) = (state.position, advance.state.position);
-        let crossing = match accuracy.collision {
-            Collision::Ray => targets.first_crossing(from, to),
-            Collision::Sphere => targets.first_crossing_ball(from, to, 0.5 * birth.diameter_m),
-        };
-        if let Some(crossing) = crossing {
-            let (fate, fraction) = match crossing {
-                Crossing::Surface { triangle, fraction, backface } => {
-                    let target = targets.target_of(triangle);
-                    (Fate::Deposited { target, triangle, backface }, fraction)
-                }
-                Crossing::Ground { fraction } => (Fate::Ground, fraction),
-                Crossing::Exit { fraction } => (Fate::LeftDomain, fraction),
-            };
-            let (time_s, position) = (t + fraction * step, from + (to - from) * fraction);
-            return work.end(fate, time_s, position, false, false);
-        }
-        state = advance.state;
-        t += step;
-        h = (step * growth).min(accuracy.max_step_s);
-    }
+/// What every flight of a run shares.
+pub struct Course<'a, F, W, S> {
+    pub motion: &'a Motion<F, W>,
+    pub stepper: S,
+    pub world: &'a World,
+    pub accuracy: &'a Accuracy,
+    pub impacts: &'a dyn ImpactModel,
+    pub end_time_s: f64,
 }
 
-/// The steps a flight took, booked into its outcome.
-#[derive(Default)]
-struct Work {
+/// A droplet in flight.
+pub struct Flight<'c, 'a, F, W, S> {
+    course: &'c Course<'a, F, W, S>,
+    droplet: Droplet,
+    t: f64,
+    h: f64,
+    /// The noise of the step being tried: kept when a step is rejected, so that the retry,
+    /// and the path, are as if the rejected step had never been tried.
+    noise: Option<Vec3>,
     steps: u32,
     rejected_steps: u32,
 }
 
-impl Work {
+/// What one try of a step did.
+pub enum Step {
+    Accepted,
+    Rejected,
+    Ended(Outcome),
+}
+
+impl<'a, F: Force, W: Wind, S: Stepper> Course<'a, F, W, S> {
+    /// Flies one droplet from its birth to its fate, or to the end time.
+    pub fn fly(&self, birth: &Birth, droplet: Droplet) -> Outcome {
+        let mut flight = self.start(birth, droplet);
+        loop {
+            if let Step::Ended(outcome) = flight.step() {
+                return outcome;
+            }
+        }
+    }
+
+    pub fn start<'c>(&'c self, birth: &Birth, droplet: Droplet) -> Flight<'c, 'a, F, W, S> {
+        Flight {
+            course: self,
+            droplet,
+            t: birth.time_s,
+            h: self.accuracy.max_step_s,
+            noise: None,
+            steps: 0,
+            rejected_steps: 0,
+        }
+    }
+}
+
+impl<F: Force, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
+    pub fn droplet(&self) -> &Droplet {
+        &self.droplet
+    }
+
+    pub fn time_s(&self) -> f64 {
+        self.t
+    }
+
+    /// Tries one step.
+    #[inline]
+    pub fn step(&mut self) -> Step {
+        let c = self.course;
+        let remaining = c.end_time_s - self.t;
+        if remaining <= 0.0 || self.steps >= c.accuracy.max_steps {
+            let position = self.droplet.state.position;
+            return Step::Ended(self.end(Fate::Airborne, self.t, position, remaining > 0.0, false));
+        }
+        let step = self.h.min(remaining);
+        let noise = if F::STOCHASTIC {
+            *self.noise.get_or_insert_with(|| self.droplet.standard_normals())
+        } else {
+            Vec3::ZERO
+        };
+        let frozen = c.motion.freeze(&self.droplet, noise);
+        let state = self.droplet.state;
+        let advance = c.stepper.advance((c.motion, &frozen, &state, self.t), step);
+        let growth = if S::ADAPTIVE {
+            step_growth(advance.error_m, c.accuracy.tolerance_m, S::ERROR_ORDER)
+        } else {
+            1.0
+        };
+        if growth < 1.0 && step > SHORTEST_STEP_S {
+            self.h = step * growth;
+            self.rejected_steps += 1;
+            return Step::Rejected;
+        }
+        if S::CAN_DIVERGE && diverged(advance.state.velocity) {
+            // An accepted step blew up (an explicit step beyond the stability limit): stop
+            // the droplet where it last was, and report it.
+            return Step::Ended(self.end(Fate::Airborne, self.t, state.position, true, true));
+        }
+        self.steps += 1;
+        self.noise = None;
+        let (from, to) = (state.position, advance.state.position);
+        let (t0, t1) = (self.t, self.t + step);
+        let crossing = match c.accuracy.collision {
+            Collision::Ray => c.world.first_crossing(from, to, t0, t1),
+            Collision::Sphere => {
+                c.world.first_crossing_ball(from, to, t0, t1, 0.5 * self.droplet.diameter_m)
+            }
+        };
+        if let Some(crossing) = crossing {
+            let (fate, fraction) = match crossing {
+                Crossing::Surface(contact) => {
+                    let f = contact.fraction;
+                    let velocity = state.velocity + (advance.state.velocity - state.velocity) * f;
+                    let impact = Impact {
+                        contact,
+                        velocity_m_s: velocity - contact.surface_velocity_m_s,
+                        diameter_m: self.droplet.diameter_m,
+                    };
+                    match c.impacts.outcome(&impact) {
+                        ImpactOutcome::Stays => {
+                            let target = c.world.target_of(contact.triangle);
+                            let backface = contact.backface;
+                            (Fate::Deposited { target, triangle: contact.triangle, backface }, f)
+                        }
+                    }
+                }
+                Crossing::Ground { fraction } => (Fate::Ground, fraction),
+                Crossing::Exit { fraction } => (Fate::LeftDomain, fraction),
+            };
+            let (time_s, position) = (t0 + fraction * step, from + (to - from) * fraction);
+            return Step::Ended(self.end(fate, time_s, position, false, false));
+        }
+        self.droplet.state = advance.state;
+        self.t = t1;
+        self.h = (step * growth).min(c.accuracy.max_step_s);
+        Step::Accepted
+    }
+
     fn end(
         &self,
         fate: Fate,
         time_s: f64,
-        position: crate::Vec3,
+        position: Vec3,
         stopped: bool,
         diverged: bool,
     ) -> Outcome {
@@ -129,6 +200,7 @@ impl Work {
             fate,
             time_s,
             position,
+            diameter_m: self.droplet.diameter_m,
             steps: self.steps,
             rejected_steps: self.rejected_steps,
             stopped,
@@ -149,48 +221,5 @@ fn step_growth(error_m: f64, tolerance_m: f64, order: f64) -> f64 {
     } else {
         // An explicit scheme overflowed on this step: shrink hard and retry.
         0.1
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::Vec3;
-    use crate::geometry::{Aabb, Target, TargetShape};
-    use crate::physics::Ballistic;
-    use crate::spray::Volume;
-
-    #[test]
-    fn a_fast_droplet_does_not_tunnel_through_a_thin_plate_on_a_long_step() {
-        let plate = Target {
-            name: "plate".into(),
-            shape: TargetShape::Plate {
-                center: Vec3::new(0.0, 0.0, 0.5),
-                size_m: [0.2, 0.2],
-                cell_m: 0.05,
-            },
-        };
-        let domain = Aabb { min: Vec3::splat(-100.0), max: Vec3::splat(100.0) };
-        let targets = Targets::build(&[plate], 0.0, domain);
-        let birth = Birth {
-            nozzle: 0,
-            time_s: 0.0,
-            position: Vec3::new(0.01, 0.02, 1.0),
-            velocity: Vec3::new(0.0, 0.0, -30.0),
-            diameter_m: 2e-3,
-            volume: Volume::from_m3(1e-9),
-        };
-        let accuracy = Accuracy {
-            tolerance_m: 1e-2,
-            max_step_s: 1.0,
-            max_steps: 10,
-            integrator: Integrator::Exponential,
-            collision: Collision::Ray,
-        };
-        let motion = Ballistic { acceleration: Vec3::ZERO };
-        let o = fly(&motion, crate::physics::Exponential, &targets, &accuracy, &birth, 10.0);
-        assert!(matches!(o.fate, Fate::Deposited { target: 0, backface: false, .. }), "{o:?}");
-        assert_eq!(o.steps, 1);
-        assert!((o.time_s - 0.5 / 30.0).abs() < 1e-12 && (o.position.z - 0.5).abs() < 1e-12);
     }
 }

@@ -1,30 +1,46 @@
-//! A run: droplets are born from the nozzles, fly in parallel to their fates, and their
-//! volumes are booked. The stepping core does no I/O; progress is reported through a callback.
+//! A run, in named stages: births (the nozzles' droplets, drawn on demand) -> flights (steps
+//! of the composed forces) -> contact (the world) -> impact (the impact model) -> books (exact
+//! accumulators of every reported figure). Droplets stream through the threads in blocks;
+//! nothing per droplet is kept unless the scene asks for it, so memory does not grow with
+//! the droplet count. The stepping core does no I/O; progress is reported through a callback.
 
+mod births;
 mod books;
 mod flight;
+mod impact;
 
-pub use books::{Books, Tally, TriangleDeposit, Volume};
-pub use flight::{Accuracy, Collision, fly};
+pub use births::Births;
+pub use books::{
+    ArrivalBook, Books, Droplets, Exact, Flown, Histogram, Layout, OrganBook, SpectrumBook,
+    SpectrumClass, StainArea, Tally, TransverseBook, TriangleDeposit, Unit, Volume, Work,
+};
+pub use flight::{Accuracy, Collision, Course, Flight, Step};
+pub use impact::{EverythingStays, Impact, ImpactModel, ImpactOutcome};
 
 use crate::Vec3;
-use crate::geometry::Targets;
+use crate::geometry::World;
 use crate::physics::{
-    DormandPrince, ExplicitEuler, Exponential, FlightModel, Integrator, Motion, Rk4, Stepper,
+    DormandPrince, Droplet, ExplicitEuler, Exponential, Force, Integrator, Motion, Rk4, State,
+    Stepper, Terms, UniformWind, Wind, WithForces,
 };
 use crate::scene::Scene;
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use std::sync::Mutex;
 
 /// A droplet as born, in world coordinates, with the liquid volume it stands for.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Birth {
+    /// The droplet's number in the run: its random stream.
+    pub index: u32,
     pub nozzle: u32,
     pub time_s: f64,
     pub position: Vec3,
     pub velocity: Vec3,
     pub diameter_m: f64,
+    /// Of the droplet itself (not of the volume it stands for), kg.
+    pub nonvolatile_kg: f64,
     /// The physical volume this simulated droplet represents: its own volume times its
     /// nozzle's statistical weight (flow rate x spray time / simulated volume).
     pub volume: Volume,
@@ -50,6 +66,8 @@ pub struct Outcome {
     pub fate: Fate,
     pub time_s: f64,
     pub position: Vec3,
+    /// The droplet's diameter then.
+    pub diameter_m: f64,
     pub steps: u32,
     pub rejected_steps: u32,
     /// Stopped before the end time: at the step limit, or because the scheme diverged.
@@ -58,156 +76,126 @@ pub struct Outcome {
     pub diverged: bool,
 }
 
-/// Everything a run produced.
-pub struct Run {
-    pub births: Vec<Birth>,
-    pub outcomes: Vec<Outcome>,
-    pub books: Books,
-    pub targets: Targets,
-}
-
 /// Droplets flown between two progress reports.
-const CHUNK: usize = 512;
+const BLOCK: usize = 512;
 
-/// Runs a scene. `progress` is called with the number of droplets finished since its last
-/// call. The result depends only on the scene (and its seed), not on the thread count.
-pub fn simulate(scene: &Scene, progress: &(dyn Fn(usize) + Sync)) -> Run {
-    let targets = Targets::build(&scene.targets, scene.ground_z_m(), scene.domain);
-    let births = births(scene);
-    let model = FlightModel::new(scene.effects, scene.air, scene.liquid, scene.wind_m_s);
-    let outcomes = match &model {
-        FlightModel::Ballistic(m) => fly_all_with(m, scene, &targets, &births, progress),
-        FlightModel::Drag(m) => fly_all_with(m, scene, &targets, &births, progress),
-    };
-    // One book per thread, not per rayon task: a book holds every triangle. The books are
-    // exact integers, so how the droplets are split does not change the sum.
-    let per_book = births.len().div_ceil(rayon::current_num_threads());
-    let empty = || Books::new(scene.targets.len(), targets.triangle_count());
-    let books = births
-        .par_chunks(per_book)
-        .zip(outcomes.par_chunks(per_book))
-        .map(|(b, o)| {
-            let mut book = empty();
-            b.iter().zip(o).for_each(|(birth, outcome)| book.record(birth, outcome));
-            book
-        })
-        .reduce(empty, |a, b| a.merge(&b));
-    Run { births, outcomes, books, targets }
+/// Runs a scene in its world (built once by the caller, [`Scene::world`]). `progress` is
+/// called with the number of droplets finished since its last call. The books depend only
+/// on the scene (and its seed), not on the thread count.
+pub fn simulate(scene: &Scene, world: &World, progress: &(dyn Fn(usize) + Sync)) -> Books {
+    let births = Births::new(scene);
+    let job = FlyAll { scene, world, births: &births, progress };
+    scene.terms().compose(job)
 }
 
-/// Flies one droplet with whichever motion `model` holds.
+/// Flies one droplet with the given terms and integrator, as `simulate` would; its random
+/// stream is stream `birth.index` of `seed`.
 pub fn fly_one(
-    model: &FlightModel,
-    targets: &Targets,
+    terms: &Terms,
+    wind: Vec3,
+    world: &World,
     accuracy: &Accuracy,
-    birth: &Birth,
+    (birth, seed): (&Birth, u64),
     end_time_s: f64,
 ) -> Outcome {
-    match model {
-        FlightModel::Ballistic(m) => fly(m, Exponential, targets, accuracy, birth, end_time_s),
-        FlightModel::Drag(m) => fly(m, Exponential, targets, accuracy, birth, end_time_s),
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(birth.index as u64);
+    let droplet = Droplet {
+        state: State { position: birth.position, velocity: birth.velocity },
+        diameter_m: birth.diameter_m,
+        nonvolatile_kg: birth.nonvolatile_kg,
+        rng,
+    };
+    struct One<'a> {
+        wind: Vec3,
+        world: &'a World,
+        accuracy: &'a Accuracy,
+        birth: &'a Birth,
+        droplet: Droplet,
+        end_time_s: f64,
+    }
+    impl WithForces for One<'_> {
+        type Output = Outcome;
+        fn with<F: Force>(self, forces: F) -> Outcome {
+            let motion = Motion { forces, wind: UniformWind(self.wind) };
+            match self.accuracy.integrator {
+                Integrator::Exponential => self.fly(&motion, Exponential),
+                Integrator::Euler => self.fly(&motion, ExplicitEuler),
+                Integrator::Rk4 => self.fly(&motion, Rk4),
+                Integrator::Dopri5 => self.fly(&motion, DormandPrince),
+            }
+        }
+    }
+    impl One<'_> {
+        fn fly<F: Force, W: Wind, S: Stepper>(self, motion: &Motion<F, W>, stepper: S) -> Outcome {
+            let course = Course {
+                motion,
+                stepper,
+                world: self.world,
+                accuracy: self.accuracy,
+                impacts: &EverythingStays,
+                end_time_s: self.end_time_s,
+            };
+            course.fly(self.birth, self.droplet)
+        }
+    }
+    terms.compose(One { wind, world, accuracy, birth, droplet, end_time_s })
+}
+
+/// The run's flights with the composed terms.
+struct FlyAll<'a> {
+    scene: &'a Scene,
+    world: &'a World,
+    births: &'a Births<'a>,
+    progress: &'a (dyn Fn(usize) + Sync),
+}
+
+impl WithForces for FlyAll<'_> {
+    type Output = Books;
+    fn with<F: Force>(self, forces: F) -> Books {
+        let motion = Motion { forces, wind: UniformWind(self.scene.wind_m_s) };
+        match self.scene.accuracy.integrator {
+            Integrator::Exponential => self.fly(&motion, Exponential),
+            Integrator::Euler => self.fly(&motion, ExplicitEuler),
+            Integrator::Rk4 => self.fly(&motion, Rk4),
+            Integrator::Dopri5 => self.fly(&motion, DormandPrince),
+        }
     }
 }
 
-/// Chooses the stepper once; the flight loop is compiled for each.
-fn fly_all_with<M: Motion>(
-    motion: &M,
-    scene: &Scene,
-    targets: &Targets,
-    births: &[Birth],
-    progress: &(dyn Fn(usize) + Sync),
-) -> Vec<Outcome> {
-    match scene.accuracy.integrator {
-        Integrator::Exponential => fly_all(motion, Exponential, scene, targets, births, progress),
-        Integrator::Euler => fly_all(motion, ExplicitEuler, scene, targets, births, progress),
-        Integrator::Rk4 => fly_all(motion, Rk4, scene, targets, births, progress),
-        Integrator::Dopri5 => fly_all(motion, DormandPrince, scene, targets, births, progress),
+impl FlyAll<'_> {
+    /// Blocks of droplets are flown in parallel, each into a book taken from a pool (one
+    /// per busy thread: a book holds every triangle). The books are exact, so how the
+    /// blocks fall on the books does not change their sum.
+    fn fly<F: Force, W: Wind, S: Stepper>(&self, motion: &Motion<F, W>, stepper: S) -> Books {
+        let scene = self.scene;
+        let course = Course {
+            motion,
+            stepper,
+            world: self.world,
+            accuracy: &scene.accuracy,
+            impacts: &EverythingStays,
+            end_time_s: scene.end_time_s,
+        };
+        let layout = scene.book_layout(self.world);
+        let pool: Mutex<Vec<Books>> = Mutex::new(Vec::new());
+        let blocks = self.births.len().div_ceil(BLOCK);
+        (0..blocks).into_par_iter().for_each(|b| {
+            let taken = pool.lock().expect("no flight panics").pop();
+            let mut book = taken.unwrap_or_else(|| Books::new(&layout));
+            let droplets = b * BLOCK..((b + 1) * BLOCK).min(self.births.len());
+            let n = droplets.len();
+            for i in droplets {
+                let (birth, droplet) = self.births.birth(i);
+                let outcome = course.fly(&birth, droplet);
+                book.record(&birth, &outcome, self.world);
+            }
+            pool.lock().expect("no flight panics").push(book);
+            (self.progress)(n);
+        });
+        let books = pool.into_inner().expect("no flight panics");
+        books.into_iter().reduce(Books::merge).unwrap_or_else(|| Books::new(&layout))
     }
-}
-
-fn fly_all<M: Motion, S: Stepper>(
-    motion: &M,
-    stepper: S,
-    scene: &Scene,
-    targets: &Targets,
-    births: &[Birth],
-    progress: &(dyn Fn(usize) + Sync),
-) -> Vec<Outcome> {
-    births
-        .par_chunks(CHUNK)
-        .flat_map_iter(|chunk| {
-            let out: Vec<Outcome> = chunk
-                .iter()
-                .map(|b| fly(motion, stepper, targets, &scene.accuracy, b, scene.end_time_s))
-                .collect();
-            progress(chunk.len());
-            out
-        })
-        .collect()
-}
-
-/// Droplet counts per nozzle in proportion to flow rate (largest remainders), so that every
-/// simulated droplet stands for about the same liquid volume; at least one per nozzle (the
-/// scene has at least as many droplets as nozzles), so that every nozzle's flow is emitted.
-fn droplets_per_nozzle(scene: &Scene) -> Vec<usize> {
-    let total_flow: f64 = scene.nozzles.iter().map(|n| n.flow_rate_m3_s).sum();
-    let exact: Vec<f64> = scene
-        .nozzles
-        .iter()
-        .map(|n| scene.droplets as f64 * n.flow_rate_m3_s / total_flow)
-        .collect();
-    let mut counts: Vec<usize> = exact.iter().map(|e| e.floor() as usize).collect();
-    let mut order: Vec<usize> = (0..counts.len()).collect();
-    order.sort_by(|&a, &b| (exact[b] - exact[b].floor()).total_cmp(&(exact[a] - exact[a].floor())));
-    let short = scene.droplets - counts.iter().sum::<usize>();
-    order.iter().take(short).for_each(|&i| counts[i] += 1);
-    while let Some(empty) = counts.iter().position(|&c| c == 0) {
-        let largest = (0..counts.len()).max_by_key(|&i| counts[i]).expect("a scene has nozzles");
-        counts[largest] -= 1;
-        counts[empty] = 1;
-    }
-    counts
-}
-
-/// Draws every droplet. Droplet i uses its own random stream (the scene's seed, stream i), so
-/// births do not depend on how the work is split.
-fn births(scene: &Scene) -> Vec<Birth> {
-    let counts = droplets_per_nozzle(scene);
-    let starts: Vec<usize> =
-        counts.iter().scan(0, |s, &c| Some(std::mem::replace(s, *s + c))).collect();
-    let drawn: Vec<(u32, f64, crate::nozzle::LocalBirth)> = (0..scene.droplets)
-        .into_par_iter()
-        .map(|i| {
-            let n = starts.partition_point(|&s| s <= i) - 1;
-            let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
-            rng.set_stream(i as u64);
-            // Creation times follow the flow: stratified uniform over the spray time.
-            let k = (i - starts[n]) as f64;
-            let time_s = scene.spray_time_s * (k + rng.random::<f64>()) / counts[n] as f64;
-            (n as u32, time_s, scene.nozzles[n].sample(&mut rng))
-        })
-        .collect();
-    let mut simulated_m3 = vec![0.0; counts.len()];
-    for (n, _, b) in &drawn {
-        simulated_m3[*n as usize] += sphere_volume_m3(b.diameter_m);
-    }
-    let weight: Vec<f64> = scene
-        .nozzles
-        .iter()
-        .zip(&simulated_m3)
-        .map(|(n, v)| n.flow_rate_m3_s * scene.spray_time_s / v)
-        .collect();
-    drawn
-        .into_iter()
-        .map(|(n, time_s, b)| Birth {
-            nozzle: n,
-            time_s,
-            position: b.position,
-            velocity: b.velocity,
-            diameter_m: b.diameter_m,
-            volume: Volume::from_m3(weight[n as usize] * sphere_volume_m3(b.diameter_m)),
-        })
-        .collect()
 }
 
 pub fn sphere_volume_m3(diameter_m: f64) -> f64 {

@@ -1,0 +1,99 @@
+//! A triangle mesh with its BVH (parry's, over loosened boxes), and the two casts the world
+//! asks of it: a segment (watertight) and a ball swept along a segment.
+
+use super::ray_triangle::ShearedRay;
+use crate::Vec3;
+use parry3d_f64::bounding_volume::Aabb as BoxAabb;
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
+use parry3d_f64::query::Ray;
+
+pub(super) struct Mesh {
+    vertices: Vec<Vec3>,
+    indices: Vec<[u32; 3]>,
+    /// Over the triangles' boxes, loosened so that a ray through a triangle's edge or corner
+    /// on the box's face is never culled by round-off.
+    bvh: Bvh,
+}
+
+/// Relative loosening of the triangles' boxes: far above round-off (1e-16), far below any
+/// triangle (a millimetre at 1 000 km from the origin).
+const BOX_SLACK: f64 = 1e-9;
+
+impl Mesh {
+    pub(super) fn new(vertices: Vec<Vec3>, indices: Vec<[u32; 3]>) -> Self {
+        let boxes: Vec<BoxAabb> = indices
+            .iter()
+            .map(|t: &[u32; 3]| {
+                let [a, b, c] = t.map(|i| vertices[i as usize]);
+                let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+                let margin =
+                    BOX_SLACK * (lo.abs().max(hi.abs()).max_element() + (hi - lo).max_element());
+                BoxAabb::new(lo - Vec3::splat(margin), hi + Vec3::splat(margin))
+            })
+            .collect();
+        let bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &boxes);
+        Self { vertices, indices, bvh }
+    }
+
+    pub(super) fn triangle_count(&self) -> usize {
+        self.indices.len()
+    }
+
+    /// Corner positions of a triangle.
+    #[inline]
+    pub(super) fn triangle(&self, triangle: u32) -> [Vec3; 3] {
+        self.indices[triangle as usize].map(|i| self.vertices[i as usize])
+    }
+
+    /// The nearest triangle the segment `from -> from + step` crosses before `best` (a
+    /// fraction of the step), with the fraction.
+    #[inline]
+    pub(super) fn cast_segment(&self, from: Vec3, step: Vec3, best: f64) -> Option<(u32, f64)> {
+        // The BVH proposes candidates; the watertight test decides.
+        let ray = Ray::new(from, step);
+        let sheared = ShearedRay::new(from, step);
+        self.bvh.cast_ray(&ray, best, |t, nearest| {
+            let [a, b, c] = self.triangle(t);
+            sheared.hit(a, b, c, nearest)
+        })
+    }
+
+    /// As [`Mesh::cast_segment`], for a ball of `radius` swept along the segment: the
+    /// triangle is met where the ball first touches it.
+    pub(super) fn cast_ball(
+        &self,
+        from: Vec3,
+        step: Vec3,
+        radius: f64,
+        best: f64,
+    ) -> Option<(u32, f64)> {
+        use parry3d_f64::math::Pose;
+        use parry3d_f64::query::{ShapeCastOptions, cast_shapes};
+        use parry3d_f64::shape::{Ball, Triangle};
+        let to = from + step;
+        let reach = Vec3::splat(radius);
+        let swept = BoxAabb::new(from.min(to) - reach, from.max(to) + reach);
+        let ball = Ball::new(radius);
+        let start = Pose::from_translation(from);
+        let options = ShapeCastOptions::with_max_time_of_impact(best);
+        let mut nearest: Option<(u32, f64)> = None;
+        for t in self.bvh.intersect_aabb(&swept) {
+            let [a, b, c] = self.triangle(t);
+            let hit = cast_shapes(
+                &start,
+                step,
+                &ball,
+                &Pose::IDENTITY,
+                Vec3::ZERO,
+                &Triangle::new(a, b, c),
+                options,
+            );
+            if let Ok(Some(hit)) = hit
+                && nearest.is_none_or(|(_, f)| hit.time_of_impact < f)
+            {
+                nearest = Some((t, hit.time_of_impact));
+            }
+        }
+        nearest
+    }
+}

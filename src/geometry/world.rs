@@ -1,0 +1,326 @@
+//! The world the droplets fly through: fixed targets merged into one mesh (one BVH, one cast
+//! per step: the measured fastest path), each moving target with its own mesh in its own
+//! frame, the ground plane and the domain bounds; and the query the flight asks of them:
+//! where does a segment, travelled between two times, first meet something?
+//!
+//! A moving target's mesh is never moved: the segment is moved into the target's frame at
+//! its two times, as a renderer does with a moving primitive.
+
+use super::mesh::Mesh;
+use super::{Aabb, Organ, Placement, Target};
+use crate::Vec3;
+use parry3d_f64::math::Pose;
+use std::ops::Range;
+
+/// The first thing a segment meets, as the fraction of the segment travelled to it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Crossing {
+    Surface(Contact),
+    Ground { fraction: f64 },
+    Exit { fraction: f64 },
+}
+
+/// Where a segment met a target's surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contact {
+    pub triangle: u32,
+    pub fraction: f64,
+    /// Met from the side opposite the front normal.
+    pub backface: bool,
+    /// Unit normal of the side met, pointing back toward where the segment came from.
+    pub normal: Vec3,
+    /// The surface's own velocity at the contact, m/s (zero on fixed targets).
+    pub surface_velocity_m_s: Vec3,
+}
+
+/// A target that moves: its mesh in its own frame (the world's at time zero), its path, and
+/// the first of its triangles in the world's numbering.
+struct MovingBody {
+    mesh: Mesh,
+    placement: Placement,
+    first_triangle: u32,
+}
+
+/// An organ in the world's triangle numbering.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlacedOrgan {
+    pub target: u32,
+    pub organ: Organ,
+}
+
+/// Triangles are numbered fixed targets first, then each moving target; each target's
+/// triangles are one contiguous range.
+pub struct World {
+    fixed: Mesh,
+    moving: Vec<MovingBody>,
+    triangle_target: Vec<u32>,
+    /// Each triangle's organ (index into `organs`), or `NO_ORGAN`.
+    triangle_organ: Vec<u32>,
+    areas_m2: Vec<f64>,
+    /// Whether each triangle's front face looks up (its normal has z >= 0) at rest.
+    front_up: Vec<bool>,
+    ranges: Vec<Range<u32>>,
+    names: Vec<String>,
+    organs: Vec<PlacedOrgan>,
+    ground_z: f64,
+    domain: Aabb,
+}
+
+/// A triangle outside any organ (a plate's).
+pub const NO_ORGAN: u32 = u32::MAX;
+
+/// One body's mesh as it is being gathered.
+#[derive(Default)]
+struct Gather {
+    vertices: Vec<Vec3>,
+    indices: Vec<[u32; 3]>,
+}
+
+impl World {
+    /// Builds the targets' meshes. `ground_z` is the ground's height, or -inf without ground.
+    pub fn build(targets: &[Target], ground_z: f64, domain: Aabb) -> Self {
+        let fixed_first = targets.iter().enumerate().filter(|(_, t)| t.placement.is_fixed());
+        let moving_after = targets.iter().enumerate().filter(|(_, t)| !t.placement.is_fixed());
+        let mut ranges = vec![0..0; targets.len()];
+        let (mut triangle_target, mut organs) = (Vec::new(), Vec::new());
+        let mut fixed = Gather::default();
+        let mut moving = Vec::new();
+        for (t, target) in fixed_first.chain(moving_after) {
+            let mesh = target.shape.mesh();
+            let first = triangle_target.len() as u32;
+            let gather = if target.placement.is_fixed() {
+                &mut fixed
+            } else {
+                moving.push((target.placement, first, Gather::default()));
+                &mut moving.last_mut().expect("just pushed").2
+            };
+            let offset = gather.vertices.len() as u32;
+            gather.vertices.extend(mesh.vertices);
+            gather.indices.extend(mesh.triangles.iter().map(|f| f.map(|i| i + offset)));
+            let last = first + mesh.triangles.len() as u32;
+            triangle_target.resize(last as usize, t as u32);
+            ranges[t] = first..last;
+            organs.extend(mesh.organs.iter().map(|o| PlacedOrgan {
+                target: t as u32,
+                organ: Organ {
+                    triangles: o.triangles.start + first..o.triangles.end + first,
+                    ..o.clone()
+                },
+            }));
+        }
+        // Organs in the order of the scene's targets, as reports list them.
+        organs.sort_by_key(|o: &PlacedOrgan| (o.target, o.organ.triangles.start));
+        let mut triangle_organ = vec![NO_ORGAN; triangle_target.len()];
+        for (k, o) in organs.iter().enumerate() {
+            let r = &o.organ.triangles;
+            triangle_organ[r.start as usize..r.end as usize].fill(k as u32);
+        }
+        let normals: Vec<Vec3> = std::iter::once(&fixed)
+            .chain(moving.iter().map(|m| &m.2))
+            .flat_map(|g| {
+                g.indices.iter().map(|&[a, b, c]| {
+                    let [a, b, c] = [a, b, c].map(|i| g.vertices[i as usize]);
+                    (b - a).cross(c - a)
+                })
+            })
+            .collect();
+        Self {
+            fixed: Mesh::new(fixed.vertices, fixed.indices),
+            moving: moving
+                .into_iter()
+                .map(|(placement, first_triangle, g)| MovingBody {
+                    mesh: Mesh::new(g.vertices, g.indices),
+                    placement,
+                    first_triangle,
+                })
+                .collect(),
+            triangle_target,
+            triangle_organ,
+            areas_m2: normals.iter().map(|n| 0.5 * n.length()).collect(),
+            front_up: normals.iter().map(|n| n.z >= 0.0).collect(),
+            ranges,
+            names: targets.iter().map(|t| t.name.clone()).collect(),
+            organs,
+            ground_z,
+            domain,
+        }
+    }
+
+    /// The first crossing of the segment `from -> to`, travelled from time `t0` to `t1`: a
+    /// target surface, the ground, or the domain boundary; `None` when the segment stays
+    /// clear. On a tie the surface wins.
+    #[inline]
+    pub fn first_crossing(&self, from: Vec3, to: Vec3, t0: f64, t1: f64) -> Option<Crossing> {
+        self.first_crossing_with(from, to, t0, t1, |mesh, from, step, best| {
+            mesh.cast_segment(from, step, best)
+        })
+    }
+
+    /// As [`World::first_crossing`], for a ball of `radius` swept along the segment: a surface
+    /// is met where the ball first touches it (the ground and the boundary still by its
+    /// centre).
+    pub fn first_crossing_ball(
+        &self,
+        from: Vec3,
+        to: Vec3,
+        t0: f64,
+        t1: f64,
+        radius: f64,
+    ) -> Option<Crossing> {
+        self.first_crossing_with(from, to, t0, t1, |mesh, from, step, best| {
+            mesh.cast_ball(from, step, radius, best)
+        })
+    }
+
+    #[inline]
+    fn first_crossing_with(
+        &self,
+        from: Vec3,
+        to: Vec3,
+        t0: f64,
+        t1: f64,
+        cast: impl Fn(&Mesh, Vec3, Vec3, f64) -> Option<(u32, f64)>,
+    ) -> Option<Crossing> {
+        let (bounds, mut best) = self.first_crossing_bounds(from, to);
+        let step = to - from;
+        let mut hit = cast(&self.fixed, from, step, best).map(|(triangle, fraction)| {
+            best = fraction;
+            self.fixed_contact(triangle, fraction, step)
+        });
+        for body in &self.moving {
+            let (pose0, pose1) = (body.placement.pose_at(t0), body.placement.pose_at(t1));
+            let local_from = pose0.inverse_transform_point(from);
+            let local_step = pose1.inverse_transform_point(to) - local_from;
+            if let Some((local, fraction)) = cast(&body.mesh, local_from, local_step, best) {
+                best = fraction;
+                let segment = (local_from, local_step);
+                hit = Some(body.contact(local, fraction, segment, (pose0, pose1), t1 - t0));
+            }
+        }
+        hit.map(Crossing::Surface).or(bounds)
+    }
+
+    /// A hit on a fixed triangle at `fraction` of `step`, on the side the step comes from.
+    #[inline]
+    fn fixed_contact(&self, triangle: u32, fraction: f64, step: Vec3) -> Contact {
+        let [a, b, c] = self.fixed.triangle(triangle);
+        let (backface, normal) = side_met((b - a).cross(c - a), step);
+        Contact { triangle, fraction, backface, normal, surface_velocity_m_s: Vec3::ZERO }
+    }
+
+    pub fn target_of(&self, triangle: u32) -> u32 {
+        self.triangle_target[triangle as usize]
+    }
+
+    /// The organ (index into [`World::organs`]) a triangle belongs to, or [`NO_ORGAN`].
+    #[inline]
+    pub fn organ_of(&self, triangle: u32) -> u32 {
+        self.triangle_organ[triangle as usize]
+    }
+
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The triangles of target `t`, as a range of triangle indices.
+    pub fn triangles_of(&self, t: usize) -> Range<u32> {
+        self.ranges[t].clone()
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.areas_m2.len()
+    }
+
+    pub fn area_m2(&self, triangle: u32) -> f64 {
+        self.areas_m2[triangle as usize]
+    }
+
+    /// Whether a hit on the given side of a triangle lands on its upper side (the side whose
+    /// outward normal points up, at rest).
+    pub fn is_upper_side(&self, triangle: u32, backface: bool) -> bool {
+        self.front_up[triangle as usize] != backface
+    }
+
+    /// Every organ of every canopy target, in the order of the scene's targets.
+    pub fn organs(&self) -> &[PlacedOrgan] {
+        &self.organs
+    }
+
+    /// Corner positions of a triangle, at rest (time zero).
+    pub fn triangle(&self, triangle: u32) -> [Vec3; 3] {
+        let fixed = self.fixed.triangle_count() as u32;
+        if triangle < fixed {
+            return self.fixed.triangle(triangle);
+        }
+        let body = self.moving.iter().rfind(|b| b.first_triangle <= triangle).expect("numbered");
+        body.mesh.triangle(triangle - body.first_triangle)
+    }
+
+    /// The first of the ground and the domain boundary that the segment crosses, and the
+    /// fraction of the segment a surface must be met within to come first (1 when neither
+    /// is crossed).
+    #[inline]
+    fn first_crossing_bounds(&self, from: Vec3, to: Vec3) -> (Option<Crossing>, f64) {
+        let mut first = None;
+        let mut best = 1.0;
+        if !self.domain.contains(to) {
+            best = exit_fraction(&self.domain, from, to - from);
+            first = Some(Crossing::Exit { fraction: best });
+        }
+        if to.z <= self.ground_z {
+            let fraction = ((from.z - self.ground_z) / (from.z - to.z)).clamp(0.0, 1.0);
+            if fraction <= best {
+                best = fraction;
+                first = Some(Crossing::Ground { fraction });
+            }
+        }
+        (first, best)
+    }
+}
+
+impl MovingBody {
+    /// A hit on the body's `local` triangle, found with the segment in the body's frame; the
+    /// normal and the surface's velocity are the world's at the contact.
+    fn contact(
+        &self,
+        local: u32,
+        fraction: f64,
+        (local_from, local_step): (Vec3, Vec3),
+        (pose0, pose1): (Pose, Pose),
+        dt: f64,
+    ) -> Contact {
+        let [a, b, c] = self.mesh.triangle(local);
+        let (backface, normal) = side_met((b - a).cross(c - a), local_step);
+        // The body's point that was met, and how far the body carried it over the step.
+        let point = local_from + local_step * fraction;
+        let moved = pose1.transform_point(point) - pose0.transform_point(point);
+        Contact {
+            triangle: self.first_triangle + local,
+            fraction,
+            backface,
+            normal: pose1.transform_vector(normal),
+            surface_velocity_m_s: if dt > 0.0 { moved / dt } else { Vec3::ZERO },
+        }
+    }
+}
+
+/// Which side of a triangle of front normal `front` a step meets, and that side's unit normal.
+#[inline]
+fn side_met(front: Vec3, step: Vec3) -> (bool, Vec3) {
+    let backface = front.dot(step) > 0.0;
+    let unit = front.normalize_or_zero();
+    (backface, if backface { -unit } else { unit })
+}
+
+/// Fraction of `step` at which a segment starting inside `domain` leaves it.
+fn exit_fraction(domain: &Aabb, from: Vec3, step: Vec3) -> f64 {
+    let mut fraction: f64 = 1.0;
+    for axis in 0..3 {
+        let (p, d) = (from[axis], step[axis]);
+        let bound = if d > 0.0 { domain.max[axis] } else { domain.min[axis] };
+        if d != 0.0 {
+            fraction = fraction.min(((bound - p) / d).max(0.0));
+        }
+    }
+    fraction
+}

@@ -1,0 +1,36 @@
+//! A droplet's state in flight: what moves (position, velocity) and what later effects
+//! change (diameter, the non-volatile mass it carries), with its own random stream.
+
+use crate::Vec3;
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+/// Position and velocity of a droplet, m and m/s: what the integrators advance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State {
+    pub position: Vec3,
+    pub velocity: Vec3,
+}
+
+/// One droplet in flight.
+#[derive(Clone, Debug)]
+pub struct Droplet {
+    pub state: State,
+    pub diameter_m: f64,
+    /// Mass of what does not evaporate (active ingredient, adjuvants, tracer), kg: the dose
+    /// that deposits and that drift trials measure.
+    pub nonvolatile_kg: f64,
+    /// The droplet's own stream: the one its birth was drawn from, continued. The flight
+    /// draws from it only on accepted steps, so results do not depend on rejected steps or
+    /// on how droplets are shared among threads.
+    pub rng: ChaCha8Rng,
+}
+
+impl Droplet {
+    /// Three independent standard normal draws.
+    pub fn standard_normals(&mut self) -> Vec3 {
+        let mut draw = || self.rng.sample::<f64, _>(StandardNormal);
+        Vec3::new(draw(), draw(), draw())
+    }
+}
