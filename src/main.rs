@@ -361,7 +361,7 @@ fn run(
     for w in survey(&scene).warnings {
         warn(&w);
     }
-    let folder = OutputFolder::claim(out, &scene.inputs())?;
+    let folder = OutputFolder::claim(out, scene.inputs())?;
     let bar = ProgressBar::new(scene.droplets() as u64).with_style(
         ProgressStyle::with_template(
             "{elapsed_precise} [{bar:40}] {pos}/{len} droplets ({per_sec}, eta {eta})",
@@ -491,7 +491,7 @@ fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
             }
         }
     }
-    match scene.ground_z_m().is_finite().then(|| scene.ground_z_m()) {
+    match scene.ground() {
         Some(z) => say!("  ground at z = {z} m")?,
         None => say!("  no ground: droplets leave through the domain floor")?,
     }
@@ -748,7 +748,7 @@ fn study(a: &StudyArgs) -> Result<(), Failure> {
     };
     let footprint = Footprint::together([with(a.reference_droplets), with(largest.unwrap_or(1))]);
     fits(&a.scene, &footprint, memory_limit(&a.memory)?)?;
-    let folder = OutputFolder::claim(&a.out, &scene.inputs())?;
+    let folder = OutputFolder::claim(&a.out, scene.inputs())?;
     let start = Instant::now();
     let show = |r: &dropcast::study::StudyRow| {
         let _ = writeln!(

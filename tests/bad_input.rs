@@ -150,15 +150,14 @@ fn fewer_droplets_than_nozzles_is_refused_at_once() {
 
 #[test]
 fn runs_too_large_for_memory_are_refused_before_they_start() {
-    // The documented maximum of droplets: some 500 GB of births and outcomes.
-    let err = check_refuses(&base_scene().replace("droplets = 20000", "droplets = 4294967295"));
-    assert!(err.contains("4294967295 droplets") && err.contains("GB"), "{err}");
+    // The documented maximum of droplets, each kept for droplets.csv: about 1 TB.
+    let keep_all = base_scene()
+        .replace("droplets = 20000", "droplets = 4294967295")
+        .replace("[outputs.transverse]", "[outputs]\ndroplets = true\n\n[outputs.transverse]");
+    let err = check_refuses(&keep_all);
+    assert!(err.contains("4294967295 kept droplets") && err.contains("GB"), "{err}");
     let dir = tempfile::tempdir().unwrap();
-    let scene = write(
-        dir.path(),
-        "big.toml",
-        &base_scene().replace("droplets = 20000", "droplets = 4294967295"),
-    );
+    let scene = write(dir.path(), "big.toml", &keep_all);
     let out = dir.path().join("out");
     let o = run_within(
         &["run".as_ref(), scene.as_os_str(), "--out".as_ref(), out.as_os_str()],

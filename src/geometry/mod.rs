@@ -224,12 +224,12 @@ mod tests {
 
     #[test]
     fn a_travelling_plate_is_met_where_it_is_at_the_segment_time() {
-        // The plate spans x in [-0.5, 0.5] at time zero and moves +1 m/s along X: at t = 1 s
-        // a vertical segment at x = 1.2 misses it, at t = 1 s... 2 s it meets it.
+        // The plate spans x in [-0.5, 0.5] at time zero and moves +1 m/s along X: a vertical
+        // segment at x = 1.2 misses it at t = 0.5 s and meets it at t = 1 s.
         let t = world(Placement::Travel { velocity_m_s: Vec3::X });
         let (from, to) = (Vec3::new(1.2, 0.0, 0.6), Vec3::new(1.2, 0.0, 0.4));
         assert_eq!(t.first_crossing(from, to, 0.5, 0.6), None);
-        match t.first_crossing(from, to, 2.0, 2.1) {
+        match t.first_crossing(from, to, 1.0, 1.1) {
             Some(Crossing::Surface(c)) => {
                 assert!((c.fraction - 0.5).abs() < 1e-12, "{c:?}");
                 assert!((c.surface_velocity_m_s - Vec3::X).length() < 1e-9, "{c:?}");

@@ -17,6 +17,9 @@ pub use gravity::{Buoyancy, Gravity};
 pub use integrators::{DormandPrince, ExplicitEuler, Exponential, Integrator, Rk4, Stepper};
 pub use motion::{Advance, Frozen, Motion, UniformWind, Wind};
 
+#[cfg(test)]
+pub(crate) use motion::tests as testing;
+
 /// Standard gravity, m/s2, acting along -Z.
 pub const STANDARD_GRAVITY_M_S2: f64 = 9.806_65;
 

@@ -89,6 +89,11 @@ impl Scene {
         nozzles.max(1)..=u32::MAX as usize
     }
 
+    /// The ground's height, if the scene has ground.
+    pub fn ground(&self) -> Option<f64> {
+        self.ground_z_m
+    }
+
     /// The ground's height for the geometry: -inf when there is no ground.
     pub fn ground_z_m(&self) -> f64 {
         self.ground_z_m.unwrap_or(f64::NEG_INFINITY)

@@ -587,3 +587,113 @@ impl Books {
         if e == 0.0 { 0.0 } else { (e - f).abs() / e }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Vec3;
+    use crate::geometry::{Aabb, Placement, Target, TargetShape};
+    use crate::scene::Transverse;
+
+    fn world() -> World {
+        let plate = |name: &str, z: f64| Target {
+            name: name.into(),
+            shape: TargetShape::Plate {
+                center: Vec3::new(0.0, 0.0, z),
+                size_m: [1.0, 1.0],
+                cell_m: 0.25,
+            },
+            placement: Placement::Fixed,
+        };
+        let domain = Aabb { min: Vec3::splat(-5.0), max: Vec3::splat(5.0) };
+        World::build(&[plate("a", 0.5), plate("b", 0.2)], 0.0, domain)
+    }
+
+    fn layout(world: &World) -> Layout {
+        Layout {
+            targets: 2,
+            triangles: world.triangle_count(),
+            organs: 0,
+            largest_diameter_m: 1e-3,
+            end_time_s: 10.0,
+            transverse: Some(Transverse {
+                target: 0,
+                center: Vec3::new(0.0, 0.0, 0.5),
+                size_m: [1.0, 1.0],
+                gutter_width_m: 0.1,
+            }),
+            spread_factor: 2.0,
+            keep_droplets: true,
+        }
+    }
+
+    fn droplet(i: u32) -> (Birth, Outcome) {
+        let x = (i as f64 * 0.618_034).fract();
+        let fate = match i % 4 {
+            0 => {
+                Fate::Deposited { target: i % 2, triangle: 32 * (i % 2) + i % 32, backface: false }
+            }
+            1 => Fate::Ground,
+            2 => Fate::LeftDomain,
+            _ => Fate::Airborne,
+        };
+        let birth = Birth {
+            index: i,
+            nozzle: 0,
+            time_s: 0.1 * x,
+            position: Vec3::ZERO,
+            velocity: Vec3::ZERO,
+            diameter_m: 1e-5 + 9e-4 * x,
+            nonvolatile_kg: 0.0,
+            volume: Volume::from_m3(1e-12 * (1.0 + x)),
+        };
+        let outcome = Outcome {
+            fate,
+            time_s: 0.5 + x,
+            position: Vec3::new(0.0, x - 0.5, 0.5),
+            diameter_m: birth.diameter_m,
+            steps: 1 + i % 7,
+            rejected_steps: i % 3,
+            stopped: i % 11 == 3,
+            diverged: false,
+        };
+        (birth, outcome)
+    }
+
+    fn book(world: &World, range: impl Iterator<Item = u32>) -> Books {
+        let mut b = Books::new(&layout(world));
+        for i in range {
+            let (birth, outcome) = droplet(i);
+            b.record(&birth, &outcome, world);
+        }
+        b
+    }
+
+    #[test]
+    fn shards_merge_to_the_same_books_in_any_order() {
+        let w = world();
+        let whole = book(&w, 0..1000);
+        let (a, b, c) = (book(&w, 0..137), book(&w, 137..600), book(&w, 600..1000));
+        assert_eq!(a.clone().merge(b.clone()).merge(c.clone()), whole);
+        assert_eq!(c.merge(a).merge(b), whole);
+        assert_eq!(whole.emitted.droplets, 1000);
+        assert_eq!(whole.mass_balance_rel_error(), 0.0);
+        assert_eq!(whole.droplets.as_ref().map(Vec::len), Some(1000));
+        assert!(
+            whole.work.stopped.droplets > 0
+                && whole.deposited.iter().all(|s| s.classes.len() == 10_001)
+        );
+    }
+
+    #[test]
+    fn quantiles_of_a_histogram_interpolate_within_their_bin() {
+        let mut h = Histogram::with_floor(0.0, 1.0, 4, -1.0);
+        let v = Volume::from_m3(1e-9);
+        h.add(0.5, v);
+        h.add(2.5, v);
+        h.add(-3.0, v);
+        assert_eq!(h.quantile(0.2), -1.0);
+        assert!((h.quantile(0.5) - 0.5).abs() < 1e-12);
+        assert!((h.quantile(5.0 / 6.0) - 2.5).abs() < 1e-12);
+    }
+}

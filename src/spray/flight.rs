@@ -77,7 +77,7 @@ pub struct Flight<'c, 'a, F, W, S> {
 
 /// What one try of a step did.
 pub enum Step {
-    Accepted,
+    Accepted { step_s: f64 },
     Rejected,
     Ended(Outcome),
 }
@@ -109,10 +109,6 @@ impl<'a, F: Force, W: Wind, S: Stepper> Course<'a, F, W, S> {
 impl<F: Force, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
     pub fn droplet(&self) -> &Droplet {
         &self.droplet
-    }
-
-    pub fn time_s(&self) -> f64 {
-        self.t
     }
 
     /// Tries one step.
@@ -185,7 +181,7 @@ impl<F: Force, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         self.droplet.state = advance.state;
         self.t = t1;
         self.h = (step * growth).min(c.accuracy.max_step_s);
-        Step::Accepted
+        Step::Accepted { step_s: step }
     }
 
     fn end(
@@ -221,5 +217,175 @@ fn step_growth(error_m: f64, tolerance_m: f64, order: f64) -> f64 {
     } else {
         // An explicit scheme overflowed on this step: shrink hard and retry.
         0.1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Aabb, Placement, Target, TargetShape};
+    use crate::physics::testing::{droplet, still_air};
+    use crate::physics::{DormandPrince, Exponential, Frozen, State, SuSp, UniformWind};
+    use crate::spray::{EverythingStays, Volume};
+
+    fn birth(position: Vec3, velocity: Vec3, diameter_m: f64) -> Birth {
+        Birth {
+            index: 0,
+            nozzle: 0,
+            time_s: 0.0,
+            position,
+            velocity,
+            diameter_m,
+            nonvolatile_kg: 0.0,
+            volume: Volume::from_m3(1e-9),
+        }
+    }
+
+    fn open_air() -> World {
+        World::build(&[], 0.0, Aabb { min: Vec3::splat(-1e3), max: Vec3::splat(1e3) })
+    }
+
+    fn accuracy(tolerance_m: f64, max_step_s: f64) -> Accuracy {
+        Accuracy {
+            tolerance_m,
+            max_step_s,
+            max_steps: 1_000_000,
+            integrator: Integrator::Exponential,
+            collision: Collision::Ray,
+        }
+    }
+
+    #[test]
+    fn a_fast_droplet_does_not_tunnel_through_a_thin_plate_on_a_long_step() {
+        let plate = Target {
+            name: "plate".into(),
+            shape: TargetShape::Plate {
+                center: Vec3::new(0.0, 0.0, 0.5),
+                size_m: [0.2, 0.2],
+                cell_m: 0.05,
+            },
+            placement: Placement::Fixed,
+        };
+        let domain = Aabb { min: Vec3::splat(-100.0), max: Vec3::splat(100.0) };
+        let world = World::build(&[plate], 0.0, domain);
+        let b = birth(Vec3::new(0.01, 0.02, 1.0), Vec3::new(0.0, 0.0, -30.0), 2e-3);
+        let accuracy = Accuracy { max_steps: 10, ..accuracy(1e-2, 1.0) };
+        let motion = Motion { forces: (), wind: UniformWind(Vec3::ZERO) };
+        let course = Course {
+            motion: &motion,
+            stepper: Exponential,
+            world: &world,
+            accuracy: &accuracy,
+            impacts: &EverythingStays,
+            end_time_s: 10.0,
+        };
+        let o = course.fly(&b, droplet(2e-3, b.position, b.velocity));
+        assert!(matches!(o.fate, Fate::Deposited { target: 0, backface: false, .. }), "{o:?}");
+        assert_eq!(o.steps, 1);
+        assert!((o.time_s - 0.5 / 30.0).abs() < 1e-12 && (o.position.z - 0.5).abs() < 1e-12);
+    }
+
+    /// A test-only random force: a kick of `sigma` m/s2 along the step's noise, held over
+    /// the step.
+    #[derive(Clone, Copy)]
+    struct Kick {
+        sigma: f64,
+    }
+
+    impl Force for Kick {
+        const IMPLICIT: bool = false;
+        const STOCHASTIC: bool = true;
+        type Frozen = ();
+        fn freeze(&self, _: &Droplet) {}
+        fn su_sp(&self, _: &(), _: &State, _: Vec3, noise: Vec3) -> SuSp {
+            SuSp { su: noise * self.sigma, sp: 0.0 }
+        }
+    }
+
+    #[test]
+    fn a_rejected_step_leaves_no_trace_in_a_stochastic_path() {
+        let base = still_air();
+        let motion = Motion { forces: (base.forces, Kick { sigma: 50.0 }), wind: base.wind };
+        let world = open_air();
+        let accuracy = accuracy(1e-7, 0.05);
+        let course = Course {
+            motion: &motion,
+            stepper: DormandPrince,
+            world: &world,
+            accuracy: &accuracy,
+            impacts: &EverythingStays,
+            end_time_s: 0.5,
+        };
+        let b = birth(Vec3::new(0.0, 0.0, 1.0), Vec3::new(3.0, 0.0, -10.0), 200e-6);
+        let start = droplet(200e-6, b.position, b.velocity);
+        // Fly, recording the accepted steps: their lengths and where each ended.
+        let mut flight = course.start(&b, start.clone());
+        let (mut accepted, mut rejected) = (Vec::new(), 0);
+        loop {
+            match flight.step() {
+                Step::Accepted { step_s } => accepted.push((step_s, flight.droplet().state)),
+                Step::Rejected => rejected += 1,
+                Step::Ended(_) => break,
+            }
+        }
+        assert!(rejected > 0 && accepted.len() > 10, "{rejected} rejected");
+        // Replay only the accepted steps, drawing the k-th noise of the droplet's stream for
+        // the k-th step: the same path, to the bit.
+        let mut replay = start;
+        let mut t = b.time_s;
+        for (h, state) in &accepted {
+            let noise = replay.standard_normals();
+            let frozen: Frozen<_> = motion.freeze(&replay, noise);
+            replay.state = DormandPrince.advance((&motion, &frozen, &replay.state, t), *h).state;
+            t += h;
+            assert_eq!(replay.state, *state);
+        }
+    }
+
+    #[test]
+    fn a_term_the_scene_does_not_name_costs_no_step_and_no_draw() {
+        let world = open_air();
+        let accuracy = accuracy(1e-6, 0.05);
+        let b = birth(Vec3::new(0.0, 0.0, 1.0), Vec3::new(3.0, 0.0, -10.0), 120e-6);
+        let start = || droplet(120e-6, b.position, b.velocity);
+        let named = still_air();
+        let with_nothing = Motion { forces: (named.forces, ()), wind: named.wind };
+        let with_silent_kick =
+            Motion { forces: (named.forces, Kick { sigma: 0.0 }), wind: named.wind };
+        fn run<F: Force>(
+            motion: &Motion<F, UniformWind>,
+            world: &World,
+            accuracy: &Accuracy,
+            b: &Birth,
+            d: Droplet,
+        ) -> (Outcome, Droplet) {
+            let course = Course {
+                motion,
+                stepper: Exponential,
+                world,
+                accuracy,
+                impacts: &EverythingStays,
+                end_time_s: 10.0,
+            };
+            let mut flight = course.start(b, d);
+            loop {
+                if let Step::Ended(o) = flight.step() {
+                    return (o, flight.droplet().clone());
+                }
+            }
+        }
+        let (plain, plain_droplet) = run(&named, &world, &accuracy, &b, start());
+        let (nothing, nothing_droplet) = run(&with_nothing, &world, &accuracy, &b, start());
+        let (kicked, kicked_droplet) = run(&with_silent_kick, &world, &accuracy, &b, start());
+        // Composing nothing more changes nothing: same steps, same landing, to the bit, and
+        // the droplet's stream untouched.
+        assert_eq!(plain, nothing);
+        let untouched = start().rng;
+        assert_eq!(plain_droplet.rng, untouched);
+        assert_eq!(nothing_droplet.rng, untouched);
+        // A named random term does its work even at zero strength: it draws every step.
+        assert_eq!((kicked.fate, kicked.steps), (plain.fate, plain.steps));
+        assert_ne!(kicked_droplet.rng, untouched);
+        assert!(plain.fate == Fate::Ground && plain.steps > 5, "{plain:?}");
     }
 }
