@@ -47,7 +47,7 @@ impl Mesh {
 
     /// The nearest triangle the segment `from -> from + step` crosses before `best` (a
     /// fraction of the step), with the fraction.
-    #[inline]
+    #[inline(always)]
     pub(super) fn cast_segment(&self, from: Vec3, step: Vec3, best: f64) -> Option<(u32, f64)> {
         // The BVH proposes candidates; the watertight test decides.
         let ray = Ray::new(from, step);

@@ -172,7 +172,7 @@ impl World {
         })
     }
 
-    #[inline]
+    #[inline(always)]
     fn first_crossing_with(
         &self,
         from: Vec3,

@@ -154,10 +154,14 @@ fn standard_normal_quantile(p: f64) -> f64 {
 pub struct DiameterSampler {
     ln_d: Vec<f64>,
     cdf: Vec<f64>,
+    /// `guide[k]` counts the grid points with cdf <= k / GUIDE: where a quantile's search
+    /// starts, so a draw searches a few points instead of the whole grid.
+    guide: Vec<u32>,
     held_fraction: f64,
 }
 
 const GRID: usize = 2048;
+const GUIDE: usize = 256;
 
 impl DiameterSampler {
     /// A range must hold at least this share of its distribution (by the distribution's own
@@ -197,7 +201,10 @@ impl DiameterSampler {
         }
         cdf.iter_mut().for_each(|c| *c /= total);
         let held_fraction = integral(&own)[GRID - 1].min(1.0);
-        Some(Self { ln_d, cdf, held_fraction })
+        let guide = (0..=GUIDE)
+            .map(|k| cdf.partition_point(|&c| c <= k as f64 / GUIDE as f64) as u32)
+            .collect();
+        Some(Self { ln_d, cdf, guide, held_fraction })
     }
 
     /// The largest diameter drawn, m.
@@ -213,7 +220,10 @@ impl DiameterSampler {
     /// The diameter (m) at number quantile `u` in [0, 1).
     #[inline]
     pub fn quantile(&self, u: f64) -> f64 {
-        let i = self.cdf.partition_point(|&c| c <= u).clamp(1, GRID - 1);
+        // The points with cdf <= u: all below guide[k], none from guide[k + 1] on.
+        let k = ((u * GUIDE as f64) as usize).min(GUIDE - 1);
+        let (lo, hi) = (self.guide[k] as usize, self.guide[k + 1] as usize);
+        let i = (lo + self.cdf[lo..hi].partition_point(|&c| c <= u)).clamp(1, GRID - 1);
         let (c0, c1) = (self.cdf[i - 1], self.cdf[i]);
         let t = if c1 > c0 { (u - c0) / (c1 - c0) } else { 0.0 };
         (self.ln_d[i - 1] + t * (self.ln_d[i] - self.ln_d[i - 1])).exp()
@@ -224,6 +234,23 @@ impl DiameterSampler {
 mod tests {
     use super::*;
     use crate::report::Spectrum;
+
+    #[test]
+    fn the_guided_search_finds_what_a_search_of_the_whole_grid_finds() {
+        let family = Family::fit_volume_percentiles(FamilyKind::RosinRammler, [1e-4, 2e-4, 3.5e-4]);
+        let s = DiameterSampler::new(family, Measure::Volume, 10e-6, 1e-3).unwrap();
+        let whole = |u: f64| {
+            let i = s.cdf.partition_point(|&c| c <= u).clamp(1, GRID - 1);
+            let (c0, c1) = (s.cdf[i - 1], s.cdf[i]);
+            let t = if c1 > c0 { (u - c0) / (c1 - c0) } else { 0.0 };
+            (s.ln_d[i - 1] + t * (s.ln_d[i] - s.ln_d[i - 1])).exp()
+        };
+        let edges = (0..=GUIDE).map(|k| k as f64 / GUIDE as f64).filter(|&u| u < 1.0);
+        let inner = (0..100_000).map(|i| (i as f64 + 0.37) / 100_000.0);
+        for u in edges.chain(inner).chain(s.cdf.iter().copied().filter(|&c| c < 1.0)) {
+            assert_eq!(s.quantile(u).to_bits(), whole(u).to_bits(), "u = {u}");
+        }
+    }
 
     fn sampled_dv(family: Family, measure: Measure) -> [f64; 3] {
         let s = DiameterSampler::new(family, measure, 5e-6, 2e-3).unwrap();

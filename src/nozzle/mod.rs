@@ -158,22 +158,9 @@ impl NozzleModel {
     /// deviates for speed and angle): blending two independent draws would narrow the
     /// spectrum, even between two identical points.
     pub fn sample<R: Rng>(&self, rng: &mut R) -> LocalBirth {
-        let f = &self.footprint;
-        let y = match &f.along {
-            AlongFan::TruncatedNormal { sigma_m } => loop {
-                let y: f64 = sigma_m * rng.sample::<f64, _>(StandardNormal);
-                if y.abs() <= f.y_max_m {
-                    break y;
-                }
-            },
-            AlongFan::Profile(profile) => profile.quantile(rng.random()),
-        };
-        let sigma_x = f.sigma_x0_m * (1.0 - (y / f.y_max_m).powi(2)).max(0.0).sqrt();
-        let x = sigma_x * rng.sample::<f64, _>(StandardNormal);
-        let u: f64 = rng.random();
+        let (x, y, u) = self.draw_place(rng);
         let (z_speed, z_angle): (f64, f64) =
             (rng.sample(StandardNormal), rng.sample(StandardNormal));
-
         let ((p1, w1), (p2, w2)) = self.nearest_two(x, y);
         let blend = |a: f64, b: f64| w1 * a + w2 * b;
         let d = blend(p1.diameter.quantile(u), p2.diameter.quantile(u));
@@ -190,22 +177,53 @@ impl NozzleModel {
         }
     }
 
+    /// The diameter [`NozzleModel::sample`] draws from the same stream, without the rest of
+    /// the droplet: what the statistical weights need.
+    pub fn sample_diameter<R: Rng>(&self, rng: &mut R) -> f64 {
+        let (x, y, u) = self.draw_place(rng);
+        let ((p1, w1), (p2, w2)) = self.nearest_two(x, y);
+        w1 * p1.diameter.quantile(u) + w2 * p2.diameter.quantile(u)
+    }
+
+    /// Where in the generation plane, and at which diameter quantile, a droplet is born.
+    fn draw_place<R: Rng>(&self, rng: &mut R) -> (f64, f64, f64) {
+        let f = &self.footprint;
+        let y = match &f.along {
+            AlongFan::TruncatedNormal { sigma_m } => loop {
+                let y: f64 = sigma_m * rng.sample::<f64, _>(StandardNormal);
+                if y.abs() <= f.y_max_m {
+                    break y;
+                }
+            },
+            AlongFan::Profile(profile) => profile.quantile(rng.random()),
+        };
+        let sigma_x = f.sigma_x0_m * (1.0 - (y / f.y_max_m).powi(2)).max(0.0).sqrt();
+        let x = sigma_x * rng.sample::<f64, _>(StandardNormal);
+        (x, y, rng.random())
+    }
+
     /// The two supporting points nearest to (x, y) with their normalised inverse-distance
     /// weights; one point twice with weights summing to one when the model has one point.
+    /// Points are ranked by squared distance, and only the two nearest pay for a hypot.
     fn nearest_two(&self, x: f64, y: f64) -> ((&SupportingPoint, f64), (&SupportingPoint, f64)) {
-        let dist = |p: &SupportingPoint| (p.position_m[0] - x).hypot(p.position_m[1] - y);
+        let squared = |p: &SupportingPoint| {
+            let (dx, dy) = (p.position_m[0] - x, p.position_m[1] - y);
+            dx * dx + dy * dy
+        };
         let (mut i1, mut i2) = (0, 0);
-        let (mut l1, mut l2) = (f64::INFINITY, f64::INFINITY);
+        let (mut s1, mut s2) = (f64::INFINITY, f64::INFINITY);
         for (i, p) in self.points.iter().enumerate() {
-            let l = dist(p);
-            if l < l1 {
-                (i2, l2) = (i1, l1);
-                (i1, l1) = (i, l);
-            } else if l < l2 {
-                (i2, l2) = (i, l);
+            let s = squared(p);
+            if s < s1 {
+                (i2, s2) = (i1, s1);
+                (i1, s1) = (i, s);
+            } else if s < s2 {
+                (i2, s2) = (i, s);
             }
         }
         let (p1, p2) = (&self.points[i1], &self.points[i2]);
+        let dist = |p: &SupportingPoint| (p.position_m[0] - x).hypot(p.position_m[1] - y);
+        let (l1, l2) = (dist(p1), if s2.is_infinite() { s2 } else { dist(p2) });
         if l2.is_infinite() || l1 == 0.0 {
             return ((p1, 1.0), (p2, 0.0));
         }
@@ -239,6 +257,11 @@ impl Nozzle {
     }
 
     /// Draws one droplet in world coordinates.
+    /// The diameter [`Nozzle::sample`] draws from the same stream.
+    pub fn sample_diameter<R: Rng>(&self, rng: &mut R) -> f64 {
+        self.model.sample_diameter(rng)
+    }
+
     pub fn sample<R: Rng>(&self, rng: &mut R) -> LocalBirth {
         let local = self.model.sample(rng);
         LocalBirth {

@@ -35,8 +35,8 @@ pub trait Force: Copy + Send + Sync {
     /// Whether the term reads the step's noise: three standard normal draws from the
     /// droplet's own stream, made once per accepted step.
     const STOCHASTIC: bool;
-    /// What the term needs of the droplet, computed once per step (the diameter can change
-    /// between steps, never within one).
+    /// What the term needs of the droplet (the drag law of its diameter), taken at its birth
+    /// and again whenever a term changes the droplet: never within a step.
     type Frozen: Copy;
 
     fn freeze(&self, droplet: &Droplet) -> Self::Frozen;

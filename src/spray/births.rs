@@ -37,8 +37,8 @@ impl<'s> Births<'s> {
             let drawn: Vec<(usize, f64)> = (first..last)
                 .into_par_iter()
                 .map(|i| {
-                    let (n, _, b) = births.draw(i);
-                    (n, b.diameter_m)
+                    let (n, _, mut rng) = births.stream(i);
+                    (n, scene.nozzles[n].sample_diameter(&mut rng))
                 })
                 .collect();
             for (n, d) in drawn {
@@ -82,19 +82,28 @@ impl<'s> Births<'s> {
         (birth, droplet)
     }
 
-    /// Droplet `i`'s nozzle, creation time and local draw. Droplet i uses its own random
-    /// stream (the scene's seed, stream i), so births do not depend on how work is split.
+    /// Droplet `i`'s nozzle, creation time and local draw.
     fn draw(&self, i: usize) -> (usize, f64, Drawn) {
+        let (n, time_s, mut rng) = self.stream(i);
+        let b = self.scene.nozzles[n].sample(&mut rng);
+        let drawn =
+            Drawn { position: b.position, velocity: b.velocity, diameter_m: b.diameter_m, rng };
+        (n, time_s, drawn)
+    }
+}
+
+impl Births<'_> {
+    /// Droplet `i`'s nozzle, creation time, and its stream positioned after the time's draw.
+    /// Droplet i uses its own random stream (the scene's seed, stream i), so births do not
+    /// depend on how work is split.
+    fn stream(&self, i: usize) -> (usize, f64, ChaCha8Rng) {
         let n = self.starts.partition_point(|&s| s <= i) - 1;
         let mut rng = ChaCha8Rng::seed_from_u64(self.scene.seed);
         rng.set_stream(i as u64);
         // Creation times follow the flow: stratified uniform over the spray time.
         let k = (i - self.starts[n]) as f64;
         let time_s = self.scene.spray_time_s * (k + rng.random::<f64>()) / self.counts[n] as f64;
-        let b = self.scene.nozzles[n].sample(&mut rng);
-        let drawn =
-            Drawn { position: b.position, velocity: b.velocity, diameter_m: b.diameter_m, rng };
-        (n, time_s, drawn)
+        (n, time_s, rng)
     }
 }
 

@@ -6,7 +6,7 @@ use super::impact::{Impact, ImpactModel, ImpactOutcome};
 use super::{Birth, Fate, Outcome};
 use crate::Vec3;
 use crate::geometry::{Crossing, World};
-use crate::physics::{Droplet, Force, Integrator, Motion, Stepper, Wind};
+use crate::physics::{Droplet, Force, Frozen, Integrator, Motion, Stepper, Wind};
 
 /// How accurately flights are integrated.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,9 +63,12 @@ pub struct Course<'a, F, W, S> {
 }
 
 /// A droplet in flight.
-pub struct Flight<'c, 'a, F, W, S> {
+pub struct Flight<'c, 'a, F: Force, W, S> {
     course: &'c Course<'a, F, W, S>,
     droplet: Droplet,
+    /// The terms' view of the droplet: taken at birth, and again whenever a term changes
+    /// the droplet (none does yet).
+    terms: F::Frozen,
     t: f64,
     h: f64,
     /// The noise of the step being tried: kept when a step is rejected, so that the retry,
@@ -96,6 +99,7 @@ impl<'a, F: Force, W: Wind, S: Stepper> Course<'a, F, W, S> {
     pub fn start<'c>(&'c self, birth: &Birth, droplet: Droplet) -> Flight<'c, 'a, F, W, S> {
         Flight {
             course: self,
+            terms: self.motion.forces.freeze(&droplet),
             droplet,
             t: birth.time_s,
             h: self.accuracy.max_step_s,
@@ -126,7 +130,7 @@ impl<F: Force, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         } else {
             Vec3::ZERO
         };
-        let frozen = c.motion.freeze(&self.droplet, noise);
+        let frozen = Frozen { terms: self.terms, noise };
         let state = self.droplet.state;
         let advance = c.stepper.advance((c.motion, &frozen, &state, self.t), step);
         let growth = if S::ADAPTIVE {
@@ -225,7 +229,7 @@ mod tests {
     use super::*;
     use crate::geometry::{Aabb, Placement, Target, TargetShape};
     use crate::physics::testing::{droplet, still_air};
-    use crate::physics::{DormandPrince, Exponential, Frozen, State, SuSp, UniformWind};
+    use crate::physics::{DormandPrince, Exponential, State, SuSp, UniformWind};
     use crate::spray::{EverythingStays, Volume};
 
     fn birth(position: Vec3, velocity: Vec3, diameter_m: f64) -> Birth {
