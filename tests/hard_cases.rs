@@ -244,3 +244,23 @@ fn a_canopy_ten_kilometres_from_the_origin_keeps_millimetre_accuracy() {
     let far = flight(Vec3::new(10_000.0, -10_000.0, 0.0));
     assert!((near - far).length() < 1e-3, "{near:?} vs {far:?}");
 }
+
+#[test]
+fn one_droplet_is_flown_with_the_integrator_it_is_given() {
+    // A 20 um droplet relaxes in 1.2 ms: explicit Euler at 10 ms steps blows up, the
+    // exponential scheme does not.
+    let terms = Terms::of(
+        Effects { gravity: true, drag: true, buoyancy: false },
+        Air::default(),
+        Liquid::default(),
+    );
+    let b = birth(Vec3::Z, Vec3::new(0.0, 0.0, -5.0), 20e-6);
+    let with = |integrator| {
+        let accuracy = Accuracy { integrator, max_step_s: 0.01, ..LOOSEST };
+        dropcast::spray::fly_one(&terms, Vec3::ZERO, &open_air(0.0), &accuracy, (&b, 0), 100.0)
+    };
+    let euler = with(dropcast::physics::Integrator::Euler);
+    assert!(euler.diverged && euler.fate == Fate::Airborne, "{euler:?}");
+    let exponential = with(dropcast::physics::Integrator::Exponential);
+    assert!(!exponential.diverged && exponential.fate == Fate::Ground, "{exponential:?}");
+}

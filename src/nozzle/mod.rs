@@ -86,7 +86,11 @@ pub struct FluxProfile {
     y_m: Vec<f64>,
     density: Vec<f64>,
     cdf: Vec<f64>,
+    /// `guide[k]` counts the points with cdf <= k / PROFILE_GUIDE: where a search starts.
+    guide: Vec<u32>,
 }
+
+const PROFILE_GUIDE: usize = 64;
 
 impl FluxProfile {
     /// `y_m` strictly increasing inside (-y_max, y_max), `flux` >= 0 and not all zero (the
@@ -105,12 +109,18 @@ impl FluxProfile {
         let total = cdf[cdf.len() - 1];
         cdf.iter_mut().for_each(|c| *c /= total);
         density.iter_mut().for_each(|f| *f /= total);
-        Self { y_m: y, density, cdf }
+        let guide = (0..=PROFILE_GUIDE)
+            .map(|k| cdf.partition_point(|&c| c <= k as f64 / PROFILE_GUIDE as f64) as u32)
+            .collect();
+        Self { y_m: y, density, cdf, guide }
     }
 
     /// The position at probability `u`, inverting the piecewise-quadratic CDF exactly.
     fn quantile(&self, u: f64) -> f64 {
-        let i = self.cdf.partition_point(|&c| c <= u).clamp(1, self.cdf.len() - 1);
+        // The points with cdf <= u: all below guide[k], none from guide[k + 1] on.
+        let k = ((u * PROFILE_GUIDE as f64) as usize).min(PROFILE_GUIDE - 1);
+        let (lo, hi) = (self.guide[k] as usize, self.guide[k + 1] as usize);
+        let i = (lo + self.cdf[lo..hi].partition_point(|&c| c <= u)).clamp(1, self.cdf.len() - 1);
         let (y0, h) = (self.y_m[i - 1], self.y_m[i] - self.y_m[i - 1]);
         let (f0, slope) = (self.density[i - 1], (self.density[i] - self.density[i - 1]) / h);
         let m = u - self.cdf[i - 1];

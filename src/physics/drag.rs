@@ -23,8 +23,7 @@ impl Force for Drag {
 
     #[inline]
     fn su_sp(&self, law: &DragLaw, state: &State, air_m_s: Vec3, _: Vec3) -> SuSp {
-        let tau = law.relaxation_time_s((air_m_s - state.velocity).length());
-        SuSp { su: Vec3::ZERO, sp: 1.0 / tau }
+        SuSp { su: Vec3::ZERO, sp: law.relaxation_rate_per_s((air_m_s - state.velocity).length()) }
     }
 }
 
@@ -38,6 +37,8 @@ impl Force for Drag {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DragLaw {
     stokes_relaxation_s: f64,
+    /// Its inverse, so that the flight's rate needs no division.
+    stokes_rate_per_s: f64,
     reynolds_per_m_s: f64,
 }
 
@@ -45,9 +46,11 @@ impl DragLaw {
     /// Drag on a droplet of `diameter_m`, Reynolds number based on the diameter (the seed's
     /// Eq. 4 prints the radius, a typo: see MODEL.md).
     pub fn new(diameter_m: f64, air: &Air, liquid: &Liquid) -> Self {
+        let stokes_relaxation_s =
+            liquid.density_kg_m3 * diameter_m * diameter_m / (18.0 * air.viscosity_pa_s);
         Self {
-            stokes_relaxation_s: liquid.density_kg_m3 * diameter_m * diameter_m
-                / (18.0 * air.viscosity_pa_s),
+            stokes_relaxation_s,
+            stokes_rate_per_s: 1.0 / stokes_relaxation_s,
             reynolds_per_m_s: air.density_kg_m3 * diameter_m / air.viscosity_pa_s,
         }
     }
@@ -62,9 +65,20 @@ impl DragLaw {
     /// Finite and positive for every finite speed, including zero.
     #[inline]
     pub fn relaxation_time_s(&self, relative_speed_m_s: f64) -> f64 {
+        self.stokes_relaxation_s / self.stokes_factor(relative_speed_m_s)
+    }
+
+    /// 1 / tau at a relative speed, 1/s: the drag term's implicit rate.
+    #[inline]
+    pub fn relaxation_rate_per_s(&self, relative_speed_m_s: f64) -> f64 {
+        self.stokes_rate_per_s * self.stokes_factor(relative_speed_m_s)
+    }
+
+    /// C_D Re / 24: how much faster than Stokes' law the droplet relaxes.
+    #[inline]
+    fn stokes_factor(&self, relative_speed_m_s: f64) -> f64 {
         let re = self.reynolds(relative_speed_m_s);
-        let factor = (1.0 + 0.553 * (re / 24.0).powf(0.52)).powf(1.923);
-        self.stokes_relaxation_s / factor
+        (1.0 + 0.553 * (re / 24.0).powf(0.52)).powf(1.923)
     }
 }
 
