@@ -47,7 +47,9 @@ fn droplets_csv_lists_every_droplet_once_as_the_books_counted_it() {
         }
     }
     assert_eq!(fates.values().sum::<u64>(), 3000);
-    for (fate, key) in [("deposited", "deposited"), ("ground", "ground"), ("left_domain", "left_domain")] {
+    for (fate, key) in
+        [("deposited", "deposited"), ("ground", "ground"), ("left_domain", "left_domain")]
+    {
         let booked = summary["fates"][key]["droplets"].as_u64().unwrap();
         assert_eq!(fates.get(fate).copied().unwrap_or(0), booked, "{fate}");
     }
