@@ -407,10 +407,8 @@ fn run(
 fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
     let scene = load(path, None, None)?;
     let e = scene.effects();
-    let effects: Vec<&str> = [(e.gravity, "gravity"), (e.drag, "drag"), (e.buoyancy, "buoyancy")]
-        .iter()
-        .filter_map(|(on, name)| on.then_some(*name))
-        .collect();
+    // The terms the flight loop is compiled with: exactly the effects the scene lists.
+    let effects = scene.terms().names();
     say!("scene `{}` ({}) is valid", scene.name(), path.display())?;
     say!(
         "  {} droplets, seed {}, spray {} s, end {} s",

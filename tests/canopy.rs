@@ -338,3 +338,19 @@ fn droplets_that_never_land_are_announced_and_the_step_limit_shows() {
             && (stopped - s["fates"]["airborne"]["fraction"].as_f64().unwrap()).abs() < 1e-12
     );
 }
+
+#[test]
+fn plants_of_two_rows_blocks_get_distinct_names() {
+    // The wheat rows, and a second block of the same rows one metre along X.
+    let wheat = scene_text("wheat-canopy.toml");
+    let start = wheat.find("[[targets.rows]]").unwrap();
+    let second = wheat[start..].replace("origin_m = [-0.18,", "origin_m = [0.82,");
+    let text = format!("{wheat}\n{second}");
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dropcast::scene::read_scene(&write(dir.path(), "two.toml", &text)).unwrap();
+    let canopy = scene.targets()[0].shape.canopy().expect("a canopy");
+    let names: std::collections::BTreeSet<&str> =
+        canopy.plants.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(canopy.plants.len(), 200);
+    assert_eq!(names.len(), 200, "every plant named once");
+}

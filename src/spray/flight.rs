@@ -96,6 +96,7 @@ impl<'a, F: Force, W: Wind, S: Stepper> Course<'a, F, W, S> {
         }
     }
 
+    /// The droplet at its birth, for a caller that steps it itself (to watch each step).
     pub fn start<'c>(&'c self, birth: &Birth, droplet: Droplet) -> Flight<'c, 'a, F, W, S> {
         Flight {
             course: self,

@@ -84,8 +84,9 @@ const BLOCK: usize = 512;
 /// on the scene (and its seed), not on the thread count.
 pub fn simulate(scene: &Scene, world: &World, progress: &(dyn Fn(usize) + Sync)) -> Books {
     let births = Births::new(scene);
-    let job = FlyAll { scene, world, births: &births, progress };
-    scene.terms().compose(job)
+    let all = FlyAll { scene, world, births: &births, progress };
+    let accuracy = &scene.accuracy;
+    scene.terms().compose(Compose { wind: scene.wind_m_s, world, accuracy, job: all })
 }
 
 /// Flies one droplet with the given terms and integrator, as `simulate` would; its random
@@ -107,42 +108,66 @@ pub fn fly_one(
         rng,
     };
     struct One<'a> {
-        wind: Vec3,
-        world: &'a World,
-        accuracy: &'a Accuracy,
         birth: &'a Birth,
         droplet: Droplet,
         end_time_s: f64,
     }
-    impl WithForces for One<'_> {
+    impl Flights for One<'_> {
         type Output = Outcome;
-        fn with<F: Force>(self, forces: F) -> Outcome {
-            let motion = Motion { forces, wind: UniformWind(self.wind) };
-            match self.accuracy.integrator {
-                Integrator::Exponential => self.fly(&motion, Exponential),
-                Integrator::Euler => self.fly(&motion, ExplicitEuler),
-                Integrator::Rk4 => self.fly(&motion, Rk4),
-                Integrator::Dopri5 => self.fly(&motion, DormandPrince),
-            }
+        fn end_time_s(&self) -> f64 {
+            self.end_time_s
         }
-    }
-    impl One<'_> {
-        fn fly<F: Force, W: Wind, S: Stepper>(self, motion: &Motion<F, W>, stepper: S) -> Outcome {
-            let course = Course {
-                motion,
-                stepper,
-                world: self.world,
-                accuracy: self.accuracy,
-                impacts: &EverythingStays,
-                end_time_s: self.end_time_s,
-            };
+        fn fly<F: Force, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Outcome {
             course.fly(self.birth, self.droplet)
         }
     }
-    terms.compose(One { wind, world, accuracy, birth, droplet, end_time_s })
+    terms.compose(Compose { wind, world, accuracy, job: One { birth, droplet, end_time_s } })
 }
 
-/// The run's flights with the composed terms.
+/// What to do once the flight loop is composed: fly one droplet, or a whole run.
+trait Flights {
+    type Output;
+    fn end_time_s(&self) -> f64;
+    fn fly<F: Force, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Self::Output;
+}
+
+/// Composes the course of `job`'s flights: the terms (as [`WithForces`]), then the
+/// integrator's stepper, so that each pair gets its own compiled flight loop.
+struct Compose<'a, J> {
+    wind: Vec3,
+    world: &'a World,
+    accuracy: &'a Accuracy,
+    job: J,
+}
+
+impl<J: Flights> WithForces for Compose<'_, J> {
+    type Output = J::Output;
+    fn with<F: Force>(self, forces: F) -> J::Output {
+        let motion = Motion { forces, wind: UniformWind(self.wind) };
+        match self.accuracy.integrator {
+            Integrator::Exponential => self.course(&motion, Exponential),
+            Integrator::Euler => self.course(&motion, ExplicitEuler),
+            Integrator::Rk4 => self.course(&motion, Rk4),
+            Integrator::Dopri5 => self.course(&motion, DormandPrince),
+        }
+    }
+}
+
+impl<J: Flights> Compose<'_, J> {
+    fn course<F: Force, W: Wind, S: Stepper>(self, motion: &Motion<F, W>, stepper: S) -> J::Output {
+        let end_time_s = self.job.end_time_s();
+        self.job.fly(Course {
+            motion,
+            stepper,
+            world: self.world,
+            accuracy: self.accuracy,
+            impacts: &EverythingStays,
+            end_time_s,
+        })
+    }
+}
+
+/// A run's flights.
 struct FlyAll<'a> {
     scene: &'a Scene,
     world: &'a World,
@@ -150,34 +175,18 @@ struct FlyAll<'a> {
     progress: &'a (dyn Fn(usize) + Sync),
 }
 
-impl WithForces for FlyAll<'_> {
+impl Flights for FlyAll<'_> {
     type Output = Books;
-    fn with<F: Force>(self, forces: F) -> Books {
-        let motion = Motion { forces, wind: UniformWind(self.scene.wind_m_s) };
-        match self.scene.accuracy.integrator {
-            Integrator::Exponential => self.fly(&motion, Exponential),
-            Integrator::Euler => self.fly(&motion, ExplicitEuler),
-            Integrator::Rk4 => self.fly(&motion, Rk4),
-            Integrator::Dopri5 => self.fly(&motion, DormandPrince),
-        }
-    }
-}
 
-impl FlyAll<'_> {
+    fn end_time_s(&self) -> f64 {
+        self.scene.end_time_s
+    }
+
     /// Blocks of droplets are flown in parallel, each into a book taken from a pool (one
     /// per busy thread: a book holds every triangle). The books are exact, so how the
     /// blocks fall on the books does not change their sum.
-    fn fly<F: Force, W: Wind, S: Stepper>(&self, motion: &Motion<F, W>, stepper: S) -> Books {
-        let scene = self.scene;
-        let course = Course {
-            motion,
-            stepper,
-            world: self.world,
-            accuracy: &scene.accuracy,
-            impacts: &EverythingStays,
-            end_time_s: scene.end_time_s,
-        };
-        let layout = scene.book_layout(self.world);
+    fn fly<F: Force, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Books {
+        let layout = self.scene.book_layout(self.world);
         let pool: Mutex<Vec<Books>> = Mutex::new(Vec::new());
         let blocks = self.births.len().div_ceil(BLOCK);
         (0..blocks).into_par_iter().for_each(|b| {
