@@ -23,7 +23,7 @@ impl Force for Drag {
 
     #[inline]
     fn su_sp(&self, law: &DragLaw, state: &State, air_m_s: Vec3, _: Vec3) -> SuSp {
-        SuSp { su: Vec3::ZERO, sp: law.relaxation_rate_per_s((air_m_s - state.velocity).length()) }
+        SuSp::implicit(law.relaxation_rate_per_s((air_m_s - state.velocity).length()))
     }
 }
 

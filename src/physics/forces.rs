@@ -11,12 +11,30 @@ use crate::Vec3;
 use std::ops::Add;
 
 /// A term's share of the acceleration: dv/dt = su + sp (u_air - v).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SuSp {
     /// Explicit acceleration, m/s2.
     pub su: Vec3,
     /// Implicit rate toward the air's velocity, 1/s; never negative.
     pub sp: f64,
+}
+
+impl SuSp {
+    /// No acceleration, as -0.0: x + (-0.0) is x for every x, so the compiler drops the
+    /// additions of absent parts from the composed sum (+0.0 it must keep, for x = -0.0).
+    pub const NONE: SuSp = SuSp { su: Vec3::splat(-0.0), sp: -0.0 };
+
+    /// An explicit acceleration alone.
+    #[inline]
+    pub fn explicit(su: Vec3) -> Self {
+        SuSp { su, ..Self::NONE }
+    }
+
+    /// An implicit rate alone.
+    #[inline]
+    pub fn implicit(sp: f64) -> Self {
+        SuSp { sp, ..Self::NONE }
+    }
 }
 
 impl Add for SuSp {
@@ -56,7 +74,7 @@ impl Force for () {
 
     #[inline]
     fn su_sp(&self, _: &(), _: &State, _: Vec3, _: Vec3) -> SuSp {
-        SuSp::default()
+        SuSp::NONE
     }
 }
 

@@ -24,7 +24,7 @@ impl Force for Gravity {
 
     #[inline]
     fn su_sp(&self, _: &(), _: &State, _: Vec3, _: Vec3) -> SuSp {
-        SuSp { su: self.acceleration_m_s2, sp: 0.0 }
+        SuSp::explicit(self.acceleration_m_s2)
     }
 }
 
@@ -51,6 +51,6 @@ impl Force for Buoyancy {
 
     #[inline]
     fn su_sp(&self, _: &(), _: &State, _: Vec3, _: Vec3) -> SuSp {
-        SuSp { su: self.acceleration_m_s2, sp: 0.0 }
+        SuSp::explicit(self.acceleration_m_s2)
     }
 }

@@ -210,15 +210,21 @@ impl<F: Force, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
     }
 }
 
-/// Factor for the next step from this step's error: below 1 rejects the step. The position
-/// error of the embedded pair scales as h^3.
+/// Factor for the next step from this step's error: below 1 rejects the step. The error
+/// estimate shrinks as h^order.
 #[inline]
 fn step_growth(error_m: f64, tolerance_m: f64, order: f64) -> f64 {
-    let factor = || 0.9 * (tolerance_m / error_m).powf(1.0 / order);
+    const MAX_GROWTH: f64 = 4.0;
+    // Below this error the step would grow past the cap anyway: no power is needed (settled
+    // droplets spend most of their steps here).
+    if error_m <= tolerance_m * (0.9 / MAX_GROWTH).powi(order as i32) {
+        return MAX_GROWTH;
+    }
+    let factor = 0.9 * (tolerance_m / error_m).powf(1.0 / order);
     if error_m <= tolerance_m {
-        if error_m == 0.0 { 4.0 } else { factor().clamp(1.0, 4.0) }
+        factor.clamp(1.0, MAX_GROWTH)
     } else if error_m.is_finite() {
-        factor().clamp(0.1, 0.9)
+        factor.clamp(0.1, 0.9)
     } else {
         // An explicit scheme overflowed on this step: shrink hard and retry.
         0.1
@@ -303,7 +309,7 @@ mod tests {
         type Frozen = ();
         fn freeze(&self, _: &Droplet) {}
         fn su_sp(&self, _: &(), _: &State, _: Vec3, noise: Vec3) -> SuSp {
-            SuSp { su: noise * self.sigma, sp: 0.0 }
+            SuSp::explicit(noise * self.sigma)
         }
     }
 
