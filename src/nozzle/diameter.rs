@@ -1,5 +1,6 @@
 //! Droplet diameter distributions and the sampler that draws diameters by number.
 
+use super::Guide;
 use std::f64::consts::PI;
 
 /// Which measure a distribution describes. Catalogue percentiles (DV10/DV50/DV90) and fits to
@@ -154,9 +155,8 @@ fn standard_normal_quantile(p: f64) -> f64 {
 pub struct DiameterSampler {
     ln_d: Vec<f64>,
     cdf: Vec<f64>,
-    /// `guide[k]` counts the grid points with cdf <= k / GUIDE: where a quantile's search
-    /// starts, so a draw searches a few points instead of the whole grid.
-    guide: Vec<u32>,
+    /// So that a draw searches a few grid points instead of the whole grid.
+    guide: Guide,
     held_fraction: f64,
 }
 
@@ -201,9 +201,7 @@ impl DiameterSampler {
         }
         cdf.iter_mut().for_each(|c| *c /= total);
         let held_fraction = integral(&own)[GRID - 1].min(1.0);
-        let guide = (0..=GUIDE)
-            .map(|k| cdf.partition_point(|&c| c <= k as f64 / GUIDE as f64) as u32)
-            .collect();
+        let guide = Guide::new(&cdf, GUIDE);
         Some(Self { ln_d, cdf, guide, held_fraction })
     }
 
@@ -220,10 +218,7 @@ impl DiameterSampler {
     /// The diameter (m) at number quantile `u` in [0, 1).
     #[inline]
     pub fn quantile(&self, u: f64) -> f64 {
-        // The points with cdf <= u: all below guide[k], none from guide[k + 1] on.
-        let k = ((u * GUIDE as f64) as usize).min(GUIDE - 1);
-        let (lo, hi) = (self.guide[k] as usize, self.guide[k + 1] as usize);
-        let i = (lo + self.cdf[lo..hi].partition_point(|&c| c <= u)).clamp(1, GRID - 1);
+        let i = self.guide.count_at_most(&self.cdf, u).clamp(1, GRID - 1);
         let (c0, c1) = (self.cdf[i - 1], self.cdf[i]);
         let t = if c1 > c0 { (u - c0) / (c1 - c0) } else { 0.0 };
         (self.ln_d[i - 1] + t * (self.ln_d[i] - self.ln_d[i - 1])).exp()

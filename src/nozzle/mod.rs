@@ -86,11 +86,34 @@ pub struct FluxProfile {
     y_m: Vec<f64>,
     density: Vec<f64>,
     cdf: Vec<f64>,
-    /// `guide[k]` counts the points with cdf <= k / PROFILE_GUIDE: where a search starts.
-    guide: Vec<u32>,
+    guide: Guide,
 }
 
-const PROFILE_GUIDE: usize = 64;
+/// Where to search a CDF tabulated on a grid for the point of a probability: `starts[k]`
+/// counts the grid points with cdf <= k / N, so the search for u looks only between
+/// `starts[k]` and `starts[k + 1]` (k = floor(u N)) and finds what a search of the whole
+/// grid finds.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Guide {
+    starts: Vec<u32>,
+}
+
+impl Guide {
+    pub(crate) fn new(cdf: &[f64], n: usize) -> Self {
+        let starts =
+            (0..=n).map(|k| cdf.partition_point(|&c| c <= k as f64 / n as f64) as u32).collect();
+        Self { starts }
+    }
+
+    /// The number of grid points with cdf <= u, for u in [0, 1).
+    #[inline]
+    pub(crate) fn count_at_most(&self, cdf: &[f64], u: f64) -> usize {
+        let n = self.starts.len() - 1;
+        let k = ((u * n as f64) as usize).min(n - 1);
+        let (lo, hi) = (self.starts[k] as usize, self.starts[k + 1] as usize);
+        lo + cdf[lo..hi].partition_point(|&c| c <= u)
+    }
+}
 
 impl FluxProfile {
     /// `y_m` strictly increasing inside (-y_max, y_max), `flux` >= 0 and not all zero (the
@@ -109,18 +132,13 @@ impl FluxProfile {
         let total = cdf[cdf.len() - 1];
         cdf.iter_mut().for_each(|c| *c /= total);
         density.iter_mut().for_each(|f| *f /= total);
-        let guide = (0..=PROFILE_GUIDE)
-            .map(|k| cdf.partition_point(|&c| c <= k as f64 / PROFILE_GUIDE as f64) as u32)
-            .collect();
+        let guide = Guide::new(&cdf, 64);
         Self { y_m: y, density, cdf, guide }
     }
 
     /// The position at probability `u`, inverting the piecewise-quadratic CDF exactly.
     fn quantile(&self, u: f64) -> f64 {
-        // The points with cdf <= u: all below guide[k], none from guide[k + 1] on.
-        let k = ((u * PROFILE_GUIDE as f64) as usize).min(PROFILE_GUIDE - 1);
-        let (lo, hi) = (self.guide[k] as usize, self.guide[k + 1] as usize);
-        let i = (lo + self.cdf[lo..hi].partition_point(|&c| c <= u)).clamp(1, self.cdf.len() - 1);
+        let i = self.guide.count_at_most(&self.cdf, u).clamp(1, self.cdf.len() - 1);
         let (y0, h) = (self.y_m[i - 1], self.y_m[i] - self.y_m[i - 1]);
         let (f0, slope) = (self.density[i - 1], (self.density[i] - self.density[i - 1]) / h);
         let m = u - self.cdf[i - 1];

@@ -24,7 +24,7 @@ use crate::geometry::{Aabb, Target, World};
 use crate::nozzle::Nozzle;
 use crate::output::ScaleKind;
 use crate::physics::{Air, Effects, Liquid, Terms};
-use crate::spray::{Accuracy, Layout};
+use crate::spray::{Accuracy, BookLayout};
 use std::ops::RangeInclusive;
 use std::path::PathBuf;
 
@@ -138,13 +138,13 @@ impl Scene {
     }
 
     /// What the run's books hold, in this scene's world.
-    pub fn book_layout(&self, world: &World) -> Layout {
+    pub fn book_layout(&self, world: &World) -> BookLayout {
         self.book_layout_sized(world.triangle_count(), world.organs().len())
     }
 
     /// The books' layout for a world of `triangles` triangles in `organs` organs.
-    pub(crate) fn book_layout_sized(&self, triangles: usize, organs: usize) -> Layout {
-        Layout {
+    pub(crate) fn book_layout_sized(&self, triangles: usize, organs: usize) -> BookLayout {
+        BookLayout {
             targets: self.targets.len(),
             triangles,
             organs,
@@ -177,17 +177,11 @@ impl Scene {
     pub fn wind_m_s(&self) -> Vec3 {
         self.wind_m_s
     }
-    pub fn liquid(&self) -> Liquid {
-        self.liquid
-    }
     pub fn effects(&self) -> Effects {
         self.effects
     }
     pub fn accuracy(&self) -> &Accuracy {
         &self.accuracy
-    }
-    pub fn domain(&self) -> Aabb {
-        self.domain
     }
     pub fn nozzles(&self) -> &[Nozzle] {
         &self.nozzles
@@ -197,12 +191,6 @@ impl Scene {
     }
     pub fn transverse(&self) -> Option<&Transverse> {
         self.transverse.as_ref()
-    }
-    pub fn top_view_scale(&self) -> ScaleKind {
-        self.top_view_scale
-    }
-    pub fn keeps_droplets(&self) -> bool {
-        self.keep_droplets
     }
     /// Every file the scene was read from.
     pub fn inputs(&self) -> &[PathBuf] {

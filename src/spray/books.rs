@@ -434,7 +434,7 @@ pub struct Work {
 /// What the books are laid out for: the scene's targets, triangles and organs, and the
 /// ranges its distributions span.
 #[derive(Clone, Debug)]
-pub struct Layout {
+pub struct BookLayout {
     pub targets: usize,
     pub triangles: usize,
     pub organs: usize,
@@ -469,7 +469,7 @@ pub struct Books {
 }
 
 impl Books {
-    pub fn new(layout: &Layout) -> Self {
+    pub fn new(layout: &BookLayout) -> Self {
         let spectrum = SpectrumBook::new(layout.largest_diameter_m);
         Self {
             emitted: Tally::default(),
@@ -609,8 +609,8 @@ mod tests {
         World::build(&[plate("a", 0.5), plate("b", 0.2)], 0.0, domain)
     }
 
-    fn layout(world: &World) -> Layout {
-        Layout {
+    fn layout(world: &World) -> BookLayout {
+        BookLayout {
             targets: 2,
             triangles: world.triangle_count(),
             organs: 0,

@@ -11,7 +11,7 @@ mod impact;
 
 pub use births::Births;
 pub use books::{
-    ArrivalBook, Books, Droplets, Exact, Flown, Histogram, Layout, OrganBook, SpectrumBook,
+    ArrivalBook, BookLayout, Books, Droplets, Exact, Flown, Histogram, OrganBook, SpectrumBook,
     SpectrumClass, StainArea, Tally, TransverseBook, TriangleDeposit, Unit, Volume, Work,
 };
 pub use flight::{Accuracy, Collision, Course, Flight, Step};
