@@ -9,9 +9,11 @@
 //! layout. README, "Memory", gives it against measured peak resident memory.
 
 use crate::Vec3;
-use crate::report::{DropletRow, FilmRow};
+use crate::report::{DropletRow, FilmRow, GroundCell};
 use crate::scene::Scene;
-use crate::spray::{Birth, Books, OrganBook, Outcome, SpectrumClass, TriangleDeposit, Volume};
+use crate::spray::{
+    Birth, Books, OrganBook, Outcome, SpectrumClass, Tally, TriangleDeposit, Volume,
+};
 use std::mem::size_of;
 
 /// One line of the estimate: what, how many, and the bytes they take.
@@ -64,7 +66,14 @@ impl Footprint {
             + size_of::<[Vec3; 3]>()
             + size_of::<i64>();
         // The spectra (generation and one per target) and arrival times in every book.
-        let one_book = Books::new(&scene.book_layout_sized(0, 0));
+        let ground_cells =
+            scene.ground_map.as_ref().map_or(0, |g| (g.cells[0] * g.cells[1]) as u64);
+        // Per cell, beside its tally in each book: its row, its two triangles and their
+        // deposits in the report and the top view.
+        let per_cell = size_of::<GroundCell>() + 2 * size_of::<[Vec3; 3]>() + 2 * size_of::<f64>();
+        // The books' distributions alone: a layout without triangles, organs or ground map.
+        let bare = crate::spray::BookLayout { ground_map: None, ..scene.book_layout_sized(0, 0) };
+        let one_book = Books::new(&bare);
         let classes = (one_book.generation.classes.len() * (1 + scene.targets.len())) as u64;
         let distributions = classes * size_of::<SpectrumClass>() as u64
             + one_book.arrival.iter().map(|a| a.flight_log10_s.bins() as u64).sum::<u64>()
@@ -93,6 +102,11 @@ impl Footprint {
                     bytes: organs * books * size_of::<OrganBook>() as u64,
                 },
                 Need { what: "books", count: books, bytes: books * distributions },
+                Need {
+                    what: "ground cells",
+                    count: ground_cells,
+                    bytes: ground_cells * (books * size_of::<Tally>() as u64 + per_cell as u64),
+                },
             ],
         }
     }

@@ -111,7 +111,27 @@ fn write_all(dir: &Path, report: &Report) -> Result<(), OutputError> {
     if let Some(droplets) = &report.droplets {
         write_csv(&dir.join("droplets.csv"), droplets)?;
     }
+    if let Some(ground) = &report.ground {
+        write_ground(dir, report, ground)?;
+    }
     Ok(())
+}
+
+/// ground.csv and ground_top.svg: the ground's deposit map.
+fn write_ground(
+    dir: &Path,
+    report: &Report,
+    ground: &crate::report::GroundDeposit,
+) -> Result<(), OutputError> {
+    write_csv(&dir.join("ground.csv"), &ground.cells)?;
+    // Two triangles per cell, each with its cell's deposit.
+    let deposit: Vec<f64> = ground.cells.iter().flat_map(|c| [c.deposit_ul_per_cm2; 2]).collect();
+    let scale = colour::Scale::of(&deposit, "deposit_ul_per_cm2", report.top_view_scale);
+    let path = dir.join("ground_top.svg");
+    let title = format!("Deposit on the ground of {}", report.summary.scene);
+    top_view::write_svg(&path, &ground.triangles, &deposit, &scale, &title)
+        .map(|_| ())
+        .map_err(|e| fail(&path, e))
 }
 
 /// leaves.csv and leaves.json, a PLY per canopy coloured by deposit, and the top view.

@@ -4,12 +4,14 @@
 
 mod droplets;
 mod films;
+mod ground;
 mod leaves;
 mod spectrum;
 mod transverse;
 
 pub use droplets::DropletRow;
 pub use films::{Film, FilmRow};
+pub use ground::{GroundCell, GroundDeposit, GroundFigures};
 pub use leaves::{CanopyFigures, OrganRow, PlantFigures, organ_rows};
 pub use spectrum::Spectrum;
 pub use transverse::{Gutter, TransverseProfile};
@@ -36,6 +38,9 @@ pub struct Summary {
     /// Canopy totals, for scenes with canopies.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub canopy: Option<CanopyFigures>,
+    /// The ground's deposit map, for scenes that collect one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ground_map: Option<GroundFigures>,
     pub numerics: Numerics,
     pub threads: usize,
     pub wall_time_s: f64,
@@ -131,6 +136,8 @@ pub struct Report {
     pub top_view_scale: crate::output::ScaleKind,
     /// Every droplet's birth and fate, when the scene asks for droplets.csv.
     pub droplets: Option<Vec<DropletRow>>,
+    /// The ground's deposit, when the scene collects it.
+    pub ground: Option<GroundDeposit>,
 }
 
 pub const GENERATION: &str = "generation";
@@ -168,6 +175,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         .collect();
 
     let transverse = books.transverse.as_ref().map(|t| TransverseProfile::of(t, scene));
+    let ground = books.ground_map.as_ref().map(|g| GroundDeposit::of(g, scene.ground_z_m()));
     let organs = leaves::organ_rows(world, books);
     let work = &books.work;
     let droplets = books.emitted.droplets;
@@ -187,6 +195,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         transverse: transverse.as_ref().map(|p| p.figures()),
         arrival,
         canopy: leaves::canopy_figures(scene, world, books, &organs),
+        ground_map: ground.as_ref().map(|g| g.figures.clone()),
         numerics: Numerics {
             tolerance_m: scene.accuracy.tolerance_m,
             max_step_s: scene.accuracy.max_step_s,
@@ -214,6 +223,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         films: films::films(world, books),
         top_view_scale: scene.top_view_scale,
         droplets: books.droplets.as_ref().map(|d| droplets::rows(world, d)),
+        ground,
     }
 }
 

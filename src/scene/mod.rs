@@ -58,6 +58,8 @@ pub struct Scene {
     pub(crate) top_view_scale: ScaleKind,
     /// Whether droplets.csv (every droplet's birth and fate) is kept and written.
     pub(crate) keep_droplets: bool,
+    /// The grid that collects the ground's deposit, if the scene asks for one.
+    pub(crate) ground_map: Option<GroundMap>,
     /// Every file the scene was read from: the scene file, nozzle files and OBJ models.
     pub(crate) inputs: Vec<PathBuf>,
 }
@@ -69,6 +71,24 @@ pub enum SceneChange {
     /// one droplet per nozzle.
     #[error("must lie in [{}, {}] (at least one droplet per nozzle of `{scene}`), got {got}", allowed.start(), allowed.end())]
     Droplets { scene: String, allowed: RangeInclusive<usize>, got: usize },
+}
+
+/// The ground's deposit map: square cells from the domain's lower corner over its extent
+/// (the last row and column cut by the domain), and the rectangle whose coefficients of
+/// variation are reported.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroundMap {
+    pub min_m: [f64; 2],
+    pub max_m: [f64; 2],
+    pub cell_m: f64,
+    /// Along X, along Y.
+    pub cells: [usize; 2],
+    pub cv_min_m: [f64; 2],
+    pub cv_max_m: [f64; 2],
+}
+
+impl GroundMap {
+    pub const MAX_CELLS: usize = 1_000_000;
 }
 
 /// Where and how finely the transverse distribution is collected, as on a patternator.
@@ -153,6 +173,7 @@ impl Scene {
             transverse: self.transverse.clone(),
             spread_factor: self.spread_factor,
             keep_droplets: self.keep_droplets,
+            ground_map: self.ground_map.clone(),
         }
     }
 

@@ -5,7 +5,7 @@
 use super::canopy_file::{self, PlantEntry, RowEntry};
 use super::error::{Check, exactly};
 use super::nozzle_file::{check_held, diameter_range, l_min_to_m3_s, read_nozzle_file, read_text};
-use super::{Scene, SceneError, Transverse};
+use super::{GroundMap, Scene, SceneError, Transverse};
 use crate::geometry::{Aabb, Placement, Target, TargetShape};
 use crate::nozzle::{FamilyKind, Measure, Nozzle, NozzleModel, Parametric};
 use crate::output::ScaleKind;
@@ -121,6 +121,13 @@ struct DomainFile {
 #[serde(deny_unknown_fields)]
 struct GroundFile {
     z_m: f64,
+    /// Collect the ground's deposit in square cells of this size over the domain.
+    cell_mm: Option<f64>,
+    /// The rectangle whose coefficients of variation are reported (default: the whole map).
+    #[serde(default, deserialize_with = "some_exactly")]
+    cv_min_m: Option<[f64; 2]>,
+    #[serde(default, deserialize_with = "some_exactly")]
+    cv_max_m: Option<[f64; 2]>,
 }
 
 #[derive(Deserialize)]
@@ -323,6 +330,10 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         }
         None => None,
     };
+    let ground_map = match &file.ground {
+        Some(g) => ground_map(&c, g, &domain)?,
+        None => None,
+    };
 
     // Every file the run reads, so that no output can replace one.
     let mut inputs = vec![path.to_path_buf()];
@@ -386,8 +397,57 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         spread_factor: c.within("outputs.spread_factor", file.outputs.spread_factor, 1.0, 10.0)?,
         top_view_scale: file.outputs.top_view_scale,
         keep_droplets: file.outputs.droplets,
+        ground_map,
         inputs,
     })
+}
+
+/// The grid that collects the ground's deposit: cells of `cell_mm` from the domain's lower
+/// corner, at most 1 000 000 of them.
+fn ground_map(c: &Check, g: &GroundFile, domain: &Aabb) -> Result<Option<GroundMap>, SceneError> {
+    let Some(cell_mm) = g.cell_mm else {
+        if g.cv_min_m.is_some() || g.cv_max_m.is_some() {
+            return Err(c.invalid("ground", "cv_min_m and cv_max_m need cell_mm"));
+        }
+        return Ok(None);
+    };
+    let cell_m = 1e-3 * c.positive("ground.cell_mm", cell_mm)?;
+    let size = domain.size();
+    let cells = [(size.x / cell_m).ceil(), (size.y / cell_m).ceil()];
+    if cells[0] * cells[1] > GroundMap::MAX_CELLS as f64 {
+        return Err(c.invalid(
+            "ground.cell_mm",
+            format!(
+                "cuts the domain's {} m x {} m into more than {} cells: use larger cells",
+                size.x,
+                size.y,
+                GroundMap::MAX_CELLS
+            ),
+        ));
+    }
+    let lo = [domain.min.x, domain.min.y];
+    let hi = [domain.max.x, domain.max.y];
+    let corner =
+        |key: &str, v: Option<[f64; 2]>, default: [f64; 2]| -> Result<[f64; 2], SceneError> {
+            let Some(v) = v else { return Ok(default) };
+            for axis in 0..2 {
+                c.within(key, v[axis], lo[axis], hi[axis])?;
+            }
+            Ok(v)
+        };
+    let cv_min_m = corner("ground.cv_min_m", g.cv_min_m, lo)?;
+    let cv_max_m = corner("ground.cv_max_m", g.cv_max_m, hi)?;
+    if !(cv_min_m[0] < cv_max_m[0] && cv_min_m[1] < cv_max_m[1]) {
+        return Err(c.invalid("ground.cv_max_m", "must lie above cv_min_m on both axes"));
+    }
+    Ok(Some(GroundMap {
+        min_m: lo,
+        max_m: hi,
+        cell_m,
+        cells: cells.map(|n| (n as usize).max(1)),
+        cv_min_m,
+        cv_max_m,
+    }))
 }
 
 /// Names become file names (`film_<name>.csv`): letters, digits, `-`, `_` and `.`, not

@@ -9,7 +9,7 @@
 
 use super::{Birth, Fate, Outcome, sphere_volume_m3};
 use crate::geometry::{NO_ORGAN, World};
-use crate::scene::Transverse;
+use crate::scene::{GroundMap, Transverse};
 use std::marker::PhantomData;
 use std::ops::{Add, AddAssign};
 
@@ -412,6 +412,33 @@ impl TransverseBook {
     }
 }
 
+/// The ground's deposit, cell by cell.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroundBook {
+    pub map: GroundMap,
+    /// Row by row along Y, each along X.
+    pub cells: Vec<Tally>,
+}
+
+impl GroundBook {
+    fn new(map: &GroundMap) -> Self {
+        Self { map: map.clone(), cells: vec![Tally::default(); map.cells[0] * map.cells[1]] }
+    }
+
+    #[inline]
+    fn add(&mut self, x_m: f64, y_m: f64, volume: Volume) {
+        let m = &self.map;
+        let index = |v: f64, axis: usize| {
+            (((v - m.min_m[axis]) / m.cell_m).floor().max(0.0) as usize).min(m.cells[axis] - 1)
+        };
+        self.cells[index(y_m, 1) * m.cells[0] + index(x_m, 0)].add(volume);
+    }
+
+    fn merge(&mut self, other: &GroundBook) {
+        self.cells.iter_mut().zip(&other.cells).for_each(|(a, b)| a.merge(b));
+    }
+}
+
 /// What reached one organ: the real droplets it stands for, and their stains.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct OrganBook {
@@ -445,6 +472,7 @@ pub struct BookLayout {
     pub spread_factor: f64,
     /// Keep every droplet's birth and outcome (droplets.csv).
     pub keep_droplets: bool,
+    pub ground_map: Option<GroundMap>,
 }
 
 /// Every account of a run.
@@ -462,6 +490,7 @@ pub struct Books {
     pub deposited: Vec<SpectrumBook>,
     pub arrival: Vec<ArrivalBook>,
     pub transverse: Option<TransverseBook>,
+    pub ground_map: Option<GroundBook>,
     pub work: Work,
     /// Every droplet's birth and outcome, in birth order, when the layout keeps them.
     pub droplets: Option<Vec<(Birth, Outcome)>>,
@@ -483,6 +512,7 @@ impl Books {
             generation: spectrum,
             arrival: vec![ArrivalBook::new(layout.end_time_s); layout.targets],
             transverse: layout.transverse.as_ref().map(TransverseBook::new),
+            ground_map: layout.ground_map.as_ref().map(GroundBook::new),
             work: Work::default(),
             droplets: layout.keep_droplets.then(Vec::new),
             spread_factor: layout.spread_factor,
@@ -521,7 +551,12 @@ impl Books {
                     o.simulated += 1;
                 }
             }
-            Fate::Ground => self.ground.add(v),
+            Fate::Ground => {
+                self.ground.add(v);
+                if let Some(map) = &mut self.ground_map {
+                    map.add(outcome.position.x, outcome.position.y, v);
+                }
+            }
             Fate::LeftDomain => self.left_domain.add(v),
             Fate::Airborne => self.airborne.add(v),
         }
@@ -557,6 +592,9 @@ impl Books {
         self.deposited.iter_mut().zip(&other.deposited).for_each(|(a, b)| a.merge(b));
         self.arrival.iter_mut().zip(&other.arrival).for_each(|(a, b)| a.merge(b));
         if let (Some(a), Some(b)) = (&mut self.transverse, &other.transverse) {
+            a.merge(b);
+        }
+        if let (Some(a), Some(b)) = (&mut self.ground_map, &other.ground_map) {
             a.merge(b);
         }
         self.work.steps += other.work.steps;
@@ -624,6 +662,7 @@ mod tests {
             }),
             spread_factor: 2.0,
             keep_droplets: true,
+            ground_map: None,
         }
     }
 

@@ -11,8 +11,9 @@ mod impact;
 
 pub use births::Births;
 pub use books::{
-    ArrivalBook, BookLayout, Books, Droplets, Exact, Flown, Histogram, OrganBook, SpectrumBook,
-    SpectrumClass, StainArea, Tally, TransverseBook, TriangleDeposit, Unit, Volume, Work,
+    ArrivalBook, BookLayout, Books, Droplets, Exact, Flown, GroundBook, Histogram, OrganBook,
+    SpectrumBook, SpectrumClass, StainArea, Tally, TransverseBook, TriangleDeposit, Unit, Volume,
+    Work,
 };
 pub use flight::{Accuracy, Collision, Course, Flight, Step};
 pub use impact::{EverythingStays, Impact, ImpactModel, ImpactOutcome};

@@ -1,0 +1,121 @@
+//! The ground's deposit map (ground.csv, the ground's top view) and its coefficients of
+//! variation, the boom-quality measures: across the travel (along Y) and along it (along X).
+
+use super::film;
+use crate::Vec3;
+use crate::spray::GroundBook;
+use serde::Serialize;
+
+/// A row of ground.csv: one cell.
+#[derive(Clone, Debug, Serialize)]
+pub struct GroundCell {
+    pub x_center_m: f64,
+    pub y_center_m: f64,
+    pub area_m2: f64,
+    pub volume_m3: f64,
+    pub deposit_ul_per_cm2: f64,
+    pub droplets: u64,
+}
+
+/// The ground's figures in summary.json.
+#[derive(Clone, Debug, Serialize)]
+pub struct GroundFigures {
+    pub cell_m: f64,
+    pub cv_min_m: [f64; 2],
+    pub cv_max_m: [f64; 2],
+    /// Over the cells whose centres lie in the rectangle.
+    pub mean_deposit_ul_per_cm2: f64,
+    /// Of the deposit across the travel: the rectangle's cells averaged along X, one value
+    /// per row along Y. Empty when nothing landed there.
+    pub transverse_cv_percent: Option<f64>,
+    /// Of the deposit along the travel: averaged across Y, one value per column along X.
+    pub longitudinal_cv_percent: Option<f64>,
+}
+
+/// The map, with each cell's corners for the top view.
+#[derive(Clone, Debug)]
+pub struct GroundDeposit {
+    pub figures: GroundFigures,
+    pub cells: Vec<GroundCell>,
+    /// Two triangles per cell, in the order of `cells`.
+    pub triangles: Vec<[Vec3; 3]>,
+}
+
+impl GroundDeposit {
+    pub fn of(book: &GroundBook, ground_z_m: f64) -> Self {
+        let m = &book.map;
+        let [nx, ny] = m.cells;
+        let edge = |axis: usize, i: usize| (m.min_m[axis] + i as f64 * m.cell_m).min(m.max_m[axis]);
+        let (mut cells, mut triangles) = (Vec::with_capacity(nx * ny), Vec::new());
+        for j in 0..ny {
+            for i in 0..nx {
+                let (x0, x1, y0, y1) = (edge(0, i), edge(0, i + 1), edge(1, j), edge(1, j + 1));
+                let t = book.cells[j * nx + i];
+                let area_m2 = (x1 - x0) * (y1 - y0);
+                cells.push(GroundCell {
+                    x_center_m: 0.5 * (x0 + x1),
+                    y_center_m: 0.5 * (y0 + y1),
+                    area_m2,
+                    volume_m3: t.volume.m3(),
+                    deposit_ul_per_cm2: film(t.volume.m3(), area_m2).1,
+                    droplets: t.droplets,
+                });
+                let corner = |x, y| Vec3::new(x, y, ground_z_m);
+                triangles.push([corner(x0, y0), corner(x1, y0), corner(x1, y1)]);
+                triangles.push([corner(x0, y0), corner(x1, y1), corner(x0, y1)]);
+            }
+        }
+        // The rectangle's cells, by column (along X) and by row (along Y).
+        let inside = |c: &GroundCell| {
+            (m.cv_min_m[0]..=m.cv_max_m[0]).contains(&c.x_center_m)
+                && (m.cv_min_m[1]..=m.cv_max_m[1]).contains(&c.y_center_m)
+        };
+        let (mut by_row, mut by_column) = (vec![Vec::new(); ny], vec![Vec::new(); nx]);
+        for (k, c) in cells.iter().enumerate().filter(|(_, c)| inside(c)) {
+            by_row[k / nx].push(c.deposit_ul_per_cm2);
+            by_column[k % nx].push(c.deposit_ul_per_cm2);
+        }
+        let means = |groups: &[Vec<f64>]| -> Vec<f64> {
+            groups.iter().filter(|g| !g.is_empty()).map(|g| mean(g)).collect()
+        };
+        let all: Vec<f64> = by_row.iter().flatten().copied().collect();
+        let figures = GroundFigures {
+            cell_m: m.cell_m,
+            cv_min_m: m.cv_min_m,
+            cv_max_m: m.cv_max_m,
+            mean_deposit_ul_per_cm2: mean(&all),
+            transverse_cv_percent: cv_percent(&means(&by_row)),
+            longitudinal_cv_percent: cv_percent(&means(&by_column)),
+        };
+        Self { figures, cells, triangles }
+    }
+}
+
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() { 0.0 } else { v.iter().sum::<f64>() / v.len() as f64 }
+}
+
+/// The coefficient of variation, population form: 100 sd / mean; `None` without deposit.
+pub fn cv_percent(values: &[f64]) -> Option<f64> {
+    // Deposits are never negative: a mean of zero is an empty or untouched rectangle.
+    let m = mean(values);
+    if m <= 0.0 {
+        return None;
+    }
+    let variance = values.iter().map(|v| (v - m).powi(2)).sum::<f64>() / values.len() as f64;
+    Some(100.0 * variance.sqrt() / m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::cv_percent;
+
+    #[test]
+    fn the_cv_of_an_even_profile_is_zero_and_of_a_two_level_one_is_known() {
+        assert_eq!(cv_percent(&[2.0, 2.0, 2.0]), Some(0.0));
+        // Half at 1, half at 3: mean 2, sd 1.
+        assert_eq!(cv_percent(&[1.0, 3.0, 1.0, 3.0]), Some(50.0));
+        assert_eq!(cv_percent(&[0.0, 0.0]), None);
+        assert_eq!(cv_percent(&[]), None);
+    }
+}
