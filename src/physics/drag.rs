@@ -13,7 +13,6 @@ pub struct Drag {
 
 impl Force for Drag {
     const IMPLICIT: bool = true;
-    const STOCHASTIC: bool = false;
     type Frozen = DragLaw;
 
     #[inline]

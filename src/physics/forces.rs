@@ -6,7 +6,7 @@
 //! The terms a scene names are composed once, into a tuple type ([`Terms::compose`]): the
 //! flight loop is compiled for that tuple, so a term the scene does not name is not in it.
 
-use super::{Air, Buoyancy, Drag, Droplet, Effects, Gravity, Liquid, State};
+use super::{Air, BodyForce, Drag, Droplet, Effects, Liquid, State};
 use crate::Vec3;
 use std::ops::Add;
 
@@ -49,10 +49,10 @@ impl Add for SuSp {
 pub trait Force: Copy + Send + Sync {
     /// Whether the term can have `sp > 0`. Without any such term, flight is ballistic and
     /// its step is exact; with one, the summed `sp` must be positive.
-    const IMPLICIT: bool;
+    const IMPLICIT: bool = false;
     /// Whether the term reads the step's noise: three standard normal draws from the
     /// droplet's own stream, made once per accepted step.
-    const STOCHASTIC: bool;
+    const STOCHASTIC: bool = false;
     /// What the term needs of the droplet (the drag law of its diameter), taken at its birth
     /// and again whenever a term changes the droplet: never within a step.
     type Frozen: Copy;
@@ -65,8 +65,6 @@ pub trait Force: Copy + Send + Sync {
 
 /// No force at all.
 impl Force for () {
-    const IMPLICIT: bool = false;
-    const STOCHASTIC: bool = false;
     type Frozen = ();
 
     #[inline]
@@ -98,8 +96,8 @@ impl<A: Force, B: Force> Force for (A, B) {
 /// The terms a scene names, as plain values; [`Terms::compose`] turns them into one type.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Terms {
-    pub gravity: Option<Gravity>,
-    pub buoyancy: Option<Buoyancy>,
+    pub gravity: Option<BodyForce>,
+    pub buoyancy: Option<BodyForce>,
     pub drag: Option<Drag>,
 }
 
@@ -113,8 +111,9 @@ impl Terms {
     /// The terms of a scene's effects.
     pub fn of(effects: Effects, air: Air, liquid: Liquid) -> Self {
         Self {
-            gravity: effects.gravity.then_some(Gravity::STANDARD),
-            buoyancy: (effects.gravity && effects.buoyancy).then(|| Buoyancy::new(air, liquid)),
+            gravity: effects.gravity.then_some(BodyForce::GRAVITY),
+            buoyancy: (effects.gravity && effects.buoyancy)
+                .then(|| BodyForce::buoyancy(air, liquid)),
             drag: effects.drag.then_some(Drag { air, liquid }),
         }
     }

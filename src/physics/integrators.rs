@@ -152,7 +152,7 @@ mod tests {
     use super::*;
     use crate::Vec3;
     use crate::physics::motion::tests::{droplet, still_air};
-    use crate::physics::{Gravity, UniformWind};
+    use crate::physics::{BodyForce, UniformWind};
 
     /// Flies 0.05 s in n steps in a 2 m/s wind; returns the final position.
     fn fly<S: Stepper>(stepper: S, n: usize) -> Vec3 {
@@ -188,7 +188,7 @@ mod tests {
     #[test]
     fn ballistic_flight_is_exact_for_every_scheme() {
         let m = Motion {
-            forces: Gravity { acceleration_m_s2: Vec3::new(0.0, 0.0, -10.0) },
+            forces: BodyForce { acceleration_m_s2: Vec3::new(0.0, 0.0, -10.0) },
             wind: UniformWind(Vec3::ZERO),
         };
         let d = droplet(1e-4, Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0));

@@ -13,7 +13,7 @@ mod motion;
 pub use drag::{Drag, DragLaw, terminal_velocity};
 pub use droplet::{Droplet, State};
 pub use forces::{Force, SuSp, Terms, WithForces};
-pub use gravity::{Buoyancy, Gravity};
+pub use gravity::BodyForce;
 pub use integrators::{DormandPrince, ExplicitEuler, Exponential, Integrator, Rk4, Stepper};
 pub use motion::{Advance, Frozen, Motion, UniformWind, Wind};
 

@@ -114,7 +114,7 @@ fn z_minus_one_minus_decay(z: f64, one_minus_decay: f64) -> f64 {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::physics::{Air, Drag, Gravity, Liquid, STANDARD_GRAVITY_M_S2};
+    use crate::physics::{Air, BodyForce, Drag, Liquid, STANDARD_GRAVITY_M_S2};
     use rand::SeedableRng;
 
     pub(crate) fn droplet(diameter_m: f64, position: Vec3, velocity: Vec3) -> Droplet {
@@ -126,9 +126,9 @@ pub(crate) mod tests {
         }
     }
 
-    pub(crate) fn still_air() -> Motion<(Gravity, Drag), UniformWind> {
+    pub(crate) fn still_air() -> Motion<(BodyForce, Drag), UniformWind> {
         let drag = Drag { air: Air::default(), liquid: Liquid::default() };
-        Motion { forces: (Gravity::STANDARD, drag), wind: UniformWind(Vec3::ZERO) }
+        Motion { forces: (BodyForce::GRAVITY, drag), wind: UniformWind(Vec3::ZERO) }
     }
 
     #[test]
@@ -164,7 +164,7 @@ pub(crate) mod tests {
     #[test]
     fn ballistic_is_exact() {
         let m = Motion {
-            forces: Gravity { acceleration_m_s2: Vec3::new(0.0, 0.0, -10.0) },
+            forces: BodyForce { acceleration_m_s2: Vec3::new(0.0, 0.0, -10.0) },
             wind: UniformWind(Vec3::ZERO),
         };
         let d = droplet(1e-4, Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0));

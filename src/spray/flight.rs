@@ -304,7 +304,6 @@ mod tests {
     }
 
     impl Force for Kick {
-        const IMPLICIT: bool = false;
         const STOCHASTIC: bool = true;
         type Frozen = ();
         fn freeze(&self, _: &Droplet) {}
