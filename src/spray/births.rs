@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 /// The nozzles' shares of a scene's droplets and the liquid volume they stand for.
-pub struct Births<'s> {
+pub(crate) struct Births<'s> {
     scene: &'s Scene,
     /// Index of each nozzle's first droplet.
     starts: Vec<usize>,
@@ -56,10 +56,6 @@ impl<'s> Births<'s> {
 
     pub fn len(&self) -> usize {
         self.scene.droplets
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.scene.droplets == 0
     }
 
     /// Droplet `i` as born, and in flight from there, with its stream.

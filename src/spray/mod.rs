@@ -9,7 +9,7 @@ mod books;
 mod flight;
 mod impact;
 
-pub use births::Births;
+use births::Births;
 pub use books::{
     ArrivalBook, BookLayout, Books, Droplets, Exact, Flown, GroundBook, Histogram, OrganBook,
     SpectrumBook, SpectrumClass, StainArea, Tally, TransverseBook, TriangleDeposit, Unit, Volume,
