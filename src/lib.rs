@@ -17,6 +17,7 @@
 //! - [`input`]: reading the files a user names, bounded;
 //! - [`budget`]: the memory a run will need, estimated before it starts.
 
+pub mod bodies;
 pub mod budget;
 pub mod crops;
 pub mod fit;

@@ -438,11 +438,12 @@ fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
         scene.accuracy().collision
     )?;
     let survey = survey(&scene);
-    for n in scene.nozzles() {
+    for (k, n) in scene.nozzles().iter().enumerate() {
+        let (position, plane) = scene.nozzle_at_start(k);
         say!(
-            "  nozzle `{}` at {:?} m: `{}` ({}), {:.3} L/min, {} bar, {} supporting points, generation plane {} m below",
+            "  nozzle `{}` at {:?} m (at time zero): `{}` ({}), {:.3} L/min, {} bar, {} supporting points, generation plane {} m below",
             n.name,
-            n.position.to_array(),
+            position.to_array(),
             n.model.name,
             n.model.provenance,
             n.flow_rate_m3_s * 6e4,
@@ -450,11 +451,10 @@ fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
             n.model.points.len(),
             n.model.generation_depth_m
         )?;
-        let plane = n.generation_plane_centre();
         for c in &survey.canopies {
             say!(
                 "    {:.3} m above the top of canopy `{}`; its generation plane {:.3} m above it",
-                n.position.z - c.bounds.max.z,
+                position.z - c.bounds.max.z,
                 scene.targets()[c.target].name,
                 plane.z - c.bounds.max.z
             )?;

@@ -3,11 +3,14 @@
 //! other way, in air moving with it (Galilean relativity, which drag respects).
 
 use dropcast::Vec3;
-use dropcast::geometry::{Aabb, Placement, Target, TargetShape, World};
+use dropcast::geometry::{Aabb, Placement, Target, TargetShape, Track, World};
 use dropcast::physics::{Air, Effects, Integrator, Liquid, Terms};
 use dropcast::spray::{Accuracy, Birth, Collision, Fate, Volume, fly_one};
+use parry3d_f64::math::Pose;
 
-fn world(placement: Placement) -> World {
+/// A plate at rest, or carried along `track` (m/s) for a minute.
+fn world(track: Option<Vec3>) -> World {
+    let placement = track.map_or(Placement::Fixed, |_| Placement::Carried { body: 0 });
     let plate = Target {
         name: "plate".into(),
         shape: TargetShape::Plate {
@@ -18,14 +21,22 @@ fn world(placement: Placement) -> World {
         placement,
     };
     let far = 1e4;
-    World::build(&[plate], 0.0, Aabb { min: Vec3::splat(-far), max: Vec3::splat(far) })
+    let domain = Aabb { min: Vec3::splat(-far), max: Vec3::splat(far) };
+    let bodies = track
+        .map(|v| {
+            let poses = vec![Pose::IDENTITY, Pose::from_translation(v * 60.0)];
+            ("belt".to_string(), Track::new(60.0, poses))
+        })
+        .into_iter()
+        .collect();
+    World::with_bodies(&[plate], bodies, 0.0, domain)
 }
 
 #[test]
 fn a_travelling_plate_under_a_fixed_nozzle_equals_a_plate_at_rest_under_a_moving_one() {
     let track = Vec3::new(0.8, -0.3, 0.0);
-    let moving = world(Placement::Travel { velocity_m_s: track });
-    let at_rest = world(Placement::Fixed);
+    let moving = world(Some(track));
+    let at_rest = world(None);
     let effects = Effects { gravity: true, drag: true, buoyancy: false };
     let terms = Terms::of(effects, Air::default(), Liquid::default());
     let accuracy = Accuracy {

@@ -1,7 +1,8 @@
-//! The world droplets fly through: targets (plates, canopies) fixed or moving, the ground
-//! and the domain bounds, and the one query a flight asks of them: where does a segment,
-//! travelled between two times, first meet something? (`world.rs`; the BVH casts are in
-//! `mesh.rs`, the watertight segment-triangle test in `ray_triangle.rs`.)
+//! The world droplets fly through: targets (plates, canopies) fixed or carried by moving
+//! bodies, the ground and the domain bounds, and the one query a flight asks of them: where
+//! does a segment, travelled between two times, first meet something? (`world.rs`; the BVH
+//! casts are in `mesh.rs`, the watertight segment-triangle test in `ray_triangle.rs`, a
+//! body's motion over time in `track.rs`.)
 //!
 //! Geometry knows nothing of droplets: it answers for segments.
 
@@ -9,10 +10,12 @@ mod canopy;
 mod mesh;
 mod plate;
 mod ray_triangle;
+mod track;
 mod world;
 
 pub use canopy::{Canopy, ModelOrgan, Organ, PlacedPlant, PlantModel, Surface};
 pub use plate::plate_cells;
+pub use track::Track;
 pub use world::{Contact, Crossing, NO_ORGAN, PlacedOrgan, World};
 
 use crate::Vec3;
@@ -45,12 +48,31 @@ impl Aabb {
         p.cmpge(self.min).all() && p.cmple(self.max).all()
     }
 
+    pub fn overlaps(&self, other: &Aabb) -> bool {
+        self.min.cmple(other.max).all() && other.min.cmple(self.max).all()
+    }
+
     pub fn contains_box(&self, other: &Aabb) -> bool {
         self.contains(other.min) && self.contains(other.max)
     }
 
     pub fn size(&self) -> Vec3 {
         self.max - self.min
+    }
+
+    /// The eight corners.
+    pub fn corners(&self) -> [Vec3; 8] {
+        std::array::from_fn(|k| {
+            let pick = |bit: usize, axis: usize| {
+                if k >> bit & 1 == 0 { self.min[axis] } else { self.max[axis] }
+            };
+            Vec3::new(pick(0, 0), pick(1, 1), pick(2, 2))
+        })
+    }
+
+    /// The box around this one moved by `pose`.
+    pub fn transformed(&self, pose: &Pose) -> Self {
+        Self::around(self.corners().map(|c| pose.transform_point(c)))
     }
 }
 
@@ -141,33 +163,21 @@ pub struct Target {
     pub placement: Placement,
 }
 
-/// How a target is placed over time. Its shape is given where it is at time zero.
+/// How a target is placed over time.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Placement {
-    /// At rest: merged with the other fixed targets into one mesh.
+    /// At rest, its shape given in the world's frame: merged with the other fixed targets
+    /// into one mesh.
     Fixed,
-    /// Carried at a constant velocity, as a plate on a track under a fixed nozzle.
-    Travel { velocity_m_s: Vec3 },
-}
-
-impl Placement {
-    pub fn is_fixed(&self) -> bool {
-        matches!(self, Placement::Fixed)
-    }
-
-    /// The target's pose at `time_s`: its frame is the world's at time zero.
-    #[inline]
-    pub fn pose_at(&self, time_s: f64) -> Pose {
-        match self {
-            Placement::Fixed => Pose::IDENTITY,
-            Placement::Travel { velocity_m_s } => Pose::from_translation(*velocity_m_s * time_s),
-        }
-    }
+    /// Carried by body `body` (an index into the world's bodies), its shape given in the
+    /// body's frame.
+    Carried { body: u32 },
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use parry3d_f64::math::Pose;
 
     fn plate(placement: Placement) -> Target {
         Target {
@@ -181,9 +191,12 @@ mod tests {
         }
     }
 
+    fn domain() -> Aabb {
+        Aabb { min: Vec3::new(-2.0, -2.0, 0.0), max: Vec3::new(2.0, 2.0, 2.0) }
+    }
+
     fn world(placement: Placement) -> World {
-        let domain = Aabb { min: Vec3::new(-2.0, -2.0, 0.0), max: Vec3::new(2.0, 2.0, 2.0) };
-        World::build(&[plate(placement)], 0.0, domain)
+        World::build(&[plate(placement)], 0.0, domain())
     }
 
     #[test]
@@ -223,10 +236,34 @@ mod tests {
     }
 
     #[test]
+    fn steps_near_a_turning_plate_are_bounded_by_how_far_its_path_bends() {
+        // Spinning at 2 rad/s about the vertical through its centre: its corners, 1.118 m
+        // out, accelerate at omega^2 r.
+        let (omega, interval_s) = (2.0, 1e-3);
+        let poses = (0..2000).map(|k| {
+            let angle = omega * k as f64 * interval_s;
+            Pose::from_rotation(parry3d_f64::glamx::DQuat::from_rotation_z(angle))
+        });
+        let track = Track::new(interval_s, poses.collect());
+        let spun = plate(Placement::Carried { body: 0 });
+        let t = World::with_bodies(&[spun], vec![("table".into(), track)], 0.0, domain());
+        let corner = 0.5f64.hypot(1.0);
+        let expected = (8.0 * 1e-4 / (omega * omega * corner)).sqrt();
+        let near = t.longest_step_s(Vec3::new(0.2, 0.2, 0.6), Vec3::new(0.2, 0.2, 0.45), 1e-4);
+        assert!((near / expected - 1.0).abs() < 1e-3, "{near} s, expected {expected} s");
+        let far = t.longest_step_s(Vec3::new(1.5, 1.5, 1.0), Vec3::new(1.6, 1.5, 1.0), 1e-4);
+        assert_eq!(far, f64::INFINITY);
+        let fixed = world(Placement::Fixed);
+        assert_eq!(fixed.longest_step_s(Vec3::ZERO, Vec3::X, 1e-4), f64::INFINITY);
+    }
+
+    #[test]
     fn a_travelling_plate_is_met_where_it_is_at_the_segment_time() {
         // The plate spans x in [-0.5, 0.5] at time zero and moves +1 m/s along X: a vertical
         // segment at x = 1.2 misses it at t = 0.5 s and meets it at t = 1 s.
-        let t = world(Placement::Travel { velocity_m_s: Vec3::X });
+        let track = Track::new(10.0, vec![Pose::IDENTITY, Pose::from_translation(10.0 * Vec3::X)]);
+        let carried = plate(Placement::Carried { body: 0 });
+        let t = World::with_bodies(&[carried], vec![("belt".into(), track)], 0.0, domain());
         let (from, to) = (Vec3::new(1.2, 0.0, 0.6), Vec3::new(1.2, 0.0, 0.4));
         assert_eq!(t.first_crossing(from, to, 0.5, 0.6), None);
         match t.first_crossing(from, to, 1.0, 1.1) {

@@ -1,13 +1,13 @@
 //! The world the droplets fly through: fixed targets merged into one mesh (one BVH, one cast
-//! per step: the measured fastest path), each moving target with its own mesh in its own
-//! frame, the ground plane and the domain bounds; and the query the flight asks of them:
-//! where does a segment, travelled between two times, first meet something?
+//! per step: the measured fastest path), the targets of each moving body in one mesh in the
+//! body's frame, the ground plane and the domain bounds; and the query the flight asks of
+//! them: where does a segment, travelled between two times, first meet something?
 //!
-//! A moving target's mesh is never moved: the segment is moved into the target's frame at
-//! its two times, as a renderer does with a moving primitive.
+//! A moving body's mesh is never moved: the segment is moved into the body's frame at its
+//! two times, as a renderer does with a moving primitive.
 
 use super::mesh::Mesh;
-use super::{Aabb, Organ, Placement, Target};
+use super::{Aabb, Organ, Placement, Target, Track};
 use crate::Vec3;
 use parry3d_f64::math::Pose;
 use std::ops::Range;
@@ -33,12 +33,16 @@ pub struct Contact {
     pub surface_velocity_m_s: Vec3,
 }
 
-/// A target that moves: its mesh in its own frame (the world's at time zero), its path, and
-/// the first of its triangles in the world's numbering.
-struct MovingBody {
+/// The targets a moving body carries: their mesh in the body's frame, the body, and the
+/// first of their triangles in the world's numbering.
+struct CarriedMesh {
     mesh: Mesh,
-    placement: Placement,
+    body: u32,
     first_triangle: u32,
+    /// The box the mesh sweeps over the run, in the world.
+    swept: Aabb,
+    /// The largest acceleration of any of its points over the run, m/s^2.
+    largest_acceleration_m_s2: f64,
 }
 
 /// An organ in the world's triangle numbering.
@@ -48,16 +52,18 @@ pub struct PlacedOrgan {
     pub organ: Organ,
 }
 
-/// Triangles are numbered fixed targets first, then each moving target; each target's
-/// triangles are one contiguous range.
+/// Triangles are numbered fixed targets first (with those of bodies that never move), then
+/// the targets of each moving body; each target's triangles are one contiguous range.
 pub struct World {
     fixed: Mesh,
-    moving: Vec<MovingBody>,
+    carried: Vec<CarriedMesh>,
+    /// Every body's motion over the run, and its name.
+    bodies: Vec<(String, Track)>,
     triangle_target: Vec<u32>,
     /// Each triangle's organ (index into `organs`), or `NO_ORGAN`.
     triangle_organ: Vec<u32>,
     areas_m2: Vec<f64>,
-    /// Whether each triangle's front face looks up (its normal has z >= 0) at rest.
+    /// Whether each triangle's front face looks up (its normal has z >= 0) at time zero.
     front_up: Vec<bool>,
     ranges: Vec<Range<u32>>,
     names: Vec<String>,
@@ -69,7 +75,7 @@ pub struct World {
 /// A triangle outside any organ (a plate's).
 pub const NO_ORGAN: u32 = u32::MAX;
 
-/// One body's mesh as it is being gathered.
+/// One mesh as it is being gathered.
 #[derive(Default)]
 struct Gather {
     vertices: Vec<Vec3>,
@@ -77,36 +83,67 @@ struct Gather {
 }
 
 impl World {
-    /// Builds the targets' meshes. `ground_z` is the ground's height, or -inf without ground.
+    /// Builds the meshes of targets at rest. `ground_z` is the ground's height, or -inf
+    /// without ground.
     pub fn build(targets: &[Target], ground_z: f64, domain: Aabb) -> Self {
-        let fixed_first = targets.iter().enumerate().filter(|(_, t)| t.placement.is_fixed());
-        let moving_after = targets.iter().enumerate().filter(|(_, t)| !t.placement.is_fixed());
+        Self::with_bodies(targets, Vec::new(), ground_z, domain)
+    }
+
+    /// Builds the targets' meshes, with the named bodies' tracks that carried targets (and
+    /// nozzles) follow.
+    ///
+    /// # Panics
+    /// If a target names a body that is not there.
+    pub fn with_bodies(
+        targets: &[Target],
+        bodies: Vec<(String, Track)>,
+        ground_z: f64,
+        domain: Aabb,
+    ) -> Self {
+        // Which mesh each target joins: the fixed one (None), with its pose there, or that of
+        // its moving body.
+        let group = |t: &Target| match t.placement {
+            Placement::Fixed => (None, Pose::IDENTITY),
+            Placement::Carried { body } => {
+                let track = &bodies[body as usize].1;
+                if track.is_still() {
+                    (None, track.pose_at(0.0))
+                } else {
+                    (Some(body), Pose::IDENTITY)
+                }
+            }
+        };
         let mut ranges = vec![0..0; targets.len()];
         let (mut triangle_target, mut organs) = (Vec::new(), Vec::new());
-        let mut fixed = Gather::default();
-        let mut moving = Vec::new();
-        for (t, target) in fixed_first.chain(moving_after) {
-            let mesh = target.shape.mesh();
+        let mut gathers: Vec<(Option<u32>, u32, Gather)> = Vec::new();
+        let moving = (0..bodies.len() as u32).map(Some);
+        for key in std::iter::once(None).chain(moving) {
             let first = triangle_target.len() as u32;
-            let gather = if target.placement.is_fixed() {
-                &mut fixed
-            } else {
-                moving.push((target.placement, first, Gather::default()));
-                &mut moving.last_mut().expect("just pushed").2
-            };
-            let offset = gather.vertices.len() as u32;
-            gather.vertices.extend(mesh.vertices);
-            gather.indices.extend(mesh.triangles.iter().map(|f| f.map(|i| i + offset)));
-            let last = first + mesh.triangles.len() as u32;
-            triangle_target.resize(last as usize, t as u32);
-            ranges[t] = first..last;
-            organs.extend(mesh.organs.iter().map(|o| PlacedOrgan {
-                target: t as u32,
-                organ: Organ {
-                    triangles: o.triangles.start + first..o.triangles.end + first,
-                    ..o.clone()
-                },
-            }));
+            let mut gather = Gather::default();
+            for (t, target) in targets.iter().enumerate() {
+                let (g, pose) = group(target);
+                if g != key {
+                    continue;
+                }
+                let mesh = target.shape.mesh();
+                let start = triangle_target.len() as u32;
+                let offset = gather.vertices.len() as u32;
+                gather.vertices.extend(mesh.vertices.iter().map(|&v| pose.transform_point(v)));
+                gather.indices.extend(mesh.triangles.iter().map(|f| f.map(|i| i + offset)));
+                let last = start + mesh.triangles.len() as u32;
+                triangle_target.resize(last as usize, t as u32);
+                ranges[t] = start..last;
+                organs.extend(mesh.organs.iter().map(|o| PlacedOrgan {
+                    target: t as u32,
+                    organ: Organ {
+                        triangles: o.triangles.start + start..o.triangles.end + start,
+                        ..o.clone()
+                    },
+                }));
+            }
+            if key.is_none() || !gather.indices.is_empty() {
+                gathers.push((key, first, gather));
+            }
         }
         // Organs in the order of the scene's targets, as reports list them.
         organs.sort_by_key(|o: &PlacedOrgan| (o.target, o.organ.triangles.start));
@@ -115,25 +152,38 @@ impl World {
             let r = &o.organ.triangles;
             triangle_organ[r.start as usize..r.end as usize].fill(k as u32);
         }
-        let normals: Vec<Vec3> = std::iter::once(&fixed)
-            .chain(moving.iter().map(|m| &m.2))
-            .flat_map(|g| {
-                g.indices.iter().map(|&[a, b, c]| {
+        // Normals as at time zero, in the world's frame.
+        let normals: Vec<Vec3> = gathers
+            .iter()
+            .flat_map(|(key, _, g)| {
+                let pose = key.map_or(Pose::IDENTITY, |b| bodies[b as usize].1.pose_at(0.0));
+                g.indices.iter().map(move |&[a, b, c]| {
                     let [a, b, c] = [a, b, c].map(|i| g.vertices[i as usize]);
-                    (b - a).cross(c - a)
+                    pose.transform_vector((b - a).cross(c - a))
                 })
             })
             .collect();
+        let mut gathers = gathers.into_iter();
+        let (_, _, fixed) = gathers.next().expect("the fixed mesh is always gathered");
         Self {
             fixed: Mesh::new(fixed.vertices, fixed.indices),
-            moving: moving
-                .into_iter()
-                .map(|(placement, first_triangle, g)| MovingBody {
-                    mesh: Mesh::new(g.vertices, g.indices),
-                    placement,
-                    first_triangle,
+            carried: gathers
+                .map(|(body, first_triangle, g)| {
+                    let body = body.expect("moving");
+                    let track = &bodies[body as usize].1;
+                    let own = Aabb::around(g.vertices.iter().copied());
+                    let swept =
+                        track.samples().map(|(_, p)| own.transformed(p)).reduce(Aabb::union);
+                    CarriedMesh {
+                        swept: swept.expect("a track has a pose"),
+                        largest_acceleration_m_s2: track.largest_acceleration(&own.corners()),
+                        mesh: Mesh::new(g.vertices, g.indices),
+                        body,
+                        first_triangle,
+                    }
                 })
                 .collect(),
+            bodies,
             triangle_target,
             triangle_organ,
             areas_m2: normals.iter().map(|n| 0.5 * n.length()).collect(),
@@ -144,6 +194,36 @@ impl World {
             ground_z,
             domain,
         }
+    }
+
+    /// Every body, with its name and its motion over the run.
+    pub fn bodies(&self) -> &[(String, Track)] {
+        &self.bodies
+    }
+
+    /// The motion of body `b`.
+    pub fn track(&self, b: u32) -> &Track {
+        &self.bodies[b as usize].1
+    }
+
+    /// The longest step, s, a segment `from -> to` may take near the moving targets whose
+    /// swept boxes it reaches (infinite when it reaches none): over it no such target's path
+    /// bends further than `tolerance_m` from a straight line. A step's segment is cast in a
+    /// body's frame between the body's poses at the step's two times, which follows the
+    /// relative motion exactly when the body moves straight over the step; bounding the bend
+    /// keeps a turning or swaying target from letting a droplet through.
+    #[inline]
+    pub fn longest_step_s(&self, from: Vec3, to: Vec3, tolerance_m: f64) -> f64 {
+        if self.carried.is_empty() {
+            return f64::INFINITY;
+        }
+        let segment = Aabb::around([from, to]);
+        self.carried
+            .iter()
+            .filter(|c| c.largest_acceleration_m_s2 > 0.0 && c.swept.overlaps(&segment))
+            // A path bending at `a` leaves its chord by at most a h^2 / 8.
+            .map(|c| (8.0 * tolerance_m / c.largest_acceleration_m_s2).sqrt())
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// The first crossing of the segment `from -> to`, travelled from time `t0` to `t1`: a
@@ -187,8 +267,9 @@ impl World {
             best = fraction;
             self.fixed_contact(triangle, fraction, step)
         });
-        for body in &self.moving {
-            let (pose0, pose1) = (body.placement.pose_at(t0), body.placement.pose_at(t1));
+        for body in &self.carried {
+            let track = self.track(body.body);
+            let (pose0, pose1) = (track.pose_at(t0), track.pose_at(t1));
             let local_from = pose0.inverse_transform_point(from);
             let local_step = pose1.inverse_transform_point(to) - local_from;
             if let Some((local, fraction)) = cast(&body.mesh, local_from, local_step, best) {
@@ -246,14 +327,15 @@ impl World {
         &self.organs
     }
 
-    /// Corner positions of a triangle, at rest (time zero).
+    /// Corner positions of a triangle at time zero, in the world's frame.
     pub fn triangle(&self, triangle: u32) -> [Vec3; 3] {
         let fixed = self.fixed.triangle_count() as u32;
         if triangle < fixed {
             return self.fixed.triangle(triangle);
         }
-        let body = self.moving.iter().rfind(|b| b.first_triangle <= triangle).expect("numbered");
-        body.mesh.triangle(triangle - body.first_triangle)
+        let c = self.carried.iter().rfind(|c| c.first_triangle <= triangle).expect("numbered");
+        let pose = self.track(c.body).pose_at(0.0);
+        c.mesh.triangle(triangle - c.first_triangle).map(|v| pose.transform_point(v))
     }
 
     /// The first of the ground and the domain boundary that the segment crosses, and the
@@ -278,7 +360,7 @@ impl World {
     }
 }
 
-impl MovingBody {
+impl CarriedMesh {
     /// A hit on the body's `local` triangle, found with the segment in the body's frame; the
     /// normal and the surface's velocity are the world's at the contact.
     fn contact(

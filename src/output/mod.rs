@@ -114,6 +114,9 @@ fn write_all(dir: &Path, report: &Report) -> Result<(), OutputError> {
     if let Some(ground) = &report.ground {
         write_ground(dir, report, ground)?;
     }
+    if !report.bodies.is_empty() {
+        write_csv(&dir.join("bodies.csv"), &report.bodies)?;
+    }
     Ok(())
 }
 

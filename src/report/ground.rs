@@ -30,6 +30,9 @@ pub struct GroundFigures {
     pub transverse_cv_percent: Option<f64>,
     /// Of the deposit along the travel: averaged across Y, one value per column along X.
     pub longitudinal_cv_percent: Option<f64>,
+    /// The lowest and highest cell deposit in the rectangle, as multiples of its mean: the
+    /// local dose range (each cell's own statistical noise included).
+    pub local_dose_range: Option<[f64; 2]>,
 }
 
 /// The map, with each cell's corners for the top view.
@@ -79,13 +82,20 @@ impl GroundDeposit {
             groups.iter().filter(|g| !g.is_empty()).map(|g| mean(g)).collect()
         };
         let all: Vec<f64> = by_row.iter().flatten().copied().collect();
+        let m_all = mean(&all);
+        let local_dose_range = (m_all > 0.0).then(|| {
+            let (lo, hi) =
+                all.iter().fold((f64::INFINITY, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
+            [lo / m_all, hi / m_all]
+        });
         let figures = GroundFigures {
             cell_m: m.cell_m,
             cv_min_m: m.cv_min_m,
             cv_max_m: m.cv_max_m,
-            mean_deposit_ul_per_cm2: mean(&all),
+            mean_deposit_ul_per_cm2: m_all,
             transverse_cv_percent: cv_percent(&means(&by_row)),
             longitudinal_cv_percent: cv_percent(&means(&by_column)),
+            local_dose_range,
         };
         Self { figures, cells, triangles }
     }

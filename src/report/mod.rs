@@ -2,6 +2,7 @@
 //! times, per-leaf deposits and the integrator's work. Pure functions of a scene, its world
 //! and the run's books; the report holds everything the output writers write.
 
+mod bodies;
 mod droplets;
 mod films;
 mod ground;
@@ -9,6 +10,7 @@ mod leaves;
 mod spectrum;
 mod transverse;
 
+pub use bodies::PoseRow;
 pub use droplets::DropletRow;
 pub use films::{Film, FilmRow};
 pub use ground::{GroundCell, GroundDeposit, GroundFigures};
@@ -138,6 +140,8 @@ pub struct Report {
     pub droplets: Option<Vec<DropletRow>>,
     /// The ground's deposit, when the scene collects it.
     pub ground: Option<GroundDeposit>,
+    /// The moving bodies' pose tracks (bodies.csv); empty when nothing moves.
+    pub bodies: Vec<PoseRow>,
 }
 
 pub const GENERATION: &str = "generation";
@@ -224,6 +228,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         top_view_scale: scene.top_view_scale,
         droplets: books.droplets.as_ref().map(|d| droplets::rows(world, d)),
         ground,
+        bodies: bodies::rows(world),
     }
 }
 

@@ -3,6 +3,7 @@
 //! Only this module knows the scene and nozzle file formats; everything downstream works on
 //! [`Scene`], whose values are already checked (finite, in range, inside the domain).
 
+mod bodies_file;
 mod canopy_file;
 mod error;
 mod nozzle_file;
@@ -20,11 +21,13 @@ pub use scene_file::read_scene;
 pub use survey::{CanopySurvey, Survey, survey};
 
 use crate::Vec3;
-use crate::geometry::{Aabb, Target, World};
+use crate::bodies::Motion;
+use crate::geometry::{Aabb, Placement, Target, World};
 use crate::nozzle::Nozzle;
 use crate::output::ScaleKind;
 use crate::physics::{Air, Effects, Liquid, Terms};
 use crate::spray::{Accuracy, BookLayout};
+use parry3d_f64::math::Pose;
 use std::ops::RangeInclusive;
 use std::path::PathBuf;
 
@@ -50,7 +53,11 @@ pub struct Scene {
     /// domain's floor.
     pub(crate) ground_z_m: Option<f64>,
     pub(crate) nozzles: Vec<Nozzle>,
+    /// The body that carries each nozzle, if one does (the nozzle is then in its frame).
+    pub(crate) nozzle_bodies: Vec<Option<u32>>,
     pub(crate) targets: Vec<Target>,
+    /// The bodies that carry nozzles and targets, and how they move.
+    pub(crate) motion: Motion,
     pub(crate) transverse: Option<Transverse>,
     /// Stain diameter over droplet diameter, for leaf coverage.
     pub(crate) spread_factor: f64,
@@ -141,10 +148,38 @@ impl Scene {
         self
     }
 
-    /// Builds the scene's world: the targets' meshes and BVHs, the ground and the domain.
-    /// The largest structure of a run: check [`crate::budget::Footprint`] first.
+    /// Builds the scene's world: the bodies moved over the run (rapier steps the dynamic
+    /// ones), the targets' meshes and BVHs, the ground and the domain. The largest structure
+    /// of a run: check [`crate::budget::Footprint`] first.
     pub fn world(&self) -> World {
-        World::build(&self.targets, self.ground_z_m(), self.domain)
+        let tracks = if self.motion.bodies.is_empty() {
+            Vec::new()
+        } else {
+            self.motion.tracks(self.end_time_s)
+        };
+        World::with_bodies(&self.targets, tracks, self.ground_z_m(), self.domain)
+    }
+
+    /// Where the frame of whatever carries a nozzle or target is at time zero: the body's
+    /// pose, or the world's own frame for none.
+    pub fn start_pose(&self, body: Option<u32>) -> Pose {
+        body.map_or(Pose::IDENTITY, |b| self.motion.bodies[b as usize].start)
+    }
+
+    /// A nozzle's orifice and the centre of its generation plane in the world at time zero.
+    pub fn nozzle_at_start(&self, n: usize) -> (Vec3, Vec3) {
+        let (nozzle, pose) = (&self.nozzles[n], self.start_pose(self.nozzle_bodies[n]));
+        (
+            pose.transform_point(nozzle.position),
+            pose.transform_point(nozzle.generation_plane_centre()),
+        )
+    }
+
+    /// Whether a nozzle rides on a body that moves.
+    pub fn nozzle_moves(&self, n: usize) -> bool {
+        self.nozzle_bodies[n].is_some_and(|b| {
+            !matches!(self.motion.bodies[b as usize].kind, crate::bodies::BodyKind::Fixed)
+        })
     }
 
     /// The force terms the scene's effects name.
@@ -209,6 +244,16 @@ impl Scene {
     }
     pub fn targets(&self) -> &[Target] {
         &self.targets
+    }
+    /// Where a target is at time zero, relative to its shape's own frame.
+    pub fn target_start_pose(&self, t: usize) -> Pose {
+        match self.targets[t].placement {
+            Placement::Fixed => Pose::IDENTITY,
+            Placement::Carried { body } => self.start_pose(Some(body)),
+        }
+    }
+    pub fn motion(&self) -> &Motion {
+        &self.motion
     }
     pub fn transverse(&self) -> Option<&Transverse> {
         self.transverse.as_ref()

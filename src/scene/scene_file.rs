@@ -2,15 +2,18 @@
 //! names the file and the key. `scenes/flat-plate-500mm.toml` shows every section, and
 //! README.md lists the keys with their defaults.
 
+use super::bodies_file::{self, BodyEntry, DynamicsEntry, TerrainEntry};
 use super::canopy_file::{self, PlantEntry, RowEntry};
-use super::error::{Check, exactly};
+use super::error::{Check, MAX_COORDINATE_M, exactly};
 use super::nozzle_file::{check_held, diameter_range, l_min_to_m3_s, read_nozzle_file, read_text};
 use super::{GroundMap, Scene, SceneError, Transverse};
+use crate::Vec3;
 use crate::geometry::{Aabb, Placement, Target, TargetShape};
 use crate::nozzle::{FamilyKind, Measure, Nozzle, NozzleModel, Parametric};
 use crate::output::ScaleKind;
 use crate::physics::{Air, Effects, Integrator, Liquid};
 use crate::spray::{Accuracy, Collision};
+use parry3d_f64::math::Pose;
 use serde::Deserialize;
 use std::path::Path;
 
@@ -34,6 +37,10 @@ struct SceneFile {
     nozzles: Vec<NozzleEntry>,
     #[serde(default)]
     targets: Vec<TargetEntry>,
+    #[serde(default)]
+    bodies: Vec<BodyEntry>,
+    terrain: Option<TerrainEntry>,
+    dynamics: Option<DynamicsEntry>,
     #[serde(default)]
     outputs: OutputsFile,
 }
@@ -147,6 +154,8 @@ struct NozzleEntry {
     pressure_bar: Option<f64>,
     /// Overrides the model's flow rate (e.g. the one measured on the rig).
     flow_rate_l_min: Option<f64>,
+    /// The body that carries the nozzle; its position and angles are then in the body's frame.
+    body: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -196,6 +205,8 @@ struct TargetEntry {
     cell_mm: Option<f64>,
     plants: Option<Vec<PlantEntry>>,
     rows: Option<Vec<RowEntry>>,
+    /// The body that carries the target; its shape is then given in the body's frame.
+    body: Option<String>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -205,7 +216,7 @@ enum TargetKind {
     Canopy,
 }
 
-fn some_exactly<'de, D, const N: usize>(d: D) -> Result<Option<[f64; N]>, D::Error>
+pub(super) fn some_exactly<'de, D, const N: usize>(d: D) -> Result<Option<[f64; N]>, D::Error>
 where
     D: serde::Deserializer<'de>,
 {
@@ -335,26 +346,60 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         None => None,
     };
 
+    let motion = bodies_file::motion(
+        &c,
+        &file.bodies,
+        file.terrain.as_ref(),
+        file.dynamics.as_ref(),
+        (ground_z_m, end_time_s),
+    )?;
+    let carrier = |key: String, name: &Option<String>| -> Result<Option<u32>, SceneError> {
+        let Some(name) = name else { return Ok(None) };
+        let b = motion.bodies.iter().position(|b| &b.name == name);
+        b.map(|b| Some(b as u32)).ok_or_else(|| c.invalid(key, format!("names no body: `{name}`")))
+    };
+
     // Every file the run reads, so that no output can replace one.
     let mut inputs = vec![path.to_path_buf()];
     let mut targets: Vec<Target> = Vec::new();
     for (i, t) in file.targets.iter().enumerate() {
-        let shape = target_shape(&c, &format!("targets[{i}]."), t, domain, &mut inputs)?;
+        let body = carrier(format!("targets[{i}].body"), &t.body)?;
+        // A carried shape is checked against the domain where its body puts it.
+        let frame = body.map(|b| motion.bodies[b as usize].start);
+        let shape_domain = if frame.is_some() { anywhere() } else { domain };
+        let shape = target_shape(&c, &format!("targets[{i}]."), t, shape_domain, &mut inputs)?;
+        if let Some(pose) = frame {
+            let placed = shape.bounds().transformed(&pose);
+            if !domain.contains_box(&placed) {
+                return Err(c.invalid(
+                    format!("targets[{i}].body"),
+                    format!(
+                        "puts target `{}` (partly) outside the domain at time zero: it spans {:?} to {:?} m",
+                        t.name,
+                        placed.min.to_array(),
+                        placed.max.to_array()
+                    ),
+                ));
+            }
+        }
         let key = format!("targets[{i}].name");
         target_name(&t.name).map_err(|problem| c.invalid(&key, problem))?;
         if let Some(other) = targets.iter().find(|o| o.name.eq_ignore_ascii_case(&t.name)) {
             // Film files are named after targets, and some file systems ignore case.
             return Err(c.invalid(key, format!("`{}` is used by target `{}`", t.name, other.name)));
         }
-        targets.push(Target { name: t.name.clone(), shape, placement: Placement::Fixed });
+        let placement = body.map_or(Placement::Fixed, |body| Placement::Carried { body });
+        targets.push(Target { name: t.name.clone(), shape, placement });
     }
 
-    let nozzles = file
-        .nozzles
-        .iter()
-        .enumerate()
-        .map(|(i, n)| nozzle(&c, i, n, &domain, ground_z_m, liquid, &mut inputs))
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut nozzles = Vec::with_capacity(file.nozzles.len());
+    let mut nozzle_bodies = Vec::with_capacity(file.nozzles.len());
+    for (i, n) in file.nozzles.iter().enumerate() {
+        let body = carrier(format!("nozzles[{i}].body"), &n.body)?;
+        let frame = body.map_or(Pose::IDENTITY, |b| motion.bodies[b as usize].start);
+        nozzles.push(nozzle(&c, i, n, (&domain, frame), ground_z_m, liquid, &mut inputs)?);
+        nozzle_bodies.push(body);
+    }
     if nozzles.is_empty() {
         return Err(c.invalid("nozzles", "needs at least one nozzle ([[nozzles]])"));
     }
@@ -392,7 +437,9 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         domain,
         ground_z_m,
         nozzles,
+        nozzle_bodies,
         targets,
+        motion,
         transverse,
         spread_factor: c.within("outputs.spread_factor", file.outputs.spread_factor, 1.0, 10.0)?,
         top_view_scale: file.outputs.top_view_scale,
@@ -452,7 +499,7 @@ fn ground_map(c: &Check, g: &GroundFile, domain: &Aabb) -> Result<Option<GroundM
 
 /// Names become file names (`film_<name>.csv`): letters, digits, `-`, `_` and `.`, not
 /// starting with `.`, at most 64 characters.
-fn target_name(name: &str) -> Result<(), String> {
+pub(super) fn target_name(name: &str) -> Result<(), String> {
     let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.');
     if name.is_empty() || name.len() > 64 || name.starts_with('.') || !name.chars().all(allowed) {
         return Err(format!(
@@ -523,6 +570,11 @@ fn target_shape(
     }
 }
 
+/// A domain that holds any shape: carried shapes are checked where their body puts them.
+fn anywhere() -> Aabb {
+    Aabb { min: Vec3::splat(-MAX_COORDINATE_M), max: Vec3::splat(MAX_COORDINATE_M) }
+}
+
 /// More gutters than this is no patternator.
 const MAX_GUTTERS: f64 = 100_000.0;
 
@@ -534,6 +586,9 @@ fn transverse(
     targets: &[Target],
 ) -> Result<Option<Transverse>, SceneError> {
     let plate = |i: usize, gutter_width_m: f64| {
+        if targets[i].placement != Placement::Fixed {
+            return None;
+        }
         let (center, size_m) = targets[i].shape.plate()?;
         Some(Transverse { target: i, center, size_m, gutter_width_m })
     };
@@ -547,7 +602,8 @@ fn transverse(
         .ok_or_else(|| c.invalid(key, format!("names no target: `{}`", t.target)))?;
     let width_key = "outputs.transverse.gutter_width_mm";
     let w = 1e-3 * c.positive(width_key, t.gutter_width_mm)?;
-    let transverse = plate(target, w).ok_or_else(|| c.invalid(key, "must name a plate"))?;
+    let transverse =
+        plate(target, w).ok_or_else(|| c.invalid(key, "must name a plate that no body carries"))?;
     let gutters = transverse.size_m[1] / w + 1.0;
     if gutters > MAX_GUTTERS {
         return Err(c.invalid(
@@ -558,11 +614,13 @@ fn transverse(
     Ok(Some(transverse))
 }
 
+/// A nozzle, in the frame of the body that carries it (the world's for none); it is checked
+/// where that frame puts it at time zero.
 fn nozzle(
     c: &Check,
     i: usize,
     n: &NozzleEntry,
-    domain: &Aabb,
+    (domain, frame): (&Aabb, Pose),
     ground_z_m: Option<f64>,
     liquid: Liquid,
     inputs: &mut Vec<std::path::PathBuf>,
@@ -608,8 +666,8 @@ fn nozzle(
         orientation,
         flow_rate_m3_s,
     };
-    let plane_centre = nozzle.generation_plane_centre();
-    if !domain.contains(position) || !domain.contains(plane_centre) {
+    let plane_centre = frame.transform_point(nozzle.generation_plane_centre());
+    if !domain.contains(frame.transform_point(position)) || !domain.contains(plane_centre) {
         return Err(c.invalid(
             key("position_m"),
             "puts the nozzle or its generation plane outside the domain",

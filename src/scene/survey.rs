@@ -37,7 +37,9 @@ pub fn survey(scene: &Scene) -> Survey {
     for (t, target) in scene.targets.iter().enumerate() {
         let Some(canopy) = target.shape.canopy() else { continue };
         let name = &target.name;
-        let plants: Vec<Aabb> = canopy.plants.iter().map(|p| canopy.plant_bounds(p)).collect();
+        let start = scene.target_start_pose(t);
+        let plants: Vec<Aabb> =
+            canopy.plants.iter().map(|p| canopy.plant_bounds(p).transformed(&start)).collect();
         let bounds = plants.iter().copied().reduce(Aabb::union).unwrap_or_default();
         model_warnings(&mut s.warnings, name, canopy);
         let size = bounds.size();
@@ -61,12 +63,14 @@ pub fn survey(scene: &Scene) -> Survey {
                 ));
             }
         }
-        for n in &scene.nozzles {
-            let plane = n.generation_plane_centre();
-            let over = plane.x >= bounds.min.x
-                && plane.x <= bounds.max.x
-                && plane.y >= bounds.min.y
-                && plane.y <= bounds.max.y;
+        for (k, n) in scene.nozzles.iter().enumerate() {
+            let (_, plane) = scene.nozzle_at_start(k);
+            // A nozzle that travels may pass over the canopy whereever it starts.
+            let over = scene.nozzle_moves(k)
+                || plane.x >= bounds.min.x
+                    && plane.x <= bounds.max.x
+                    && plane.y >= bounds.min.y
+                    && plane.y <= bounds.max.y;
             if over && plane.z < bounds.max.z {
                 s.warnings.push(format!(
                     "nozzle `{}`: its generation plane (z = {:.3} m) lies inside canopy `{name}` (top at z = {:.3} m): droplets are born among the leaves, and leaves above the plane get none; raise the nozzle",

@@ -1,8 +1,11 @@
 //! Births: how many droplets each nozzle emits, what volume each stands for, and droplet i
 //! itself, drawn from its own random stream whenever it is asked for, so that no list of
-//! droplets is ever held.
+//! droplets is ever held. A nozzle a body carries gives birth where the body has it at the
+//! droplet's birth time, its fan turned with the body, and the droplet inherits the
+//! nozzle's velocity.
 
 use super::{Birth, Volume, sphere_volume_m3};
+use crate::geometry::{Track, World};
 use crate::physics::{Droplet, State};
 use crate::scene::Scene;
 use rand::{RngExt, SeedableRng};
@@ -12,6 +15,8 @@ use rayon::prelude::*;
 /// The nozzles' shares of a scene's droplets and the liquid volume they stand for.
 pub(crate) struct Births<'s> {
     scene: &'s Scene,
+    /// The track of the body that carries each nozzle, if one does.
+    carriers: Vec<Option<&'s Track>>,
     /// Index of each nozzle's first droplet.
     starts: Vec<usize>,
     counts: Vec<usize>,
@@ -26,11 +31,12 @@ impl<'s> Births<'s> {
     /// Counts per nozzle follow the flow; each nozzle's weight makes its droplets carry its
     /// flow over the spray time exactly. The simulated volumes are summed in droplet order,
     /// block by block, so the weights do not depend on the thread count.
-    pub fn new(scene: &'s Scene) -> Self {
+    pub fn new(scene: &'s Scene, world: &'s World) -> Self {
         let counts = droplets_per_nozzle(scene);
         let starts: Vec<usize> =
             counts.iter().scan(0, |s, &c| Some(std::mem::replace(s, *s + c))).collect();
-        let mut births = Self { scene, starts, counts, weights: Vec::new() };
+        let carriers = scene.nozzle_bodies.iter().map(|b| b.map(|b| world.track(b))).collect();
+        let mut births = Self { scene, carriers, starts, counts, weights: Vec::new() };
         let mut simulated_m3 = vec![0.0; births.counts.len()];
         for first in (0..scene.droplets).step_by(SUM_BLOCK) {
             let last = (first + SUM_BLOCK).min(scene.droplets);
@@ -82,9 +88,15 @@ impl<'s> Births<'s> {
     fn draw(&self, i: usize) -> (usize, f64, Drawn) {
         let (n, time_s, mut rng) = self.stream(i);
         let b = self.scene.nozzles[n].sample(&mut rng);
-        let drawn =
-            Drawn { position: b.position, velocity: b.velocity, diameter_m: b.diameter_m, rng };
-        (n, time_s, drawn)
+        let (position, velocity) = match self.carriers[n] {
+            None => (b.position, b.velocity),
+            Some(track) => {
+                let pose = track.pose_at(time_s);
+                let carried = track.point_velocity(b.position, time_s);
+                (pose.transform_point(b.position), pose.transform_vector(b.velocity) + carried)
+            }
+        };
+        (n, time_s, Drawn { position, velocity, diameter_m: b.diameter_m, rng })
     }
 }
 

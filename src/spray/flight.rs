@@ -144,6 +144,14 @@ impl<F: Force, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
             self.rejected_steps += 1;
             return Step::Rejected;
         }
+        // Near a moving target, no step may be longer than its path stays straight.
+        let (from, to) = (state.position, advance.state.position);
+        let near = c.world.longest_step_s(from, to, c.accuracy.tolerance_m);
+        if step > near {
+            self.h = near;
+            self.rejected_steps += 1;
+            return Step::Rejected;
+        }
         if S::CAN_DIVERGE && diverged(advance.state.velocity) {
             // An accepted step blew up (an explicit step beyond the stability limit): stop
             // the droplet where it last was, and report it.
@@ -151,7 +159,6 @@ impl<F: Force, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         }
         self.steps += 1;
         self.noise = None;
-        let (from, to) = (state.position, advance.state.position);
         let (t0, t1) = (self.t, self.t + step);
         let crossing = match c.accuracy.collision {
             Collision::Ray => c.world.first_crossing(from, to, t0, t1),
@@ -185,7 +192,7 @@ impl<F: Force, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         }
         self.droplet.state = advance.state;
         self.t = t1;
-        self.h = (step * growth).min(c.accuracy.max_step_s);
+        self.h = (step * growth).min(c.accuracy.max_step_s).min(near);
         Step::Accepted { step_s: step }
     }
 

@@ -84,7 +84,7 @@ const BLOCK: usize = 512;
 /// called with the number of droplets finished since its last call. The books depend only
 /// on the scene (and its seed), not on the thread count.
 pub fn simulate(scene: &Scene, world: &World, progress: &(dyn Fn(usize) + Sync)) -> Books {
-    let births = Births::new(scene);
+    let births = Births::new(scene, world);
     let all = FlyAll { scene, world, births: &births, progress };
     let accuracy = &scene.accuracy;
     scene.terms().compose(Compose { wind: scene.wind_m_s, world, accuracy, job: all })

@@ -1,0 +1,424 @@
+//! The scene's `[[bodies]]`, `[terrain]` and `[dynamics]`: what carries nozzles and targets,
+//! how it moves, and the uneven ground wheeled bodies ride on. Read into
+//! [`crate::bodies::Motion`]; every value is checked here, so that the motion never meets
+//! a bad one.
+
+use super::SceneError;
+use super::error::{Check, MAX_COORDINATE_M, exactly};
+use crate::Vec3;
+use crate::bodies::{
+    Body, BodyKind, Bump, Cuboid, Dynamic, Hinge, Motion, Path, Prescribed, Ride, Spin, Sway,
+    SwayMode, Terrain,
+};
+use parry3d_f64::glamx::{DQuat, EulerRot};
+use parry3d_f64::math::Pose;
+use serde::Deserialize;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct BodyEntry {
+    name: String,
+    kind: KindName,
+    #[serde(default, deserialize_with = "super::scene_file::some_exactly")]
+    position_m: Option<[f64; 3]>,
+    /// Roll, pitch and yaw at time zero.
+    #[serde(default, deserialize_with = "super::scene_file::some_exactly")]
+    rotation_deg: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "super::scene_file::some_exactly")]
+    velocity_m_s: Option<[f64; 3]>,
+    /// `[time_s, x_m, y_m, z_m]` each.
+    waypoints: Option<Vec<[f64; 4]>>,
+    spin_rpm: Option<f64>,
+    #[serde(default, deserialize_with = "super::scene_file::some_exactly")]
+    spin_axis: Option<[f64; 3]>,
+    sway: Option<Vec<SwayEntry>>,
+    ride: Option<RideEntry>,
+    mass_kg: Option<f64>,
+    boxes: Option<Vec<BoxEntry>>,
+    hinge: Option<HingeEntry>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum KindName {
+    Fixed,
+    Kinematic,
+    Dynamic,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SwayEntry {
+    mode: ModeName,
+    amplitude_deg: Option<f64>,
+    amplitude_m: Option<f64>,
+    frequency_hz: f64,
+    #[serde(default)]
+    phase_deg: f64,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum ModeName {
+    Roll,
+    Pitch,
+    Yaw,
+    Heave,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RideEntry {
+    wheelbase_m: f64,
+    track_m: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BoxEntry {
+    #[serde(default, deserialize_with = "super::scene_file::some_exactly")]
+    center_m: Option<[f64; 3]>,
+    #[serde(deserialize_with = "exactly")]
+    size_m: [f64; 3],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HingeEntry {
+    parent: String,
+    #[serde(deserialize_with = "exactly")]
+    anchor_m: [f64; 3],
+    #[serde(deserialize_with = "exactly")]
+    axis: [f64; 3],
+    stiffness_n_m_per_rad: f64,
+    damping_n_m_s_per_rad: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct TerrainEntry {
+    #[serde(deserialize_with = "exactly")]
+    center_m: [f64; 2],
+    #[serde(deserialize_with = "exactly")]
+    size_m: [f64; 2],
+    cell_mm: f64,
+    #[serde(default)]
+    bumps: Vec<BumpEntry>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BumpEntry {
+    #[serde(deserialize_with = "exactly")]
+    center_m: [f64; 2],
+    #[serde(deserialize_with = "exactly")]
+    size_m: [f64; 2],
+    height_m: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct DynamicsEntry {
+    step_ms: f64,
+}
+
+/// Samples a track may hold: bounds the memory of the bodies' motion.
+const MAX_SAMPLES: f64 = 1e7;
+/// Cells a terrain may hold.
+const MAX_TERRAIN_CELLS: f64 = 1e7;
+/// Sways larger than this are no suspension's.
+const MAX_SWAY_DEG: f64 = 45.0;
+
+/// The scene's bodies and how they move, checked. `ground_z_m` is the terrain's base.
+pub(super) fn motion(
+    c: &Check,
+    entries: &[BodyEntry],
+    terrain: Option<&TerrainEntry>,
+    dynamics: Option<&DynamicsEntry>,
+    (ground_z_m, end_time_s): (Option<f64>, f64),
+) -> Result<Motion, SceneError> {
+    let step_s = match dynamics {
+        Some(d) => 1e-3 * c.within("dynamics.step_ms", d.step_ms, 0.01, 100.0)?,
+        None => 1e-3,
+    };
+    if !entries.is_empty() && end_time_s / step_s > MAX_SAMPLES {
+        return Err(c.invalid(
+            "dynamics.step_ms",
+            format!("records more than {MAX_SAMPLES:e} poses per body over end_time_s: use a longer step"),
+        ));
+    }
+    let terrain = match terrain {
+        Some(t) => Some(terrain_of(c, t, ground_z_m)?),
+        None => None,
+    };
+    let mut bodies: Vec<Body> = Vec::new();
+    for (i, e) in entries.iter().enumerate() {
+        let key = format!("bodies[{i}].name");
+        super::scene_file::target_name(&e.name).map_err(|p| c.invalid(&key, p))?;
+        if bodies.iter().any(|b| b.name == e.name) {
+            return Err(c.invalid(key, format!("`{}` names two bodies", e.name)));
+        }
+        bodies.push(body(c, i, e, entries, terrain.is_some())?);
+    }
+    Ok(Motion { bodies, terrain, step_s })
+}
+
+fn body(
+    c: &Check,
+    i: usize,
+    e: &BodyEntry,
+    entries: &[BodyEntry],
+    has_terrain: bool,
+) -> Result<Body, SceneError> {
+    let k = |s: &str| format!("bodies[{i}].{s}");
+    let refuse = |present: bool, name: &str, kind: &str| {
+        if present {
+            Err(c.invalid(k(name), format!("is not a key of a {kind} body")))
+        } else {
+            Ok(())
+        }
+    };
+    let motion_keys = [
+        (e.velocity_m_s.is_some(), "velocity_m_s"),
+        (e.waypoints.is_some(), "waypoints"),
+        (e.spin_rpm.is_some(), "spin_rpm"),
+        (e.spin_axis.is_some(), "spin_axis"),
+        (e.sway.is_some(), "sway"),
+        (e.ride.is_some(), "ride"),
+    ];
+    let dynamic_keys = [
+        (e.mass_kg.is_some(), "mass_kg"),
+        (e.boxes.is_some(), "boxes"),
+        (e.hinge.is_some(), "hinge"),
+    ];
+    let rotation = match e.rotation_deg {
+        Some(r) => {
+            let [roll, pitch, yaw] = [0, 1, 2].map(|a| r[a].to_radians());
+            c.point(&k("rotation_deg"), r)?;
+            DQuat::from_euler(EulerRot::ZYX, yaw, pitch, roll)
+        }
+        None => DQuat::IDENTITY,
+    };
+    let position = match (e.position_m, &e.waypoints) {
+        (Some(_), Some(_)) => {
+            return Err(
+                c.invalid(k("position_m"), "is the first waypoint's when there are waypoints")
+            );
+        }
+        (Some(p), None) => c.point(&k("position_m"), p)?,
+        (None, Some(w)) if !w.is_empty() => {
+            c.point(&k("waypoints[0]"), [w[0][1], w[0][2], w[0][3]])?
+        }
+        _ => Vec3::ZERO,
+    };
+    let start = Pose::from_parts(position, rotation);
+    let kind = match e.kind {
+        KindName::Fixed => {
+            for (present, name) in motion_keys.into_iter().chain(dynamic_keys) {
+                refuse(present, name, "fixed")?;
+            }
+            BodyKind::Fixed
+        }
+        KindName::Kinematic => {
+            for (present, name) in dynamic_keys {
+                refuse(present, name, "kinematic")?;
+            }
+            BodyKind::Kinematic(prescribed(c, i, e, has_terrain)?)
+        }
+        KindName::Dynamic => {
+            for (present, name) in motion_keys {
+                refuse(present, name, "dynamic")?;
+            }
+            BodyKind::Dynamic(dynamic(c, i, e, entries)?)
+        }
+    };
+    Ok(Body { name: e.name.clone(), start, kind })
+}
+
+fn prescribed(
+    c: &Check,
+    i: usize,
+    e: &BodyEntry,
+    has_terrain: bool,
+) -> Result<Prescribed, SceneError> {
+    let k = |s: &str| format!("bodies[{i}].{s}");
+    let path = match (&e.velocity_m_s, &e.waypoints) {
+        (Some(_), Some(_)) => {
+            return Err(c.invalid(k("waypoints"), "give either velocity_m_s or waypoints"));
+        }
+        (_, Some(points)) => {
+            if points.is_empty() {
+                return Err(c.invalid(k("waypoints"), "needs at least one [time_s, x_m, y_m, z_m]"));
+            }
+            let mut path = Vec::with_capacity(points.len());
+            for (j, p) in points.iter().enumerate() {
+                let key = k(&format!("waypoints[{j}]"));
+                let time_s = c.non_negative(&key, p[0])?;
+                if path.last().is_some_and(|&(t, _)| time_s <= t) {
+                    return Err(
+                        c.invalid(key, "must come after the waypoint before it (times increase)")
+                    );
+                }
+                path.push((time_s, c.point(&key, [p[1], p[2], p[3]])?));
+            }
+            Path::Waypoints(path)
+        }
+        (Some(v), None) => Path::Velocity(c.point(&k("velocity_m_s"), *v)?),
+        (None, None) => Path::Velocity(Vec3::ZERO),
+    };
+    let spin = match e.spin_rpm {
+        Some(rpm) => {
+            let rpm = c.within(&k("spin_rpm"), rpm, -1e4, 1e4)?;
+            let axis = c.point(&k("spin_axis"), e.spin_axis.unwrap_or([0.0, 0.0, 1.0]))?;
+            if axis.length() == 0.0 {
+                return Err(c.invalid(k("spin_axis"), "must not be zero"));
+            }
+            Some(Spin { axis: axis.normalize(), rate_rad_s: rpm * std::f64::consts::TAU / 60.0 })
+        }
+        None if e.spin_axis.is_some() => return Err(c.invalid(k("spin_axis"), "needs spin_rpm")),
+        None => None,
+    };
+    let mut sway = Vec::new();
+    for (j, s) in e.sway.iter().flatten().enumerate() {
+        let key = |n: &str| k(&format!("sway[{j}].{n}"));
+        let mode = match s.mode {
+            ModeName::Roll => SwayMode::Roll,
+            ModeName::Pitch => SwayMode::Pitch,
+            ModeName::Yaw => SwayMode::Yaw,
+            ModeName::Heave => SwayMode::Heave,
+        };
+        let amplitude = match (mode, s.amplitude_deg, s.amplitude_m) {
+            (SwayMode::Heave, None, Some(a)) => c.within(&key("amplitude_m"), a, 0.0, 10.0)?,
+            (SwayMode::Heave, _, _) => {
+                return Err(c.invalid(key("amplitude_m"), "heave takes amplitude_m (only)"));
+            }
+            (_, Some(a), None) => {
+                c.within(&key("amplitude_deg"), a, 0.0, MAX_SWAY_DEG)?.to_radians()
+            }
+            _ => return Err(c.invalid(key("amplitude_deg"), "an angle takes amplitude_deg (only)")),
+        };
+        sway.push(Sway {
+            mode,
+            amplitude,
+            frequency_hz: c.within(&key("frequency_hz"), s.frequency_hz, 0.0, 1e3)?,
+            phase_rad: c.finite(&key("phase_deg"), s.phase_deg)?.to_radians(),
+        });
+    }
+    let ride = match &e.ride {
+        Some(r) if !has_terrain => {
+            let _ = r;
+            return Err(c.invalid(k("ride"), "needs a [terrain] to ride on"));
+        }
+        Some(r) => Some(Ride {
+            wheelbase_m: c.within(&k("ride.wheelbase_m"), r.wheelbase_m, 0.01, 100.0)?,
+            track_m: c.within(&k("ride.track_m"), r.track_m, 0.01, 100.0)?,
+        }),
+        None => None,
+    };
+    Ok(Prescribed { path, spin, sway, ride })
+}
+
+fn dynamic(
+    c: &Check,
+    i: usize,
+    e: &BodyEntry,
+    entries: &[BodyEntry],
+) -> Result<Dynamic, SceneError> {
+    let k = |s: &str| format!("bodies[{i}].{s}");
+    let mass_kg = c.within(
+        &k("mass_kg"),
+        e.mass_kg.ok_or_else(|| c.invalid(k("mass_kg"), "is required for a dynamic body"))?,
+        1e-6,
+        1e9,
+    )?;
+    let entries_boxes = e.boxes.as_deref().unwrap_or(&[]);
+    if entries_boxes.is_empty() {
+        return Err(c.invalid(
+            k("boxes"),
+            "a dynamic body needs at least one box ([[bodies.boxes]]) for its inertia",
+        ));
+    }
+    let mut boxes = Vec::new();
+    for (j, b) in entries_boxes.iter().enumerate() {
+        let key = |n: &str| k(&format!("boxes[{j}].{n}"));
+        let size = c.point(&key("size_m"), b.size_m)?;
+        for a in 0..3 {
+            c.within(&key(&format!("size_m[{a}]")), size[a], 1e-4, MAX_COORDINATE_M)?;
+        }
+        boxes.push(Cuboid {
+            center_m: c.point(&key("center_m"), b.center_m.unwrap_or([0.0; 3]))?,
+            size_m: size,
+        });
+    }
+    let hinge = match &e.hinge {
+        Some(h) => {
+            let key = |n: &str| k(&format!("hinge.{n}"));
+            let parent = entries.iter().position(|o| o.name == h.parent).ok_or_else(|| {
+                c.invalid(key("parent"), format!("names no body: `{}`", h.parent))
+            })?;
+            if parent == i {
+                return Err(c.invalid(key("parent"), "must be another body"));
+            }
+            let axis = c.point(&key("axis"), h.axis)?;
+            if axis.length() == 0.0 {
+                return Err(c.invalid(key("axis"), "must not be zero"));
+            }
+            Some(Hinge {
+                parent: parent as u32,
+                anchor_m: c.point(&key("anchor_m"), h.anchor_m)?,
+                axis: axis.normalize(),
+                stiffness_n_m_per_rad: c.within(
+                    &key("stiffness_n_m_per_rad"),
+                    h.stiffness_n_m_per_rad,
+                    0.0,
+                    1e12,
+                )?,
+                damping_n_m_s_per_rad: c.within(
+                    &key("damping_n_m_s_per_rad"),
+                    h.damping_n_m_s_per_rad,
+                    0.0,
+                    1e12,
+                )?,
+            })
+        }
+        None => None,
+    };
+    Ok(Dynamic { mass_kg, boxes, hinge })
+}
+
+fn terrain_of(c: &Check, t: &TerrainEntry, ground_z_m: Option<f64>) -> Result<Terrain, SceneError> {
+    let z_m = ground_z_m.ok_or_else(|| {
+        c.invalid("terrain", "needs a [ground]: the terrain's base is the ground's height")
+    })?;
+    let center_m = [
+        c.finite("terrain.center_m[0]", t.center_m[0])?,
+        c.finite("terrain.center_m[1]", t.center_m[1])?,
+    ];
+    let size_m = [
+        c.within("terrain.size_m[0]", t.size_m[0], 1e-3, MAX_COORDINATE_M)?,
+        c.within("terrain.size_m[1]", t.size_m[1], 1e-3, MAX_COORDINATE_M)?,
+    ];
+    let cell_m = 1e-3 * c.positive("terrain.cell_mm", t.cell_mm)?;
+    if (size_m[0] / cell_m + 1.0) * (size_m[1] / cell_m + 1.0) > MAX_TERRAIN_CELLS {
+        return Err(c.invalid(
+            "terrain.cell_mm",
+            format!("makes more than {MAX_TERRAIN_CELLS:e} cells: use larger cells"),
+        ));
+    }
+    let mut bumps = Vec::new();
+    for (j, b) in t.bumps.iter().enumerate() {
+        let key = |n: &str| format!("terrain.bumps[{j}].{n}");
+        bumps.push(Bump {
+            center_m: [
+                c.finite(&key("center_m[0]"), b.center_m[0])?,
+                c.finite(&key("center_m[1]"), b.center_m[1])?,
+            ],
+            size_m: [
+                c.positive(&key("size_m[0]"), b.size_m[0])?,
+                c.positive(&key("size_m[1]"), b.size_m[1])?,
+            ],
+            height_m: c.within(&key("height_m"), b.height_m, -10.0, 10.0)?,
+        });
+    }
+    Ok(Terrain::new(center_m, size_m, cell_m, z_m, bumps))
+}
