@@ -83,9 +83,29 @@ impl Footprint {
                 .as_ref()
                 .map_or(0, |t| (t.across.bins() + t.gutters.len()) as u64)
                 * size_of::<Volume>() as u64;
+        // Every body's recorded poses (and rapier's own copy while it steps), and the rows
+        // of bodies.csv (every 10 ms).
+        let motion = &scene.motion;
+        let poses = if motion.moves() {
+            motion.bodies.len() as u64 * ((scene.end_time_s / motion.step_s).ceil() as u64 + 1)
+        } else {
+            0
+        };
+        let pose_rows = if motion.moves() {
+            motion.bodies.len() as u64 * ((scene.end_time_s / 0.01).ceil() as u64 + 1)
+        } else {
+            0
+        };
+        let per_pose = 2 * size_of::<parry3d_f64::math::Pose>();
         Self {
             needs: vec![
                 Need { what: "kept droplets", count: kept, bytes: kept * per_droplet as u64 },
+                Need {
+                    what: "body poses",
+                    count: poses,
+                    bytes: poses * per_pose as u64
+                        + pose_rows * size_of::<crate::report::PoseRow>() as u64,
+                },
                 Need {
                     what: "triangles",
                     count: triangles,

@@ -2,13 +2,14 @@
 
 use clap::{Parser, Subcommand};
 use dropcast::Vec3;
+use dropcast::bodies::BodyKind;
 use dropcast::budget::{Footprint, gigabytes};
 use dropcast::geometry::{Aabb, World};
 use dropcast::output::{ClaimError, OutputError, OutputFolder};
 use dropcast::physics::{
     Air, DragLaw, Effects, Liquid, STANDARD_GRAVITY_M_S2, Terms, terminal_velocity,
 };
-use dropcast::scene::{Scene, read_scene, survey};
+use dropcast::scene::{Scene, motion_warnings, read_scene, survey};
 use dropcast::spray::{self, Accuracy, Birth, Fate, Volume};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
@@ -371,6 +372,9 @@ fn run(
     );
     let start = Instant::now();
     let world = scene.world();
+    for w in motion_warnings(&scene, world.bodies()) {
+        warn(&w);
+    }
     let books = spray::simulate(&scene, &world, &|n| bar.inc(n as u64));
     let timing = dropcast::report::Timing {
         wall_time_s: start.elapsed().as_secs_f64(),
@@ -487,6 +491,54 @@ fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
                     )?;
                 }
             }
+        }
+    }
+    let motion = scene.motion();
+    for b in &motion.bodies {
+        let [roll, pitch, yaw] = dropcast::bodies::roll_pitch_yaw(&b.start).map(f64::to_degrees);
+        let kind = match &b.kind {
+            BodyKind::Fixed => "fixed".to_string(),
+            BodyKind::Kinematic(p) => format!("kinematic: {}", p.describe()),
+            BodyKind::Dynamic(d) => format!(
+                "dynamic, {} kg{}",
+                d.mass_kg,
+                d.hinge.map_or(String::new(), |h| format!(
+                    ", hinged to `{}` ({} N m/rad, {} N m s/rad)",
+                    motion.bodies[h.parent as usize].name,
+                    h.stiffness_n_m_per_rad,
+                    h.damping_n_m_s_per_rad
+                ))
+            ),
+        };
+        say!(
+            "  body `{}` at {:?} m, roll/pitch/yaw {:.1}/{:.1}/{:.1} deg: {kind}",
+            b.name,
+            b.start.translation.to_array(),
+            roll,
+            pitch,
+            yaw
+        )?;
+    }
+    if let Some(t) = &motion.terrain {
+        say!(
+            "  terrain {} m x {} m around {:?} m, {} mm cells, {} bumps up to {} m",
+            t.size_m[0],
+            t.size_m[1],
+            t.center_m,
+            1e3 * t.cell_m,
+            t.bumps.len(),
+            t.bumps.iter().map(|b| b.height_m).fold(0.0, f64::max)
+        )?;
+    }
+    if motion.moves() {
+        let tracks = motion.tracks(scene.end_time_s());
+        say!(
+            "  bodies moved over {} s in steps of {} ms",
+            scene.end_time_s(),
+            1e3 * motion.step_s
+        )?;
+        for w in motion_warnings(&scene, &tracks) {
+            say!("  warning: {w}")?;
         }
     }
     match scene.ground() {

@@ -342,3 +342,56 @@ fn a_path_to_the_wrong_kind_of_file_names_it_without_echoing_it() {
     assert!(err.contains("names a nozzle file") && err.contains("wheat-bbch30.obj:"), "{err}");
     assert!(!err.contains(&first), "echoes the file: {err}");
 }
+
+#[test]
+fn errors_in_bodies_point_at_the_key_and_say_what_is_wrong() {
+    let cart =
+        "\n[[bodies]]\nname = \"cart\"\nkind = \"kinematic\"\nvelocity_m_s = [1.0, 0.0, 0.0]\n";
+    let carried = |s: String| s.replace("name = \"11003\"", "name = \"11003\"\nbody = \"cart\"");
+    let cases: Vec<(Box<dyn Fn(String) -> String>, &str, &str)> = vec![
+        (Box::new(carried), "nozzles[0].body", "names no body: `cart`"),
+        (
+            Box::new(move |s| s + cart + "mass_kg = 10.0\n"),
+            "bodies[0].mass_kg",
+            "is not a key of a kinematic body",
+        ),
+        (
+            Box::new(move |s| s + cart + "ride = { wheelbase_m = 2.0, track_m = 1.5 }\n"),
+            "bodies[0].ride",
+            "needs a [terrain]",
+        ),
+        (
+            Box::new(|s| {
+                s + "\n[[bodies]]\nname = \"cart\"\nkind = \"kinematic\"\nwaypoints = [[0.0, 0, 0, 1], [2.0, 1, 0, 1], [1.0, 2, 0, 1]]\n"
+            }),
+            "bodies[0].waypoints[2]",
+            "times increase",
+        ),
+        (
+            Box::new(move |s| {
+                s + cart
+                    + "sway = [{ mode = \"roll\", amplitude_deg = 60.0, frequency_hz = 0.5 }]\n"
+            }),
+            "bodies[0].sway[0].amplitude_deg",
+            "60",
+        ),
+        (
+            Box::new(|s| {
+                s + "\n[[bodies]]\nname = \"boom\"\nkind = \"dynamic\"\nmass_kg = 100.0\nboxes = [{ size_m = [0.1, 6.0, 0.1] }]\nhinge = { parent = \"tractor\", anchor_m = [0, 0, 1], axis = [1, 0, 0], stiffness_n_m_per_rad = 1.0, damping_n_m_s_per_rad = 1.0 }\n"
+            }),
+            "bodies[0].hinge.parent",
+            "names no body: `tractor`",
+        ),
+        (
+            Box::new(move |s| {
+                (s + cart).replace("name = \"plate\"\n", "name = \"plate\"\nbody = \"cart\"\n")
+            }),
+            "outputs.transverse.target",
+            "no body carries",
+        ),
+    ];
+    for (edit, key, problem) in cases {
+        let err = fails(edit);
+        assert!(err.contains(key) && err.contains(problem), "expected `{key}` {problem}: {err}");
+    }
+}

@@ -115,5 +115,6 @@ impl Motion {
 /// Roll, pitch and yaw (about X, then Y, then Z of the world: yaw * pitch * roll), rad.
 pub fn roll_pitch_yaw(pose: &Pose) -> [f64; 3] {
     let (yaw, pitch, roll) = pose.rotation.to_euler(parry3d_f64::glamx::EulerRot::ZYX);
-    [roll, pitch, yaw]
+    // Adding zero turns -0 into 0 for the reports.
+    [roll, pitch, yaw].map(|a| a + 0.0)
 }

@@ -66,6 +66,35 @@ pub struct Ride {
 }
 
 impl Prescribed {
+    /// The motion in a line, for `dropcast check`.
+    pub fn describe(&self) -> String {
+        let mut parts = vec![match &self.path {
+            Path::Velocity(v) => format!("velocity {:?} m/s", v.to_array()),
+            Path::Waypoints(p) => format!("{} waypoints over {} s", p.len(), p[p.len() - 1].0),
+        }];
+        if let Some(s) = self.spin {
+            parts.push(format!(
+                "spin {:.3} rpm about {:?}",
+                s.rate_rad_s * 60.0 / std::f64::consts::TAU,
+                s.axis.to_array()
+            ));
+        }
+        for s in &self.sway {
+            let amplitude = match s.mode {
+                SwayMode::Heave => format!("{} m", s.amplitude),
+                _ => format!("{:.3} deg", s.amplitude.to_degrees()),
+            };
+            parts.push(format!("{:?} {amplitude} at {} Hz", s.mode, s.frequency_hz).to_lowercase());
+        }
+        if let Some(r) = self.ride {
+            parts.push(format!(
+                "riding the terrain on wheels {} m x {} m apart",
+                r.wheelbase_m, r.track_m
+            ));
+        }
+        parts.join(", ")
+    }
+
     /// The body's pose at `time_s`, from its pose at time zero.
     pub fn pose_at(&self, start: &Pose, time_s: f64, terrain: Option<&Terrain>) -> Pose {
         let mut origin = match &self.path {

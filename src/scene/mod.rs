@@ -18,7 +18,7 @@ pub use nozzle_file::{
 };
 pub use obj_file::{ObjOptions, UpAxis, read_obj};
 pub use scene_file::read_scene;
-pub use survey::{CanopySurvey, Survey, survey};
+pub use survey::{CanopySurvey, Survey, motion_warnings, survey};
 
 use crate::Vec3;
 use crate::bodies::Motion;

@@ -170,3 +170,27 @@ fn projected_area_m2(canopy: &Canopy) -> f64 {
         .collect();
     canopy.plants.iter().map(|p| per_model[p.model] * p.scale * p.scale).sum()
 }
+
+/// Warnings only the bodies' recorded motion can give: a carried nozzle whose generation
+/// plane goes down to the ground during the spray (its droplets would be born under it).
+pub fn motion_warnings(scene: &Scene, bodies: &[(String, crate::geometry::Track)]) -> Vec<String> {
+    let Some(ground) = scene.ground_z_m else { return Vec::new() };
+    let mut warnings = Vec::new();
+    for (n, nozzle) in scene.nozzles.iter().enumerate() {
+        let Some(b) = scene.nozzle_bodies[n] else { continue };
+        let (name, track) = &bodies[b as usize];
+        let plane = nozzle.generation_plane_centre();
+        let lowest = track
+            .samples()
+            .take_while(|(t, _)| *t <= scene.spray_time_s + track.interval_s())
+            .map(|(t, p)| (t, p.transform_point(plane).z))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((t, z)) = lowest.filter(|(_, z)| *z <= ground) {
+            warnings.push(format!(
+                "nozzle `{}`: body `{name}` brings its generation plane down to z = {z:.3} m at t = {t:.2} s, at or below the ground (z = {ground} m): droplets born there land where they are born; lessen the body's motion or raise the nozzle",
+                nozzle.name
+            ));
+        }
+    }
+    warnings
+}
