@@ -7,7 +7,10 @@
 //! - [`scene`]: scene and nozzle files, parsed and validated once into plain typed structs;
 //! - [`nozzle`]: the generic nozzle model that gives birth to droplets;
 //! - [`physics`]: air, drag law and the droplet's equation of motion with its integrator;
-//! - [`geometry`]: targets as one triangle mesh with its BVH, ground and domain bounds;
+//! - [`bodies`]: rigid bodies that carry nozzles and targets, moved (by rapier, for dynamic
+//!   ones) over the whole run before the droplets fly;
+//! - [`geometry`]: targets as triangle meshes with their BVHs, fixed or carried along
+//!   bodies' tracks, ground and domain bounds;
 //! - [`spray`]: a run: births, flights, fates, and the deposit books;
 //! - [`crops`]: procedural wheat and sugar-beet plants (`dropcast plant`);
 //! - [`fit`]: nozzle models fitted from droplet measurements (`dropcast nozzle fit`);

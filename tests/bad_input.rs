@@ -348,7 +348,8 @@ fn errors_in_bodies_point_at_the_key_and_say_what_is_wrong() {
     let cart =
         "\n[[bodies]]\nname = \"cart\"\nkind = \"kinematic\"\nvelocity_m_s = [1.0, 0.0, 0.0]\n";
     let carried = |s: String| s.replace("name = \"11003\"", "name = \"11003\"\nbody = \"cart\"");
-    let cases: Vec<(Box<dyn Fn(String) -> String>, &str, &str)> = vec![
+    type Edit = Box<dyn Fn(String) -> String>;
+    let cases: Vec<(Edit, &str, &str)> = vec![
         (Box::new(carried), "nozzles[0].body", "names no body: `cart`"),
         (
             Box::new(move |s| s + cart + "mass_kg = 10.0\n"),
