@@ -60,13 +60,14 @@ pub struct Hinge {
     /// The hinge's point and unit axis in the world at time zero.
     pub anchor_m: Vec3,
     pub axis: Vec3,
-    /// Restoring torque per angle from the rest angle (zero: as at time zero), N m/rad.
+    /// Restoring torque per angle away from rest, where the body's orientation and its
+    /// parent's agree, N m/rad.
     pub stiffness_n_m_per_rad: f64,
     pub damping_n_m_s_per_rad: f64,
 }
 
 /// How the bodies are moved and recorded.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Motion {
     pub bodies: Vec<Body>,
     /// Uneven ground under wheeled bodies, if the scene has some.

@@ -22,13 +22,6 @@ pub struct Terrain {
     heightfield: HeightField,
 }
 
-impl PartialEq for Terrain {
-    fn eq(&self, other: &Self) -> bool {
-        (self.center_m, self.size_m, self.cell_m, self.z_m, &self.bumps)
-            == (other.center_m, other.size_m, other.cell_m, other.z_m, &other.bumps)
-    }
-}
-
 /// A raised-cosine bump: `height_m` at its centre, falling to zero over its half length
 /// (along X) and half width (along Y).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -193,8 +193,8 @@ fn body(
     ];
     let rotation = match e.rotation_deg {
         Some(r) => {
-            let [roll, pitch, yaw] = [0, 1, 2].map(|a| r[a].to_radians());
-            c.point(&k("rotation_deg"), r)?;
+            let [roll, pitch, yaw] =
+                c.point(&k("rotation_deg"), r)?.to_array().map(f64::to_radians);
             DQuat::from_euler(EulerRot::ZYX, yaw, pitch, roll)
         }
         None => DQuat::IDENTITY,
@@ -305,8 +305,7 @@ fn prescribed(
         });
     }
     let ride = match &e.ride {
-        Some(r) if !has_terrain => {
-            let _ = r;
+        Some(_) if !has_terrain => {
             return Err(c.invalid(k("ride"), "needs a [terrain] to ride on"));
         }
         Some(r) => Some(Ride {
