@@ -12,7 +12,7 @@ use crate::Vec3;
 use crate::report::{DropletRow, FilmRow, GroundCell};
 use crate::scene::Scene;
 use crate::spray::{
-    Birth, Books, OrganBook, Outcome, SpectrumClass, Tally, TriangleDeposit, Volume,
+    Birth, Books, OrganBook, Outcome, SpectrumClass, Tally, TriangleDeposit, Volume, VolumeSquared,
 };
 use std::mem::size_of;
 
@@ -125,7 +125,8 @@ impl Footprint {
                 Need {
                     what: "ground cells",
                     count: ground_cells,
-                    bytes: ground_cells * (books * size_of::<Tally>() as u64 + per_cell as u64),
+                    bytes: ground_cells
+                        * (books * size_of::<(Tally, VolumeSquared)>() as u64 + per_cell as u64),
                 },
             ],
         }

@@ -82,3 +82,37 @@ fn bad_ground_maps_are_refused_with_their_key() {
         assert!(stderr(&o).contains(key), "{edit:?}: {}", stderr(&o));
     }
 }
+
+#[test]
+fn a_cells_standard_error_is_the_spread_between_two_seeds() {
+    use dropcast::report::{Timing, report};
+    use dropcast::scene::read_scene;
+    let scene = read_scene(&common::manifest().join("scenes/boom-steady.toml"))
+        .unwrap()
+        .with_droplets(200_000)
+        .unwrap();
+    let cells = |seed: u64| {
+        let s = scene.clone().with_seed(seed);
+        let world = s.world();
+        let books = dropcast::spray::simulate(&s, &world, &|_| ());
+        let r = report(&s, &world, &books, Timing { wall_time_s: 1.0, threads: 1 });
+        r.ground.unwrap().cells
+    };
+    let (a, b) = (cells(1), cells(2));
+    // Where both runs put droplets, the squared difference of two independent estimates
+    // over the sum of their variances averages 1 when the standard errors are right.
+    let ratios: Vec<f64> = a
+        .iter()
+        .zip(&b)
+        .filter(|(x, y)| x.droplets >= 5 && y.droplets >= 5)
+        .map(|(x, y)| {
+            let d = x.deposit_ul_per_cm2 - y.deposit_ul_per_cm2;
+            d * d / (x.deposit_se_ul_per_cm2.powi(2) + y.deposit_se_ul_per_cm2.powi(2))
+        })
+        .collect();
+    assert!(ratios.len() > 5000, "{} cells", ratios.len());
+    let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    // Over 5000 cells the mean of such ratios has a sampling spread of about 2 %; a
+    // standard error off by a factor of 1.2 moves it by 30 %.
+    assert!((mean - 1.0).abs() < 0.1, "mean ratio {mean}");
+}

@@ -14,6 +14,9 @@ pub struct GroundCell {
     pub area_m2: f64,
     pub volume_m3: f64,
     pub deposit_ul_per_cm2: f64,
+    /// The deposit's sampling error (one standard error) from the simulated droplets
+    /// that make it up.
+    pub deposit_se_ul_per_cm2: f64,
     pub droplets: u64,
 }
 
@@ -33,6 +36,12 @@ pub struct GroundFigures {
     /// The lowest and highest cell deposit in the rectangle, as multiples of its mean: the
     /// local dose range (each cell's own statistical noise included).
     pub local_dose_range: Option<[f64; 2]>,
+    /// The CVs the droplets' sampling noise alone would give the same rows and columns:
+    /// a CV near its noise says nothing about the spray.
+    pub transverse_cv_noise_percent: Option<f64>,
+    pub longitudinal_cv_noise_percent: Option<f64>,
+    /// The median cell's standard error over its deposit, in the rectangle.
+    pub median_cell_se_percent: Option<f64>,
 }
 
 /// The map, with each cell's corners for the top view.
@@ -55,12 +64,15 @@ impl GroundDeposit {
                 let (x0, x1, y0, y1) = (edge(0, i), edge(0, i + 1), edge(1, j), edge(1, j + 1));
                 let t = book.cells[j * nx + i];
                 let area_m2 = (x1 - x0) * (y1 - y0);
+                // A sum of volumes arriving at random varies by the sum of their squares.
+                let se_m3 = book.squares[j * nx + i].si().sqrt();
                 cells.push(GroundCell {
                     x_center_m: 0.5 * (x0 + x1),
                     y_center_m: 0.5 * (y0 + y1),
                     area_m2,
                     volume_m3: t.volume.m3(),
                     deposit_ul_per_cm2: film(t.volume.m3(), area_m2).1,
+                    deposit_se_ul_per_cm2: film(se_m3, area_m2).1,
                     droplets: t.droplets,
                 });
                 let corner = |x, y| Vec3::new(x, y, ground_z_m);
@@ -75,13 +87,14 @@ impl GroundDeposit {
         };
         let (mut by_row, mut by_column) = (vec![Vec::new(); ny], vec![Vec::new(); nx]);
         for (k, c) in cells.iter().enumerate().filter(|(_, c)| inside(c)) {
-            by_row[k / nx].push(c.deposit_ul_per_cm2);
-            by_column[k % nx].push(c.deposit_ul_per_cm2);
+            let cell = (c.deposit_ul_per_cm2, c.deposit_se_ul_per_cm2);
+            by_row[k / nx].push(cell);
+            by_column[k % nx].push(cell);
         }
-        let means = |groups: &[Vec<f64>]| -> Vec<f64> {
-            groups.iter().filter(|g| !g.is_empty()).map(|g| mean(g)).collect()
+        let means = |groups: &[Vec<(f64, f64)>]| -> Vec<f64> {
+            groups.iter().filter(|g| !g.is_empty()).map(|g| mean(&first(g))).collect()
         };
-        let all: Vec<f64> = by_row.iter().flatten().copied().collect();
+        let all: Vec<f64> = by_row.iter().flat_map(|g| first(g)).collect();
         let m_all = mean(&all);
         let local_dose_range = (m_all > 0.0).then(|| {
             let (lo, hi) =
@@ -96,9 +109,41 @@ impl GroundDeposit {
             transverse_cv_percent: cv_percent(&means(&by_row)),
             longitudinal_cv_percent: cv_percent(&means(&by_column)),
             local_dose_range,
+            transverse_cv_noise_percent: noise_cv_percent(&by_row, m_all),
+            longitudinal_cv_noise_percent: noise_cv_percent(&by_column, m_all),
+            median_cell_se_percent: median_relative_se_percent(by_row.iter().flatten()),
         };
         Self { figures, cells, triangles }
     }
+}
+
+fn first(group: &[(f64, f64)]) -> Vec<f64> {
+    group.iter().map(|c| c.0).collect()
+}
+
+/// The CV of group means that noise alone gives: the root mean variance of a group's mean
+/// (its cells' variances over its cell count squared) over the overall mean.
+fn noise_cv_percent(groups: &[Vec<(f64, f64)>], overall_mean: f64) -> Option<f64> {
+    let filled: Vec<&Vec<(f64, f64)>> = groups.iter().filter(|g| !g.is_empty()).collect();
+    if overall_mean <= 0.0 || filled.is_empty() {
+        return None;
+    }
+    let variance = filled
+        .iter()
+        .map(|g| g.iter().map(|c| c.1 * c.1).sum::<f64>() / (g.len() * g.len()) as f64)
+        .sum::<f64>()
+        / filled.len() as f64;
+    Some(100.0 * variance.sqrt() / overall_mean)
+}
+
+/// The median of the cells' standard errors over their deposits, among cells with deposit.
+fn median_relative_se_percent<'a>(cells: impl Iterator<Item = &'a (f64, f64)>) -> Option<f64> {
+    let mut relative: Vec<f64> = cells.filter(|c| c.0 > 0.0).map(|c| c.1 / c.0).collect();
+    if relative.is_empty() {
+        return None;
+    }
+    relative.sort_by(f64::total_cmp);
+    Some(100.0 * relative[relative.len() / 2])
 }
 
 fn mean(v: &[f64]) -> f64 {

@@ -42,8 +42,18 @@ impl Unit for SquareNanometreMilli {
     const SI_PER_UNIT: f64 = 1e-18;
 }
 
+/// 1e-36 m6: squares of the volumes simulated droplets stand for (1e-18 m3 and more, in
+/// any run whose noise matters), for the sampling error of a sum of them.
+#[derive(Debug)]
+pub struct VolumeSquaredUnit;
+impl Unit for VolumeSquaredUnit {
+    const SI_PER_UNIT: f64 = 1e-36;
+}
+
 /// A liquid volume.
 pub type Volume = Exact<CubicNanometre>;
+/// A sum of squared volumes: the variance of a sum of droplets' volumes arriving at random.
+pub type VolumeSquared = Exact<VolumeSquaredUnit>;
 /// An expected number of real droplets.
 pub type Droplets = Exact<PicoDroplet>;
 /// An area of stains.
@@ -418,11 +428,18 @@ pub struct GroundBook {
     pub map: GroundMap,
     /// Row by row along Y, each along X.
     pub cells: Vec<Tally>,
+    /// The squares of the volumes each cell got, in the order of `cells`.
+    pub squares: Vec<VolumeSquared>,
 }
 
 impl GroundBook {
     fn new(map: &GroundMap) -> Self {
-        Self { map: map.clone(), cells: vec![Tally::default(); map.cells[0] * map.cells[1]] }
+        let n = map.cells[0] * map.cells[1];
+        Self {
+            map: map.clone(),
+            cells: vec![Tally::default(); n],
+            squares: vec![Exact::default(); n],
+        }
     }
 
     #[inline]
@@ -431,11 +448,14 @@ impl GroundBook {
         let index = |v: f64, axis: usize| {
             (((v - m.min_m[axis]) / m.cell_m).floor().max(0.0) as usize).min(m.cells[axis] - 1)
         };
-        self.cells[index(y_m, 1) * m.cells[0] + index(x_m, 0)].add(volume);
+        let cell = index(y_m, 1) * m.cells[0] + index(x_m, 0);
+        self.cells[cell].add(volume);
+        self.squares[cell] += VolumeSquared::from_si(volume.m3() * volume.m3());
     }
 
     fn merge(&mut self, other: &GroundBook) {
         self.cells.iter_mut().zip(&other.cells).for_each(|(a, b)| a.merge(b));
+        self.squares.iter_mut().zip(&other.squares).for_each(|(a, b)| *a += *b);
     }
 }
 

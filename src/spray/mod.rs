@@ -13,7 +13,7 @@ use births::Births;
 pub use books::{
     ArrivalBook, BookLayout, Books, Droplets, Exact, Flown, GroundBook, Histogram, OrganBook,
     SpectrumBook, SpectrumClass, StainArea, Tally, TransverseBook, TriangleDeposit, Unit, Volume,
-    Work,
+    VolumeSquared, Work,
 };
 pub use flight::{Accuracy, Collision, Course, Flight, Step};
 pub use impact::{EverythingStays, Impact, ImpactModel, ImpactOutcome};
