@@ -322,3 +322,22 @@ fn with_moving_and_dynamic_bodies_the_books_balance_and_threads_do_not_matter() 
         assert_eq!(one, two, "scene {}", s.name());
     }
 }
+
+#[test]
+fn a_roll_that_takes_a_generation_plane_under_the_ground_is_warned_of() {
+    let dir = tempfile::tempdir().unwrap();
+    let nozzle = manifest().join("assets/nozzles/11003-3bar-fitted.toml");
+    let text = std::fs::read_to_string(manifest().join("scenes/boom-roll.toml"))
+        .unwrap()
+        .replace("../assets/nozzles/11003-3bar-fitted.toml", &nozzle.display().to_string());
+    let warnings = |text: &str| {
+        let s = scene(dir.path(), text);
+        dropcast::scene::motion_warnings(&s, s.world().bodies())
+    };
+    // At 1.5 degrees the outer plane stays 4 cm above the ground; at 4 degrees the four
+    // outer nozzles on each side take theirs below it.
+    assert!(warnings(&text).is_empty(), "{:?}", warnings(&text));
+    let steep = warnings(&text.replace("amplitude_deg = 1.5", "amplitude_deg = 4.0"));
+    assert!(steep.iter().any(|w| w.contains("nozzle `n01`") && w.contains("below the ground")));
+    assert!(steep.iter().any(|w| w.contains("nozzle `n24`")), "{steep:?}");
+}
