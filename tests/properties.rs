@@ -1,6 +1,9 @@
 //! Property tests over random scenes: the books balance exactly and results do not depend
 //! on the thread count.
 
+mod common;
+
+use common::on_threads;
 use dropcast::scene::read_scene;
 use dropcast::spray::simulate;
 use proptest::prelude::*;
@@ -45,10 +48,6 @@ cell_mm = 40.0
 "#,
         wind.0, wind.1
     )
-}
-
-fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(f)
 }
 
 proptest! {

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{manifest, write};
+use common::{manifest, on_threads, write};
 use dropcast::bodies::roll_pitch_yaw;
 use dropcast::report::{Timing, report};
 use dropcast::scene::{Scene, read_scene};
@@ -14,10 +14,6 @@ use std::path::Path;
 
 fn scene(dir: &Path, text: &str) -> Scene {
     read_scene(&write(dir, "scene.toml", text)).unwrap()
-}
-
-fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(f)
 }
 
 fn run(scene: &Scene) -> Books {

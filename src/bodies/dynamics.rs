@@ -72,18 +72,17 @@ pub(super) fn step(motion: &Motion, samples: usize) -> Vec<Vec<Pose>> {
         let t = k as f64 * motion.step_s;
         for (b, body) in motion.bodies.iter().enumerate() {
             if let BodyKind::Kinematic(p) = &body.kind {
+                // Recorded as prescribed, not as rapier rounds it.
                 let pose = p.pose_at(&body.start, t, motion.terrain.as_ref());
                 world.bodies[handles[b]].set_next_kinematic_position(pose);
+                poses[b].push(pose);
             }
         }
         world.step();
         for (b, body) in motion.bodies.iter().enumerate() {
-            let pose = match &body.kind {
-                // Recorded as prescribed, not as rapier rounds it.
-                BodyKind::Kinematic(p) => p.pose_at(&body.start, t, motion.terrain.as_ref()),
-                _ => *world.bodies[handles[b]].position(),
-            };
-            poses[b].push(pose);
+            if !matches!(body.kind, BodyKind::Kinematic(_)) {
+                poses[b].push(*world.bodies[handles[b]].position());
+            }
         }
     }
     poses

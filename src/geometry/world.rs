@@ -102,16 +102,13 @@ impl World {
     ) -> Self {
         // Which mesh each target joins: the fixed one (None), with its pose there, or that of
         // its moving body.
+        let still: Vec<bool> = bodies.iter().map(|(_, track)| track.is_still()).collect();
         let group = |t: &Target| match t.placement {
             Placement::Fixed => (None, Pose::IDENTITY),
-            Placement::Carried { body } => {
-                let track = &bodies[body as usize].1;
-                if track.is_still() {
-                    (None, track.pose_at(0.0))
-                } else {
-                    (Some(body), Pose::IDENTITY)
-                }
+            Placement::Carried { body } if still[body as usize] => {
+                (None, bodies[body as usize].1.pose_at(0.0))
             }
+            Placement::Carried { body } => (Some(body), Pose::IDENTITY),
         };
         let mut ranges = vec![0..0; targets.len()];
         let (mut triangle_target, mut organs) = (Vec::new(), Vec::new());

@@ -1,9 +1,15 @@
-//! What the end-to-end tests share: the binary, the committed scenes, and scratch folders.
+//! What the end-to-end tests share: the binary, the committed scenes, scratch folders, and
+//! thread pools of a chosen size.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
+
+/// Runs `f` on a pool of `threads` threads.
+pub fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(f)
+}
 
 pub fn manifest() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
