@@ -152,11 +152,7 @@ impl Scene {
     /// ones), the targets' meshes and BVHs, the ground and the domain. The largest structure
     /// of a run: check [`crate::budget::Footprint`] first.
     pub fn world(&self) -> World {
-        let tracks = if self.motion.bodies.is_empty() {
-            Vec::new()
-        } else {
-            self.motion.tracks(self.end_time_s)
-        };
+        let tracks = self.motion.tracks(self.end_time_s);
         World::with_bodies(&self.targets, tracks, self.ground_z_m(), self.domain)
     }
 

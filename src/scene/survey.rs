@@ -65,7 +65,7 @@ pub fn survey(scene: &Scene) -> Survey {
         }
         for (k, n) in scene.nozzles.iter().enumerate() {
             let (_, plane) = scene.nozzle_at_start(k);
-            // A nozzle that travels may pass over the canopy whereever it starts.
+            // A nozzle that travels may pass over the canopy wherever it starts.
             let over = scene.nozzle_moves(k)
                 || plane.x >= bounds.min.x
                     && plane.x <= bounds.max.x
