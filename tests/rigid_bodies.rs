@@ -292,7 +292,7 @@ fn a_swinging_boom_has_the_period_of_its_pendulum_and_spring() {
     assert!(crossings.len() >= 2, "{crossings:?}");
     let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
     // A box of 200 kg, 12 m x 0.2 m across the roll axis, hung 0.8 m below the hinge.
-    let (m, d, g) = (200.0, 0.8, 9.80665);
+    let (m, d, g) = (200.0, 0.8, dropcast::physics::STANDARD_GRAVITY_M_S2);
     let inertia = m * (12.0f64.powi(2) + 0.2f64.powi(2)) / 12.0 + m * d * d;
     let expected = std::f64::consts::TAU * (inertia / (4000.0 + m * g * d)).sqrt();
     // Rapier's joint is soft and its step 1 ms: 1 % of the period.

@@ -4,16 +4,15 @@
 //! per run, before any droplet flies, so the tracks do not depend on the thread count.
 
 use super::{BodyKind, Motion};
+use crate::physics::STANDARD_GRAVITY_M_S2;
 use parry3d_f64::math::Pose;
 use rapier3d_f64::prelude::*;
-
-/// Standard gravity, m/s^2 (the droplets' gravity term uses the same).
-const GRAVITY_M_S2: f64 = 9.80665;
 
 /// Every body's pose at each of `samples` steps from time zero.
 pub(super) fn step(motion: &Motion, samples: usize) -> Vec<Vec<Pose>> {
     let mut world = PhysicsWorld::new();
-    world.gravity = Vector::new(0.0, 0.0, -GRAVITY_M_S2);
+    // The droplets' gravity term uses the same.
+    world.gravity = Vector::new(0.0, 0.0, -STANDARD_GRAVITY_M_S2);
     world.integration_parameters.dt = motion.step_s;
     let handles: Vec<RigidBodyHandle> = motion
         .bodies
