@@ -7,7 +7,7 @@ use dropcast::budget::{Footprint, gigabytes};
 use dropcast::geometry::{Aabb, World};
 use dropcast::output::{ClaimError, OutputError, OutputFolder};
 use dropcast::physics::{
-    Air, DragLaw, Effects, Liquid, STANDARD_GRAVITY_M_S2, Terms, terminal_velocity,
+    Air, DragLaw, Effects, Liquid, STANDARD_GRAVITY_M_S2, Terms, WindField, terminal_velocity,
 };
 use dropcast::scene::{Scene, motion_warnings, read_scene, survey};
 use dropcast::spray::{self, Accuracy, Birth, Fate, Volume};
@@ -425,15 +425,43 @@ fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
         "  effects: {}",
         if effects.is_empty() { "none".to_string() } else { effects.join(", ") }
     )?;
-    if !e.drag && scene.wind_m_s() != Vec3::ZERO {
+    let wind = scene.wind();
+    if !e.drag && wind != WindField::from(Vec3::ZERO) {
         say!("  note: without drag the wind does not act on droplets")?;
     }
-    say!(
-        "  air {} kg/m3, {} Pa s, wind {:?} m/s",
-        scene.air().density_kg_m3,
-        scene.air().viscosity_pa_s,
-        scene.wind_m_s().to_array()
-    )?;
+    say!("  air {} kg/m3, {} Pa s", scene.air().density_kg_m3, scene.air().viscosity_pa_s)?;
+    match wind {
+        WindField::Uniform(w) => say!("  wind uniform, {:?} m/s", w.0.to_array())?,
+        WindField::LogProfile(w) => {
+            let l = w.layer();
+            say!(
+                "  wind: log profile, {} m/s at {} m, z0 {} m, d {} m, friction velocity {:.3} m/s{}{}",
+                l.reference_speed_m_s,
+                l.reference_height_m,
+                l.roughness_length_m,
+                l.displacement_height_m,
+                l.friction_velocity_m_s(),
+                match l.inverse_obukhov_length_per_m {
+                    0.0 => ", neutral".to_string(),
+                    inv => format!(", Obukhov length {} m", 1.0 / inv),
+                },
+                if l.canopy_height_m > 0.0 {
+                    format!(
+                        ", canopy {} m with attenuation {}",
+                        l.canopy_height_m, l.canopy_attenuation
+                    )
+                } else {
+                    String::new()
+                }
+            )?;
+            let heights = [0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0];
+            let speeds: Vec<String> = heights
+                .iter()
+                .map(|&z| format!("{:.2} m/s at {z} m", w.speed_at_height(z)))
+                .collect();
+            say!("    {}", speeds.join(", "))?;
+        }
+    }
     say!(
         "  accuracy: {:?} integrator, tolerance {} m, max step {} s, {:?} collisions",
         scene.accuracy().integrator,

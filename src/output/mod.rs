@@ -117,6 +117,11 @@ fn write_all(dir: &Path, report: &Report) -> Result<(), OutputError> {
     if !report.bodies.is_empty() {
         write_csv(&dir.join("bodies.csv"), &report.bodies)?;
     }
+    if let Some((wind, rows)) = &report.wind {
+        write_csv(&dir.join("wind.csv"), rows)?;
+        let path = dir.join("wind.svg");
+        plots::wind(&path, wind, rows, &report.summary.scene).map_err(|e| fail(&path, e))?;
+    }
     Ok(())
 }
 

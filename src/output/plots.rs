@@ -1,6 +1,7 @@
 //! Figures of a run, drawn as SVG with plotters.
 
-use crate::report::{Spectrum, TransverseProfile};
+use crate::physics::LogProfileWind;
+use crate::report::{Spectrum, TransverseProfile, WindRow};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -58,6 +59,62 @@ pub fn transverse(path: &Path, profile: &TransverseProfile, scene: &str) -> Plot
         .draw_series(LineSeries::new(steps, BLUE.stroke_width(2)))?
         .label(format!("simulated, {w:.0} mm gutters"))
         .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+    root.present()?;
+    Ok(())
+}
+
+/// The mean wind speed against height, with the canopy's top and the reference point.
+pub fn wind(path: &Path, wind: &LogProfileWind, rows: &[WindRow], scene: &str) -> PlotResult {
+    let root = SVGBackend::new(path, (700, 620)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let layer = wind.layer();
+    let top = rows.last().map_or(1.0, |r| r.height_m).max(1e-3);
+    let fastest = rows.iter().map(|r| r.speed_m_s).fold(0.0, f64::max).max(1e-3) * 1.1;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("Mean wind over the ground ({scene})"), ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..fastest, 0.0..top)?;
+    chart.configure_mesh().x_desc("wind speed, m/s").y_desc("height above the ground, m").draw()?;
+    let stability = match layer.inverse_obukhov_length_per_m {
+        0.0 => "neutral".to_string(),
+        inv => format!("L = {:.0} m", 1.0 / inv),
+    };
+    chart
+        .draw_series(LineSeries::new(
+            rows.iter().map(|r| (r.speed_m_s, r.height_m)),
+            BLUE.stroke_width(2),
+        ))?
+        .label(format!(
+            "log profile: z0 = {} m, d = {} m, u* = {:.3} m/s, {stability}",
+            layer.roughness_length_m,
+            layer.displacement_height_m,
+            layer.friction_velocity_m_s()
+        ))
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+    chart
+        .draw_series(std::iter::once(Circle::new(
+            (layer.reference_speed_m_s, layer.reference_height_m),
+            5,
+            RED.filled(),
+        )))?
+        .label(format!(
+            "reference: {} m/s at {} m",
+            layer.reference_speed_m_s, layer.reference_height_m
+        ))
+        .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+    if layer.canopy_height_m > 0.0 {
+        let h = layer.canopy_height_m;
+        chart
+            .draw_series(LineSeries::new([(0.0, h), (fastest, h)], PALETTE[2].stroke_width(1)))?
+            .label(format!(
+                "canopy top, {h:.3} m: exponential decay below (a = {})",
+                layer.canopy_attenuation
+            ))
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], PALETTE[2].stroke_width(1)));
+    }
     legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present()?;
     Ok(())

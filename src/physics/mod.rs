@@ -9,13 +9,15 @@ mod forces;
 mod gravity;
 mod integrators;
 mod motion;
+mod wind;
 
 pub use drag::{Drag, DragLaw, terminal_velocity};
 pub use droplet::{Droplet, State};
 pub use forces::{Force, SuSp, Terms, WithForces};
 pub use gravity::BodyForce;
 pub use integrators::{DormandPrince, ExplicitEuler, Exponential, Integrator, Rk4, Stepper};
-pub use motion::{Advance, Frozen, Motion, UniformWind, Wind};
+pub use motion::{Advance, Frozen, Motion};
+pub use wind::{LogProfileWind, SurfaceLayer, UniformWind, VON_KARMAN, Wind, WindField};
 
 #[cfg(test)]
 pub(crate) use motion::tests as testing;

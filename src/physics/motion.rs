@@ -9,7 +9,7 @@
 //! error estimate that chooses the steps. Without an implicit term the frozen step is the
 //! exact ballistic one.
 
-use super::{Droplet, Force, State, SuSp};
+use super::{Droplet, Force, State, SuSp, Wind};
 use crate::Vec3;
 
 /// The result of one step: the new state and an estimate of its position error, m.
@@ -17,22 +17,6 @@ use crate::Vec3;
 pub struct Advance {
     pub state: State,
     pub error_m: f64,
-}
-
-/// The air's velocity field. Uniform now; wind profiles and turbulence implement it later.
-pub trait Wind: Copy + Send + Sync {
-    fn velocity_at(&self, position: Vec3, time_s: f64) -> Vec3;
-}
-
-/// The same wind everywhere and always, as in the seed's headwind case.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct UniformWind(pub Vec3);
-
-impl Wind for UniformWind {
-    #[inline]
-    fn velocity_at(&self, _position: Vec3, _time_s: f64) -> Vec3 {
-        self.0
-    }
 }
 
 /// What a step holds fixed: the terms' view of the droplet and the step's noise.
@@ -114,7 +98,7 @@ fn z_minus_one_minus_decay(z: f64, one_minus_decay: f64) -> f64 {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::physics::{Air, BodyForce, Drag, Liquid, STANDARD_GRAVITY_M_S2};
+    use crate::physics::{Air, BodyForce, Drag, Liquid, STANDARD_GRAVITY_M_S2, UniformWind};
     use rand::SeedableRng;
 
     pub(crate) fn droplet(diameter_m: f64, position: Vec3, velocity: Vec3) -> Droplet {

@@ -9,6 +9,7 @@ mod ground;
 mod leaves;
 mod spectrum;
 mod transverse;
+mod wind;
 
 pub use bodies::PoseRow;
 pub use droplets::DropletRow;
@@ -17,6 +18,7 @@ pub use ground::{GroundCell, GroundDeposit, GroundFigures};
 pub use leaves::{CanopyFigures, OrganRow, PlantFigures, organ_rows};
 pub use spectrum::Spectrum;
 pub use transverse::{Gutter, TransverseProfile};
+pub use wind::WindRow;
 
 use crate::geometry::World;
 use crate::scene::Scene;
@@ -142,6 +144,8 @@ pub struct Report {
     pub ground: Option<GroundDeposit>,
     /// The moving bodies' pose tracks (bodies.csv); empty when nothing moves.
     pub bodies: Vec<PoseRow>,
+    /// The wind's profile (wind.csv, wind.svg), when it is not uniform.
+    pub wind: Option<(crate::physics::LogProfileWind, Vec<WindRow>)>,
 }
 
 pub const GENERATION: &str = "generation";
@@ -229,6 +233,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         droplets: books.droplets.as_ref().map(|d| droplets::rows(world, d)),
         ground,
         bodies: bodies::rows(world),
+        wind: wind::profile(scene),
     }
 }
 

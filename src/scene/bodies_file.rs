@@ -172,11 +172,7 @@ fn body(
 ) -> Result<Body, SceneError> {
     let k = |s: &str| format!("bodies[{i}].{s}");
     let refuse = |present: bool, name: &str, kind: &str| {
-        if present {
-            Err(c.invalid(k(name), format!("is not a key of a {kind} body")))
-        } else {
-            Ok(())
-        }
+        c.absent(present, k(name), &format!("a {kind} body"))
     };
     let motion_keys = [
         (e.velocity_m_s.is_some(), "velocity_m_s"),

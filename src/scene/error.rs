@@ -132,6 +132,12 @@ impl<'a> Check<'a> {
         }
     }
 
+    /// Refuses a key that is present where it does not belong (`what`: "a plate", "a fixed
+    /// body"), naming it.
+    pub fn absent(&self, present: bool, key: impl Into<String>, what: &str) -> Checked<()> {
+        if present { Err(self.invalid(key, format!("is not a key of {what}"))) } else { Ok(()) }
+    }
+
     /// Strictly increasing, finite, positive values.
     pub fn increasing(&self, key: &str, v: &[f64]) -> Checked<()> {
         if v.is_empty() {

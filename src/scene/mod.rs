@@ -3,6 +3,7 @@
 //! Only this module knows the scene and nozzle file formats; everything downstream works on
 //! [`Scene`], whose values are already checked (finite, in range, inside the domain).
 
+mod air_file;
 mod bodies_file;
 mod canopy_file;
 mod error;
@@ -25,7 +26,7 @@ use crate::bodies::Motion;
 use crate::geometry::{Aabb, Placement, Target, World};
 use crate::nozzle::Nozzle;
 use crate::output::ScaleKind;
-use crate::physics::{Air, Effects, Liquid, Terms};
+use crate::physics::{Air, Effects, Liquid, Terms, WindField};
 use crate::spray::{Accuracy, BookLayout};
 use parry3d_f64::math::Pose;
 use std::ops::RangeInclusive;
@@ -44,7 +45,7 @@ pub struct Scene {
     /// Droplets still in the air then are booked as airborne.
     pub(crate) end_time_s: f64,
     pub(crate) air: Air,
-    pub(crate) wind_m_s: Vec3,
+    pub(crate) wind: WindField,
     pub(crate) liquid: Liquid,
     pub(crate) effects: Effects,
     pub(crate) accuracy: Accuracy,
@@ -69,6 +70,14 @@ pub struct Scene {
     pub(crate) ground_map: Option<GroundMap>,
     /// Every file the scene was read from: the scene file, nozzle files and OBJ models.
     pub(crate) inputs: Vec<PathBuf>,
+}
+
+/// Where what a placement puts is at time zero: its body's start, or where it is given.
+fn start_of(motion: &Motion, placement: Placement) -> Pose {
+    match placement {
+        Placement::Fixed => Pose::IDENTITY,
+        Placement::Carried { body } => motion.bodies[body as usize].start,
+    }
 }
 
 /// A change to a scene that its checks refuse.
@@ -226,8 +235,8 @@ impl Scene {
     pub fn air(&self) -> Air {
         self.air
     }
-    pub fn wind_m_s(&self) -> Vec3 {
-        self.wind_m_s
+    pub fn wind(&self) -> WindField {
+        self.wind
     }
     pub fn effects(&self) -> Effects {
         self.effects
@@ -243,10 +252,10 @@ impl Scene {
     }
     /// Where a target is at time zero, relative to its shape's own frame.
     pub fn target_start_pose(&self, t: usize) -> Pose {
-        match self.targets[t].placement {
-            Placement::Fixed => Pose::IDENTITY,
-            Placement::Carried { body } => self.start_pose(Some(body)),
-        }
+        start_of(&self.motion, self.targets[t].placement)
+    }
+    pub fn domain(&self) -> Aabb {
+        self.domain
     }
     pub fn motion(&self) -> &Motion {
         &self.motion

@@ -2,6 +2,7 @@
 //! names the file and the key. `scenes/flat-plate-500mm.toml` shows every section, and
 //! README.md lists the keys with their defaults.
 
+use super::air_file::{self, AirFile};
 use super::bodies_file::{self, BodyEntry, DynamicsEntry, TerrainEntry};
 use super::canopy_file::{self, PlantEntry, RowEntry};
 use super::error::{Check, MAX_COORDINATE_M, exactly};
@@ -43,26 +44,6 @@ struct SceneFile {
     dynamics: Option<DynamicsEntry>,
     #[serde(default)]
     outputs: OutputsFile,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, default)]
-struct AirFile {
-    density_kg_m3: f64,
-    viscosity_pa_s: f64,
-    #[serde(deserialize_with = "exactly")]
-    wind_m_s: [f64; 3],
-}
-
-impl Default for AirFile {
-    fn default() -> Self {
-        let air = Air::default();
-        Self {
-            density_kg_m3: air.density_kg_m3,
-            viscosity_pa_s: air.viscosity_pa_s,
-            wind_m_s: [0.0; 3],
-        }
-    }
 }
 
 #[derive(Deserialize)]
@@ -283,7 +264,6 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         density_kg_m3: c.positive("air.density_kg_m3", file.air.density_kg_m3)?,
         viscosity_pa_s: c.positive("air.viscosity_pa_s", file.air.viscosity_pa_s)?,
     };
-    let wind_m_s = c.point("air.wind_m_s", file.air.wind_m_s)?;
     let density_kg_m3 = c.positive("liquid.density_kg_m3", file.liquid.density_kg_m3)?;
     let liquid = Liquid {
         density_kg_m3,
@@ -417,6 +397,17 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         ));
     }
 
+    // The canopy's top for a wind that decays inside it: the highest plant of any canopy.
+    let canopy_top_m = targets
+        .iter()
+        .filter_map(|t| {
+            let start = super::start_of(&motion, t.placement);
+            t.shape.canopy().map(|canopy| canopy.bounds().transformed(&start).max.z)
+        })
+        .reduce(f64::max)
+        .zip(ground_z_m)
+        .map(|(top, ground)| top - ground);
+    let wind = air_file::wind(&c, &file.air, ground_z_m, canopy_top_m)?;
     let transverse = transverse(&c, file.outputs.transverse.as_ref(), &targets)?;
     let name = file.name.clone().unwrap_or_else(|| {
         path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
@@ -430,7 +421,7 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         spray_time_s,
         end_time_s,
         air,
-        wind_m_s,
+        wind,
         liquid,
         effects,
         accuracy,
@@ -521,9 +512,8 @@ fn target_shape(
     inputs: &mut Vec<std::path::PathBuf>,
 ) -> Result<TargetShape, SceneError> {
     let k = |s: &str| format!("{key}{s}");
-    let refuses = |present: bool, name: &str, kind: &str| {
-        if present { Err(c.invalid(k(name), format!("is not a key of a {kind}"))) } else { Ok(()) }
-    };
+    let refuses =
+        |present: bool, name: &str, kind: &str| c.absent(present, k(name), &format!("a {kind}"));
     match t.kind {
         TargetKind::Plate => {
             refuses(t.plants.is_some(), "plants", "plate")?;

@@ -22,7 +22,7 @@ use crate::Vec3;
 use crate::geometry::World;
 use crate::physics::{
     DormandPrince, Droplet, ExplicitEuler, Exponential, Force, Integrator, Motion, Rk4, State,
-    Stepper, Terms, UniformWind, Wind, WithForces,
+    Stepper, Terms, Wind, WindField, WithForces,
 };
 use crate::scene::Scene;
 use rand::SeedableRng;
@@ -87,14 +87,14 @@ pub fn simulate(scene: &Scene, world: &World, progress: &(dyn Fn(usize) + Sync))
     let births = Births::new(scene, world);
     let all = FlyAll { scene, world, births: &births, progress };
     let accuracy = &scene.accuracy;
-    scene.terms().compose(Compose { wind: scene.wind_m_s, world, accuracy, job: all })
+    scene.terms().compose(Compose { wind: scene.wind, world, accuracy, job: all })
 }
 
-/// Flies one droplet with the given terms and integrator, as `simulate` would; its random
-/// stream is stream `birth.index` of `seed`.
+/// Flies one droplet with the given terms, wind and integrator, as `simulate` would; its
+/// random stream is stream `birth.index` of `seed`.
 pub fn fly_one(
     terms: &Terms,
-    wind: Vec3,
+    wind: impl Into<WindField>,
     world: &World,
     accuracy: &Accuracy,
     (birth, seed): (&Birth, u64),
@@ -122,6 +122,7 @@ pub fn fly_one(
             course.fly(self.birth, self.droplet)
         }
     }
+    let wind = wind.into();
     terms.compose(Compose { wind, world, accuracy, job: One { birth, droplet, end_time_s } })
 }
 
@@ -132,10 +133,11 @@ trait Flights {
     fn fly<F: Force, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Self::Output;
 }
 
-/// Composes the course of `job`'s flights: the terms (as [`WithForces`]), then the
-/// integrator's stepper, so that each pair gets its own compiled flight loop.
+/// Composes the course of `job`'s flights: the terms (as [`WithForces`]), then the wind
+/// field and the integrator's stepper, so that each combination gets its own compiled
+/// flight loop.
 struct Compose<'a, J> {
-    wind: Vec3,
+    wind: WindField,
     world: &'a World,
     accuracy: &'a Accuracy,
     job: J,
@@ -144,17 +146,23 @@ struct Compose<'a, J> {
 impl<J: Flights> WithForces for Compose<'_, J> {
     type Output = J::Output;
     fn with<F: Force>(self, forces: F) -> J::Output {
-        let motion = Motion { forces, wind: UniformWind(self.wind) };
-        match self.accuracy.integrator {
-            Integrator::Exponential => self.course(&motion, Exponential),
-            Integrator::Euler => self.course(&motion, ExplicitEuler),
-            Integrator::Rk4 => self.course(&motion, Rk4),
-            Integrator::Dopri5 => self.course(&motion, DormandPrince),
+        match self.wind {
+            WindField::Uniform(wind) => self.stepper(&Motion { forces, wind }),
+            WindField::LogProfile(wind) => self.stepper(&Motion { forces, wind }),
         }
     }
 }
 
 impl<J: Flights> Compose<'_, J> {
+    fn stepper<F: Force, W: Wind>(self, motion: &Motion<F, W>) -> J::Output {
+        match self.accuracy.integrator {
+            Integrator::Exponential => self.course(motion, Exponential),
+            Integrator::Euler => self.course(motion, ExplicitEuler),
+            Integrator::Rk4 => self.course(motion, Rk4),
+            Integrator::Dopri5 => self.course(motion, DormandPrince),
+        }
+    }
+
     fn course<F: Force, W: Wind, S: Stepper>(self, motion: &Motion<F, W>, stepper: S) -> J::Output {
         let end_time_s = self.job.end_time_s();
         self.job.fly(Course {

@@ -1,0 +1,182 @@
+//! The scene's `[air]`: its properties and its wind, uniform (`wind_m_s`, or `[air.wind]`
+//! with `profile = "uniform"`) or the surface layer's log profile (`profile = "log"`),
+//! with stability and a canopy. Read into [`WindField`]; every value is checked here.
+
+use super::SceneError;
+use super::error::Check;
+use crate::Vec3;
+use crate::physics::{Air, SurfaceLayer, UniformWind, WindField};
+use serde::Deserialize;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(super) struct AirFile {
+    pub density_kg_m3: f64,
+    pub viscosity_pa_s: f64,
+    /// A uniform wind: the shorthand of `[air.wind] profile = "uniform"`.
+    #[serde(deserialize_with = "super::scene_file::some_exactly")]
+    pub wind_m_s: Option<[f64; 3]>,
+    pub wind: Option<WindFile>,
+}
+
+impl Default for AirFile {
+    fn default() -> Self {
+        let air = Air::default();
+        Self {
+            density_kg_m3: air.density_kg_m3,
+            viscosity_pa_s: air.viscosity_pa_s,
+            wind_m_s: None,
+            wind: None,
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct WindFile {
+    profile: Profile,
+    #[serde(default, deserialize_with = "super::scene_file::some_exactly")]
+    velocity_m_s: Option<[f64; 3]>,
+    speed_m_s: Option<f64>,
+    reference_height_m: Option<f64>,
+    roughness_length_m: Option<f64>,
+    #[serde(default)]
+    displacement_height_m: f64,
+    /// The direction the wind blows toward, counterclockwise from +X.
+    #[serde(default)]
+    toward_deg: f64,
+    obukhov_length_m: Option<f64>,
+    canopy_height_m: Option<f64>,
+    canopy_attenuation: Option<f64>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum Profile {
+    Uniform,
+    Log,
+}
+
+/// Roughness lengths beyond this are no surface a crop is sprayed over.
+const MAX_ROUGHNESS_M: f64 = 5.0;
+
+/// The scene's wind. `canopy_top_m` is the top of the scene's canopy targets above the
+/// ground, if it has any: the canopy height when the file gives an attenuation alone.
+pub(super) fn wind(
+    c: &Check,
+    air: &AirFile,
+    ground_z_m: Option<f64>,
+    canopy_top_m: Option<f64>,
+) -> Result<WindField, SceneError> {
+    let Some(w) = &air.wind else {
+        let v = c.point("air.wind_m_s", air.wind_m_s.unwrap_or([0.0; 3]))?;
+        return Ok(WindField::Uniform(UniformWind(v)));
+    };
+    if air.wind_m_s.is_some() {
+        return Err(c.invalid("air.wind_m_s", "give either air.wind_m_s or [air.wind]"));
+    }
+    let k = |s: &str| format!("air.wind.{s}");
+    let refuse = |present: bool, name: &str, profile: &str| {
+        c.absent(present, k(name), &format!("the {profile} profile"))
+    };
+    if w.profile == Profile::Uniform {
+        for (present, name) in [
+            (w.speed_m_s.is_some(), "speed_m_s"),
+            (w.reference_height_m.is_some(), "reference_height_m"),
+            (w.roughness_length_m.is_some(), "roughness_length_m"),
+            (w.displacement_height_m != 0.0, "displacement_height_m"),
+            (w.toward_deg != 0.0, "toward_deg"),
+            (w.obukhov_length_m.is_some(), "obukhov_length_m"),
+            (w.canopy_height_m.is_some(), "canopy_height_m"),
+            (w.canopy_attenuation.is_some(), "canopy_attenuation"),
+        ] {
+            refuse(present, name, "uniform")?;
+        }
+        let v = w.velocity_m_s.ok_or_else(|| c.invalid(k("velocity_m_s"), "is required"))?;
+        return Ok(WindField::Uniform(UniformWind(c.point(&k("velocity_m_s"), v)?)));
+    }
+    refuse(w.velocity_m_s.is_some(), "velocity_m_s", "log")?;
+    let ground_z_m = ground_z_m.ok_or_else(|| {
+        c.invalid("air.wind.profile", "a log profile is measured from the ground: add [ground]")
+    })?;
+    let required = |name: &str, v: Option<f64>| v.ok_or_else(|| c.invalid(k(name), "is required"));
+    let z0 = c.within(
+        &k("roughness_length_m"),
+        required("roughness_length_m", w.roughness_length_m)?,
+        1e-6,
+        MAX_ROUGHNESS_M,
+    )?;
+    let d = c.within(&k("displacement_height_m"), w.displacement_height_m, 0.0, 100.0)?;
+    let z_ref = c.positive(
+        &k("reference_height_m"),
+        required("reference_height_m", w.reference_height_m)?,
+    )?;
+    if z_ref <= d + z0 {
+        return Err(c.invalid(
+            k("reference_height_m"),
+            format!("must lie above displacement_height_m + roughness_length_m ({} m), where the log profile starts", d + z0),
+        ));
+    }
+    let inverse_obukhov_length_per_m = match w.obukhov_length_m {
+        Some(l) => {
+            let l = c.finite(&k("obukhov_length_m"), l)?;
+            if l.abs() < 1.0 {
+                return Err(c.invalid(
+                    k("obukhov_length_m"),
+                    format!("is {l} m: |L| below 1 m is beyond the surface layer's similarity laws (omit it for a neutral layer)"),
+                ));
+            }
+            1.0 / l
+        }
+        None => 0.0,
+    };
+    let (canopy_height_m, canopy_attenuation) = match (w.canopy_height_m, w.canopy_attenuation) {
+        (None, None) => (0.0, 0.0),
+        (Some(_), None) => {
+            return Err(c.invalid(k("canopy_height_m"), "needs canopy_attenuation"));
+        }
+        (height, Some(a)) => {
+            let a = c.within(&k("canopy_attenuation"), a, 1e-3, 20.0)?;
+            let h = match height {
+                Some(h) => c.positive(&k("canopy_height_m"), h)?,
+                None => canopy_top_m.ok_or_else(|| {
+                    c.invalid(
+                        k("canopy_attenuation"),
+                        "needs canopy_height_m, or a canopy target to take the height from",
+                    )
+                })?,
+            };
+            if h <= d + z0 || h > z_ref {
+                return Err(c.invalid(
+                    k("canopy_height_m"),
+                    format!("is {h} m: the canopy's top must lie above displacement_height_m + roughness_length_m ({} m) and at or below reference_height_m ({z_ref} m)", d + z0),
+                ));
+            }
+            (h, a)
+        }
+    };
+    let toward = c.finite(&k("toward_deg"), w.toward_deg)?.to_radians();
+    let layer = SurfaceLayer {
+        toward: Vec3::new(toward.cos(), toward.sin(), 0.0),
+        reference_speed_m_s: c.within(
+            &k("speed_m_s"),
+            required("speed_m_s", w.speed_m_s)?,
+            0.0,
+            100.0,
+        )?,
+        reference_height_m: z_ref,
+        roughness_length_m: z0,
+        displacement_height_m: d,
+        inverse_obukhov_length_per_m,
+        canopy_height_m,
+        canopy_attenuation,
+        ground_z_m,
+    };
+    if !layer.friction_velocity_m_s().is_finite() || layer.friction_velocity_m_s() < 0.0 {
+        return Err(c.invalid(
+            k("obukhov_length_m"),
+            "makes the profile fold over below the reference height: the layer is too stable for these heights",
+        ));
+    }
+    Ok(WindField::LogProfile(layer.wind()))
+}
