@@ -169,6 +169,23 @@ mod tests {
     }
 
     #[test]
+    fn a_wheel_on_a_bump_lifts_rolls_and_pitches_the_body() {
+        // A 0.1 m bump, 0.6 m across, centred under the front-left wheel at x = 1.25 m.
+        let bump = super::super::Bump { center_m: [1.25, 0.9], size_m: [0.6, 0.6], height_m: 0.1 };
+        let terrain = Terrain::new([0.0, 0.0], [10.0, 4.0], 0.01, 0.0, vec![bump]);
+        let mut m = still(Path::Velocity(Vec3::ZERO));
+        m.ride = Some(Ride { wheelbase_m: 2.5, track_m: 1.8 });
+        let pose = m.pose_at(&Pose::IDENTITY, 0.0, Some(&terrain));
+        let h = terrain.relief_at(1.25, 0.9);
+        assert!((h - 0.1).abs() < 1e-3, "{h}");
+        let [roll, pitch, _] = crate::bodies::roll_pitch_yaw(&pose);
+        assert!((pose.translation.z - h / 4.0).abs() < 1e-12);
+        assert!((roll - (0.5 * h / 1.8).atan()).abs() < 1e-9, "{roll}");
+        // The nose rises: a negative turn about +Y.
+        assert!((pitch + (0.5 * h / 2.5).atan()).abs() < 1e-3, "{pitch}");
+    }
+
+    #[test]
     fn a_roll_sway_tilts_the_body_about_its_forward_axis_by_its_amplitude() {
         let mut m = still(Path::Velocity(Vec3::new(2.0, 0.0, 0.0)));
         let amplitude = 3f64.to_radians();
