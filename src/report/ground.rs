@@ -87,14 +87,13 @@ impl GroundDeposit {
         };
         let (mut by_row, mut by_column) = (vec![Vec::new(); ny], vec![Vec::new(); nx]);
         for (k, c) in cells.iter().enumerate().filter(|(_, c)| inside(c)) {
-            let cell = (c.deposit_ul_per_cm2, c.deposit_se_ul_per_cm2);
-            by_row[k / nx].push(cell);
-            by_column[k % nx].push(cell);
+            by_row[k / nx].push(c);
+            by_column[k % nx].push(c);
         }
-        let means = |groups: &[Vec<(f64, f64)>]| -> Vec<f64> {
-            groups.iter().filter(|g| !g.is_empty()).map(|g| mean(&first(g))).collect()
+        let means = |groups: &[Vec<&GroundCell>]| -> Vec<f64> {
+            groups.iter().filter(|g| !g.is_empty()).map(|g| mean(&deposits(g))).collect()
         };
-        let all: Vec<f64> = by_row.iter().flat_map(|g| first(g)).collect();
+        let all: Vec<f64> = by_row.iter().flat_map(|g| deposits(g)).collect();
         let m_all = mean(&all);
         let local_dose_range = (m_all > 0.0).then(|| {
             let (lo, hi) =
@@ -111,34 +110,40 @@ impl GroundDeposit {
             local_dose_range,
             transverse_cv_noise_percent: noise_cv_percent(&by_row, m_all),
             longitudinal_cv_noise_percent: noise_cv_percent(&by_column, m_all),
-            median_cell_se_percent: median_relative_se_percent(by_row.iter().flatten()),
+            median_cell_se_percent: median_relative_se_percent(by_row.iter().flatten().copied()),
         };
         Self { figures, cells, triangles }
     }
 }
 
-fn first(group: &[(f64, f64)]) -> Vec<f64> {
-    group.iter().map(|c| c.0).collect()
+fn deposits(group: &[&GroundCell]) -> Vec<f64> {
+    group.iter().map(|c| c.deposit_ul_per_cm2).collect()
 }
 
 /// The CV of group means that noise alone gives: the root mean variance of a group's mean
 /// (its cells' variances over its cell count squared) over the overall mean.
-fn noise_cv_percent(groups: &[Vec<(f64, f64)>], overall_mean: f64) -> Option<f64> {
-    let filled: Vec<&Vec<(f64, f64)>> = groups.iter().filter(|g| !g.is_empty()).collect();
+fn noise_cv_percent(groups: &[Vec<&GroundCell>], overall_mean: f64) -> Option<f64> {
+    let filled: Vec<&Vec<&GroundCell>> = groups.iter().filter(|g| !g.is_empty()).collect();
     if overall_mean <= 0.0 || filled.is_empty() {
         return None;
     }
     let variance = filled
         .iter()
-        .map(|g| g.iter().map(|c| c.1 * c.1).sum::<f64>() / (g.len() * g.len()) as f64)
+        .map(|g| {
+            let sum: f64 = g.iter().map(|c| c.deposit_se_ul_per_cm2.powi(2)).sum();
+            sum / (g.len() * g.len()) as f64
+        })
         .sum::<f64>()
         / filled.len() as f64;
     Some(100.0 * variance.sqrt() / overall_mean)
 }
 
 /// The median of the cells' standard errors over their deposits, among cells with deposit.
-fn median_relative_se_percent<'a>(cells: impl Iterator<Item = &'a (f64, f64)>) -> Option<f64> {
-    let mut relative: Vec<f64> = cells.filter(|c| c.0 > 0.0).map(|c| c.1 / c.0).collect();
+fn median_relative_se_percent<'a>(cells: impl Iterator<Item = &'a GroundCell>) -> Option<f64> {
+    let mut relative: Vec<f64> = cells
+        .filter(|c| c.deposit_ul_per_cm2 > 0.0)
+        .map(|c| c.deposit_se_ul_per_cm2 / c.deposit_ul_per_cm2)
+        .collect();
     if relative.is_empty() {
         return None;
     }
