@@ -629,7 +629,7 @@ fn trace(a: &TraceArgs) -> Result<(), Failure> {
     if max_step_s > Accuracy::LONGEST_STEP_S {
         return Err(bad("max-step-s", &format!("must be at most {}", Accuracy::LONGEST_STEP_S)));
     }
-    let effects = Effects { gravity: true, drag: true, buoyancy: false };
+    let effects = Effects { gravity: true, drag: true, ..Effects::default() };
     let wind = Vec3::new(a.wind_m_s, 0.0, 0.0);
     let terms = Terms::of(effects, air, liquid);
     let far = 1e9;

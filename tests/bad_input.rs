@@ -396,3 +396,55 @@ fn errors_in_bodies_point_at_the_key_and_say_what_is_wrong() {
         assert!(err.contains(key) && err.contains(problem), "expected `{key}` {problem}: {err}");
     }
 }
+
+#[test]
+fn errors_in_turbulence_and_evaporation_name_their_key() {
+    let effects =
+        |list: &'static str| move |s: String| s.replace("effects = [\"gravity\", \"drag\"]", list);
+    type Edit = Box<dyn Fn(String) -> String>;
+    let cases: Vec<(Edit, &str, &str)> = vec![
+        (
+            Box::new(effects("effects = [\"gravity\", \"drag\", \"turbulence\"]")),
+            "physics.effects",
+            "give [air.turbulence] sigma_m_s and lagrangian_time_s",
+        ),
+        (
+            Box::new(effects("effects = [\"gravity\", \"evaporation\"]")),
+            "physics.effects",
+            "without drag",
+        ),
+        (
+            Box::new(effects("effects = [\"gravity\", \"drag\", \"evaporation\"]")),
+            "physics.effects",
+            "give [air] temperature_c and relative_humidity_percent",
+        ),
+        (
+            Box::new(|s: String| s.replace("[air]", "[air]\ntemperature_c = 20.0")),
+            "air.temperature_c",
+            "needs relative_humidity_percent",
+        ),
+        (
+            Box::new(|s: String| {
+                s.replace("[air]", "[air]\ntemperature_c = 20.0\nrelative_humidity_percent = 120.0")
+            }),
+            "air.relative_humidity_percent",
+            "120",
+        ),
+        (
+            Box::new(|s: String| {
+                s + "\n[air.turbulence]\nsigma_m_s = [0.5, 0.5, 0.3]\nlagrangian_time_s = 1.0\n"
+            }),
+            "air.turbulence",
+            "without turbulence",
+        ),
+        (
+            Box::new(|s: String| s.replace("[liquid]", "[liquid]\nnonvolatile_fraction = 1.5")),
+            "liquid.nonvolatile_fraction",
+            "1.5",
+        ),
+    ];
+    for (edit, key, problem) in cases {
+        let err = fails(edit);
+        assert!(err.contains(key) && err.contains(problem), "expected `{key}` {problem}: {err}");
+    }
+}

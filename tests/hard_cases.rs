@@ -18,7 +18,7 @@ const LOOSEST: Accuracy = Accuracy {
 
 /// Flies a droplet under drag (and gravity if asked) in a uniform wind at the loosest accuracy.
 fn fly_one(gravity: bool, wind: Vec3, world: &World, birth: &Birth, end_time_s: f64) -> Outcome {
-    let effects = Effects { gravity, drag: true, buoyancy: false };
+    let effects = Effects { gravity, drag: true, buoyancy: false, ..Effects::default() };
     let terms = Terms::of(effects, Air::default(), Liquid::default());
     dropcast::spray::fly_one(&terms, wind, world, &LOOSEST, (birth, 0), end_time_s)
 }
@@ -250,7 +250,7 @@ fn one_droplet_is_flown_with_the_integrator_it_is_given() {
     // A 20 um droplet relaxes in 1.2 ms: explicit Euler at 10 ms steps blows up, the
     // exponential scheme does not.
     let terms = Terms::of(
-        Effects { gravity: true, drag: true, buoyancy: false },
+        Effects { gravity: true, drag: true, buoyancy: false, ..Effects::default() },
         Air::default(),
         Liquid::default(),
     );

@@ -37,7 +37,7 @@ fn a_travelling_plate_under_a_fixed_nozzle_equals_a_plate_at_rest_under_a_moving
     let track = Vec3::new(0.8, -0.3, 0.0);
     let moving = world(Some(track));
     let at_rest = world(None);
-    let effects = Effects { gravity: true, drag: true, buoyancy: false };
+    let effects = Effects { gravity: true, drag: true, buoyancy: false, ..Effects::default() };
     let terms = Terms::of(effects, Air::default(), Liquid::default());
     let accuracy = Accuracy {
         tolerance_m: 1e-6,

@@ -32,7 +32,7 @@ fn a_fine_droplet_drifts_by_the_profile_integrated_over_its_fall() {
     let far = 1e4;
     let world = World::build(&[], 0.0, Aabb { min: Vec3::splat(-far), max: Vec3::splat(far) });
     let terms = Terms::of(
-        Effects { gravity: true, drag: true, buoyancy: false },
+        Effects { gravity: true, drag: true, buoyancy: false, ..Effects::default() },
         Air::default(),
         Liquid::default(),
     );

@@ -1,7 +1,7 @@
 //! Drag: the Holterman correlation for a sphere, in a form that is regular at Re = 0, and
 //! the force term that relaxes a droplet toward the air's velocity.
 
-use super::{Air, Droplet, Force, Liquid, State, SuSp};
+use super::{Air, Droplet, Liquid, State, SuSp, Term};
 use crate::Vec3;
 
 /// Drag in still or moving air: the implicit term sp = 1/tau(|u_air - v|).
@@ -11,7 +11,7 @@ pub struct Drag {
     pub liquid: Liquid,
 }
 
-impl Force for Drag {
+impl Term for Drag {
     const IMPLICIT: bool = true;
     type Frozen = DragLaw;
 

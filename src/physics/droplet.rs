@@ -1,5 +1,5 @@
-//! A droplet's state in flight: what moves (position, velocity) and what later effects
-//! change (diameter, the non-volatile mass it carries), with its own random stream.
+//! A droplet's state in flight: what moves (position, velocity) and what the terms change
+//! (the turbulent gust it sees, its diameter), with its own random stream.
 
 use crate::Vec3;
 use rand::RngExt;
@@ -18,6 +18,8 @@ pub struct State {
 pub struct Droplet {
     pub state: State,
     pub diameter_m: f64,
+    /// The turbulent part of the air velocity the droplet sees, m/s (zero in smooth air).
+    pub gust_m_s: Vec3,
     /// Mass of what does not evaporate (active ingredient, adjuvants, tracer), kg: the dose
     /// that deposits and that drift trials measure.
     pub nonvolatile_kg: f64,
@@ -28,6 +30,11 @@ pub struct Droplet {
 }
 
 impl Droplet {
+    /// A droplet as born: in smooth air until a term gives it a gust.
+    pub fn new(state: State, diameter_m: f64, nonvolatile_kg: f64, rng: ChaCha8Rng) -> Self {
+        Self { state, diameter_m, gust_m_s: Vec3::ZERO, nonvolatile_kg, rng }
+    }
+
     /// Three independent standard normal draws.
     pub fn standard_normals(&mut self) -> Vec3 {
         let mut draw = || self.rng.sample::<f64, _>(StandardNormal);

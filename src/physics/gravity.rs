@@ -1,7 +1,7 @@
 //! Body forces: gravity, and Archimedes' force of the displaced air. Both are a constant
 //! explicit acceleration.
 
-use super::{Air, Droplet, Force, Liquid, STANDARD_GRAVITY_M_S2, State, SuSp};
+use super::{Air, Droplet, Liquid, STANDARD_GRAVITY_M_S2, State, SuSp, Term};
 use crate::Vec3;
 
 /// A constant acceleration acting on every droplet alike.
@@ -22,7 +22,7 @@ impl BodyForce {
     }
 }
 
-impl Force for BodyForce {
+impl Term for BodyForce {
     type Frozen = ();
 
     #[inline]

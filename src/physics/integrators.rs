@@ -2,10 +2,10 @@
 //! scheme is the default; explicit Euler and classic RK4 with a fixed step, and the
 //! adaptive Dormand-Prince 5(4), are there to show what accuracy costs (`dropcast study`).
 
-use super::{Advance, Force, Frozen, Motion, State, Wind};
+use super::{Advance, Frozen, Motion, State, Term, Wind};
 
 /// The step's motion, frozen terms, start state and start time: what every scheme reads.
-type Start<'a, F, W> = (&'a Motion<F, W>, &'a Frozen<<F as Force>::Frozen>, &'a State, f64);
+type Start<'a, F, W> = (&'a Motion<F, W>, &'a Frozen<<F as Term>::Frozen>, &'a State, f64);
 
 /// One step of a scheme. The flight loop is generic over it.
 pub trait Stepper: Copy + Sync {
@@ -17,7 +17,7 @@ pub trait Stepper: Copy + Sync {
     const ERROR_ORDER: f64;
 
     /// Advances the start state by `h` seconds.
-    fn advance<F: Force, W: Wind>(&self, start: Start<'_, F, W>, h: f64) -> Advance;
+    fn advance<F: Term, W: Wind>(&self, start: Start<'_, F, W>, h: f64) -> Advance;
 }
 
 /// The motion's own scheme: exact relaxation toward the local terminal state.
@@ -30,7 +30,7 @@ impl Stepper for Exponential {
     const ERROR_ORDER: f64 = 3.0;
 
     #[inline]
-    fn advance<F: Force, W: Wind>(&self, (m, frozen, s, t): Start<'_, F, W>, h: f64) -> Advance {
+    fn advance<F: Term, W: Wind>(&self, (m, frozen, s, t): Start<'_, F, W>, h: f64) -> Advance {
         m.relax(frozen, s, t, h)
     }
 }
@@ -45,7 +45,7 @@ impl Stepper for ExplicitEuler {
     const ERROR_ORDER: f64 = 2.0;
 
     #[inline]
-    fn advance<F: Force, W: Wind>(&self, (m, frozen, s, t): Start<'_, F, W>, h: f64) -> Advance {
+    fn advance<F: Term, W: Wind>(&self, (m, frozen, s, t): Start<'_, F, W>, h: f64) -> Advance {
         let a = m.acceleration(frozen, s, t);
         let state = State { position: s.position + s.velocity * h, velocity: s.velocity + a * h };
         Advance { state, error_m: 0.0 }
@@ -62,7 +62,7 @@ impl Stepper for Rk4 {
     const ERROR_ORDER: f64 = 5.0;
 
     #[inline]
-    fn advance<F: Force, W: Wind>(&self, (m, frozen, s, t): Start<'_, F, W>, h: f64) -> Advance {
+    fn advance<F: Term, W: Wind>(&self, (m, frozen, s, t): Start<'_, F, W>, h: f64) -> Advance {
         let f = |st: &State, c: f64| (st.velocity, m.acceleration(frozen, st, t + c));
         let at = |k: (crate::Vec3, crate::Vec3), c: f64| State {
             position: s.position + k.0 * c,
@@ -112,7 +112,7 @@ impl Stepper for DormandPrince {
     const CAN_DIVERGE: bool = true;
     const ERROR_ORDER: f64 = 5.0;
 
-    fn advance<F: Force, W: Wind>(&self, (m, frozen, s, t): Start<'_, F, W>, h: f64) -> Advance {
+    fn advance<F: Term, W: Wind>(&self, (m, frozen, s, t): Start<'_, F, W>, h: f64) -> Advance {
         let mut k = [(crate::Vec3::ZERO, crate::Vec3::ZERO); 7];
         k[0] = (s.velocity, m.acceleration(frozen, s, t));
         for stage in 1..7 {
@@ -188,7 +188,7 @@ mod tests {
     #[test]
     fn ballistic_flight_is_exact_for_every_scheme() {
         let m = Motion {
-            forces: BodyForce { acceleration_m_s2: Vec3::new(0.0, 0.0, -10.0) },
+            terms: BodyForce { acceleration_m_s2: Vec3::new(0.0, 0.0, -10.0) },
             wind: UniformWind(Vec3::ZERO),
         };
         let d = droplet(1e-4, Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0));

@@ -1,22 +1,29 @@
 //! The physics of a droplet in flight: air, drag law, equation of motion and its integrator.
 //!
 //! Everything here is SI and knows nothing of files, targets or fates. To add an effect: a
-//! file with its [`Force`] term, its stage in [`Terms::compose`], and its scene key.
+//! file with its [`Term`] term, its stage in [`Terms::compose`], and its scene key.
 
 mod drag;
 mod droplet;
-mod forces;
+mod evaporation;
 mod gravity;
 mod integrators;
 mod motion;
+mod terms;
+mod turbulence;
 mod wind;
 
 pub use drag::{Drag, DragLaw, terminal_velocity};
 pub use droplet::{Droplet, State};
-pub use forces::{Force, SuSp, Terms, WithForces};
+pub use evaporation::{
+    EVAPORATION_RATE_M2_PER_S_K, Evaporation, VANISHED_DIAMETER_M, saturation_vapour_pressure_pa,
+    wet_bulb_depression_k,
+};
 pub use gravity::BodyForce;
 pub use integrators::{DormandPrince, ExplicitEuler, Exponential, Integrator, Rk4, Stepper};
 pub use motion::{Advance, Frozen, Motion};
+pub use terms::{Stepped, SuSp, Term, Terms, WithTerms};
+pub use turbulence::{KOLMOGOROV_C0, Statistics, Turbulence, TurbulenceField};
 pub use wind::{LogProfileWind, SurfaceLayer, UniformWind, VON_KARMAN, Wind, WindField};
 
 #[cfg(test)]
@@ -62,4 +69,7 @@ pub struct Effects {
     pub drag: bool,
     /// Archimedes' force of the displaced air (a 0.12 % correction to gravity for water).
     pub buoyancy: bool,
+    /// The air's gusts (Langevin dispersion), on top of its mean wind.
+    pub turbulence: bool,
+    pub evaporation: bool,
 }

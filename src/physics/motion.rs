@@ -9,7 +9,7 @@
 //! error estimate that chooses the steps. Without an implicit term the frozen step is the
 //! exact ballistic one.
 
-use super::{Droplet, Force, State, SuSp, Wind};
+use super::{Droplet, State, SuSp, Term, Wind};
 use crate::Vec3;
 
 /// The result of one step: the new state and an estimate of its position error, m.
@@ -29,20 +29,26 @@ pub struct Frozen<T> {
 /// A scene's composed force terms in its wind.
 #[derive(Clone, Copy, Debug)]
 pub struct Motion<F, W> {
-    pub forces: F,
+    pub terms: F,
     pub wind: W,
 }
 
-impl<F: Force, W: Wind> Motion<F, W> {
+impl<F: Term, W: Wind> Motion<F, W> {
     pub fn freeze(&self, droplet: &Droplet, noise: Vec3) -> Frozen<F::Frozen> {
-        Frozen { terms: self.forces.freeze(droplet), noise }
+        Frozen { terms: self.terms.freeze(droplet), noise }
+    }
+
+    /// The air velocity the droplet sees at a state: the mean wind and the terms' share.
+    #[inline]
+    pub fn air_seen(&self, frozen: &Frozen<F::Frozen>, s: &State, t: f64) -> Vec3 {
+        self.terms.air_seen(&frozen.terms, self.wind.velocity_at(s.position, t))
     }
 
     /// The summed terms at a state, and the air velocity there.
     #[inline]
     fn su_sp(&self, frozen: &Frozen<F::Frozen>, s: &State, t: f64) -> (SuSp, Vec3) {
-        let air = self.wind.velocity_at(s.position, t);
-        (self.forces.su_sp(&frozen.terms, s, air, frozen.noise), air)
+        let air = self.air_seen(frozen, s, t);
+        (self.terms.su_sp(&frozen.terms, s, air, frozen.noise), air)
     }
 
     /// The acceleration dv/dt, for the general-purpose integrators.
@@ -66,7 +72,7 @@ impl<F: Force, W: Wind> Motion<F, W> {
 
 /// Exact solution of dv/dt = su + sp (air - v) over h with su, sp and air frozen.
 #[inline]
-fn relax<F: Force>(s: &State, f: SuSp, air: Vec3, h: f64) -> State {
+fn relax<F: Term>(s: &State, f: SuSp, air: Vec3, h: f64) -> State {
     if !F::IMPLICIT {
         return State {
             position: s.position + s.velocity * h + 0.5 * h * h * f.su,
@@ -105,6 +111,7 @@ pub(crate) mod tests {
         Droplet {
             state: State { position, velocity },
             diameter_m,
+            gust_m_s: Vec3::ZERO,
             nonvolatile_kg: 0.0,
             rng: rand_chacha::ChaCha8Rng::seed_from_u64(1),
         }
@@ -112,7 +119,7 @@ pub(crate) mod tests {
 
     pub(crate) fn still_air() -> Motion<(BodyForce, Drag), UniformWind> {
         let drag = Drag { air: Air::default(), liquid: Liquid::default() };
-        Motion { forces: (BodyForce::GRAVITY, drag), wind: UniformWind(Vec3::ZERO) }
+        Motion { terms: (BodyForce::GRAVITY, drag), wind: UniformWind(Vec3::ZERO) }
     }
 
     #[test]
@@ -148,7 +155,7 @@ pub(crate) mod tests {
     #[test]
     fn ballistic_is_exact() {
         let m = Motion {
-            forces: BodyForce { acceleration_m_s2: Vec3::new(0.0, 0.0, -10.0) },
+            terms: BodyForce { acceleration_m_s2: Vec3::new(0.0, 0.0, -10.0) },
             wind: UniformWind(Vec3::ZERO),
         };
         let d = droplet(1e-4, Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0));

@@ -117,6 +117,10 @@ impl LogProfileWind {
     pub fn layer(&self) -> &SurfaceLayer {
         &self.layer
     }
+
+    pub fn friction_velocity_m_s(&self) -> f64 {
+        self.friction_velocity_m_s
+    }
 }
 
 impl Wind for LogProfileWind {

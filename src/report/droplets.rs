@@ -44,6 +44,7 @@ pub(super) fn rows(world: &World, droplets: &[(Birth, Outcome)]) -> Vec<DropletR
                 Fate::Ground => ("ground", None, None, None),
                 Fate::LeftDomain => ("left_domain", None, None, None),
                 Fate::Airborne => ("airborne", None, None, None),
+                Fate::Evaporated => ("evaporated", None, None, None),
             };
             DropletRow {
                 droplet: b.index,

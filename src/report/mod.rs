@@ -57,6 +57,26 @@ pub struct Fates {
     pub ground: FateFigures,
     pub left_domain: FateFigures,
     pub airborne: FateFigures,
+    /// Droplets that evaporated to nothing, and the dose they took into the air; only with
+    /// evaporation.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub evaporated: Option<FateFigures>,
+    /// The liquid as it met each fate, and what evaporated; only with evaporation (without
+    /// it, the liquid at a fate is its dose).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub liquid_at_fate: Option<LiquidFigures>,
+}
+
+/// Liquid volumes at the fates, m3, and as fractions of the emitted volume.
+#[derive(Debug, Serialize)]
+pub struct LiquidFigures {
+    pub deposited_m3: f64,
+    pub targets_m3: BTreeMap<String, f64>,
+    pub ground_m3: f64,
+    pub left_domain_m3: f64,
+    pub airborne_m3: f64,
+    pub evaporated_m3: f64,
+    pub evaporated_fraction: f64,
 }
 
 #[derive(Debug, Serialize)]
@@ -172,6 +192,19 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         ground: figures(&books.ground),
         left_domain: figures(&books.left_domain),
         airborne: figures(&books.airborne),
+        evaporated: scene.evaporation().map(|_| figures(&books.evaporated)),
+        liquid_at_fate: scene.evaporation().map(|_| {
+            let l = &books.liquid;
+            LiquidFigures {
+                deposited_m3: l.targets.iter().fold(0.0, |a, v| a + v.m3()),
+                targets_m3: names.iter().cloned().zip(l.targets.iter().map(|v| v.m3())).collect(),
+                ground_m3: l.ground.m3(),
+                left_domain_m3: l.left_domain.m3(),
+                airborne_m3: l.airborne.m3(),
+                evaporated_m3: l.vapour.m3(),
+                evaporated_fraction: if emitted > 0.0 { l.vapour.m3() / emitted } else { 0.0 },
+            }
+        }),
     };
 
     let mut spectra = vec![(GENERATION.to_string(), Spectrum::of_classes(&books.generation))];

@@ -1,11 +1,16 @@
 //! The scene's `[air]`: its properties and its wind, uniform (`wind_m_s`, or `[air.wind]`
 //! with `profile = "uniform"`) or the surface layer's log profile (`profile = "log"`),
-//! with stability and a canopy. Read into [`WindField`]; every value is checked here.
+//! with stability and a canopy; its turbulence (`[air.turbulence]`, or the surface layer's)
+//! and what drives evaporation (`temperature_c`, `relative_humidity_percent`). Read into
+//! [`WindField`], [`Turbulence`] and [`Evaporation`]; every value is checked here.
 
 use super::SceneError;
 use super::error::Check;
 use crate::Vec3;
-use crate::physics::{Air, SurfaceLayer, UniformWind, WindField};
+use crate::physics::{
+    Air, Effects, Evaporation, Liquid, STANDARD_GRAVITY_M_S2, SurfaceLayer, Turbulence,
+    TurbulenceField, UniformWind, WindField, wet_bulb_depression_k,
+};
 use serde::Deserialize;
 
 #[derive(Deserialize)]
@@ -17,6 +22,18 @@ pub(super) struct AirFile {
     #[serde(deserialize_with = "super::scene_file::some_exactly")]
     pub wind_m_s: Option<[f64; 3]>,
     pub wind: Option<WindFile>,
+    pub turbulence: Option<TurbulenceFile>,
+    pub temperature_c: Option<f64>,
+    pub relative_humidity_percent: Option<f64>,
+}
+
+/// Homogeneous turbulence, for a uniform wind.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct TurbulenceFile {
+    #[serde(deserialize_with = "super::error::exactly")]
+    sigma_m_s: [f64; 3],
+    lagrangian_time_s: f64,
 }
 
 impl Default for AirFile {
@@ -27,6 +44,9 @@ impl Default for AirFile {
             viscosity_pa_s: air.viscosity_pa_s,
             wind_m_s: None,
             wind: None,
+            turbulence: None,
+            temperature_c: None,
+            relative_humidity_percent: None,
         }
     }
 }
@@ -179,4 +199,82 @@ pub(super) fn wind(
         ));
     }
     Ok(WindField::LogProfile(layer.wind()))
+}
+
+/// The air's turbulence when the scene's effects name it: the surface layer's for a log
+/// profile, or `[air.turbulence]`'s homogeneous statistics for a uniform wind.
+pub(super) fn turbulence(
+    c: &Check,
+    file: &AirFile,
+    wind: &WindField,
+    (air, liquid, effects): (Air, Liquid, Effects),
+) -> Result<Option<Turbulence>, SceneError> {
+    let air_file = file;
+    if !effects.turbulence {
+        let present = air_file.turbulence.is_some();
+        c.absent(present, "air.turbulence", "physics.effects without turbulence")?;
+        return Ok(None);
+    }
+    let field = match (wind, &air_file.turbulence) {
+        (WindField::LogProfile(w), None) => TurbulenceField::SurfaceLayer(*w),
+        (WindField::LogProfile(_), Some(_)) => {
+            return Err(c.invalid(
+                "air.turbulence",
+                "the log profile's turbulence follows from its friction velocity and stability: remove [air.turbulence]",
+            ));
+        }
+        (WindField::Uniform(_), None) => {
+            return Err(c.invalid(
+                "physics.effects",
+                "lists turbulence in a uniform wind: give [air.turbulence] sigma_m_s and lagrangian_time_s, or a log profile in [air.wind]",
+            ));
+        }
+        (WindField::Uniform(_), Some(t)) => {
+            let sigma = c.point("air.turbulence.sigma_m_s", t.sigma_m_s)?;
+            if sigma.min_element() <= 0.0 || sigma.max_element() > 20.0 {
+                return Err(c.invalid(
+                    "air.turbulence.sigma_m_s",
+                    "each standard deviation must be above 0 and at most 20 m/s",
+                ));
+            }
+            let time =
+                c.within("air.turbulence.lagrangian_time_s", t.lagrangian_time_s, 1e-4, 1e4)?;
+            TurbulenceField::Homogeneous { sigma_m_s: sigma, lagrangian_time_s: time }
+        }
+    };
+    let gravity = if effects.gravity { STANDARD_GRAVITY_M_S2 } else { 0.0 };
+    Ok(Some(Turbulence::new(field, air, liquid, gravity)))
+}
+
+/// The air's temperature and humidity, C and %, when given.
+pub(super) fn weather(c: &Check, air: &AirFile) -> Result<Option<(f64, f64)>, SceneError> {
+    match (air.temperature_c, air.relative_humidity_percent) {
+        (None, None) => Ok(None),
+        (Some(t), Some(rh)) => Ok(Some((
+            c.within("air.temperature_c", t, -20.0, 50.0)?,
+            c.within("air.relative_humidity_percent", rh, 0.0, 100.0)?,
+        ))),
+        (Some(_), None) => Err(c.invalid("air.temperature_c", "needs relative_humidity_percent")),
+        (None, Some(_)) => Err(c.invalid("air.relative_humidity_percent", "needs temperature_c")),
+    }
+}
+
+/// Evaporation when the scene's effects name it, driven by the air's wet-bulb depression.
+pub(super) fn evaporation(
+    c: &Check,
+    weather: Option<(f64, f64)>,
+    air: &Air,
+    liquid_density_kg_m3: f64,
+    named: bool,
+) -> Result<Option<Evaporation>, SceneError> {
+    if !named {
+        return Ok(None);
+    }
+    let (t, rh) = weather.ok_or_else(|| {
+        c.invalid(
+            "physics.effects",
+            "lists evaporation: give [air] temperature_c and relative_humidity_percent",
+        )
+    })?;
+    Ok(Some(Evaporation::new(air, liquid_density_kg_m3, wet_bulb_depression_k(t, rh))))
 }

@@ -26,7 +26,7 @@ use crate::bodies::Motion;
 use crate::geometry::{Aabb, Placement, Target, World};
 use crate::nozzle::Nozzle;
 use crate::output::ScaleKind;
-use crate::physics::{Air, Effects, Liquid, Terms, WindField};
+use crate::physics::{Air, Effects, Evaporation, Liquid, Terms, Turbulence, WindField};
 use crate::spray::{Accuracy, BookLayout};
 use parry3d_f64::math::Pose;
 use std::ops::RangeInclusive;
@@ -46,6 +46,12 @@ pub struct Scene {
     pub(crate) end_time_s: f64,
     pub(crate) air: Air,
     pub(crate) wind: WindField,
+    /// The air's gusts, when the scene's effects name turbulence.
+    pub(crate) turbulence: Option<Turbulence>,
+    /// The air's temperature, C, and relative humidity, %, when given.
+    pub(crate) weather: Option<(f64, f64)>,
+    /// The d^2 law in this air, when the scene's effects name evaporation.
+    pub(crate) evaporation: Option<Evaporation>,
     pub(crate) liquid: Liquid,
     pub(crate) effects: Effects,
     pub(crate) accuracy: Accuracy,
@@ -187,9 +193,26 @@ impl Scene {
         })
     }
 
-    /// The force terms the scene's effects name.
+    /// The terms the scene's effects name.
     pub fn terms(&self) -> Terms {
-        Terms::of(self.effects, self.air, self.liquid)
+        Terms {
+            turbulence: self.turbulence,
+            evaporation: self.evaporation,
+            ..Terms::of(self.effects, self.air, self.liquid)
+        }
+    }
+
+    pub fn turbulence(&self) -> Option<&Turbulence> {
+        self.turbulence.as_ref()
+    }
+
+    /// The air's temperature, C, and relative humidity, %, when the scene gives them.
+    pub fn weather(&self) -> Option<(f64, f64)> {
+        self.weather
+    }
+
+    pub fn evaporation(&self) -> Option<&Evaporation> {
+        self.evaporation.as_ref()
     }
 
     /// The largest diameter any nozzle draws, m.

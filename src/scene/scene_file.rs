@@ -50,13 +50,19 @@ struct SceneFile {
 #[serde(deny_unknown_fields, default)]
 struct LiquidFile {
     density_kg_m3: f64,
-    /// Concentration of what does not evaporate (active ingredient, adjuvants, tracer).
-    nonvolatile_g_per_l: f64,
+    /// What does not evaporate (active ingredient, adjuvants, tracer), as a concentration
+    /// or as a fraction of the liquid's volume.
+    nonvolatile_g_per_l: Option<f64>,
+    nonvolatile_fraction: Option<f64>,
 }
 
 impl Default for LiquidFile {
     fn default() -> Self {
-        Self { density_kg_m3: Liquid::default().density_kg_m3, nonvolatile_g_per_l: 0.0 }
+        Self {
+            density_kg_m3: Liquid::default().density_kg_m3,
+            nonvolatile_g_per_l: None,
+            nonvolatile_fraction: None,
+        }
     }
 }
 
@@ -72,6 +78,8 @@ enum Effect {
     Gravity,
     Drag,
     Buoyancy,
+    Turbulence,
+    Evaporation,
 }
 
 #[derive(Deserialize)]
@@ -265,24 +273,39 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         viscosity_pa_s: c.positive("air.viscosity_pa_s", file.air.viscosity_pa_s)?,
     };
     let density_kg_m3 = c.positive("liquid.density_kg_m3", file.liquid.density_kg_m3)?;
-    let liquid = Liquid {
-        density_kg_m3,
-        // g/L is kg/m3; what is dissolved cannot weigh more than the liquid.
-        nonvolatile_kg_m3: c.within(
-            "liquid.nonvolatile_g_per_l",
-            file.liquid.nonvolatile_g_per_l,
-            0.0,
-            density_kg_m3,
-        )?,
-    };
+    // g/L is kg/m3; what is dissolved cannot weigh more than the liquid. A volume fraction
+    // is taken at the liquid's density: the residue it dries to.
+    let nonvolatile_kg_m3 =
+        match (file.liquid.nonvolatile_g_per_l, file.liquid.nonvolatile_fraction) {
+            (Some(_), Some(_)) => {
+                return Err(c.invalid(
+                    "liquid.nonvolatile_fraction",
+                    "give either nonvolatile_fraction or nonvolatile_g_per_l",
+                ));
+            }
+            (Some(g), None) => c.within("liquid.nonvolatile_g_per_l", g, 0.0, density_kg_m3)?,
+            (None, Some(f)) => {
+                c.within("liquid.nonvolatile_fraction", f, 0.0, 1.0)? * density_kg_m3
+            }
+            (None, None) => 0.0,
+        };
+    let liquid = Liquid { density_kg_m3, nonvolatile_kg_m3 };
     let has = |e| file.physics.effects.contains(&e);
     let effects = Effects {
         gravity: has(Effect::Gravity),
         drag: has(Effect::Drag),
         buoyancy: has(Effect::Buoyancy),
+        turbulence: has(Effect::Turbulence),
+        evaporation: has(Effect::Evaporation),
     };
     if effects.buoyancy && !effects.gravity {
         return Err(c.invalid("physics.effects", "lists buoyancy without gravity"));
+    }
+    if (effects.turbulence || effects.evaporation) && !effects.drag {
+        return Err(c.invalid(
+            "physics.effects",
+            "lists turbulence or evaporation without drag: the air acts on droplets through drag",
+        ));
     }
     let a = &file.accuracy;
     let accuracy = Accuracy {
@@ -408,6 +431,9 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         .zip(ground_z_m)
         .map(|(top, ground)| top - ground);
     let wind = air_file::wind(&c, &file.air, ground_z_m, canopy_top_m)?;
+    let turbulence = air_file::turbulence(&c, &file.air, &wind, (air, liquid, effects))?;
+    let weather = air_file::weather(&c, &file.air)?;
+    let evaporation = air_file::evaporation(&c, weather, &air, density_kg_m3, effects.evaporation)?;
     let transverse = transverse(&c, file.outputs.transverse.as_ref(), &targets)?;
     let name = file.name.clone().unwrap_or_else(|| {
         path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
@@ -422,6 +448,9 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         end_time_s,
         air,
         wind,
+        turbulence,
+        weather,
+        evaporation,
         liquid,
         effects,
         accuracy,

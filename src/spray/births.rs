@@ -79,8 +79,7 @@ impl<'s> Births<'s> {
             nonvolatile_kg,
             volume: Volume::from_m3(self.weights[n] * own_m3),
         };
-        let droplet =
-            Droplet { state: State { position, velocity }, diameter_m, nonvolatile_kg, rng };
+        let droplet = Droplet::new(State { position, velocity }, diameter_m, nonvolatile_kg, rng);
         (birth, droplet)
     }
 

@@ -495,13 +495,45 @@ pub struct BookLayout {
     pub ground_map: Option<GroundMap>,
 }
 
-/// Every account of a run.
+/// The liquid as the droplets met their fates, and what evaporated on the way. The other
+/// accounts count the liquid as sprayed, the dose: what a tracer in it measures.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct LiquidBook {
+    pub targets: Vec<Volume>,
+    pub ground: Volume,
+    pub left_domain: Volume,
+    pub airborne: Volume,
+    /// Evaporated from every droplet, those that evaporated to nothing included.
+    pub vapour: Volume,
+}
+
+impl LiquidBook {
+    fn merge(&mut self, other: &LiquidBook) {
+        self.targets.iter_mut().zip(&other.targets).for_each(|(a, b)| *a += *b);
+        self.ground += other.ground;
+        self.left_domain += other.left_domain;
+        self.airborne += other.airborne;
+        self.vapour += other.vapour;
+    }
+
+    /// All the liquid that met a fate, and the vapour: the emitted volume, exactly.
+    pub fn total(&self) -> Volume {
+        let fates = self.ground + self.left_domain + self.airborne + self.vapour;
+        self.targets.iter().fold(fates, |a, &v| a + v)
+    }
+}
+
+/// Every account of a run. Volumes are the liquid as sprayed (the dose a tracer measures)
+/// except in `liquid`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Books {
     pub emitted: Tally,
     pub ground: Tally,
     pub left_domain: Tally,
     pub airborne: Tally,
+    /// Droplets that evaporated to nothing, with the dose they carried into the air.
+    pub evaporated: Tally,
+    pub liquid: LiquidBook,
     pub targets: Vec<Tally>,
     pub triangles: Vec<TriangleDeposit>,
     pub organs: Vec<OrganBook>,
@@ -525,6 +557,11 @@ impl Books {
             ground: Tally::default(),
             left_domain: Tally::default(),
             airborne: Tally::default(),
+            evaporated: Tally::default(),
+            liquid: LiquidBook {
+                targets: vec![Volume::default(); layout.targets],
+                ..LiquidBook::default()
+            },
             targets: vec![Tally::default(); layout.targets],
             triangles: vec![TriangleDeposit::default(); layout.triangles],
             organs: vec![OrganBook::default(); layout.organs],
@@ -544,17 +581,24 @@ impl Books {
         let v = birth.volume;
         self.emitted.add(v);
         self.generation.add(birth.diameter_m, v);
+        let d = outcome.diameter_m;
+        let liquid = if d == birth.diameter_m {
+            v
+        } else {
+            Volume::from_m3(v.m3() * (d / birth.diameter_m).powi(3))
+        };
+        self.liquid.vapour += v.saturating_sub(liquid);
         match outcome.fate {
             Fate::Deposited { target, triangle, backface } => {
-                let d = outcome.diameter_m;
                 self.targets[target as usize].add(v);
+                self.liquid.targets[target as usize] += liquid;
                 let t = &mut self.triangles[triangle as usize];
                 if backface {
                     t.back.add(v)
                 } else {
                     t.front.add(v)
                 }
-                self.deposited[target as usize].add(d, v);
+                self.deposited[target as usize].add(d, liquid);
                 self.arrival[target as usize].add(d, outcome.time_s - birth.time_s, v);
                 if let Some(tr) = &mut self.transverse
                     && tr.spec.target == target as usize
@@ -563,7 +607,7 @@ impl Books {
                 }
                 let organ = world.organ_of(triangle);
                 if organ != NO_ORGAN {
-                    let real = v.m3() / sphere_volume_m3(d);
+                    let real = v.m3() / sphere_volume_m3(birth.diameter_m);
                     let stain = std::f64::consts::FRAC_PI_4 * (self.spread_factor * d).powi(2);
                     let o = &mut self.organs[organ as usize];
                     o.real += Droplets::from_si(real);
@@ -573,12 +617,20 @@ impl Books {
             }
             Fate::Ground => {
                 self.ground.add(v);
+                self.liquid.ground += liquid;
                 if let Some(map) = &mut self.ground_map {
                     map.add(outcome.position.x, outcome.position.y, v);
                 }
             }
-            Fate::LeftDomain => self.left_domain.add(v),
-            Fate::Airborne => self.airborne.add(v),
+            Fate::LeftDomain => {
+                self.left_domain.add(v);
+                self.liquid.left_domain += liquid;
+            }
+            Fate::Airborne => {
+                self.airborne.add(v);
+                self.liquid.airborne += liquid;
+            }
+            Fate::Evaporated => self.evaporated.add(v),
         }
         self.work.steps += outcome.steps as u64;
         self.work.rejected_steps += outcome.rejected_steps as u64;
@@ -598,6 +650,8 @@ impl Books {
         self.ground.merge(&other.ground);
         self.left_domain.merge(&other.left_domain);
         self.airborne.merge(&other.airborne);
+        self.evaporated.merge(&other.evaporated);
+        self.liquid.merge(&other.liquid);
         self.targets.iter_mut().zip(&other.targets).for_each(|(a, b)| a.merge(b));
         for (a, b) in self.triangles.iter_mut().zip(&other.triangles) {
             a.front.merge(&b.front);
@@ -635,14 +689,17 @@ impl Books {
         t
     }
 
-    /// |emitted - sum of fates| / emitted, from the exact books converted once to f64.
+    /// The larger of |emitted - sum of fates| / emitted for the doses, and for the liquid at
+    /// the fates with the vapour; from the exact books converted once to f64.
     pub fn mass_balance_rel_error(&self) -> f64 {
-        let fates = self.deposited_total().volume
+        let doses = self.deposited_total().volume
             + self.ground.volume
             + self.left_domain.volume
-            + self.airborne.volume;
-        let (e, f) = (self.emitted.volume.m3(), fates.m3());
-        if e == 0.0 { 0.0 } else { (e - f).abs() / e }
+            + self.airborne.volume
+            + self.evaporated.volume;
+        let e = self.emitted.volume.m3();
+        let off = |f: Volume| (e - f.m3()).abs();
+        if e == 0.0 { 0.0 } else { off(doses).max(off(self.liquid.total())) / e }
     }
 }
 

@@ -6,7 +6,7 @@ use super::impact::{Impact, ImpactModel, ImpactOutcome};
 use super::{Birth, Fate, Outcome};
 use crate::Vec3;
 use crate::geometry::{Crossing, World};
-use crate::physics::{Droplet, Force, Frozen, Integrator, Motion, Stepper, Wind};
+use crate::physics::{Droplet, Frozen, Integrator, Motion, Stepped, Stepper, Term, Wind};
 
 /// How accurately flights are integrated.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,12 +63,12 @@ pub struct Course<'a, F, W, S> {
 }
 
 /// A droplet in flight.
-pub struct Flight<'c, 'a, F: Force, W, S> {
+pub struct Flight<'c, 'a, F: Term, W, S> {
     course: &'c Course<'a, F, W, S>,
     droplet: Droplet,
-    /// The terms' view of the droplet: taken at birth, and again whenever a term changes
-    /// the droplet (none does yet).
-    terms: F::Frozen,
+    /// The terms' view of the droplet: taken at birth, and again after every step when a
+    /// term changes the droplet.
+    frozen: F::Frozen,
     t: f64,
     h: f64,
     /// The noise of the step being tried: kept when a step is rejected, so that the retry,
@@ -85,7 +85,7 @@ pub enum Step {
     Ended(Outcome),
 }
 
-impl<'a, F: Force, W: Wind, S: Stepper> Course<'a, F, W, S> {
+impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
     /// Flies one droplet from its birth to its fate, or to the end time.
     pub fn fly(&self, birth: &Birth, droplet: Droplet) -> Outcome {
         let mut flight = self.start(birth, droplet);
@@ -97,10 +97,11 @@ impl<'a, F: Force, W: Wind, S: Stepper> Course<'a, F, W, S> {
     }
 
     /// The droplet at its birth, for a caller that steps it itself (to watch each step).
-    pub fn start<'c>(&'c self, birth: &Birth, droplet: Droplet) -> Flight<'c, 'a, F, W, S> {
+    pub fn start<'c>(&'c self, birth: &Birth, mut droplet: Droplet) -> Flight<'c, 'a, F, W, S> {
+        self.motion.terms.at_birth(&mut droplet);
         Flight {
             course: self,
-            terms: self.motion.forces.freeze(&droplet),
+            frozen: self.motion.terms.freeze(&droplet),
             droplet,
             t: birth.time_s,
             h: self.accuracy.max_step_s,
@@ -111,7 +112,7 @@ impl<'a, F: Force, W: Wind, S: Stepper> Course<'a, F, W, S> {
     }
 }
 
-impl<F: Force, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
+impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
     pub fn droplet(&self) -> &Droplet {
         &self.droplet
     }
@@ -121,18 +122,35 @@ impl<F: Force, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
     pub fn step(&mut self) -> Step {
         let c = self.course;
         let remaining = c.end_time_s - self.t;
+        let position = self.droplet.state.position;
+        if F::CHANGES && self.droplet.diameter_m == 0.0 {
+            return Step::Ended(self.end(Fate::Evaporated, self.t, position, false, false));
+        }
         if remaining <= 0.0 || self.steps >= c.accuracy.max_steps {
-            let position = self.droplet.state.position;
             return Step::Ended(self.end(Fate::Airborne, self.t, position, remaining > 0.0, false));
         }
-        let step = self.h.min(remaining);
+        let mut step = self.h.min(remaining);
         let noise = if F::STOCHASTIC {
             *self.noise.get_or_insert_with(|| self.droplet.standard_normals())
         } else {
             Vec3::ZERO
         };
-        let frozen = Frozen { terms: self.terms, noise };
+        let frozen = Frozen { terms: self.frozen, noise };
         let state = self.droplet.state;
+        // What the terms hold fixed over the step bounds it; they change the droplet after it.
+        let air = if F::CHANGES {
+            let air = c.motion.air_seen(&frozen, &state, self.t);
+            let tolerance = c.accuracy.tolerance_m;
+            step = step.min(c.motion.terms.longest_step_s(
+                &self.frozen,
+                &self.droplet,
+                air,
+                tolerance,
+            ));
+            air
+        } else {
+            Vec3::ZERO
+        };
         let advance = c.stepper.advance((c.motion, &frozen, &state, self.t), step);
         let growth = if S::ADAPTIVE {
             step_growth(advance.error_m, c.accuracy.tolerance_m, S::ERROR_ORDER)
@@ -192,6 +210,11 @@ impl<F: Force, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         }
         self.droplet.state = advance.state;
         self.t = t1;
+        if F::CHANGES {
+            let stepped = Stepped { before: state, air_m_s: air, step_s: step, noise };
+            c.motion.terms.change(&self.frozen, &mut self.droplet, &stepped);
+            self.frozen = c.motion.terms.freeze(&self.droplet);
+        }
         self.h = (step * growth).min(c.accuracy.max_step_s).min(near);
         Step::Accepted { step_s: step }
     }
@@ -288,7 +311,7 @@ mod tests {
         let world = World::build(&[plate], 0.0, domain);
         let b = birth(Vec3::new(0.01, 0.02, 1.0), Vec3::new(0.0, 0.0, -30.0), 2e-3);
         let accuracy = Accuracy { max_steps: 10, ..accuracy(1e-2, 1.0) };
-        let motion = Motion { forces: (), wind: UniformWind(Vec3::ZERO) };
+        let motion = Motion { terms: (), wind: UniformWind(Vec3::ZERO) };
         let course = Course {
             motion: &motion,
             stepper: Exponential,
@@ -310,7 +333,7 @@ mod tests {
         sigma: f64,
     }
 
-    impl Force for Kick {
+    impl Term for Kick {
         const STOCHASTIC: bool = true;
         type Frozen = ();
         fn freeze(&self, _: &Droplet) {}
@@ -322,7 +345,7 @@ mod tests {
     #[test]
     fn a_rejected_step_leaves_no_trace_in_a_stochastic_path() {
         let base = still_air();
-        let motion = Motion { forces: (base.forces, Kick { sigma: 50.0 }), wind: base.wind };
+        let motion = Motion { terms: (base.terms, Kick { sigma: 50.0 }), wind: base.wind };
         let world = open_air();
         let accuracy = accuracy(1e-7, 0.05);
         let course = Course {
@@ -366,10 +389,10 @@ mod tests {
         let b = birth(Vec3::new(0.0, 0.0, 1.0), Vec3::new(3.0, 0.0, -10.0), 120e-6);
         let start = || droplet(120e-6, b.position, b.velocity);
         let named = still_air();
-        let with_nothing = Motion { forces: (named.forces, ()), wind: named.wind };
+        let with_nothing = Motion { terms: (named.terms, ()), wind: named.wind };
         let with_silent_kick =
-            Motion { forces: (named.forces, Kick { sigma: 0.0 }), wind: named.wind };
-        fn run<F: Force>(
+            Motion { terms: (named.terms, Kick { sigma: 0.0 }), wind: named.wind };
+        fn run<F: Term>(
             motion: &Motion<F, UniformWind>,
             world: &World,
             accuracy: &Accuracy,

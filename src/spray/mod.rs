@@ -1,5 +1,5 @@
 //! A run, in named stages: births (the nozzles' droplets, drawn on demand) -> flights (steps
-//! of the composed forces) -> contact (the world) -> impact (the impact model) -> books (exact
+//! of the composed terms) -> contact (the world) -> impact (the impact model) -> books (exact
 //! accumulators of every reported figure). Droplets stream through the threads in blocks;
 //! nothing per droplet is kept unless the scene asks for it, so memory does not grow with
 //! the droplet count. The stepping core does no I/O; progress is reported through a callback.
@@ -21,8 +21,8 @@ pub use impact::{EverythingStays, Impact, ImpactModel, ImpactOutcome};
 use crate::Vec3;
 use crate::geometry::World;
 use crate::physics::{
-    DormandPrince, Droplet, ExplicitEuler, Exponential, Force, Integrator, Motion, Rk4, State,
-    Stepper, Terms, Wind, WindField, WithForces,
+    DormandPrince, Droplet, ExplicitEuler, Exponential, Integrator, Motion, Rk4, State, Stepper,
+    Term, Terms, Wind, WindField, WithTerms,
 };
 use crate::scene::Scene;
 use rand::SeedableRng;
@@ -59,6 +59,8 @@ pub enum Fate {
     LeftDomain,
     /// Still in the air at the end time (or stopped at the step limit).
     Airborne,
+    /// Evaporated to nothing in the air (a liquid without residue).
+    Evaporated,
 }
 
 /// A droplet's fate with when and where it met it.
@@ -102,12 +104,8 @@ pub fn fly_one(
 ) -> Outcome {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(birth.index as u64);
-    let droplet = Droplet {
-        state: State { position: birth.position, velocity: birth.velocity },
-        diameter_m: birth.diameter_m,
-        nonvolatile_kg: birth.nonvolatile_kg,
-        rng,
-    };
+    let state = State { position: birth.position, velocity: birth.velocity };
+    let droplet = Droplet::new(state, birth.diameter_m, birth.nonvolatile_kg, rng);
     struct One<'a> {
         birth: &'a Birth,
         droplet: Droplet,
@@ -118,7 +116,7 @@ pub fn fly_one(
         fn end_time_s(&self) -> f64 {
             self.end_time_s
         }
-        fn fly<F: Force, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Outcome {
+        fn fly<F: Term, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Outcome {
             course.fly(self.birth, self.droplet)
         }
     }
@@ -130,10 +128,10 @@ pub fn fly_one(
 trait Flights {
     type Output;
     fn end_time_s(&self) -> f64;
-    fn fly<F: Force, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Self::Output;
+    fn fly<F: Term, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Self::Output;
 }
 
-/// Composes the course of `job`'s flights: the terms (as [`WithForces`]), then the wind
+/// Composes the course of `job`'s flights: the terms (as [`WithTerms`]), then the wind
 /// field and the integrator's stepper, so that each combination gets its own compiled
 /// flight loop.
 struct Compose<'a, J> {
@@ -143,18 +141,18 @@ struct Compose<'a, J> {
     job: J,
 }
 
-impl<J: Flights> WithForces for Compose<'_, J> {
+impl<J: Flights> WithTerms for Compose<'_, J> {
     type Output = J::Output;
-    fn with<F: Force>(self, forces: F) -> J::Output {
+    fn with<F: Term>(self, terms: F) -> J::Output {
         match self.wind {
-            WindField::Uniform(wind) => self.stepper(&Motion { forces, wind }),
-            WindField::LogProfile(wind) => self.stepper(&Motion { forces, wind }),
+            WindField::Uniform(wind) => self.stepper(&Motion { terms, wind }),
+            WindField::LogProfile(wind) => self.stepper(&Motion { terms, wind }),
         }
     }
 }
 
 impl<J: Flights> Compose<'_, J> {
-    fn stepper<F: Force, W: Wind>(self, motion: &Motion<F, W>) -> J::Output {
+    fn stepper<F: Term, W: Wind>(self, motion: &Motion<F, W>) -> J::Output {
         match self.accuracy.integrator {
             Integrator::Exponential => self.course(motion, Exponential),
             Integrator::Euler => self.course(motion, ExplicitEuler),
@@ -163,7 +161,7 @@ impl<J: Flights> Compose<'_, J> {
         }
     }
 
-    fn course<F: Force, W: Wind, S: Stepper>(self, motion: &Motion<F, W>, stepper: S) -> J::Output {
+    fn course<F: Term, W: Wind, S: Stepper>(self, motion: &Motion<F, W>, stepper: S) -> J::Output {
         let end_time_s = self.job.end_time_s();
         self.job.fly(Course {
             motion,
@@ -194,7 +192,7 @@ impl Flights for FlyAll<'_> {
     /// Blocks of droplets are flown in parallel, each into a book taken from a pool (one
     /// per busy thread: a book holds every triangle). The books are exact, so how the
     /// blocks fall on the books does not change their sum.
-    fn fly<F: Force, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Books {
+    fn fly<F: Term, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Books {
         let layout = self.scene.book_layout(self.world);
         let pool: Mutex<Vec<Books>> = Mutex::new(Vec::new());
         let blocks = self.births.len().div_ceil(BLOCK);

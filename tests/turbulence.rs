@@ -1,0 +1,245 @@
+//! Turbulent dispersion: the Langevin model keeps well-mixed tracers well mixed in an
+//! inhomogeneous surface layer, tracers in homogeneous turbulence spread by Taylor's law,
+//! and the spread of falling droplets follows Csanady's time scales and has converged at
+//! the loosest tolerance. (Thread counts: tests/evaporation.rs runs a turbulent scene.)
+
+use dropcast::Vec3;
+use dropcast::geometry::{Aabb, World};
+use dropcast::physics::{
+    Air, Effects, Integrator, Liquid, STANDARD_GRAVITY_M_S2, State, SurfaceLayer, Terms,
+    Turbulence, TurbulenceField, WindField,
+};
+use dropcast::spray::{Accuracy, Birth, Collision, Fate, Volume, fly_one};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal, Uniform};
+
+fn layer(roughness_m: f64, inverse_obukhov_per_m: f64) -> SurfaceLayer {
+    SurfaceLayer {
+        toward: Vec3::X,
+        reference_speed_m_s: 3.0,
+        reference_height_m: 2.0,
+        roughness_length_m: roughness_m,
+        displacement_height_m: 0.0,
+        inverse_obukhov_length_per_m: inverse_obukhov_per_m,
+        canopy_height_m: 0.0,
+        canopy_attenuation: 0.0,
+        ground_z_m: 0.0,
+    }
+}
+
+fn normals(rng: &mut ChaCha8Rng) -> Vec3 {
+    let mut draw = || StandardNormal.sample(rng);
+    Vec3::new(draw(), draw(), draw())
+}
+
+/// Chi-square of tracer heights over `bins` equal bins of [floor, top] against uniform.
+fn chi_square(heights: &[f64], floor: f64, top: f64, bins: usize) -> f64 {
+    let mut counts = vec![0usize; bins];
+    for &z in heights {
+        let i = ((z - floor) / (top - floor) * bins as f64) as usize;
+        counts[i.min(bins - 1)] += 1;
+    }
+    let expected = heights.len() as f64 / bins as f64;
+    counts.iter().map(|&n| (n as f64 - expected).powi(2) / expected).sum()
+}
+
+/// Tracers spread uniformly between the floor and a lid, with gusts from the one-point
+/// distribution at their heights, followed for `time_s` with steps of a tenth of their
+/// vertical time scale (at most `max_step_s`), reflected at the floor by the model and at
+/// the lid here.
+fn mix(
+    turbulence: &Turbulence,
+    wind: &WindField,
+    top: f64,
+    time_s: f64,
+    max_step_s: f64,
+) -> Vec<f64> {
+    let floor = turbulence.floor_z_m;
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let start = Uniform::new(floor, top).unwrap();
+    (0..20_000)
+        .map(|_| {
+            let z = start.sample(&mut rng);
+            let position = Vec3::new(0.0, 0.0, z);
+            let mut tracer =
+                State { position, velocity: turbulence.draw_gust(z, normals(&mut rng)) };
+            let mut t = 0.0;
+            while t < time_s {
+                let at = turbulence.statistics(tracer.position.z);
+                let h = (0.1 * at.lagrangian_time_s.z).min(max_step_s).min(time_s - t);
+                let mean = wind.velocity_at(tracer.position);
+                turbulence.follow(&mut tracer, mean, h, normals(&mut rng));
+                if tracer.position.z > top {
+                    tracer.position.z = 2.0 * top - tracer.position.z;
+                    tracer.velocity.z = -tracer.velocity.z;
+                }
+                t += h;
+            }
+            tracer.position.z
+        })
+        .collect()
+}
+
+#[test]
+fn well_mixed_tracers_stay_well_mixed_in_the_surface_layer() {
+    // 9 degrees of freedom: the chi-square's 0.1 % point is 27.88. Without Thomson's drift
+    // term the unstable layer gives 901; with the statistics taken at each step's start
+    // instead of its midpoint, the neutral one gives 44.
+    const CHI_SQUARE_999: f64 = 27.88;
+    let canopy = SurfaceLayer {
+        roughness_length_m: 0.1,
+        displacement_height_m: 0.7,
+        canopy_height_m: 1.0,
+        canopy_attenuation: 2.5,
+        ..layer(0.1, 0.0)
+    };
+    for (name, layer) in [
+        ("neutral", layer(0.05, 0.0)),
+        ("unstable, L = -10 m", layer(0.05, -0.1)),
+        ("stable, L = 20 m", layer(0.05, 0.05)),
+        ("neutral over a canopy", canopy),
+    ] {
+        let wind = layer.wind();
+        let turbulence = Turbulence::new(
+            TurbulenceField::SurfaceLayer(wind),
+            Air::default(),
+            Liquid::default(),
+            0.0,
+        );
+        let top = 10.0;
+        let heights = mix(&turbulence, &WindField::LogProfile(wind), top, 30.0, 0.5);
+        let chi2 = chi_square(&heights, turbulence.floor_z_m, top, 10);
+        assert!(chi2 < CHI_SQUARE_999, "{name}: chi-square {chi2:.1} over 10 height bins");
+    }
+}
+
+fn open_air() -> World {
+    let far = 1e5;
+    World::build(&[], -far, Aabb { min: Vec3::splat(-far), max: Vec3::splat(far) })
+}
+
+fn accuracy(tolerance_m: f64) -> Accuracy {
+    Accuracy {
+        tolerance_m,
+        max_step_s: 1.0,
+        max_steps: 100_000_000,
+        integrator: Integrator::Exponential,
+        collision: Collision::Ray,
+    }
+}
+
+fn birth(index: u32, position: Vec3, diameter_m: f64) -> Birth {
+    Birth {
+        index,
+        nozzle: 0,
+        time_s: 0.0,
+        position,
+        velocity: Vec3::ZERO,
+        diameter_m,
+        nonvolatile_kg: 0.0,
+        volume: Volume::from_m3(1e-12),
+    }
+}
+
+#[test]
+fn tracers_in_homogeneous_turbulence_spread_by_taylors_law() {
+    // 1 um droplets (relaxation time 3 us) without gravity follow the air.
+    let (sigma, time_scale) = (0.5, 0.2);
+    let field = TurbulenceField::Homogeneous {
+        sigma_m_s: Vec3::splat(sigma),
+        lagrangian_time_s: time_scale,
+    };
+    let terms = Terms {
+        turbulence: Some(Turbulence::new(field, Air::default(), Liquid::default(), 0.0)),
+        ..Terms::of(Effects { drag: true, ..Effects::default() }, Air::default(), Liquid::default())
+    };
+    let world = open_air();
+    let accuracy = accuracy(1e-3);
+    let droplets = 4000;
+    // Taylor (1921) for an exponential autocorrelation: 2 sigma^2 T [t - T (1 - e^(-t/T))],
+    // sigma^2 t^2 at short times and 2 sigma^2 T t at long ones.
+    let taylor = |t: f64| {
+        2.0 * sigma * sigma * time_scale * (t - time_scale * (1.0 - (-t / time_scale).exp()))
+    };
+    for (t, limit) in [
+        (0.02 * time_scale, sigma * sigma * (0.02 * time_scale).powi(2)),
+        (50.0 * time_scale, 2.0 * sigma * sigma * time_scale * 50.0 * time_scale),
+    ] {
+        let mut sum = 0.0;
+        for i in 0..droplets {
+            let b = birth(i, Vec3::ZERO, 1e-6);
+            let o = fly_one(&terms, Vec3::ZERO, &world, &accuracy, (&b, 3), t);
+            assert_eq!(o.fate, Fate::Airborne);
+            sum += o.position.length_squared();
+        }
+        // Three components of 4 000 tracers: the variance is known to sqrt(2/12 000) =
+        // 1.3 %, so 5 % is four of its standard errors.
+        let variance = sum / (3.0 * droplets as f64);
+        let (exact, rel) = (taylor(t), variance / limit - 1.0);
+        println!("t {t}: rel {rel:.4} vs exact {:.4}", variance / exact - 1.0);
+        assert!(
+            rel.abs() < 0.05,
+            "t = {t} s: variance {variance:.3e} m2 against Taylor's limit {limit:.3e} ({exact:.3e} exact)"
+        );
+    }
+}
+
+#[test]
+fn falling_droplets_spread_by_csanadys_time_scales_at_every_tolerance() {
+    // 100 um droplets fall at 0.27 m/s through homogeneous turbulence (sigma 0.5 m/s,
+    // T 0.2 s): they cross the eddies, and their time scale across the fall shrinks by
+    // sqrt(1 + 4 (v/sigma)^2) = 1.47, along it by sqrt(1 + (v/sigma)^2) = 1.14.
+    let (sigma, time_scale) = (0.5, 0.2);
+    let field = TurbulenceField::Homogeneous {
+        sigma_m_s: Vec3::splat(sigma),
+        lagrangian_time_s: time_scale,
+    };
+    let terms = Terms {
+        turbulence: Some(Turbulence::new(
+            field,
+            Air::default(),
+            Liquid::default(),
+            STANDARD_GRAVITY_M_S2,
+        )),
+        ..Terms::of(
+            Effects { gravity: true, drag: true, ..Effects::default() },
+            Air::default(),
+            Liquid::default(),
+        )
+    };
+    let world = open_air();
+    let fall_m_s = 0.2697;
+    let r = fall_m_s / sigma;
+    let across = time_scale / (1.0 + 4.0 * r * r).sqrt();
+    let t = 10.0;
+    let taylor = |tl: f64| 2.0 * sigma * sigma * tl * (t - tl * (1.0 - (-t / tl).exp()));
+    let droplets = 3000;
+    let spread = |tolerance: f64| {
+        let accuracy = accuracy(tolerance);
+        let mut sum = 0.0;
+        for i in 0..droplets {
+            let mut b = birth(i, Vec3::ZERO, 100e-6);
+            b.velocity = Vec3::new(0.0, 0.0, -fall_m_s);
+            let o = fly_one(&terms, Vec3::ZERO, &world, &accuracy, (&b, 5), t);
+            assert!(o.position.is_finite());
+            sum += o.position.x * o.position.x + o.position.y * o.position.y;
+        }
+        sum / (2.0 * droplets as f64)
+    };
+    let (loose, tight) = (spread(1e-2), spread(1e-3));
+    // 6 000 horizontal displacements each: the variances are known to 1.8 %, and their
+    // difference to 2.6 %; 8 % is three of those. The loosest tolerance has converged.
+    assert!(
+        (loose / tight - 1.0).abs() < 0.08,
+        "variance {loose:.3} m2 at 1e-2, {tight:.3} m2 at 1e-3"
+    );
+    // Csanady's time scale gives the spread within 10 %: the model's fall speed is g tau at
+    // the droplet's slip, which its lag behind the gusts makes a little slower than in
+    // still air (+5 % spread). Without the crossing effect, Taylor's law would give 1.4
+    // times the spread.
+    for variance in [loose, tight] {
+        let rel = variance / taylor(across) - 1.0;
+        assert!(rel.abs() < 0.1, "variance {variance:.3} m2, {rel:+.3} off Csanady's");
+    }
+}
