@@ -75,6 +75,15 @@ struct MemoryArgs {
 enum StudyCommand {
     /// What accuracy costs in time: integrators, droplet counts.
     Accuracy(StudyArgs),
+    /// The air's effects against their laws: tracers' spread in homogeneous turbulence
+    /// against Taylor's, droplets' diameters as they evaporate at 20 C and 50 %.
+    Air {
+        #[arg(long)]
+        out: PathBuf,
+        /// Tracers at each time of the dispersion study.
+        #[arg(long, default_value_t = 4000)]
+        tracers: usize,
+    },
 }
 
 #[derive(clap::Args)]
@@ -230,6 +239,7 @@ fn main() -> ExitCode {
         Command::Trace(args) => trace(&args),
         Command::Plant(args) => plant(&args),
         Command::Study { command: StudyCommand::Accuracy(args) } => study(&args),
+        Command::Study { command: StudyCommand::Air { out, tracers } } => air_study(&out, tracers),
         Command::Nozzle { command: NozzleCommand::Fit(args) } => nozzle_fit(&args),
     };
     let (code, message) = match result {
@@ -795,6 +805,29 @@ fn plant(a: &PlantArgs) -> Result<(), Failure> {
         1e4 * area,
         a.out.display()
     )
+}
+
+fn air_study(out: &Path, tracers: usize) -> Result<(), Failure> {
+    if tracers == 0 {
+        return Err(Failure::Input("--tracers must be at least 1".into()));
+    }
+    let folder = OutputFolder::claim(out, &[])?;
+    let start = Instant::now();
+    let taylor = dropcast::study::taylor(tracers);
+    for r in &taylor {
+        let _ = writeln!(
+            std::io::stderr(),
+            "  t {:>8.4} s  variance {:.4e} m2 (+- {:.1e})  Taylor {:.4e} m2  ({:+.1} %)",
+            r.time_s,
+            r.variance_m2,
+            r.variance_se_m2,
+            r.taylor_m2,
+            100.0 * (r.variance_m2 / r.taylor_m2 - 1.0)
+        );
+    }
+    let drying = dropcast::study::evaporation_paths();
+    dropcast::output::write_air_study(folder, &taylor, &drying)?;
+    say!("air study in {:.1} s; outputs in {}", start.elapsed().as_secs_f64(), out.display())
 }
 
 fn study(a: &StudyArgs) -> Result<(), Failure> {

@@ -1,4 +1,6 @@
-//! What accuracy costs: the accuracy-cost study behind `dropcast study accuracy`.
+//! Studies of the simulator itself: what accuracy costs (`dropcast study accuracy`), and
+//! the air's effects against their laws (`dropcast study air`: Taylor's dispersion, a
+//! droplet's diameter as it evaporates).
 //!
 //! Every run of a study shares the scene's births (same seed), so the integrator rows differ
 //! only by how the flights were integrated; the droplet-count rows vary the seed to measure
@@ -6,11 +8,18 @@
 //! by Dormand-Prince at a very tight tolerance for the integrators, many more droplets for
 //! the count.
 
-use crate::geometry::World;
-use crate::physics::Integrator;
+use crate::Vec3;
+use crate::geometry::{Aabb, World};
+use crate::physics::{
+    Air, Effects, Evaporation, Integrator, Liquid, Terms, Turbulence, TurbulenceField,
+    wet_bulb_depression_k,
+};
 use crate::report::{TransverseProfile, organ_rows};
 use crate::scene::Scene;
-use crate::spray::{Books, Collision, simulate};
+use crate::spray::{
+    Accuracy, Birth, Books, Collision, Fate, Volume, fly_one, simulate, sphere_volume_m3,
+};
+use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -291,4 +300,149 @@ pub fn count_law(
         droplets_for_5_percent: needed(0.05),
         droplets_for_2_percent: needed(0.02),
     })
+}
+
+/// A row of taylor.csv: tracers' displacement variance at a time in homogeneous turbulence.
+#[derive(Clone, Debug, Serialize)]
+pub struct TaylorRow {
+    pub time_s: f64,
+    /// Per component, pooled over the three.
+    pub variance_m2: f64,
+    /// Its standard error, sqrt(2 / (3 n)) of it for Gaussian displacements.
+    pub variance_se_m2: f64,
+    /// Taylor's law for an exponential autocorrelation, 2 sigma^2 T [t - T (1 - e^-t/T)].
+    pub taylor_m2: f64,
+}
+
+/// Standard deviation and Lagrangian time scale of the air study's homogeneous turbulence.
+pub const TAYLOR_SIGMA_M_S: f64 = 0.5;
+pub const TAYLOR_TIME_SCALE_S: f64 = 0.2;
+
+/// Tolerance of the air study's flights, m.
+const AIR_STUDY_TOLERANCE_M: f64 = 1e-3;
+
+fn open_air() -> (World, Accuracy) {
+    let far = 1e5;
+    let world = World::build(&[], -far, Aabb { min: Vec3::splat(-far), max: Vec3::splat(far) });
+    let accuracy = Accuracy {
+        tolerance_m: AIR_STUDY_TOLERANCE_M,
+        max_step_s: 1.0,
+        max_steps: u32::MAX,
+        integrator: Integrator::Exponential,
+        collision: Collision::Ray,
+    };
+    (world, accuracy)
+}
+
+fn at_rest(index: u32, height_m: f64, diameter_m: f64, nonvolatile_kg: f64) -> Birth {
+    Birth {
+        index,
+        nozzle: 0,
+        time_s: 0.0,
+        position: Vec3::new(0.0, 0.0, height_m),
+        velocity: Vec3::ZERO,
+        diameter_m,
+        nonvolatile_kg,
+        volume: Volume::from_m3(sphere_volume_m3(diameter_m)),
+    }
+}
+
+/// `tracers` 1 um droplets without gravity, flown through homogeneous turbulence to times
+/// from 0.01 T to 50 T: their spread against Taylor's law.
+pub fn taylor(tracers: usize) -> Vec<TaylorRow> {
+    let (sigma, t_l) = (TAYLOR_SIGMA_M_S, TAYLOR_TIME_SCALE_S);
+    let field =
+        TurbulenceField::Homogeneous { sigma_m_s: Vec3::splat(sigma), lagrangian_time_s: t_l };
+    let (air, liquid) = (Air::default(), Liquid::default());
+    let terms = Terms {
+        turbulence: Some(Turbulence::new(field, air, liquid, 0.0)),
+        ..Terms::of(Effects { drag: true, ..Effects::default() }, air, liquid)
+    };
+    let (world, accuracy) = open_air();
+    (0..=14)
+        .map(|k| {
+            let time_s = t_l * 0.01 * 5000f64.powf(k as f64 / 14.0);
+            let sum: f64 = (0..tracers as u32)
+                .into_par_iter()
+                .map(|i| {
+                    let b = at_rest(i, 0.0, 1e-6, 0.0);
+                    let o = fly_one(&terms, Vec3::ZERO, &world, &accuracy, (&b, 1), time_s);
+                    o.position.length_squared()
+                })
+                .sum();
+            let variance_m2 = sum / (3.0 * tracers as f64);
+            TaylorRow {
+                time_s,
+                variance_m2,
+                variance_se_m2: variance_m2 * (2.0 / (3.0 * tracers as f64)).sqrt(),
+                taylor_m2: 2.0
+                    * sigma
+                    * sigma
+                    * t_l
+                    * (time_s - t_l * (1.0 - (-time_s / t_l).exp())),
+            }
+        })
+        .collect()
+}
+
+/// A row of evaporation.csv: one droplet's diameter and height over its flight.
+#[derive(Clone, Debug, Serialize)]
+pub struct EvaporationRow {
+    pub start_diameter_um: f64,
+    pub nonvolatile_fraction: f64,
+    pub time_s: f64,
+    pub diameter_um: f64,
+    pub height_m: f64,
+    pub fate: &'static str,
+}
+
+/// The air of the evaporation figure: 20 C, 50 % relative humidity.
+pub const EVAPORATION_AIR: (f64, f64) = (20.0, 50.0);
+
+/// The first seconds of each flight, sampled 200 times (residues take minutes to land).
+pub const EVAPORATION_SHOWN_S: f64 = 12.0;
+
+/// Droplets of 30 to 150 um released at rest 1 m above the ground in still air at 20 C and
+/// 50 %, water and a tank mix with 1 % non-volatile: their diameter over the first
+/// seconds, and where they end.
+pub fn evaporation_paths() -> Vec<EvaporationRow> {
+    let (air, water) = (Air::default(), Liquid::default());
+    let (t, rh) = EVAPORATION_AIR;
+    let evaporation = Evaporation::new(&air, water.density_kg_m3, wet_bulb_depression_k(t, rh));
+    let terms = Terms {
+        evaporation: Some(evaporation),
+        ..Terms::of(Effects { gravity: true, drag: true, ..Effects::default() }, air, water)
+    };
+    let far = 1e5;
+    let world =
+        World::build(&[], 0.0, Aabb { min: Vec3::new(-far, -far, -1.0), max: Vec3::splat(far) });
+    let (_, accuracy) = open_air();
+    let height = 1.0;
+    let mut rows = Vec::new();
+    for fraction in [0.0, 0.01] {
+        for d_um in [30.0, 50.0, 70.0, 100.0, 150.0] {
+            let d0 = d_um * 1e-6;
+            let nonvolatile_kg = fraction * water.density_kg_m3 * sphere_volume_m3(d0);
+            let b = at_rest(0, height, d0, nonvolatile_kg);
+            let end = fly_one(&terms, Vec3::ZERO, &world, &accuracy, (&b, 1), 1e4);
+            let sampled = end.time_s.min(EVAPORATION_SHOWN_S);
+            for k in 0..=201 {
+                let time_s = if k == 201 { end.time_s } else { sampled * k as f64 / 200.0 };
+                let o = fly_one(&terms, Vec3::ZERO, &world, &accuracy, (&b, 1), time_s);
+                rows.push(EvaporationRow {
+                    start_diameter_um: d_um,
+                    nonvolatile_fraction: fraction,
+                    time_s,
+                    diameter_um: 1e6 * o.diameter_m,
+                    height_m: o.position.z,
+                    fate: match o.fate {
+                        Fate::Ground => "ground",
+                        Fate::Evaporated => "evaporated",
+                        _ => "airborne",
+                    },
+                });
+            }
+        }
+    }
+    rows
 }

@@ -66,6 +66,15 @@ pub fn write_study(
     folder.write(|staging| study_report::write(staging, rows, laws))
 }
 
+/// Writes the air study.
+pub fn write_air_study(
+    folder: OutputFolder,
+    taylor: &[crate::study::TaylorRow],
+    drying: &[crate::study::EvaporationRow],
+) -> Result<(), OutputError> {
+    folder.write(|staging| study_report::write_air(staging, taylor, drying))
+}
+
 /// Writes a plant model as OBJ, replacing only a file dropcast wrote (see [`write_file`]).
 pub fn write_plant(path: &Path, model: &PlantModel, comment: &str) -> Result<(), OutputError> {
     write_file(path, &[], |staging| {

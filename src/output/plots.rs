@@ -26,7 +26,8 @@ where
     Ok(())
 }
 
-const PALETTE: [RGBColor; 5] = [BLUE, RED, RGBColor(0, 140, 0), MAGENTA, RGBColor(200, 120, 0)];
+pub(super) const PALETTE: [RGBColor; 5] =
+    [BLUE, RED, RGBColor(0, 140, 0), MAGENTA, RGBColor(200, 120, 0)];
 
 /// Deposit per gutter across the fan, as the step line a patternator shows.
 pub fn transverse(path: &Path, profile: &TransverseProfile, scene: &str) -> PlotResult {

@@ -1,9 +1,13 @@
-//! The accuracy-cost study's table, laws and log-log figures.
+//! The studies' tables and figures: the accuracy-cost study's laws and log-log figures, the
+//! air study's spread against Taylor's law and droplets' diameters as they evaporate.
 
 use super::plots::legend;
 use super::{OutputError, fail, write_csv};
 use crate::physics::Integrator;
-use crate::study::{CountLaw, StudyRow};
+use crate::study::{
+    CountLaw, EVAPORATION_AIR, EVAPORATION_SHOWN_S, EvaporationRow, StudyRow, TAYLOR_SIGMA_M_S,
+    TAYLOR_TIME_SCALE_S, TaylorRow,
+};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -113,6 +117,124 @@ fn count_plot(path: &Path, rows: &[StudyRow]) -> PlotResult {
         (90, 520),
         ("sans-serif", 14),
     ))?;
+    root.present()?;
+    Ok(())
+}
+
+/// The air study's tables and figures: taylor.csv/svg, evaporation.csv/svg.
+pub fn write_air(
+    dir: &Path,
+    taylor: &[TaylorRow],
+    drying: &[EvaporationRow],
+) -> Result<(), OutputError> {
+    write_csv(&dir.join("taylor.csv"), taylor)?;
+    let path = dir.join("taylor.svg");
+    taylor_plot(&path, taylor).map_err(|e| fail(&path, e))?;
+    write_csv(&dir.join("evaporation.csv"), drying)?;
+    let path = dir.join("evaporation.svg");
+    evaporation_plot(&path, drying).map_err(|e| fail(&path, e))
+}
+
+/// Tracers' spread against time, with Taylor's law and its two limits.
+fn taylor_plot(path: &Path, rows: &[TaylorRow]) -> PlotResult {
+    let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let x = log_range(rows.iter().map(|r| r.time_s));
+    let y = log_range(rows.iter().map(|r| r.variance_m2));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "Tracers in homogeneous turbulence (sigma {TAYLOR_SIGMA_M_S} m/s, T {TAYLOR_TIME_SCALE_S} s)"
+            ),
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x.clone().log_scale(), y.clone().log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("time since release, s")
+        .y_desc("displacement variance per component, m2")
+        .x_label_formatter(&|v| format!("{v:.0e}"))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .draw()?;
+    let (s2, t_l) = (TAYLOR_SIGMA_M_S * TAYLOR_SIGMA_M_S, TAYLOR_TIME_SCALE_S);
+    let times: Vec<f64> =
+        (0..=100).map(|k| x.start * (x.end / x.start).powf(k as f64 / 100.0)).collect();
+    let law = |t: f64| 2.0 * s2 * t_l * (t - t_l * (1.0 - (-t / t_l).exp()));
+    let grey = RGBColor(150, 150, 150);
+    chart
+        .draw_series(LineSeries::new(times.iter().map(|&t| (t, law(t))), BLACK.stroke_width(2)))?
+        .label("Taylor: 2 sigma^2 T [t - T (1 - exp(-t/T))]")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    let short: Vec<(f64, f64)> =
+        times.iter().filter(|&&t| t < 2.0 * t_l).map(|&t| (t, s2 * t * t)).collect();
+    chart
+        .draw_series(DashedLineSeries::new(short, 6, 4, grey.stroke_width(1)))?
+        .label("short times: sigma^2 t^2")
+        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], grey.stroke_width(1)));
+    let long: Vec<(f64, f64)> =
+        times.iter().filter(|&&t| t > 0.5 * t_l).map(|&t| (t, 2.0 * s2 * t_l * t)).collect();
+    chart
+        .draw_series(DashedLineSeries::new(long, 2, 4, grey.stroke_width(1)))?
+        .label("long times: 2 sigma^2 T t");
+    chart
+        .draw_series(rows.iter().map(|r| Circle::new((r.time_s, r.variance_m2), 5, BLUE.filled())))?
+        .label("dropcast: 1 um droplets, exact Ornstein-Uhlenbeck steps")
+        .legend(|(x, y)| Circle::new((x + 10, y), 5, BLUE.filled()));
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+    root.present()?;
+    Ok(())
+}
+
+/// Each droplet's diameter over its flight, one line per start diameter and liquid.
+fn evaporation_plot(path: &Path, rows: &[EvaporationRow]) -> PlotResult {
+    let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE)?;
+    // Residues take minutes to land: the figure shows the first seconds, the legend the end.
+    const SHOWN_S: f64 = EVAPORATION_SHOWN_S;
+    let longest = rows.iter().map(|r| r.time_s).fold(0.0, f64::max).clamp(1e-3, SHOWN_S);
+    let largest = rows.iter().map(|r| r.start_diameter_um).fold(0.0, f64::max) * 1.05;
+    let (t, rh) = EVAPORATION_AIR;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Droplets falling from 1 m at {t} C, {rh} % relative humidity"),
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..longest * 1.02, 0.0..largest)?;
+    chart.configure_mesh().x_desc("time since release, s").y_desc("diameter, um").draw()?;
+    let mut starts: Vec<(f64, f64)> =
+        rows.iter().map(|r| (r.start_diameter_um, r.nonvolatile_fraction)).collect();
+    starts.dedup();
+    for (i, &(d0, fraction)) in starts.iter().enumerate() {
+        let line: Vec<&EvaporationRow> = rows
+            .iter()
+            .filter(|r| r.start_diameter_um == d0 && r.nonvolatile_fraction == fraction)
+            .collect();
+        let colour = super::plots::PALETTE[i % super::plots::PALETTE.len()];
+        let points = line.iter().filter(|r| r.time_s <= SHOWN_S).map(|r| (r.time_s, r.diameter_um));
+        let Some(end) = line.last() else { continue };
+        let label = format!(
+            "{d0} um, {} % non-volatile: {} at {:.1} s, {:.1} um",
+            100.0 * fraction,
+            end.fate,
+            end.time_s,
+            end.diameter_um
+        );
+        let style = colour.stroke_width(2);
+        if fraction > 0.0 {
+            chart.draw_series(DashedLineSeries::new(points, 8, 4, style))?
+        } else {
+            chart.draw_series(LineSeries::new(points, style))?
+        }
+        .label(label)
+        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;
     Ok(())
 }
