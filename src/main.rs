@@ -113,6 +113,10 @@ struct StudyArgs {
     /// Droplets of the statistical reference.
     #[arg(long, default_value_t = 1_000_000)]
     reference_droplets: usize,
+    /// Droplets of each tolerance run of a turbulent scene (which replaces the integrator
+    /// and collision studies: random paths are compared as statistics).
+    #[arg(long, default_value_t = 20_000)]
+    stochastic_droplets: usize,
 }
 
 #[derive(clap::Args)]
@@ -471,6 +475,35 @@ fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
                 .collect();
             say!("    {}", speeds.join(", "))?;
         }
+    }
+    if let Some(t) = scene.turbulence() {
+        let ground = scene.ground_z_m();
+        let at: Vec<String> = [0.1, 0.5, 2.0, 10.0]
+            .iter()
+            .map(|&z| {
+                let s = t.statistics(ground + z);
+                format!(
+                    "at {z} m sigma_u,v,w {:.2}, {:.2}, {:.2} m/s, T_w {:.2} s",
+                    s.sigma_m_s.x, s.sigma_m_s.y, s.sigma_m_s.z, s.lagrangian_time_s.z
+                )
+            })
+            .collect();
+        say!("  turbulence: {}", at.join("; "))?;
+    }
+    if let Some((t, rh)) = scene.weather() {
+        let depression = dropcast::physics::wet_bulb_depression_k(t, rh);
+        say!(
+            "  air at {t} C, {rh} % relative humidity: wet bulb {:.1} C{}",
+            t - depression,
+            if scene.evaporation().is_some() {
+                format!(
+                    "; a still 100 um droplet of water would evaporate in {:.1} s",
+                    1e-8 / (dropcast::physics::EVAPORATION_RATE_M2_PER_S_K * depression)
+                )
+            } else {
+                String::new()
+            }
+        )?;
     }
     say!(
         "  accuracy: {:?} integrator, tolerance {} m, max step {} s, {:?} collisions",
@@ -831,7 +864,7 @@ fn air_study(out: &Path, tracers: usize) -> Result<(), Failure> {
 }
 
 fn study(a: &StudyArgs) -> Result<(), Failure> {
-    use dropcast::study::{collisions, count_law, droplet_counts, integrators};
+    use dropcast::study::{collisions, count_law, droplet_counts, integrators, tolerances};
     let scene = load(&a.scene, None, None)?;
     if a.repeats == 0 {
         return Err(Failure::Input("--repeats must be at least 1".into()));
@@ -840,6 +873,7 @@ fn study(a: &StudyArgs) -> Result<(), Failure> {
         ("--droplets", a.droplets),
         ("--collision-droplets", a.collision_droplets),
         ("--reference-droplets", a.reference_droplets),
+        ("--stochastic-droplets", a.stochastic_droplets),
     ]
     .into_iter()
     .chain(a.counts.iter().map(|&n| ("--counts", n)))
@@ -851,7 +885,12 @@ fn study(a: &StudyArgs) -> Result<(), Failure> {
     }
     // The statistical study holds its reference beside each run it compares.
     let threads = rayon::current_num_threads();
-    let largest = a.counts.iter().copied().chain([a.droplets, a.collision_droplets]).max();
+    let largest = a
+        .counts
+        .iter()
+        .copied()
+        .chain([a.droplets, a.collision_droplets, a.stochastic_droplets])
+        .max();
     // The integrator and collision studies keep every droplet to compare landings.
     let with = |n: usize| {
         let s = scene.clone().with_droplets(n).expect("checked above");
@@ -864,7 +903,7 @@ fn study(a: &StudyArgs) -> Result<(), Failure> {
     let show = |r: &dropcast::study::StudyRow| {
         let _ = writeln!(
             std::io::stderr(),
-            "  {:<10} {:<11?} {:>9.1e}  {:>8.3} s  landing error {:>9}  transverse L1 {:>8}  leaves {:>8}  stopped {}",
+            "  {:<10} {:<11?} {:>9.1e}  {:>8.3} s  landing error {:>9}  transverse L1 {:>8}  leaves {:>8}  drift 5 m {:>9}  20 m {:>9}  stopped {}",
             r.study,
             r.integrator,
             r.setting,
@@ -872,15 +911,24 @@ fn study(a: &StudyArgs) -> Result<(), Failure> {
             r.landing_error_mean_m.map_or("-".into(), |e| format!("{e:.2e}")),
             r.transverse_l1.map_or("-".into(), |e| format!("{e:.4}")),
             r.leaf_error.map_or("-".into(), |e| format!("{e:.4}")),
+            r.drift_5m_percent_per_m.map_or("-".into(), |e| format!("{e:.4}")),
+            r.drift_20m_percent_per_m.map_or("-".into(), |e| format!("{e:.4}")),
             r.stopped
         );
     };
-    let mut rows = integrators(&scene, a.droplets, a.end_time_s, &show);
-    rows.extend(collisions(&scene, a.collision_droplets, &show));
+    let mut rows = if scene.turbulence().is_some() {
+        tolerances(&scene, a.stochastic_droplets, &show)
+    } else {
+        let mut rows = integrators(&scene, a.droplets, a.end_time_s, &show);
+        rows.extend(collisions(&scene, a.collision_droplets, &show));
+        rows
+    };
     let counts = droplet_counts(&scene, &a.counts, a.repeats, a.reference_droplets, &show);
     let laws: Vec<_> = [
         count_law(&counts, "transverse_l1", |r| r.transverse_l1),
         count_law(&counts, "leaf_error", |r| r.leaf_error),
+        count_law(&counts, "drift_5m_error", |r| r.drift_5m_error),
+        count_law(&counts, "drift_20m_error", |r| r.drift_20m_error),
     ]
     .into_iter()
     .flatten()

@@ -11,7 +11,7 @@
 use crate::Vec3;
 use crate::geometry::{Aabb, World};
 use crate::physics::{
-    Air, Effects, Evaporation, Integrator, Liquid, Terms, Turbulence, TurbulenceField,
+    Air, Effects, Evaporation, Integrator, Liquid, Terms, Turbulence, TurbulenceField, WindField,
     wet_bulb_depression_k,
 };
 use crate::report::{TransverseProfile, organ_rows};
@@ -41,6 +41,19 @@ pub struct StudyRow {
     pub transverse_l1: Option<f64>,
     /// Sum over organs of |volume - reference volume| / reference canopy volume.
     pub leaf_error: Option<f64>,
+    /// Ground deposit in a 1 m band across the map at 5 m and 20 m downwind of the first
+    /// nozzle, % of the emitted dose per metre, and its standard error (drift scenes).
+    pub drift_5m_percent_per_m: Option<f64>,
+    pub drift_5m_se: Option<f64>,
+    pub drift_20m_percent_per_m: Option<f64>,
+    pub drift_20m_se: Option<f64>,
+    /// |drift - reference drift| / reference drift, for the droplet-count rows.
+    pub drift_5m_error: Option<f64>,
+    pub drift_20m_error: Option<f64>,
+    /// Mean and standard deviation of how far downwind the droplets that reached the ground
+    /// landed, m (the tolerance rows of turbulent scenes).
+    pub landing_downwind_mean_m: Option<f64>,
+    pub landing_downwind_sd_m: Option<f64>,
     pub steps_per_droplet: f64,
     pub stopped: usize,
     pub diverged: usize,
@@ -106,16 +119,81 @@ fn relative_l1(a: &[f64], reference: &[f64]) -> f64 {
     l1(a, reference) / reference.iter().sum::<f64>().max(f64::MIN_POSITIVE)
 }
 
+/// The distances downwind at which drift is read, m.
+pub const DRIFT_DISTANCES_M: [f64; 2] = [5.0, 20.0];
+
+/// The first nozzle's place and the wind's direction over the ground, if the scene has a
+/// ground map and a wind.
+fn downwind(scene: &Scene) -> Option<(Vec3, Vec3)> {
+    scene.ground_map.as_ref()?;
+    let toward = match scene.wind {
+        WindField::LogProfile(w) => w.layer().toward,
+        WindField::Uniform(w) => Vec3::new(w.0.x, w.0.y, 0.0).try_normalize()?,
+    };
+    Some((scene.nozzle_at_start(0).0, toward))
+}
+
+/// Ground deposit (% of the emitted dose per metre) in 1 m bands across the map at each of
+/// [`DRIFT_DISTANCES_M`] downwind (the cells whose centres lie within half a metre before
+/// it, or up to it), with its standard error from the cells' squared volumes.
+fn drift(scene: &Scene, books: &Books) -> Option<[(f64, f64); 2]> {
+    let (origin, toward) = downwind(scene)?;
+    let ground = books.ground_map.as_ref()?;
+    let emitted = books.emitted.volume.m3();
+    let m = &ground.map;
+    Some(DRIFT_DISTANCES_M.map(|distance| {
+        let (mut volume, mut squares) = (0.0, 0.0);
+        for (i, (cell, square)) in ground.cells.iter().zip(&ground.squares).enumerate() {
+            let (ix, iy) = (i % m.cells[0], i / m.cells[0]);
+            let centre = Vec3::new(
+                m.min_m[0] + (ix as f64 + 0.5) * m.cell_m,
+                m.min_m[1] + (iy as f64 + 0.5) * m.cell_m,
+                origin.z,
+            );
+            let along = (centre - origin).dot(toward) - distance;
+            if (-0.5..0.5).contains(&along) {
+                volume += cell.volume.m3();
+                squares += square.si();
+            }
+        }
+        (100.0 * volume / emitted, 100.0 * squares.sqrt() / emitted)
+    }))
+}
+
+/// Mean and standard deviation of how far downwind the kept droplets that reached the
+/// ground landed.
+fn landing_downwind(scene: &Scene, books: &Books) -> Option<(f64, f64)> {
+    let (origin, toward) = downwind(scene)?;
+    let landed: Vec<f64> = books
+        .droplets
+        .as_ref()?
+        .iter()
+        .filter(|(_, o)| o.fate == Fate::Ground)
+        .map(|(_, o)| (o.position - origin).dot(toward))
+        .collect();
+    let n = landed.len() as f64;
+    let mean = landed.iter().sum::<f64>() / n;
+    let variance = landed.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (landed.len() > 1).then(|| (mean, variance.sqrt()))
+}
+
 struct Reference<'w> {
     books: Books,
     world: &'w World,
     transverse: Option<Vec<f64>>,
     leaves: Option<Vec<f64>>,
+    drift: Option<[(f64, f64); 2]>,
 }
 
 impl<'w> Reference<'w> {
     fn new(scene: &Scene, world: &'w World, books: Books) -> Self {
-        Self { transverse: transverse(scene, &books), leaves: leaves(world, &books), books, world }
+        Self {
+            transverse: transverse(scene, &books),
+            leaves: leaves(world, &books),
+            drift: drift(scene, &books),
+            books,
+            world,
+        }
     }
 }
 
@@ -146,6 +224,11 @@ fn row(
         }
     }
     let droplets = books.emitted.droplets as usize;
+    let drift = drift(scene, books);
+    let at = |k: usize| drift.map(|d| d[k]);
+    let drift_error =
+        |k: usize| drift.zip(reference.drift).map(|(d, r)| (d[k].0 - r[k].0).abs() / r[k].0);
+    let landing = landing_downwind(scene, books);
     StudyRow {
         study,
         integrator: scene.accuracy.integrator,
@@ -161,6 +244,14 @@ fn row(
         leaf_error: leaves(reference.world, books)
             .zip(reference.leaves.as_ref())
             .map(|(a, b)| relative_l1(&a, b)),
+        drift_5m_percent_per_m: at(0).map(|d| d.0),
+        drift_5m_se: at(0).map(|d| d.1),
+        drift_20m_percent_per_m: at(1).map(|d| d.0),
+        drift_20m_se: at(1).map(|d| d.1),
+        drift_5m_error: drift_error(0),
+        drift_20m_error: drift_error(1),
+        landing_downwind_mean_m: landing.map(|l| l.0),
+        landing_downwind_sd_m: landing.map(|l| l.1),
         steps_per_droplet: books.work.steps as f64 / droplets as f64,
         stopped: (books.work.stopped.droplets + books.work.diverged) as usize,
         diverged: books.work.diverged as usize,
@@ -199,6 +290,41 @@ pub fn integrators(
         report(rows.last().expect("just pushed"));
     }
     rows
+}
+
+/// Tolerances of the stochastic study, loosest first; the last is its reference.
+pub const STOCHASTIC_TOLERANCES_M: [f64; 5] = [1e-2, 3e-3, 1e-3, 3e-4, 1e-4];
+
+/// For scenes whose flights are random (turbulence): the same droplets and seed at each of
+/// [`STOCHASTIC_TOLERANCES_M`]. A droplet's path depends on its steps, so landings are
+/// compared as statistics (where the ground droplets land downwind, the drift at 5 m and
+/// 20 m, each with its standard error), not droplet by droplet.
+pub fn tolerances(scene: &Scene, droplets: usize, report: &dyn Fn(&StudyRow)) -> Vec<StudyRow> {
+    let world = scene.world();
+    let base = scene.clone().keeping_droplets();
+    let tightest = STOCHASTIC_TOLERANCES_M[STOCHASTIC_TOLERANCES_M.len() - 1];
+    let reference_scene = with(&base, Integrator::Exponential, tightest, droplets, scene.seed);
+    let (reference_books, reference_time) = timed(&reference_scene, &world);
+    let reference = Reference::new(&reference_scene, &world, reference_books);
+    let mut rows: Vec<StudyRow> = STOCHASTIC_TOLERANCES_M[..STOCHASTIC_TOLERANCES_M.len() - 1]
+        .iter()
+        .map(|&tolerance| {
+            let s = with(&base, Integrator::Exponential, tolerance, droplets, scene.seed);
+            let (books, time) = timed(&s, &world);
+            statistics(row("tolerance", &s, tolerance, &books, time, &reference))
+        })
+        .inspect(report)
+        .collect();
+    let books = &reference.books;
+    let last = row("tolerance", &reference_scene, tightest, books, reference_time, &reference);
+    rows.push(statistics(last));
+    report(&rows[rows.len() - 1]);
+    rows
+}
+
+/// A row without its pathwise errors, which against a random reference mean nothing.
+fn statistics(r: StudyRow) -> StudyRow {
+    StudyRow { landing_error_mean_m: None, landing_error_max_m: None, fate_mismatches: 0, ..r }
 }
 
 /// Casts of the droplet's sphere against rays on the same `droplets` droplets: the time of
@@ -255,6 +381,8 @@ pub fn droplet_counts(
         r.wall_time_s = runs.iter().map(|r| r.wall_time_s).sum::<f64>() / repeats as f64;
         r.transverse_l1 = mean(&|r| r.transverse_l1);
         r.leaf_error = mean(&|r| r.leaf_error);
+        r.drift_5m_error = mean(&|r| r.drift_5m_error);
+        r.drift_20m_error = mean(&|r| r.drift_20m_error);
         report(&r);
         rows.push(r);
     }

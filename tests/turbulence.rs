@@ -1,15 +1,20 @@
 //! Turbulent dispersion: the Langevin model keeps well-mixed tracers well mixed in an
 //! inhomogeneous surface layer, tracers in homogeneous turbulence spread by Taylor's law,
-//! and the spread of falling droplets follows Csanady's time scales and has converged at
-//! the loosest tolerance. (Thread counts: tests/evaporation.rs runs a turbulent scene.)
+//! the spread of falling droplets follows Csanady's time scales and has converged at the
+//! loosest tolerance, and so has a nozzle's drift deposit downwind. (Thread counts:
+//! tests/evaporation.rs runs a turbulent scene.)
 
+mod common;
+
+use common::{scene_text, write};
 use dropcast::Vec3;
 use dropcast::geometry::{Aabb, World};
 use dropcast::physics::{
     Air, Effects, Integrator, Liquid, STANDARD_GRAVITY_M_S2, State, SurfaceLayer, Terms,
     Turbulence, TurbulenceField, WindField,
 };
-use dropcast::spray::{Accuracy, Birth, Collision, Fate, Volume, fly_one};
+use dropcast::scene::read_scene;
+use dropcast::spray::{Accuracy, Birth, Collision, Fate, Volume, fly_one, simulate};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal, Uniform};
@@ -242,4 +247,36 @@ fn falling_droplets_spread_by_csanadys_time_scales_at_every_tolerance() {
         let rel = variance / taylor(across) - 1.0;
         assert!(rel.abs() < 0.1, "variance {variance:.3} m2, {rel:+.3} off Csanady's");
     }
+}
+
+#[test]
+fn a_nozzles_drift_deposit_downwind_is_the_same_at_two_tolerances() {
+    // drift-nozzle.toml: the share of the dose on the ground beyond 2 m downwind, with its
+    // standard error from the ground cells' squared volumes.
+    let dir = tempfile::tempdir().unwrap();
+    let beyond = |tolerance: &str| {
+        let text = scene_text("drift-nozzle.toml")
+            .replace("droplets = 100000", "droplets = 4000")
+            .replace("tolerance_m = 1e-3", &format!("tolerance_m = {tolerance}"));
+        let scene = read_scene(&write(dir.path(), "drift.toml", &text)).unwrap();
+        let books = simulate(&scene, &scene.world(), &|_| {});
+        let ground = books.ground_map.as_ref().unwrap();
+        let (mut volume, mut squares) = (0.0, 0.0);
+        for (i, (cell, square)) in ground.cells.iter().zip(&ground.squares).enumerate() {
+            let x =
+                ground.map.min_m[0] + ((i % ground.map.cells[0]) as f64 + 0.5) * ground.map.cell_m;
+            if x > 2.0 {
+                volume += cell.volume.m3();
+                squares += square.si();
+            }
+        }
+        let emitted = books.emitted.volume.m3();
+        (volume / emitted, squares.sqrt() / emitted)
+    };
+    let (loose, tight) = (beyond("1e-2"), beyond("1e-3"));
+    // About 1 % of the dose. When droplets (not only tracers) were reflected at the floor,
+    // this share fell as the tolerance shrank: 0.96 % at 1e-2, 0.07 % at 1e-3.
+    assert!(loose.0 > 0.005 && tight.0 > 0.005, "{loose:?} {tight:?}");
+    let se = (loose.1 * loose.1 + tight.1 * tight.1).sqrt();
+    assert!((loose.0 - tight.0).abs() < 3.0 * se, "{loose:?} at 1e-2, {tight:?} at 1e-3");
 }

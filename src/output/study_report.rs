@@ -18,8 +18,13 @@ pub fn write(dir: &Path, rows: &[StudyRow], laws: &[CountLaw]) -> Result<(), Out
     let path = dir.join("study.json");
     let json = serde_json::to_string_pretty(&laws).map_err(|e| fail(&path, e))?;
     std::fs::write(&path, json + "\n").map_err(|e| fail(&path, e))?;
-    let path = dir.join("accuracy.svg");
-    cost_plot(&path, rows).map_err(|e| fail(&path, e))?;
+    if rows.iter().any(|r| r.study == "tolerance") {
+        let path = dir.join("tolerance.svg");
+        tolerance_plot(&path, rows).map_err(|e| fail(&path, e))?;
+    } else {
+        let path = dir.join("accuracy.svg");
+        cost_plot(&path, rows).map_err(|e| fail(&path, e))?;
+    }
     let path = dir.join("droplets.svg");
     count_plot(&path, rows).map_err(|e| fail(&path, e))
 }
@@ -74,6 +79,66 @@ fn cost_plot(path: &Path, rows: &[StudyRow]) -> PlotResult {
     Ok(())
 }
 
+/// A turbulent scene's landing statistics against the tolerance, each over its value at
+/// the tightest, with one standard error as a bar (drift) where the books give one.
+fn tolerance_plot(path: &Path, rows: &[StudyRow]) -> PlotResult {
+    let points: Vec<&StudyRow> = rows.iter().filter(|r| r.study == "tolerance").collect();
+    let Some(reference) = points.last() else { return Ok(()) };
+    let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let x = log_range(points.iter().map(|r| r.setting));
+    type Metric = (&'static str, fn(&StudyRow) -> Option<(f64, f64)>, RGBColor);
+    let metrics: [Metric; 4] = [
+        ("drift at 5 m", |r| r.drift_5m_percent_per_m.zip(r.drift_5m_se), RGBColor(0, 140, 0)),
+        ("drift at 20 m", |r| r.drift_20m_percent_per_m.zip(r.drift_20m_se), MAGENTA),
+        ("mean landing distance", |r| r.landing_downwind_mean_m.map(|m| (m, 0.0)), BLUE),
+        ("sd of landing distance", |r| r.landing_downwind_sd_m.map(|m| (m, 0.0)), RED),
+    ];
+    let ratios: Vec<Vec<(f64, f64, f64)>> = metrics
+        .iter()
+        .map(|(_, pick, _)| {
+            let Some((base, _)) = pick(reference).filter(|(b, _)| *b > 0.0) else {
+                return Vec::new();
+            };
+            points
+                .iter()
+                .filter_map(|r| pick(r).map(|(v, se)| (r.setting, v / base, se / base)))
+                .collect()
+        })
+        .collect();
+    let spread =
+        ratios.iter().flatten().map(|(_, v, se)| (v - 1.0).abs() + se).fold(0.02, f64::max) * 1.2;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Landing statistics against tolerance (turbulent scene)", ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x.log_scale(), (1.0 - spread)..(1.0 + spread))?;
+    chart
+        .configure_mesh()
+        .x_desc("tolerance, m")
+        .y_desc("over its value at the tightest tolerance")
+        .x_label_formatter(&|v| format!("{v:.0e}"))
+        .y_label_formatter(&|v| format!("{v:.2}"))
+        .draw()?;
+    for ((label, _, colour), line) in metrics.iter().zip(&ratios) {
+        let colour = *colour;
+        chart
+            .draw_series(LineSeries::new(line.iter().map(|p| (p.0, p.1)), colour.stroke_width(2)))?
+            .label(*label)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+        chart.draw_series(line.iter().map(|p| Circle::new((p.0, p.1), 4, colour.filled())))?;
+        chart.draw_series(
+            line.iter()
+                .filter(|p| p.2 > 0.0)
+                .map(|p| PathElement::new([(p.0, p.1 - p.2), (p.0, p.1 + p.2)], colour)),
+        )?;
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+    root.present()?;
+    Ok(())
+}
+
 /// Statistical error against droplet count, with the 1/sqrt(N) law through the first point.
 fn count_plot(path: &Path, rows: &[StudyRow]) -> PlotResult {
     let points: Vec<&StudyRow> = rows.iter().filter(|r| r.study == "droplets").collect();
@@ -90,14 +155,16 @@ fn count_plot(path: &Path, rows: &[StudyRow]) -> PlotResult {
     chart
         .configure_mesh()
         .x_desc("simulated droplets")
-        .y_desc("L1 error against the reference")
+        .y_desc("error against the reference: L1, or relative for drift")
         .x_label_formatter(&|v| format!("{v:.0e}"))
-        .y_label_formatter(&|v| format!("{v:.2}"))
+        .y_label_formatter(&|v| if *v >= 0.01 { format!("{v:.2}") } else { format!("{v:.0e}") })
         .draw()?;
     type Metric = (&'static str, fn(&StudyRow) -> Option<f64>, RGBColor);
-    let metrics: [Metric; 2] = [
+    let metrics: [Metric; 4] = [
         ("transverse distribution", |r| r.transverse_l1, BLUE),
         ("per-leaf deposit", |r| r.leaf_error, RED),
+        ("drift at 5 m", |r| r.drift_5m_error, RGBColor(0, 140, 0)),
+        ("drift at 20 m", |r| r.drift_20m_error, MAGENTA),
     ];
     for (label, pick, colour) in metrics {
         let line: Vec<(f64, f64)> =

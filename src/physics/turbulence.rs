@@ -13,8 +13,10 @@
 //! added per step would not. A droplet that falls through the eddies loses them sooner
 //! (Csanady 1963): T_i / sqrt(1 + (b beta v / sigma_w)^2), v its fall speed g tau (the drift
 //! that carries it out of an eddy, not the lag by which it follows the eddy, which the drag
-//! already simulates), beta = 1 and b = 1 along the fall (vertical), 2 across it. Below the floor (where the mean wind
-//! vanishes) the fluid particle a droplet follows is reflected: its w' turns upward.
+//! already simulates), beta = 1 and b = 1 along the fall (vertical), 2 across it. Fluid
+//! particles (tracers) are reflected at the floor, where the mean wind vanishes; droplets
+//! are not: the ground takes every droplet that reaches it, and below the floor a droplet's
+//! gust keeps the floor's statistics.
 //!
 //! In the surface layer (Kaimal and Finnigan 1994, Ch. 1): sigma_u, sigma_v, sigma_w = 2.4,
 //! 1.9, 1.25 u*, sigma_w times (1 - 3 z/L)^(1/3) when unstable and (1 + 0.2 z/L) when
@@ -59,7 +61,8 @@ pub struct Statistics {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Turbulence {
     pub field: TurbulenceField,
-    /// The height at which fluid particles are reflected, m (world z).
+    /// The height at which fluid particles are reflected, m (world z): where the log
+    /// profile's mean wind vanishes, or the roughness length over the ground in a canopy.
     pub floor_z_m: f64,
     /// What sets a droplet's fall speed: the drag law's air and liquid, and gravity (zero
     /// when the scene has none: droplets then drift through no eddies).
@@ -253,10 +256,6 @@ impl Term for Turbulence {
         let at = self.statistics(0.5 * (step.before.position.z + droplet.state.position.z));
         let slip = (step.air_m_s - droplet.state.velocity).length();
         let times = Self::crossing_times_s(&at, self.fall_speed_m_s(law, slip));
-        let mut gust = self.next_gust(&at, times, droplet.gust_m_s, step.step_s, step.noise);
-        if droplet.state.position.z < self.floor_z_m && gust.z < 0.0 {
-            gust.z = -gust.z;
-        }
-        droplet.gust_m_s = gust;
+        droplet.gust_m_s = self.next_gust(&at, times, droplet.gust_m_s, step.step_s, step.noise);
     }
 }
