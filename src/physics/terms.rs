@@ -51,7 +51,7 @@ impl Add for SuSp {
 pub struct Stepped {
     /// The droplet's state at the step's start.
     pub before: State,
-    /// The air it saw at the start, m/s.
+    /// The air it saw over the step, m/s: the mean wind at the start and the gust it held.
     pub air_m_s: Vec3,
     pub step_s: f64,
     /// The step's three standard normal draws.
