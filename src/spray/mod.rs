@@ -189,29 +189,40 @@ impl Flights for FlyAll<'_> {
         self.scene.end_time_s
     }
 
-    /// Blocks of droplets are flown in parallel, each into a book taken from a pool (one
-    /// per busy thread: a book holds every triangle). The books are exact, so how the
-    /// blocks fall on the books does not change their sum.
     fn fly<F: Term, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Books {
-        let layout = self.scene.book_layout(self.world);
-        let pool: Mutex<Vec<Books>> = Mutex::new(Vec::new());
-        let blocks = self.births.len().div_ceil(BLOCK);
-        (0..blocks).into_par_iter().for_each(|b| {
-            let taken = pool.lock().expect("no flight panics").pop();
-            let mut book = taken.unwrap_or_else(|| Books::new(&layout));
-            let droplets = b * BLOCK..((b + 1) * BLOCK).min(self.births.len());
-            let n = droplets.len();
+        let fly_block = |book: &mut Books, droplets: std::ops::Range<usize>| {
             for i in droplets {
                 let (birth, droplet) = self.births.birth(i);
                 let outcome = course.fly(&birth, droplet);
                 book.record(&birth, &outcome, self.world);
             }
-            pool.lock().expect("no flight panics").push(book);
-            (self.progress)(n);
-        });
-        let books = pool.into_inner().expect("no flight panics");
-        books.into_iter().reduce(Books::merge).unwrap_or_else(|| Books::new(&layout))
+        };
+        in_blocks(&self.scene.book_layout(self.world), self.births.len(), &fly_block, self.progress)
     }
+}
+
+/// Blocks of droplets are flown in parallel, each into a book taken from a pool (one per
+/// busy thread: a book holds every triangle). The books are exact, so how the blocks fall
+/// on the books does not change their sum. Not generic: the thread pool's machinery is
+/// compiled once, not once for every composed flight loop.
+fn in_blocks(
+    layout: &BookLayout,
+    droplets: usize,
+    fly_block: &(dyn Fn(&mut Books, std::ops::Range<usize>) + Sync),
+    progress: &(dyn Fn(usize) + Sync),
+) -> Books {
+    let pool: Mutex<Vec<Books>> = Mutex::new(Vec::new());
+    (0..droplets.div_ceil(BLOCK)).into_par_iter().for_each(|b| {
+        let taken = pool.lock().expect("no flight panics").pop();
+        let mut book = taken.unwrap_or_else(|| Books::new(layout));
+        let block = b * BLOCK..((b + 1) * BLOCK).min(droplets);
+        let n = block.len();
+        fly_block(&mut book, block);
+        pool.lock().expect("no flight panics").push(book);
+        progress(n);
+    });
+    let books = pool.into_inner().expect("no flight panics");
+    books.into_iter().reduce(Books::merge).unwrap_or_else(|| Books::new(layout))
 }
 
 pub fn sphere_volume_m3(diameter_m: f64) -> f64 {
