@@ -12,7 +12,7 @@ use crate::Vec3;
 pub const EVAPORATION_RATE_M2_PER_S_K: f64 = 80e-12;
 
 /// A droplet without residue counts as evaporated below this diameter, m.
-pub const VANISHED_DIAMETER_M: f64 = 0.1e-6;
+const VANISHED_DIAMETER_M: f64 = 0.1e-6;
 const VANISHED_D2: f64 = VANISHED_DIAMETER_M * VANISHED_DIAMETER_M;
 
 /// No step may take more than this fraction of d^2: the ventilation and the drag law,
@@ -25,7 +25,7 @@ const PSYCHROMETER_PER_K: f64 = 6.62e-4;
 const STANDARD_PRESSURE_PA: f64 = 101_325.0;
 
 /// Saturation vapour pressure over water, Pa, at `t_c` degrees Celsius (Buck 1981).
-pub fn saturation_vapour_pressure_pa(t_c: f64) -> f64 {
+fn saturation_vapour_pressure_pa(t_c: f64) -> f64 {
     611.21 * ((18.678 - t_c / 234.5) * (t_c / (257.14 + t_c))).exp()
 }
 
@@ -73,7 +73,7 @@ impl Evaporation {
 
     /// d(d^2)/dt, m2/s, of a droplet of `diameter_m` slipping through the air at `slip_m_s`.
     #[inline]
-    pub fn rate_m2_s(&self, diameter_m: f64, slip_m_s: f64) -> f64 {
+    fn rate_m2_s(&self, diameter_m: f64, slip_m_s: f64) -> f64 {
         let re = self.reynolds_per_m2_s * diameter_m * slip_m_s;
         self.still_rate_m2_s * (1.0 + 0.276 * re.sqrt())
     }
@@ -85,7 +85,7 @@ impl Evaporation {
     }
 
     /// The diameter a droplet ends at: its residue's, or zero.
-    pub fn residue_diameter_m(&self, droplet: &Droplet) -> f64 {
+    fn residue_diameter_m(&self, droplet: &Droplet) -> f64 {
         let d = self.residue_d3(droplet).cbrt();
         if d < VANISHED_DIAMETER_M { 0.0 } else { d }
     }

@@ -15,15 +15,12 @@ mod wind;
 
 pub use drag::{Drag, DragLaw, terminal_velocity};
 pub use droplet::{Droplet, State};
-pub use evaporation::{
-    EVAPORATION_RATE_M2_PER_S_K, Evaporation, VANISHED_DIAMETER_M, saturation_vapour_pressure_pa,
-    wet_bulb_depression_k,
-};
+pub use evaporation::{EVAPORATION_RATE_M2_PER_S_K, Evaporation, wet_bulb_depression_k};
 pub use gravity::BodyForce;
 pub use integrators::{DormandPrince, ExplicitEuler, Exponential, Integrator, Rk4, Stepper};
 pub use motion::{Advance, Frozen, Motion};
 pub use terms::{Stepped, SuSp, Term, Terms, WithTerms};
-pub use turbulence::{KOLMOGOROV_C0, Statistics, Turbulence, TurbulenceField};
+pub use turbulence::{Statistics, Turbulence, TurbulenceField};
 pub use wind::{LogProfileWind, SurfaceLayer, UniformWind, VON_KARMAN, Wind, WindField};
 
 #[cfg(test)]

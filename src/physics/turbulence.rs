@@ -29,7 +29,7 @@ use super::{Air, DragLaw, Droplet, Liquid, LogProfileWind, State, Stepped, Term,
 use crate::Vec3;
 
 /// The Lagrangian structure function's constant C0 (MODEL.md: about 5.5).
-pub const KOLMOGOROV_C0: f64 = 5.5;
+const KOLMOGOROV_C0: f64 = 5.5;
 
 /// Surface-layer standard deviations of u, v and w over u* (neutral).
 const SIGMA_OVER_U_STAR: Vec3 = Vec3::new(2.4, 1.9, 1.25);
@@ -110,7 +110,7 @@ impl Turbulence {
     /// The gust after `step_s` from `gust`, with statistics `at` and three standard normal
     /// draws: the exact Ornstein-Uhlenbeck step with the drift held at its start.
     #[inline]
-    pub fn next_gust(
+    fn next_gust(
         &self,
         at: &Statistics,
         times_s: Vec3,
@@ -134,7 +134,7 @@ impl Turbulence {
 
     /// The time scales of a droplet falling through the eddies at `fall_m_s` (Csanady).
     #[inline]
-    pub fn crossing_times_s(at: &Statistics, fall_m_s: f64) -> Vec3 {
+    fn crossing_times_s(at: &Statistics, fall_m_s: f64) -> Vec3 {
         let r = CSANADY_BETA * fall_m_s / at.sigma_m_s.z;
         let along = (1.0 + r * r).sqrt();
         let across = (1.0 + 4.0 * r * r).sqrt();
