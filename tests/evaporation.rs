@@ -4,15 +4,13 @@
 
 mod common;
 
-use common::{on_threads, scene_text, write};
+use common::{accuracy, at_rest, on_threads, open_air, scene_text, write};
 use dropcast::Vec3;
-use dropcast::geometry::{Aabb, World};
 use dropcast::physics::{
-    Air, Effects, Evaporation, Integrator, Liquid, STANDARD_GRAVITY_M_S2, Terms,
-    wet_bulb_depression_k,
+    Air, Effects, Evaporation, Liquid, STANDARD_GRAVITY_M_S2, Terms, wet_bulb_depression_k,
 };
 use dropcast::scene::read_scene;
-use dropcast::spray::{Accuracy, Birth, Collision, Fate, Volume, fly_one, simulate};
+use dropcast::spray::{Birth, Fate, Outcome, fly_one, simulate};
 
 fn terms(nonvolatile_fraction: f64, gravity: bool) -> (Terms, f64) {
     let liquid = Liquid { nonvolatile_kg_m3: 998.0 * nonvolatile_fraction, ..Liquid::default() };
@@ -24,32 +22,9 @@ fn terms(nonvolatile_fraction: f64, gravity: bool) -> (Terms, f64) {
     (terms, depression)
 }
 
-fn fly(
-    terms: &Terms,
-    diameter_m: f64,
-    nonvolatile_kg: f64,
-    end_time_s: f64,
-) -> dropcast::spray::Outcome {
-    let far = 1e5;
-    let world = World::build(&[], -far, Aabb { min: Vec3::splat(-far), max: Vec3::splat(far) });
-    let accuracy = Accuracy {
-        tolerance_m: 1e-4,
-        max_step_s: 1.0,
-        max_steps: 10_000_000,
-        integrator: Integrator::Exponential,
-        collision: Collision::Ray,
-    };
-    let birth = Birth {
-        index: 0,
-        nozzle: 0,
-        time_s: 0.0,
-        position: Vec3::new(0.0, 0.0, 1.0),
-        velocity: Vec3::ZERO,
-        diameter_m,
-        nonvolatile_kg,
-        volume: Volume::from_m3(1e-12),
-    };
-    fly_one(terms, Vec3::ZERO, &world, &accuracy, (&birth, 1), end_time_s)
+fn fly(terms: &Terms, diameter_m: f64, nonvolatile_kg: f64, end_time_s: f64) -> Outcome {
+    let birth = Birth { nonvolatile_kg, ..at_rest(0, Vec3::new(0.0, 0.0, 1.0), diameter_m) };
+    fly_one(terms, Vec3::ZERO, &open_air(), &accuracy(1e-4), (&birth, 1), end_time_s)
 }
 
 #[test]

@@ -6,15 +6,14 @@
 
 mod common;
 
-use common::{scene_text, write};
+use common::{accuracy, at_rest, open_air, scene_text, write};
 use dropcast::Vec3;
-use dropcast::geometry::{Aabb, World};
 use dropcast::physics::{
-    Air, Effects, Integrator, Liquid, STANDARD_GRAVITY_M_S2, State, SurfaceLayer, Terms,
-    Turbulence, TurbulenceField, WindField,
+    Air, Effects, Liquid, STANDARD_GRAVITY_M_S2, State, SurfaceLayer, Terms, Turbulence,
+    TurbulenceField, WindField,
 };
 use dropcast::scene::read_scene;
-use dropcast::spray::{Accuracy, Birth, Collision, Fate, Volume, fly_one, simulate};
+use dropcast::spray::{Fate, fly_one, simulate};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal, Uniform};
@@ -119,34 +118,6 @@ fn well_mixed_tracers_stay_well_mixed_in_the_surface_layer() {
     }
 }
 
-fn open_air() -> World {
-    let far = 1e5;
-    World::build(&[], -far, Aabb { min: Vec3::splat(-far), max: Vec3::splat(far) })
-}
-
-fn accuracy(tolerance_m: f64) -> Accuracy {
-    Accuracy {
-        tolerance_m,
-        max_step_s: 1.0,
-        max_steps: 100_000_000,
-        integrator: Integrator::Exponential,
-        collision: Collision::Ray,
-    }
-}
-
-fn birth(index: u32, position: Vec3, diameter_m: f64) -> Birth {
-    Birth {
-        index,
-        nozzle: 0,
-        time_s: 0.0,
-        position,
-        velocity: Vec3::ZERO,
-        diameter_m,
-        nonvolatile_kg: 0.0,
-        volume: Volume::from_m3(1e-12),
-    }
-}
-
 #[test]
 fn tracers_in_homogeneous_turbulence_spread_by_taylors_law() {
     // 1 um droplets (relaxation time 3 us) without gravity follow the air.
@@ -173,7 +144,7 @@ fn tracers_in_homogeneous_turbulence_spread_by_taylors_law() {
     ] {
         let mut sum = 0.0;
         for i in 0..droplets {
-            let b = birth(i, Vec3::ZERO, 1e-6);
+            let b = at_rest(i, Vec3::ZERO, 1e-6);
             let o = fly_one(&terms, Vec3::ZERO, &world, &accuracy, (&b, 3), t);
             assert_eq!(o.fate, Fate::Airborne);
             sum += o.position.length_squared();
@@ -224,7 +195,7 @@ fn falling_droplets_spread_by_csanadys_time_scales_at_every_tolerance() {
         let accuracy = accuracy(tolerance);
         let mut sum = 0.0;
         for i in 0..droplets {
-            let mut b = birth(i, Vec3::ZERO, 100e-6);
+            let mut b = at_rest(i, Vec3::ZERO, 100e-6);
             b.velocity = Vec3::new(0.0, 0.0, -fall_m_s);
             let o = fly_one(&terms, Vec3::ZERO, &world, &accuracy, (&b, 5), t);
             assert!(o.position.is_finite());

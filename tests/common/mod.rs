@@ -1,7 +1,11 @@
-//! What the end-to-end tests share: the binary, the committed scenes, scratch folders, and
-//! thread pools of a chosen size.
+//! What the end-to-end tests share: the binary, the committed scenes, scratch folders,
+//! thread pools of a chosen size, and single droplets in open air.
 #![allow(dead_code)]
 
+use dropcast::Vec3;
+use dropcast::geometry::{Aabb, World};
+use dropcast::physics::Integrator;
+use dropcast::spray::{Accuracy, Birth, Collision, Volume};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -63,4 +67,35 @@ pub fn listing(dir: &Path) -> Vec<String> {
         .collect();
     names.sort();
     names
+}
+
+/// Open air: no targets, a cube of 200 km, its ground at its floor.
+pub fn open_air() -> World {
+    let far = 1e5;
+    World::build(&[], -far, Aabb { min: Vec3::splat(-far), max: Vec3::splat(far) })
+}
+
+/// The default integrator at `tolerance_m`, with no step limit to speak of.
+pub fn accuracy(tolerance_m: f64) -> Accuracy {
+    Accuracy {
+        tolerance_m,
+        max_step_s: 1.0,
+        max_steps: 100_000_000,
+        integrator: Integrator::Exponential,
+        collision: Collision::Ray,
+    }
+}
+
+/// Droplet `index` (its random stream) born at rest at `position` at time zero.
+pub fn at_rest(index: u32, position: Vec3, diameter_m: f64) -> Birth {
+    Birth {
+        index,
+        nozzle: 0,
+        time_s: 0.0,
+        position,
+        velocity: Vec3::ZERO,
+        diameter_m,
+        nonvolatile_kg: 0.0,
+        volume: Volume::from_m3(1e-12),
+    }
 }
