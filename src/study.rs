@@ -171,10 +171,13 @@ fn landing_downwind(scene: &Scene, books: &Books) -> Option<(f64, f64)> {
         .filter(|(_, o)| o.fate == Fate::Ground)
         .map(|(_, o)| (o.position - origin).dot(toward))
         .collect();
+    if landed.len() < 2 {
+        return None;
+    }
     let n = landed.len() as f64;
     let mean = landed.iter().sum::<f64>() / n;
     let variance = landed.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    (landed.len() > 1).then(|| (mean, variance.sqrt()))
+    Some((mean, variance.sqrt()))
 }
 
 struct Reference<'w> {

@@ -118,18 +118,29 @@ fn well_mixed_tracers_stay_well_mixed_in_the_surface_layer() {
     }
 }
 
+/// The homogeneous turbulence of the Taylor and Csanady tests.
+const SIGMA_M_S: f64 = 0.5;
+const TIME_SCALE_S: f64 = 0.2;
+
+/// Drag in that turbulence, with or without gravity.
+fn homogeneous(gravity: bool) -> Terms {
+    let field = TurbulenceField::Homogeneous {
+        sigma_m_s: Vec3::splat(SIGMA_M_S),
+        lagrangian_time_s: TIME_SCALE_S,
+    };
+    let (air, water) = (Air::default(), Liquid::default());
+    let g = if gravity { STANDARD_GRAVITY_M_S2 } else { 0.0 };
+    Terms {
+        turbulence: Some(Turbulence::new(field, air, water, g)),
+        ..Terms::of(Effects { gravity, drag: true, ..Effects::default() }, air, water)
+    }
+}
+
 #[test]
 fn tracers_in_homogeneous_turbulence_spread_by_taylors_law() {
     // 1 um droplets (relaxation time 3 us) without gravity follow the air.
-    let (sigma, time_scale) = (0.5, 0.2);
-    let field = TurbulenceField::Homogeneous {
-        sigma_m_s: Vec3::splat(sigma),
-        lagrangian_time_s: time_scale,
-    };
-    let terms = Terms {
-        turbulence: Some(Turbulence::new(field, Air::default(), Liquid::default(), 0.0)),
-        ..Terms::of(Effects { drag: true, ..Effects::default() }, Air::default(), Liquid::default())
-    };
+    let (sigma, time_scale) = (SIGMA_M_S, TIME_SCALE_S);
+    let terms = homogeneous(false);
     let world = open_air();
     let accuracy = accuracy(1e-3);
     let droplets = 4000;
@@ -166,24 +177,8 @@ fn falling_droplets_spread_by_csanadys_time_scales_at_every_tolerance() {
     // 100 um droplets fall at 0.27 m/s through homogeneous turbulence (sigma 0.5 m/s,
     // T 0.2 s): they cross the eddies, and their time scale across the fall shrinks by
     // sqrt(1 + 4 (v/sigma)^2) = 1.47, along it by sqrt(1 + (v/sigma)^2) = 1.14.
-    let (sigma, time_scale) = (0.5, 0.2);
-    let field = TurbulenceField::Homogeneous {
-        sigma_m_s: Vec3::splat(sigma),
-        lagrangian_time_s: time_scale,
-    };
-    let terms = Terms {
-        turbulence: Some(Turbulence::new(
-            field,
-            Air::default(),
-            Liquid::default(),
-            STANDARD_GRAVITY_M_S2,
-        )),
-        ..Terms::of(
-            Effects { gravity: true, drag: true, ..Effects::default() },
-            Air::default(),
-            Liquid::default(),
-        )
-    };
+    let (sigma, time_scale) = (SIGMA_M_S, TIME_SCALE_S);
+    let terms = homogeneous(true);
     let world = open_air();
     let fall_m_s = 0.2697;
     let r = fall_m_s / sigma;
