@@ -33,6 +33,7 @@ pub mod report;
 pub mod scene;
 pub mod spray;
 pub mod study;
+pub mod sweep;
 
 /// The crate's vector type: parry 0.31 is built on glam, so we use its `DVec3` throughout.
 pub use parry3d_f64::glamx::DVec3 as Vec3;

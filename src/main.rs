@@ -42,6 +42,9 @@ enum Command {
         #[command(flatten)]
         memory: MemoryArgs,
     },
+    /// Run a scene once per case, setting some of its keys, and write a table and figures of
+    /// the key outputs against each factor.
+    Sweep(SweepArgs),
     /// Validate a scene and report what would run, without running it.
     Check {
         scene: PathBuf,
@@ -62,6 +65,25 @@ enum Command {
         #[command(subcommand)]
         command: NozzleCommand,
     },
+}
+
+#[derive(clap::Args)]
+struct SweepArgs {
+    scene: PathBuf,
+    /// A factor: a key of the scene file and its values, `KEY=V1,V2,...` (TOML values, e.g.
+    /// `air.wind.speed_m_s=1,2,3` or `field.method=direct`). Repeat for more factors.
+    #[arg(long = "set", required = true, value_name = "KEY=V1,V2,...")]
+    factors: Vec<String>,
+    /// Run every combination of the factors' values; without it, one factor at a time with
+    /// the others as the scene has them.
+    #[arg(long)]
+    grid: bool,
+    /// Output folder: new, empty, or a previous dropcast output.
+    #[arg(long)]
+    out: PathBuf,
+    /// Override every case's droplet count.
+    #[arg(long)]
+    droplets: Option<usize>,
 }
 
 #[derive(clap::Args)]
@@ -239,6 +261,7 @@ fn main() -> ExitCode {
         Command::Run { scene, out, droplets, seed, memory } => {
             run(&scene, &out, droplets, seed, &memory)
         }
+        Command::Sweep(args) => sweep(&args),
         Command::Check { scene, memory } => check(&scene, &memory),
         Command::Trace(args) => trace(&args),
         Command::Plant(args) => plant(&args),
@@ -377,7 +400,9 @@ fn run(
         warn(&w);
     }
     let folder = OutputFolder::claim(out, scene.inputs())?;
-    let bar = ProgressBar::new(scene.droplets() as u64).with_style(
+    let reference = scene.with_reference_nozzle();
+    let runs = 1 + reference.is_some() as u64;
+    let bar = ProgressBar::new(runs * scene.droplets() as u64).with_style(
         ProgressStyle::with_template(
             "{elapsed_precise} [{bar:40}] {pos}/{len} droplets ({per_sec}, eta {eta})",
         )
@@ -394,9 +419,17 @@ fn run(
         wall_time_s: start.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
     };
-    bar.finish_and_clear();
-    let report = dropcast::report::report(&scene, &world, &books, timing);
+    let mut report = dropcast::report::report(&scene, &world, &books, timing);
     drop((world, books));
+    // The same field sprayed with the reference nozzle, for the drift reduction.
+    if let Some(reference) = &reference {
+        let world = reference.world();
+        let books = spray::simulate(reference, &world, &|n| bar.inc(n as u64));
+        if let Some(curve) = dropcast::report::drift_curve(reference, &books) {
+            report.compare_with_reference(curve);
+        }
+    }
+    bar.finish_and_clear();
     dropcast::output::write_run(folder, &report)?;
     let s = &report.summary;
     let n = &s.numerics;
@@ -419,6 +452,44 @@ fn run(
         100.0 * s.fates.left_domain.fraction,
         100.0 * s.fates.airborne.fraction,
         out.display()
+    )
+}
+
+fn sweep(a: &SweepArgs) -> Result<(), Failure> {
+    use dropcast::sweep::{self, Factor};
+    let mut factors: Vec<Factor> = Vec::new();
+    for text in &a.factors {
+        let values = dropcast::scene::Setting::values(text)
+            .map_err(|e| Failure::Input(format!("--set {e}")))?;
+        let key = values[0].key.clone();
+        if factors.iter().any(|f| f.key == key) {
+            return Err(Failure::Input(format!("--set names `{key}` twice")));
+        }
+        factors.push(Factor { key, values });
+    }
+    let cases = sweep::cases(&factors, a.grid);
+    let scenes = sweep::scenes(&a.scene, &cases, a.droplets)
+        .map_err(|e| Failure::Input(format!("{}: {e}", a.scene.display())))?;
+    let folder = OutputFolder::claim(&a.out, scenes[0].inputs())?;
+    let total: usize = scenes.iter().map(Scene::droplets).sum();
+    let bar = ProgressBar::new(total as u64).with_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} droplets (eta {eta})",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    let start = Instant::now();
+    let results = sweep::run(&scenes, &cases, &|n| bar.inc(n as u64));
+    bar.finish_and_clear();
+    dropcast::output::write_sweep(folder, &factors, &results)?;
+    say!(
+        "{}: {} cases, {} droplets in {:.1} s; table and figures in {}",
+        a.scene.display(),
+        results.len(),
+        total,
+        start.elapsed().as_secs_f64(),
+        a.out.display()
     )
 }
 

@@ -7,6 +7,7 @@
 //! Geometry knows nothing of droplets: it answers for segments.
 
 mod canopy;
+mod curtains;
 mod mesh;
 mod plate;
 mod ray_triangle;
@@ -14,6 +15,7 @@ mod track;
 mod world;
 
 pub use canopy::{Canopy, ModelOrgan, Organ, PlacedPlant, PlantModel, Surface};
+pub use curtains::{CurtainCrossing, Curtains};
 pub use plate::plate_cells;
 pub use track::Track;
 pub use world::{Contact, Crossing, NO_ORGAN, PlacedOrgan, World};

@@ -7,7 +7,7 @@
 //! two times, as a renderer does with a moving primitive.
 
 use super::mesh::Mesh;
-use super::{Aabb, Organ, Placement, Target, Track};
+use super::{Aabb, Curtains, Organ, Placement, Target, Track};
 use crate::Vec3;
 use parry3d_f64::math::Pose;
 use std::ops::Range;
@@ -70,6 +70,8 @@ pub struct World {
     organs: Vec<PlacedOrgan>,
     ground_z: f64,
     domain: Aabb,
+    /// The masts' curtains the flights are watched through; none in most scenes.
+    curtains: Curtains,
 }
 
 /// A triangle outside any organ (a plate's).
@@ -190,7 +192,18 @@ impl World {
             organs,
             ground_z,
             domain,
+            curtains: Curtains::default(),
         }
+    }
+
+    /// The same world with curtains that watch the droplets' paths.
+    pub fn with_curtains(mut self, curtains: Curtains) -> Self {
+        self.curtains = curtains;
+        self
+    }
+
+    pub fn curtains(&self) -> &Curtains {
+        &self.curtains
     }
 
     /// Every body, with its name and its motion over the run.

@@ -8,6 +8,7 @@ mod obj;
 mod plots;
 mod ply;
 mod study_report;
+mod sweep_report;
 mod top_view;
 mod vtk;
 
@@ -64,6 +65,15 @@ pub fn write_study(
     laws: &[crate::study::CountLaw],
 ) -> Result<(), OutputError> {
     folder.write(|staging| study_report::write(staging, rows, laws))
+}
+
+/// Writes a sweep's table and figures.
+pub fn write_sweep(
+    folder: OutputFolder,
+    factors: &[crate::sweep::Factor],
+    cases: &[crate::sweep::SweepCase],
+) -> Result<(), OutputError> {
+    folder.write(|staging| sweep_report::write(staging, factors, cases))
 }
 
 /// Writes the air study.
@@ -126,12 +136,38 @@ fn write_all(dir: &Path, report: &Report) -> Result<(), OutputError> {
     if !report.bodies.is_empty() {
         write_csv(&dir.join("bodies.csv"), &report.bodies)?;
     }
+    if let Some(drift) = &report.drift {
+        write_drift(dir, report, drift)?;
+    }
     if let Some((wind, rows)) = &report.wind {
         write_csv(&dir.join("wind.csv"), rows)?;
         let path = dir.join("wind.svg");
         plots::wind(&path, wind, rows, &report.summary.scene).map_err(|e| fail(&path, e))?;
     }
     Ok(())
+}
+
+/// drift.csv and drift.svg, airborne.csv for masts, drift_reference.csv and
+/// drift_reduction.csv when the field has a reference nozzle.
+fn write_drift(
+    dir: &Path,
+    report: &Report,
+    drift: &crate::report::DriftCurve,
+) -> Result<(), OutputError> {
+    write_csv(&dir.join("drift.csv"), &drift.rows)?;
+    if !drift.airborne.is_empty() {
+        write_csv(&dir.join("airborne.csv"), &drift.airborne)?;
+    }
+    if let Some(reference) = &report.reference_drift {
+        write_csv(&dir.join("drift_reference.csv"), &reference.rows)?;
+    }
+    if let Some(reduction) = report.drift_reduction() {
+        let rows: Vec<_> = reduction.at.iter().chain(&reduction.summed).cloned().collect();
+        write_csv(&dir.join("drift_reduction.csv"), &rows)?;
+    }
+    let path = dir.join("drift.svg");
+    plots::drift(&path, drift, report.reference_drift.as_ref(), &report.summary.scene)
+        .map_err(|e| fail(&path, e))
 }
 
 /// ground.csv and ground_top.svg: the ground's deposit map.

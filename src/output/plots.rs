@@ -1,7 +1,9 @@
 //! Figures of a run, drawn as SVG with plotters.
 
 use crate::physics::LogProfileWind;
-use crate::report::{Spectrum, TransverseProfile, WindRow};
+use crate::report::{
+    BASIC_DRIFT_FIELD_CROPS, DriftCurve, DriftRow, Spectrum, TransverseProfile, WindRow,
+};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -161,6 +163,81 @@ pub fn spectra(path: &Path, spectra: &[(String, Spectrum)], bin_m: f64, bins: us
         }
         legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
     }
+    root.present()?;
+    Ok(())
+}
+
+/// The drift curve on log-log axes with its 95 % intervals, over the basic drift values
+/// (and the reference nozzle's curve, when there is one).
+pub fn drift(
+    path: &Path,
+    curve: &DriftCurve,
+    reference: Option<&DriftCurve>,
+    scene: &str,
+) -> PlotResult {
+    let root = SVGBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let rows = || curve.rows.iter().chain(reference.into_iter().flat_map(|r| &r.rows));
+    let positive = |v: f64| v > 0.0 && v.is_finite();
+    let values = rows()
+        .flat_map(|r| [r.deposit_percent_of_dose, r.ci_high])
+        .chain(BASIC_DRIFT_FIELD_CROPS.iter().map(|p| p.1))
+        .filter(|&v| positive(v));
+    let (lo, hi) = values.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    let (y0, y1) = (lo / 2.0, hi * 2.0);
+    let far = rows().map(|r| r.distance_m).fold(50.0, f64::max);
+    let near = rows().map(|r| r.distance_m).fold(1.0, f64::min);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Ground deposit downwind of the field's edge ({scene})"),
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d((near * 0.8..far * 1.25).log_scale(), (y0..y1).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("distance downwind of the field's edge, m")
+        .y_desc("deposit, % of the applied dose")
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| if *v >= 0.1 { format!("{v:.1}") } else { format!("{v:.0e}") })
+        .draw()?;
+    let basic = BASIC_DRIFT_FIELD_CROPS;
+    let grey = RGBColor(110, 110, 110);
+    chart
+        .draw_series(LineSeries::new(basic, grey.stroke_width(2)))?
+        .label("basic drift values, field crops (JKI, 90th percentile of trials)")
+        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], grey.stroke_width(2)));
+    chart.draw_series(basic.iter().map(|&p| Cross::new(p, 5, grey)))?;
+    let mut draw = |rows: &[DriftRow], label: String, colour: RGBColor| -> PlotResult {
+        let line: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| positive(r.deposit_percent_of_dose))
+            .map(|r| (r.distance_m, r.deposit_percent_of_dose))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(line.clone(), colour.stroke_width(2)))?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+        chart.draw_series(line.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
+        chart.draw_series(rows.iter().filter(|r| positive(r.deposit_percent_of_dose)).map(
+            |r| {
+                let low = if positive(r.ci_low) { r.ci_low } else { y0 };
+                PathElement::new([(r.distance_m, low), (r.distance_m, r.ci_high)], colour)
+            },
+        ))?;
+        Ok(())
+    };
+    let method = match curve.method {
+        crate::scene::FieldMethod::Superposition => "superposed",
+        crate::scene::FieldMethod::Direct => "direct",
+    };
+    draw(&curve.rows, format!("simulated ({method}), with 95 % intervals"), BLUE)?;
+    if let Some(r) = reference {
+        draw(&r.rows, "reference nozzle".into(), RED)?;
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;
     Ok(())
 }

@@ -3,6 +3,7 @@
 //! and the run's books; the report holds everything the output writers write.
 
 mod bodies;
+mod drift;
 mod droplets;
 mod films;
 mod ground;
@@ -12,6 +13,10 @@ mod transverse;
 mod wind;
 
 pub use bodies::PoseRow;
+pub use drift::{
+    AirborneRow, BASIC_DRIFT_FIELD_CROPS, DriftCurve, DriftReduction, DriftRow, Estimate,
+    REDUCTION_CLASSES_PERCENT, REDUCTION_RANGE_M, ReductionRow, curve as drift_curve,
+};
 pub use droplets::DropletRow;
 pub use films::{Film, FilmRow};
 pub use ground::{GroundCell, GroundDeposit, GroundFigures};
@@ -45,6 +50,9 @@ pub struct Summary {
     /// The ground's deposit map, for scenes that collect one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ground_map: Option<GroundFigures>,
+    /// A field scene's drift curve, and its nozzle's drift reduction when it has a reference.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub drift: Option<DriftFigures>,
     pub numerics: Numerics,
     pub threads: usize,
     pub wall_time_s: f64,
@@ -139,6 +147,18 @@ pub struct Numerics {
     pub droplets_stopped_diverged: u64,
 }
 
+/// A field's drift, as summary.json gives it.
+#[derive(Debug, Serialize)]
+pub struct DriftFigures {
+    pub method: crate::scene::FieldMethod,
+    pub collector_width_m: f64,
+    pub collectors: Vec<DriftRow>,
+    /// The curve integrated over `REDUCTION_RANGE_M`, percent of dose times m, with its SE.
+    pub summed_1_to_20m: Option<Estimate>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reduction: Option<DriftReduction>,
+}
+
 /// What the run cost, measured by the caller.
 #[derive(Clone, Copy, Debug)]
 pub struct Timing {
@@ -166,6 +186,25 @@ pub struct Report {
     pub bodies: Vec<PoseRow>,
     /// The wind's profile (wind.csv, wind.svg), when it is not uniform.
     pub wind: Option<(crate::physics::LogProfileWind, Vec<WindRow>)>,
+    /// A field scene's drift (drift.csv, drift.svg, airborne.csv).
+    pub drift: Option<DriftCurve>,
+    /// The reference nozzle's drift, when the field has one.
+    pub reference_drift: Option<DriftCurve>,
+}
+
+impl Report {
+    /// Adds the drift of the same field sprayed with its reference nozzle, and the drift
+    /// reduction of the scene's nozzle against it.
+    pub fn compare_with_reference(&mut self, reference: DriftCurve) {
+        if let (Some(curve), Some(figures)) = (&self.drift, &mut self.summary.drift) {
+            figures.reduction = Some(drift::reduction(curve, &reference));
+        }
+        self.reference_drift = Some(reference);
+    }
+
+    pub fn drift_reduction(&self) -> Option<&DriftReduction> {
+        self.summary.drift.as_ref()?.reduction.as_ref()
+    }
 }
 
 pub const GENERATION: &str = "generation";
@@ -218,6 +257,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
     let transverse = books.transverse.as_ref().map(|t| TransverseProfile::of(t, scene));
     let ground = books.ground_map.as_ref().map(|g| GroundDeposit::of(g, scene.ground_z_m()));
     let organs = leaves::organ_rows(world, books);
+    let drift = drift::curve(scene, books);
     let work = &books.work;
     let droplets = books.emitted.droplets;
     let summary = Summary {
@@ -237,6 +277,13 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         arrival,
         canopy: leaves::canopy_figures(scene, world, books, &organs),
         ground_map: ground.as_ref().map(|g| g.figures.clone()),
+        drift: drift.as_ref().map(|d| DriftFigures {
+            method: d.method,
+            collector_width_m: d.collector_width_m,
+            collectors: d.rows.clone(),
+            summed_1_to_20m: d.summed,
+            reduction: None,
+        }),
         numerics: Numerics {
             tolerance_m: scene.accuracy.tolerance_m,
             max_step_s: scene.accuracy.max_step_s,
@@ -267,6 +314,8 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         ground,
         bodies: bodies::rows(world),
         wind: wind::profile(scene),
+        drift,
+        reference_drift: None,
     }
 }
 

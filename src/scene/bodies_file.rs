@@ -38,6 +38,27 @@ pub(super) struct BodyEntry {
     hinge: Option<HingeEntry>,
 }
 
+impl BodyEntry {
+    /// A kinematic body moving in a straight line at a constant velocity.
+    pub(super) fn travelling(name: &str, position_m: [f64; 3], velocity_m_s: [f64; 3]) -> Self {
+        BodyEntry {
+            name: name.into(),
+            kind: KindName::Kinematic,
+            position_m: Some(position_m),
+            rotation_deg: None,
+            velocity_m_s: Some(velocity_m_s),
+            waypoints: None,
+            spin_rpm: None,
+            spin_axis: None,
+            sway: None,
+            ride: None,
+            mass_kg: None,
+            boxes: None,
+            hinge: None,
+        }
+    }
+}
+
 #[derive(Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
 enum KindName {

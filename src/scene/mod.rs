@@ -7,9 +7,11 @@ mod air_file;
 mod bodies_file;
 mod canopy_file;
 mod error;
+mod field_file;
 mod nozzle_file;
 mod obj_file;
 mod scene_file;
+mod settings;
 mod survey;
 
 pub use error::SceneError;
@@ -19,15 +21,17 @@ pub use nozzle_file::{
 };
 pub use obj_file::{ObjOptions, UpAxis, read_obj};
 pub use scene_file::read_scene;
+pub use settings::Setting;
 pub use survey::{CanopySurvey, Survey, motion_warnings, survey};
 
 use crate::Vec3;
 use crate::bodies::Motion;
+use crate::geometry::Curtains;
 use crate::geometry::{Aabb, Placement, Target, World};
 use crate::nozzle::Nozzle;
 use crate::output::ScaleKind;
 use crate::physics::{Air, Effects, Evaporation, Liquid, Terms, Turbulence, WindField};
-use crate::spray::{Accuracy, BookLayout};
+use crate::spray::{Accuracy, BookLayout, DriftLayout};
 use parry3d_f64::math::Pose;
 use std::ops::RangeInclusive;
 use std::path::PathBuf;
@@ -74,8 +78,98 @@ pub struct Scene {
     pub(crate) keep_droplets: bool,
     /// The grid that collects the ground's deposit, if the scene asks for one.
     pub(crate) ground_map: Option<GroundMap>,
+    /// The drift trial the scene lays out, if it has a `[field]`.
+    pub(crate) field: Option<Field>,
     /// Every file the scene was read from: the scene file, nozzle files and OBJ models.
     pub(crate) inputs: Vec<PathBuf>,
+}
+
+/// A drift trial (ISO 22866). A boom of nozzles `nozzle_spacing_m` apart sprays a strip
+/// `depth_m` deep, from x = -depth_m to the field's edge at x = 0, travelling along +Y at
+/// `speed_m_s`: across a wind that blows toward +X. Ground collectors (strips
+/// `collector_width_m` wide along the wind, as long as the track) and masts (curtains of
+/// height bands) stand downwind of the edge.
+#[derive(Clone, Debug)]
+pub struct Field {
+    pub depth_m: f64,
+    pub nozzle_spacing_m: f64,
+    /// Nozzles across the strip: depth_m / nozzle_spacing_m.
+    pub nozzles: usize,
+    pub height_m: f64,
+    pub speed_m_s: f64,
+    pub method: FieldMethod,
+    pub collectors_m: Vec<f64>,
+    pub collector_width_m: f64,
+    pub masts_m: Vec<f64>,
+    pub mast_band_m: f64,
+    pub mast_bands: u32,
+    /// The nozzle a drift-reducing one is compared with, on the same boom.
+    pub reference_nozzle: Option<Nozzle>,
+}
+
+/// How a field's deposit is found.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FieldMethod {
+    /// One nozzle on the boom at the edge is flown, and its deposit, shifted to every
+    /// nozzle's place across the strip, summed: exact when the air and ground are the same
+    /// under every nozzle.
+    #[default]
+    Superposition,
+    /// Every nozzle of the boom is flown.
+    Direct,
+}
+
+impl Field {
+    /// The ground's deposit along the wind is kept in bins this wide: collectors and the
+    /// shifts between nozzles are read off them.
+    pub const LINE_BIN_M: f64 = 0.05;
+
+    /// Where the boom's `k`-th nozzle is across the wind: half a spacing inside the edge,
+    /// then a spacing further upwind each.
+    pub fn nozzle_x_m(&self, k: usize) -> f64 {
+        -(k as f64 + 0.5) * self.nozzle_spacing_m
+    }
+
+    /// The shifts that carry the simulated deposit to the field's: every nozzle's offset from
+    /// the one flown (superposition), or none (direct).
+    pub fn shifts_m(&self) -> Vec<f64> {
+        match self.method {
+            FieldMethod::Superposition => {
+                (0..self.nozzles).map(|k| k as f64 * self.nozzle_spacing_m).collect()
+            }
+            FieldMethod::Direct => vec![0.0],
+        }
+    }
+
+    /// The width of strip the simulated nozzles' dose is spread over.
+    pub fn swath_m(&self) -> f64 {
+        match self.method {
+            FieldMethod::Superposition => self.nozzle_spacing_m,
+            FieldMethod::Direct => self.depth_m,
+        }
+    }
+
+    /// The vertical planes the droplets' paths are watched through, each with its mast: each
+    /// mast's plane shifted by every shift.
+    pub fn curtain_planes(&self) -> Vec<(f64, u32)> {
+        let shifts = self.shifts_m();
+        let mut planes: Vec<(f64, u32)> = (self.masts_m.iter().enumerate())
+            .flat_map(|(m, d)| shifts.iter().map(move |s| (d + s, m as u32)))
+            .collect();
+        planes.sort_by(|a, b| a.0.total_cmp(&b.0));
+        planes
+    }
+}
+
+/// Reads a scene file with some of its keys set to other values (a sweep's case). Errors
+/// point at lines of the file as the settings rewrote it.
+pub fn read_scene_with(path: &std::path::Path, settings: &[Setting]) -> Result<Scene, SceneError> {
+    if settings.is_empty() {
+        return read_scene(path);
+    }
+    let text = settings::apply(path, settings)?;
+    scene_file::read_scene_text(path, &text)
 }
 
 /// Where what a placement puts is at time zero: its body's start, or where it is given.
@@ -168,7 +262,16 @@ impl Scene {
     /// of a run: check [`crate::budget::Footprint`] first.
     pub fn world(&self) -> World {
         let tracks = self.motion.tracks(self.end_time_s);
-        World::with_bodies(&self.targets, tracks, self.ground_z_m(), self.domain)
+        let world = World::with_bodies(&self.targets, tracks, self.ground_z_m(), self.domain);
+        match &self.field {
+            Some(f) if !f.masts_m.is_empty() => world.with_curtains(Curtains::new(
+                f.curtain_planes(),
+                self.ground_z_m(),
+                f.mast_band_m,
+                f.mast_bands,
+            )),
+            _ => world,
+        }
     }
 
     /// Where the frame of whatever carries a nozzle or target is at time zero: the body's
@@ -191,6 +294,26 @@ impl Scene {
         self.nozzle_bodies[n].is_some_and(|b| {
             !matches!(self.motion.bodies[b as usize].kind, crate::bodies::BodyKind::Fixed)
         })
+    }
+
+    pub fn field(&self) -> Option<&Field> {
+        self.field.as_ref()
+    }
+
+    /// The same field sprayed with its reference nozzle, for drift reduction: every nozzle of
+    /// the boom takes the reference's model and flow.
+    pub fn with_reference_nozzle(&self) -> Option<Scene> {
+        let reference = self.field.as_ref()?.reference_nozzle.as_ref()?;
+        let mut scene = self.clone();
+        for n in &mut scene.nozzles {
+            n.model = reference.model.clone();
+            n.flow_rate_m3_s = reference.flow_rate_m3_s;
+        }
+        if let Some(field) = &mut scene.field {
+            field.reference_nozzle = None;
+        }
+        scene.name = format!("{} (reference nozzle)", self.name);
+        Some(scene)
     }
 
     /// The terms the scene's effects name.
@@ -237,6 +360,13 @@ impl Scene {
             spread_factor: self.spread_factor,
             keep_droplets: self.keep_droplets,
             ground_map: self.ground_map.clone(),
+            drift: self.field.as_ref().map(|f| DriftLayout {
+                x0_m: self.domain.min.x,
+                bin_m: Field::LINE_BIN_M,
+                bins: (self.domain.size().x / Field::LINE_BIN_M).ceil() as usize,
+                masts: f.masts_m.len(),
+                bands: f.mast_bands as usize,
+            }),
         }
     }
 

@@ -6,6 +6,7 @@ use super::air_file::{self, AirFile};
 use super::bodies_file::{self, BodyEntry, DynamicsEntry, TerrainEntry};
 use super::canopy_file::{self, PlantEntry, RowEntry};
 use super::error::{Check, MAX_COORDINATE_M, exactly};
+use super::field_file::{self, FieldFile};
 use super::nozzle_file::{check_held, diameter_range, l_min_to_m3_s, read_nozzle_file, read_text};
 use super::{GroundMap, Scene, SceneError, Transverse};
 use crate::Vec3;
@@ -33,9 +34,12 @@ struct SceneFile {
     physics: PhysicsFile,
     #[serde(default)]
     accuracy: AccuracyFile,
-    domain: DomainFile,
+    /// Required, except in a field scene, whose field implies it.
+    domain: Option<DomainFile>,
     ground: Option<GroundFile>,
+    #[serde(default)]
     nozzles: Vec<NozzleEntry>,
+    field: Option<FieldFile>,
     #[serde(default)]
     targets: Vec<TargetEntry>,
     #[serde(default)]
@@ -147,7 +151,40 @@ struct NozzleEntry {
     body: Option<String>,
 }
 
+/// A boom's nozzle: a nozzle entry without its place, which the field gives. The fan lies
+/// along the boom at `fan_yaw_deg = 0`.
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct BoomNozzleEntry {
+    name: Option<String>,
+    #[serde(default)]
+    fan_yaw_deg: f64,
+    #[serde(default)]
+    tilt_deg: f64,
+    file: Option<String>,
+    parametric: Option<ParametricFile>,
+    pressure_bar: Option<f64>,
+    flow_rate_l_min: Option<f64>,
+}
+
+impl BoomNozzleEntry {
+    /// The nozzle entry of this nozzle on the boom `body`, `x_m` along it.
+    fn placed(&self, x_m: f64, body: &str) -> NozzleEntry {
+        NozzleEntry {
+            name: self.name.clone(),
+            position_m: [x_m, 0.0, 0.0],
+            fan_yaw_deg: 90.0 + self.fan_yaw_deg,
+            tilt_deg: self.tilt_deg,
+            file: self.file.clone(),
+            parametric: self.parametric.clone(),
+            pressure_bar: self.pressure_bar,
+            flow_rate_l_min: self.flow_rate_l_min,
+            body: Some(body.into()),
+        }
+    }
+}
+
+#[derive(Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ParametricFile {
     fan_angle_deg: f64,
@@ -259,8 +296,13 @@ fn default_gutter_mm() -> f64 {
 
 /// Reads and validates a scene file and the nozzle files it names.
 pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
-    let text = read_text(path)?;
-    let c = Check::new(path, &text);
+    read_scene_text(path, &read_text(path)?)
+}
+
+/// Reads and validates a scene given as the text of the file at `path`; the files it names
+/// are relative to that path.
+pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneError> {
+    let c = Check::new(path, text);
     let file: SceneFile = c.parse()?;
 
     let spray_time_s = c.positive("spray_time_s", file.spray_time_s)?;
@@ -329,19 +371,32 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         integrator: a.integrator,
         collision: a.collision,
     };
-    let domain = Aabb {
-        min: c.point("domain.min_m", file.domain.min_m)?,
-        max: c.point("domain.max_m", file.domain.max_m)?,
+    let ground_at = match &file.ground {
+        Some(g) => Some(c.finite("ground.z_m", g.z_m)?),
+        None => None,
     };
-    if !domain.min.cmplt(domain.max).all() {
-        return Err(c.invalid("domain", "min_m must be below max_m on every axis"));
-    }
-    let ground_z_m = match &file.ground {
-        Some(g) => {
-            let z = c.finite("ground.z_m", g.z_m)?;
-            c.within("ground.z_m", z, domain.min.z, domain.max.z)?;
-            Some(z)
+    let (domain, mut field) = match (&file.domain, &file.field) {
+        (Some(d), None) => {
+            let domain = Aabb {
+                min: c.point("domain.min_m", d.min_m)?,
+                max: c.point("domain.max_m", d.max_m)?,
+            };
+            if !domain.min.cmplt(domain.max).all() {
+                return Err(c.invalid("domain", "min_m must be below max_m on every axis"));
+            }
+            (domain, None)
         }
+        (None, Some(f)) => {
+            let (field, domain) = field_file::field(&c, f, ground_at, spray_time_s)?;
+            (domain, Some(field))
+        }
+        (Some(_), Some(_)) => {
+            return Err(c.invalid("domain", "is implied by [field] in a field scene: remove it"));
+        }
+        (None, None) => return Err(c.invalid("domain", "is required ([domain] min_m, max_m)")),
+    };
+    let ground_z_m = match ground_at {
+        Some(z) => Some(c.within("ground.z_m", z, domain.min.z, domain.max.z)?),
         None => None,
     };
     let ground_map = match &file.ground {
@@ -349,9 +404,28 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         None => None,
     };
 
+    // A field's boom is its scene's one body and carries every nozzle.
+    let boom = match (&file.field, file.bodies.first(), file.nozzles.first()) {
+        (Some(_), Some(_), _) => {
+            return Err(c.invalid("bodies", "is not for a field scene: its boom is its one body"));
+        }
+        (Some(_), None, Some(_)) => {
+            return Err(c.invalid("nozzles", "is not for a field scene: give field.boom.nozzle"));
+        }
+        (Some(f), None, None) => {
+            let b = &f.boom;
+            let ground = ground_z_m.unwrap_or_default();
+            vec![BodyEntry::travelling(
+                BOOM,
+                [0.0, 0.0, ground + b.height_m],
+                [0.0, b.speed_m_s, 0.0],
+            )]
+        }
+        (None, _, _) => Vec::new(),
+    };
     let motion = bodies_file::motion(
         &c,
-        &file.bodies,
+        if boom.is_empty() { &file.bodies } else { &boom },
         file.terrain.as_ref(),
         file.dynamics.as_ref(),
         (ground_z_m, end_time_s),
@@ -400,8 +474,41 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
     for (i, n) in file.nozzles.iter().enumerate() {
         let body = carrier(format!("nozzles[{i}].body"), &n.body)?;
         let frame = body.map_or(Pose::IDENTITY, |b| motion.bodies[b as usize].start);
-        nozzles.push(nozzle(&c, i, n, (&domain, frame), ground_z_m, liquid, &mut inputs)?);
+        let at = (&domain, frame);
+        let (prefix, name) = (format!("nozzles[{i}]"), format!("nozzle{i}"));
+        let keys = (&*prefix, &*name, &*format!("{prefix}.position_m"));
+        nozzles.push(nozzle(&c, keys, n, at, ground_z_m, liquid, &mut inputs)?);
         nozzle_bodies.push(body);
+    }
+    if let (Some(f), Some(field)) = (&file.field, &mut field) {
+        if field.method == super::FieldMethod::Superposition && !targets.is_empty() {
+            return Err(c.invalid(
+                "field.method",
+                "superposition needs the same ground under every nozzle: a field with targets takes method = \"direct\"",
+            ));
+        }
+        let frame = motion.bodies[0].start;
+        let at = (&domain, frame);
+        let entry = &f.boom.nozzle;
+        let first = entry.placed(field.nozzle_x_m(0), BOOM);
+        let keys = ("field.boom.nozzle", "boom", "field.boom.height_m");
+        let first = nozzle(&c, keys, &first, at, ground_z_m, liquid, &mut inputs)?;
+        let flown = match field.method {
+            super::FieldMethod::Superposition => 1,
+            super::FieldMethod::Direct => field.nozzles,
+        };
+        for k in 0..flown {
+            let position = Vec3::new(field.nozzle_x_m(k), 0.0, 0.0);
+            let name = format!("{}-{k}", first.name);
+            nozzles.push(crate::nozzle::Nozzle { name, position, ..first.clone() });
+            nozzle_bodies.push(Some(0));
+        }
+        if let Some(r) = &f.boom.reference_nozzle {
+            let keys = ("field.boom.reference_nozzle", "reference", "field.boom.height_m");
+            let placed = r.placed(field.nozzle_x_m(0), BOOM);
+            field.reference_nozzle =
+                Some(nozzle(&c, keys, &placed, at, ground_z_m, liquid, &mut inputs)?);
+        }
     }
     if nozzles.is_empty() {
         return Err(c.invalid("nozzles", "needs at least one nozzle ([[nozzles]])"));
@@ -465,9 +572,13 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
         top_view_scale: file.outputs.top_view_scale,
         keep_droplets: file.outputs.droplets,
         ground_map,
+        field,
         inputs,
     })
 }
+
+/// The body a field's boom is.
+const BOOM: &str = "boom";
 
 /// The grid that collects the ground's deposit: cells of `cell_mm` from the domain's lower
 /// corner, at most 1 000 000 of them.
@@ -637,14 +748,14 @@ fn transverse(
 /// where that frame puts it at time zero.
 fn nozzle(
     c: &Check,
-    i: usize,
+    (prefix, default_name, place_key): (&str, &str, &str),
     n: &NozzleEntry,
     (domain, frame): (&Aabb, Pose),
     ground_z_m: Option<f64>,
     liquid: Liquid,
     inputs: &mut Vec<std::path::PathBuf>,
 ) -> Result<Nozzle, SceneError> {
-    let key = |s: &str| format!("nozzles[{i}].{s}");
+    let key = |s: &str| format!("{prefix}.{s}");
     let model = match (&n.file, &n.parametric) {
         (Some(file), None) => {
             let path = c.path.parent().unwrap_or(Path::new(".")).join(file);
@@ -679,7 +790,7 @@ fn nozzle(
         c.within(&key("tilt_deg"), n.tilt_deg, -90.0, 90.0)?.to_radians(),
     );
     let nozzle = Nozzle {
-        name: n.name.clone().unwrap_or_else(|| format!("nozzle{i}")),
+        name: n.name.clone().unwrap_or_else(|| default_name.into()),
         model,
         position,
         orientation,
@@ -687,15 +798,12 @@ fn nozzle(
     };
     let plane_centre = frame.transform_point(nozzle.generation_plane_centre());
     if !domain.contains(frame.transform_point(position)) || !domain.contains(plane_centre) {
-        return Err(c.invalid(
-            key("position_m"),
-            "puts the nozzle or its generation plane outside the domain",
-        ));
+        return Err(
+            c.invalid(place_key, "puts the nozzle or its generation plane outside the domain")
+        );
     }
     if ground_z_m.is_some_and(|g| plane_centre.z <= g) {
-        return Err(
-            c.invalid(key("position_m"), "puts the generation plane at or below the ground")
-        );
+        return Err(c.invalid(place_key, "puts the generation plane at or below the ground"));
     }
     Ok(nozzle)
 }

@@ -8,7 +8,7 @@
 //! their quantiles differ from the droplets' own by less than a bin.
 
 use super::{Birth, Fate, Outcome, sphere_volume_m3};
-use crate::geometry::{NO_ORGAN, World};
+use crate::geometry::{CurtainCrossing, NO_ORGAN, World};
 use crate::scene::{GroundMap, Transverse};
 use std::marker::PhantomData;
 use std::ops::{Add, AddAssign};
@@ -106,6 +106,11 @@ impl<U: Unit> Exact<U> {
     /// `self - other`, or zero when `other` is larger.
     pub fn saturating_sub(self, other: Self) -> Self {
         Exact(self.0.saturating_sub(other.0), PhantomData)
+    }
+
+    /// `n` times `self`, exactly.
+    pub fn times(self, n: u64) -> Self {
+        Exact(self.0 * n as u128, PhantomData)
     }
 
     /// `self / whole`, never above 1 when `self <= whole` (both are rounded the same way).
@@ -459,6 +464,81 @@ impl GroundBook {
     }
 }
 
+/// How a drift trial's collectors are laid out in the books.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DriftLayout {
+    /// The ground's deposit along the wind in bins of `bin_m` from `x0_m`, summed across it.
+    pub x0_m: f64,
+    pub bin_m: f64,
+    pub bins: usize,
+    pub masts: usize,
+    pub bands: usize,
+}
+
+/// A drift trial's collectors: the ground's deposit along the wind, summed over the track's
+/// whole length, and the net dose through each band of each mast's curtains. Both keep the
+/// sums of squares of what each droplet put there, for their sampling errors.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DriftBook {
+    pub layout: DriftLayout,
+    pub line: Vec<Volume>,
+    pub line_squares: Vec<VolumeSquared>,
+    /// Mast by mast, band by band: the dose carried through downwind, and back upwind.
+    pub downwind: Vec<Volume>,
+    pub upwind: Vec<Volume>,
+    /// The squares of each droplet's net dose through each band.
+    pub flux_squares: Vec<VolumeSquared>,
+}
+
+impl DriftBook {
+    fn new(layout: &DriftLayout) -> Self {
+        let bands = layout.masts * layout.bands;
+        Self {
+            layout: layout.clone(),
+            line: vec![Volume::default(); layout.bins],
+            line_squares: vec![Exact::default(); layout.bins],
+            downwind: vec![Volume::default(); bands],
+            upwind: vec![Volume::default(); bands],
+            flux_squares: vec![Exact::default(); bands],
+        }
+    }
+
+    #[inline]
+    fn land(&mut self, x_m: f64, volume: Volume) {
+        let l = &self.layout;
+        let bin = (((x_m - l.x0_m) / l.bin_m).floor().max(0.0) as usize).min(l.bins - 1);
+        self.line[bin] += volume;
+        self.line_squares[bin] += VolumeSquared::from_si(volume.m3() * volume.m3());
+    }
+
+    /// Books one droplet's crossings by their net count per band; empties `crossings`.
+    fn cross(&mut self, volume: Volume, crossings: &mut Vec<CurtainCrossing>) {
+        crossings.sort_unstable_by_key(|c| (c.mast, c.band));
+        for same in crossings.chunk_by(|a, b| (a.mast, a.band) == (b.mast, b.band)) {
+            let down = same.iter().filter(|c| c.downwind).count() as i64;
+            let net = 2 * down - same.len() as i64;
+            let at = same[0].mast as usize * self.layout.bands + same[0].band as usize;
+            let n = net.unsigned_abs();
+            if net > 0 {
+                self.downwind[at] += volume.times(n);
+            } else if net < 0 {
+                self.upwind[at] += volume.times(n);
+            }
+            let carried = volume.m3() * n as f64;
+            self.flux_squares[at] += VolumeSquared::from_si(carried * carried);
+        }
+        crossings.clear();
+    }
+
+    fn merge(&mut self, other: &DriftBook) {
+        self.line.iter_mut().zip(&other.line).for_each(|(a, b)| *a += *b);
+        self.line_squares.iter_mut().zip(&other.line_squares).for_each(|(a, b)| *a += *b);
+        self.downwind.iter_mut().zip(&other.downwind).for_each(|(a, b)| *a += *b);
+        self.upwind.iter_mut().zip(&other.upwind).for_each(|(a, b)| *a += *b);
+        self.flux_squares.iter_mut().zip(&other.flux_squares).for_each(|(a, b)| *a += *b);
+    }
+}
+
 /// What reached one organ: the real droplets it stands for, and their stains.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct OrganBook {
@@ -493,6 +573,7 @@ pub struct BookLayout {
     /// Keep every droplet's birth and outcome (droplets.csv).
     pub keep_droplets: bool,
     pub ground_map: Option<GroundMap>,
+    pub drift: Option<DriftLayout>,
 }
 
 /// The liquid as the droplets met their fates, and what evaporated on the way. The other
@@ -543,6 +624,8 @@ pub struct Books {
     pub arrival: Vec<ArrivalBook>,
     pub transverse: Option<TransverseBook>,
     pub ground_map: Option<GroundBook>,
+    /// A drift trial's collectors, in a field scene.
+    pub drift: Option<DriftBook>,
     pub work: Work,
     /// Every droplet's birth and outcome, in birth order, when the layout keeps them.
     pub droplets: Option<Vec<(Birth, Outcome)>>,
@@ -570,6 +653,7 @@ impl Books {
             arrival: vec![ArrivalBook::new(layout.end_time_s); layout.targets],
             transverse: layout.transverse.as_ref().map(TransverseBook::new),
             ground_map: layout.ground_map.as_ref().map(GroundBook::new),
+            drift: layout.drift.as_ref().map(DriftBook::new),
             work: Work::default(),
             droplets: layout.keep_droplets.then(Vec::new),
             spread_factor: layout.spread_factor,
@@ -621,6 +705,9 @@ impl Books {
                 if let Some(map) = &mut self.ground_map {
                     map.add(outcome.position.x, outcome.position.y, v);
                 }
+                if let Some(drift) = &mut self.drift {
+                    drift.land(outcome.position.x, v);
+                }
             }
             Fate::LeftDomain => {
                 self.left_domain.add(v);
@@ -641,6 +728,14 @@ impl Books {
         }
         if let Some(droplets) = &mut self.droplets {
             droplets.push((*birth, *outcome));
+        }
+    }
+
+    /// Books the curtains one droplet of dose `volume` crossed; empties `crossings`.
+    pub fn record_crossings(&mut self, volume: Volume, crossings: &mut Vec<CurtainCrossing>) {
+        match &mut self.drift {
+            Some(drift) => drift.cross(volume, crossings),
+            None => crossings.clear(),
         }
     }
 
@@ -669,6 +764,9 @@ impl Books {
             a.merge(b);
         }
         if let (Some(a), Some(b)) = (&mut self.ground_map, &other.ground_map) {
+            a.merge(b);
+        }
+        if let (Some(a), Some(b)) = (&mut self.drift, &other.drift) {
             a.merge(b);
         }
         self.work.steps += other.work.steps;
@@ -740,6 +838,7 @@ mod tests {
             spread_factor: 2.0,
             keep_droplets: true,
             ground_map: None,
+            drift: None,
         }
     }
 

@@ -5,7 +5,7 @@
 use super::impact::{Impact, ImpactModel, ImpactOutcome};
 use super::{Birth, Fate, Outcome};
 use crate::Vec3;
-use crate::geometry::{Crossing, World};
+use crate::geometry::{Crossing, CurtainCrossing, World};
 use crate::physics::{Droplet, Frozen, Integrator, Motion, Stepped, Stepper, Term, Wind};
 
 /// How accurately flights are integrated.
@@ -76,6 +76,8 @@ pub struct Flight<'c, 'a, F: Term, W, S> {
     noise: Option<Vec3>,
     steps: u32,
     rejected_steps: u32,
+    /// The world's curtains the path has crossed.
+    crossings: Vec<CurtainCrossing>,
 }
 
 /// What one try of a step did.
@@ -88,12 +90,26 @@ pub enum Step {
 impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
     /// Flies one droplet from its birth to its fate, or to the end time.
     pub fn fly(&self, birth: &Birth, droplet: Droplet) -> Outcome {
+        self.fly_watched(birth, droplet, &mut Vec::new())
+    }
+
+    /// As [`Course::fly`], adding the world's curtains the path crosses to `crossings` (a
+    /// buffer the caller keeps, so that watching allocates nothing per droplet).
+    pub fn fly_watched(
+        &self,
+        birth: &Birth,
+        droplet: Droplet,
+        crossings: &mut Vec<CurtainCrossing>,
+    ) -> Outcome {
         let mut flight = self.start(birth, droplet);
-        loop {
+        std::mem::swap(&mut flight.crossings, crossings);
+        let outcome = loop {
             if let Step::Ended(outcome) = flight.step() {
-                return outcome;
+                break outcome;
             }
-        }
+        };
+        std::mem::swap(&mut flight.crossings, crossings);
+        outcome
     }
 
     /// The droplet at its birth, for a caller that steps it itself (to watch each step).
@@ -108,6 +124,7 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
             noise: None,
             steps: 0,
             rejected_steps: 0,
+            crossings: Vec::new(),
         }
     }
 }
@@ -206,8 +223,10 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
                 Crossing::Exit { fraction } => (Fate::LeftDomain, fraction),
             };
             let (time_s, position) = (t0 + fraction * step, from + (to - from) * fraction);
+            c.world.curtains().cross(from, position, &mut self.crossings);
             return Step::Ended(self.end(fate, time_s, position, false, false));
         }
+        c.world.curtains().cross(from, to, &mut self.crossings);
         self.droplet.state = advance.state;
         self.t = t1;
         if F::CHANGES {

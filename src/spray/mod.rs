@@ -11,9 +11,9 @@ mod impact;
 
 use births::Births;
 pub use books::{
-    ArrivalBook, BookLayout, Books, Droplets, Exact, Flown, GroundBook, Histogram, OrganBook,
-    SpectrumBook, SpectrumClass, StainArea, Tally, TransverseBook, TriangleDeposit, Unit, Volume,
-    VolumeSquared, Work,
+    ArrivalBook, BookLayout, Books, DriftBook, DriftLayout, Droplets, Exact, Flown, GroundBook,
+    Histogram, OrganBook, SpectrumBook, SpectrumClass, StainArea, Tally, TransverseBook,
+    TriangleDeposit, Unit, Volume, VolumeSquared, Work,
 };
 pub use flight::{Accuracy, Collision, Course, Flight, Step};
 pub use impact::{EverythingStays, Impact, ImpactModel, ImpactOutcome};
@@ -191,10 +191,14 @@ impl Flights for FlyAll<'_> {
 
     fn fly<F: Term, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Books {
         let fly_block = |book: &mut Books, droplets: std::ops::Range<usize>| {
+            let mut crossings = Vec::new();
             for i in droplets {
                 let (birth, droplet) = self.births.birth(i);
-                let outcome = course.fly(&birth, droplet);
+                let outcome = course.fly_watched(&birth, droplet, &mut crossings);
                 book.record(&birth, &outcome, self.world);
+                if !crossings.is_empty() {
+                    book.record_crossings(birth.volume, &mut crossings);
+                }
             }
         };
         in_blocks(&self.scene.book_layout(self.world), self.births.len(), &fly_block, self.progress)

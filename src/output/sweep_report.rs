@@ -1,0 +1,229 @@
+//! A sweep's table and figures: sweep.csv (a row per case: its settings and key outputs),
+//! sweep_drift.csv (each case's drift curve), and one figure per factor, sweep_<key>.svg.
+
+use super::plots::{PALETTE, legend};
+use super::{OutputError, fail};
+use crate::sweep::{Factor, SweepCase};
+use plotters::prelude::*;
+use std::path::Path;
+
+/// The drift the table and figures read off each case's curve.
+const DRIFT_AT_M: [f64; 2] = [5.0, 20.0];
+
+pub fn write(dir: &Path, factors: &[Factor], cases: &[SweepCase]) -> Result<(), OutputError> {
+    let path = dir.join("sweep.csv");
+    table(&path, factors, cases).map_err(|e| fail(&path, e))?;
+    if cases.iter().any(|c| c.drift.is_some()) {
+        let path = dir.join("sweep_drift.csv");
+        drift_table(&path, cases).map_err(|e| fail(&path, e))?;
+    }
+    for f in factors {
+        let name: String =
+            f.key.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
+        let path = dir.join(format!("sweep_{name}.svg"));
+        figure(&path, f, cases).map_err(|e| fail(&path, e))?;
+    }
+    Ok(())
+}
+
+/// The value a case gives `key`, if it sets it.
+fn value_of<'a>(case: &'a SweepCase, key: &str) -> Option<&'a toml::Value> {
+    case.settings.iter().find(|s| s.key == key).map(|s| &s.value)
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
+
+/// The drift at `d` m and its interval, when the case's curve has a collector there.
+fn drift_at(case: &SweepCase, d: f64) -> Option<[f64; 3]> {
+    let row = case.drift.as_ref()?.rows.iter().find(|r| r.distance_m == d)?;
+    Some([row.deposit_percent_of_dose, row.ci_low, row.ci_high])
+}
+
+fn table(path: &Path, factors: &[Factor], cases: &[SweepCase]) -> Result<(), csv::Error> {
+    let mut w = csv::Writer::from_path(path)?;
+    let mut header: Vec<String> = vec!["case".into()];
+    header.extend(factors.iter().map(|f| f.key.clone()));
+    for d in DRIFT_AT_M {
+        for s in ["", "_ci_low", "_ci_high"] {
+            header.push(format!("drift_{d}m_percent_of_dose{s}"));
+        }
+    }
+    header.extend(
+        [
+            "drift_summed_1_to_20m_percent_m",
+            "deposited_percent",
+            "ground_percent",
+            "left_domain_percent",
+            "airborne_percent",
+            "evaporated_percent",
+            "mean_steps_per_droplet",
+        ]
+        .map(String::from),
+    );
+    w.write_record(&header)?;
+    let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+    for (i, c) in cases.iter().enumerate() {
+        let mut row = vec![(i + 1).to_string()];
+        for f in factors {
+            row.push(value_of(c, &f.key).map_or(String::new(), |v| v.to_string()));
+        }
+        for d in DRIFT_AT_M {
+            let at = drift_at(c, d);
+            row.extend((0..3).map(|k| opt(at.map(|a| a[k]))));
+        }
+        row.push(opt(c.drift.as_ref().and_then(|d| d.summed).map(|s| s.value)));
+        let f = &c.figures;
+        row.extend(
+            [
+                f.deposited_percent,
+                f.ground_percent,
+                f.left_domain_percent,
+                f.airborne_percent,
+                f.evaporated_percent,
+                f.mean_steps_per_droplet,
+            ]
+            .map(|v| v.to_string()),
+        );
+        w.write_record(&row)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+fn drift_table(path: &Path, cases: &[SweepCase]) -> Result<(), csv::Error> {
+    let mut w = csv::Writer::from_path(path)?;
+    w.write_record(["case", "distance_m", "deposit_percent_of_dose", "ci_low", "ci_high"])?;
+    for (i, c) in cases.iter().enumerate() {
+        for r in c.drift.iter().flat_map(|d| &d.rows) {
+            w.write_record(
+                [(i + 1) as f64, r.distance_m, r.deposit_percent_of_dose, r.ci_low, r.ci_high]
+                    .map(|v| v.to_string()),
+            )?;
+        }
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// The key outputs against one factor: drift at 5 and 20 m on a log axis with 95 %
+/// intervals, and the fates. One line per combination of the other factors' values.
+fn figure(
+    path: &Path,
+    factor: &Factor,
+    cases: &[SweepCase],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let root = SVGBackend::new(path, (1200, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (left, right) = root.split_horizontally(600);
+    // Cases that set this factor to a number, grouped by what else they set.
+    let mut series: Vec<(String, Vec<(f64, &SweepCase)>)> = Vec::new();
+    for c in cases {
+        let Some(x) = value_of(c, &factor.key).and_then(number) else { continue };
+        let others: Vec<String> =
+            c.settings.iter().filter(|s| s.key != factor.key).map(|s| s.to_string()).collect();
+        let name = others.join(", ");
+        match series.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, points)) => points.push((x, c)),
+            None => series.push((name, vec![(x, c)])),
+        }
+    }
+    let xs = series.iter().flat_map(|(_, p)| p.iter().map(|q| q.0));
+    let (x0, x1) = xs.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
+    let pad = if x1 > x0 { 0.05 * (x1 - x0) } else { 0.5 };
+    let xr = (x0 - pad)..(x1 + pad);
+
+    let drifts = series
+        .iter()
+        .flat_map(|(_, p)| p.iter().flat_map(|(_, c)| DRIFT_AT_M.map(|d| drift_at(c, d))))
+        .flatten()
+        .flat_map(|a| [a[0], a[2]])
+        .filter(|v| *v > 0.0);
+    let (lo, hi) = drifts.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    if lo <= hi {
+        let mut chart = ChartBuilder::on(&left)
+            .caption(format!("Drift against {}", factor.key), ("sans-serif", 18))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(xr.clone(), (lo / 2.0..hi * 2.0).log_scale())?;
+        chart
+            .configure_mesh()
+            .x_desc(factor.key.as_str())
+            .y_desc("ground deposit, % of the applied dose")
+            .y_label_formatter(&|v| if *v >= 0.1 { format!("{v:.1}") } else { format!("{v:.0e}") })
+            .draw()?;
+        for (s, (name, points)) in series.iter().enumerate() {
+            for (k, d) in DRIFT_AT_M.iter().enumerate() {
+                let colour = PALETTE[(2 * s + k) % PALETTE.len()];
+                let line: Vec<(f64, [f64; 3])> =
+                    points.iter().filter_map(|(x, c)| Some((*x, drift_at(c, *d)?))).collect();
+                let label =
+                    if name.is_empty() { format!("at {d} m") } else { format!("at {d} m, {name}") };
+                chart
+                    .draw_series(LineSeries::new(
+                        line.iter().map(|(x, a)| (*x, a[0])),
+                        colour.stroke_width(2),
+                    ))?
+                    .label(label)
+                    .legend(move |(x, y)| {
+                        PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2))
+                    });
+                chart.draw_series(
+                    line.iter().map(|(x, a)| Circle::new((*x, a[0]), 4, colour.filled())),
+                )?;
+                chart.draw_series(line.iter().map(|(x, a)| {
+                    PathElement::new([(*x, a[1].max(lo / 2.0)), (*x, a[2])], colour)
+                }))?;
+            }
+        }
+        legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+    }
+
+    // Fates span 1e-4 to 100 % of the dose: a log axis, fates that never happen left out.
+    type Fate = (&'static str, fn(&SweepCase) -> f64);
+    let fates: [Fate; 5] = [
+        ("on targets", |c| c.figures.deposited_percent),
+        ("on the ground", |c| c.figures.ground_percent),
+        ("left the domain", |c| c.figures.left_domain_percent),
+        ("airborne at the end", |c| c.figures.airborne_percent),
+        ("evaporated to nothing", |c| c.figures.evaporated_percent),
+    ];
+    let smallest = (cases.iter().flat_map(|c| fates.iter().map(move |f| f.1(c))))
+        .filter(|v| *v > 0.0)
+        .fold(100.0f64, f64::min);
+    let mut chart = ChartBuilder::on(&right)
+        .caption(format!("Fates against {}", factor.key), ("sans-serif", 18))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(xr, (smallest / 2.0..200.0).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc(factor.key.as_str())
+        .y_desc("% of the emitted dose")
+        .y_label_formatter(&|v| if *v >= 0.1 { format!("{v:.1}") } else { format!("{v:.0e}") })
+        .draw()?;
+    for (s, (name, points)) in series.iter().enumerate() {
+        for (k, (fate, pick)) in fates.iter().enumerate() {
+            if points.iter().all(|(_, c)| pick(c) <= 0.0) {
+                continue;
+            }
+            let colour = PALETTE[(k + s) % PALETTE.len()];
+            let line: Vec<(f64, f64)> =
+                points.iter().map(|(x, c)| (*x, pick(c))).filter(|p| p.1 > 0.0).collect();
+            let label = if name.is_empty() { fate.to_string() } else { format!("{fate}, {name}") };
+            chart
+                .draw_series(LineSeries::new(line.clone(), colour.stroke_width(2)))?
+                .label(label)
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            chart.draw_series(line.iter().map(|p| Circle::new(*p, 3, colour.filled())))?;
+        }
+    }
+    legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+    root.present()?;
+    Ok(())
+}

@@ -1,0 +1,145 @@
+//! The `[field]` section: a drift trial as ISO 22866 lays it out. A boom sprays a strip
+//! upwind of the field's edge while travelling across the wind; collectors on the ground and
+//! masts stand downwind of the edge. The section expands into the boom's body, its nozzles
+//! and the domain, so that the rest of the run sees an ordinary scene.
+
+use super::error::Check;
+use super::scene_file::BoomNozzleEntry;
+use super::{Field, FieldMethod, SceneError};
+use crate::Vec3;
+use crate::geometry::Aabb;
+use serde::Deserialize;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct FieldFile {
+    /// The treated strip's depth along the wind, upwind of the edge at x = 0.
+    depth_m: f64,
+    #[serde(default)]
+    method: FieldMethod,
+    pub(super) boom: BoomFile,
+    /// Distances of the ground collectors downwind of the edge.
+    #[serde(default = "iso_collectors_m")]
+    collectors_m: Vec<f64>,
+    #[serde(default = "default_collector_width_m")]
+    collector_width_m: f64,
+    /// Distances of the masts downwind of the edge.
+    #[serde(default)]
+    masts_m: Vec<f64>,
+    #[serde(default = "default_mast_band_m")]
+    mast_band_m: f64,
+    #[serde(default = "default_mast_top_m")]
+    mast_top_m: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct BoomFile {
+    pub(super) nozzle_spacing_m: f64,
+    /// Of the nozzles above the ground.
+    pub(super) height_m: f64,
+    /// Along +Y, across the wind.
+    pub(super) speed_m_s: f64,
+    pub(super) nozzle: BoomNozzleEntry,
+    /// A second nozzle the first is compared with, for its drift reduction.
+    pub(super) reference_nozzle: Option<BoomNozzleEntry>,
+}
+
+/// The distances of the German drift trials' collectors (and of the basic drift values).
+fn iso_collectors_m() -> Vec<f64> {
+    vec![1.0, 2.0, 3.0, 5.0, 10.0, 15.0, 20.0, 30.0, 50.0]
+}
+fn default_collector_width_m() -> f64 {
+    0.5
+}
+fn default_mast_band_m() -> f64 {
+    0.5
+}
+fn default_mast_top_m() -> f64 {
+    5.0
+}
+
+/// Space upwind of the sprayed strip for the fan and for droplets the gusts carry back.
+const UPWIND_M: f64 = 5.0;
+/// Space along the track beyond its ends, so that no droplet leaves the domain sideways and
+/// the deposit integrated across the track is complete.
+const ALONG_TRACK_M: f64 = 100.0;
+/// Space beyond the farthest collector, so that droplets the gusts carry back upwind from
+/// past it still land on it.
+const DOWNWIND_M: f64 = 10.0;
+/// The domain's top above the ground: fines that rise higher are lost as left_domain.
+const TOP_M: f64 = 50.0;
+/// A field of more nozzles than this is not a boom.
+const MAX_NOZZLES: f64 = 10_000.0;
+
+/// The typed field and the domain it implies; the boom's nozzles are the caller's.
+pub(super) fn field(
+    c: &Check,
+    f: &FieldFile,
+    ground_z_m: Option<f64>,
+    spray_time_s: f64,
+) -> Result<(Field, Aabb), SceneError> {
+    let Some(ground) = ground_z_m else {
+        return Err(c.invalid("field", "needs [ground]: its collectors lie on the ground"));
+    };
+    let depth_m = c.positive("field.depth_m", f.depth_m)?;
+    let b = &f.boom;
+    let spacing = c.positive("field.boom.nozzle_spacing_m", b.nozzle_spacing_m)?;
+    let nozzles = depth_m / spacing;
+    if (nozzles - nozzles.round()).abs() > 1e-6 * nozzles || nozzles.round() > MAX_NOZZLES {
+        return Err(c.invalid(
+            "field.boom.nozzle_spacing_m",
+            format!(
+                "must divide depth_m ({depth_m} m) into a whole number of nozzles, at most {MAX_NOZZLES}"
+            ),
+        ));
+    }
+    let height_m = c.within("field.boom.height_m", b.height_m, 0.05, 10.0)?;
+    let speed_m_s = c.within("field.boom.speed_m_s", b.speed_m_s, 0.0, 20.0)?;
+    c.increasing("field.collectors_m", &f.collectors_m)?;
+    let width = c.positive("field.collector_width_m", f.collector_width_m)?;
+    if 0.5 * width > f.collectors_m[0] {
+        return Err(c.invalid(
+            "field.collector_width_m",
+            format!(
+                "reaches into the field: the first collector is {} m from its edge",
+                f.collectors_m[0]
+            ),
+        ));
+    }
+    if !f.masts_m.is_empty() {
+        c.increasing("field.masts_m", &f.masts_m)?;
+    }
+    let band_m = c.positive("field.mast_band_m", f.mast_band_m)?;
+    let top_m = c.within("field.mast_top_m", f.mast_top_m, band_m, TOP_M)?;
+    let last = f.collectors_m.iter().chain(&f.masts_m).fold(0.0f64, |a, &d| a.max(d));
+    if last > 1000.0 {
+        return Err(c.invalid("field.collectors_m", "reaches beyond 1000 m downwind"));
+    }
+    let field = Field {
+        depth_m,
+        nozzle_spacing_m: spacing,
+        nozzles: nozzles.round() as usize,
+        height_m,
+        speed_m_s,
+        method: f.method,
+        collectors_m: f.collectors_m.clone(),
+        collector_width_m: width,
+        masts_m: f.masts_m.clone(),
+        mast_band_m: band_m,
+        mast_bands: (top_m / band_m).round().max(1.0) as u32,
+        reference_nozzle: None,
+    };
+    // The simulated nozzles span the strip (direct) or stand at its downwind edge, and their
+    // deposit is read as far as the farthest shifted collector (superposition).
+    let (upwind, reach) = match field.method {
+        FieldMethod::Direct => (depth_m, last),
+        FieldMethod::Superposition => (spacing, last + depth_m - spacing),
+    };
+    let track_m = speed_m_s * spray_time_s;
+    let domain = Aabb {
+        min: Vec3::new(-upwind - UPWIND_M, -ALONG_TRACK_M, ground - 1.0),
+        max: Vec3::new(reach + width + DOWNWIND_M, track_m + ALONG_TRACK_M, ground + TOP_M),
+    };
+    Ok((field, domain))
+}
