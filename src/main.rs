@@ -687,6 +687,38 @@ fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
         Some(z) => say!("  ground at z = {z} m")?,
         None => say!("  no ground: droplets leave through the domain floor")?,
     }
+    if let Some(f) = scene.field() {
+        let how = match f.method {
+            dropcast::scene::FieldMethod::Superposition => format!(
+                "superposition: the nozzle at the edge is flown and its deposit shifted to all {}",
+                f.nozzles
+            ),
+            dropcast::scene::FieldMethod::Direct => {
+                format!("direct: all {} nozzles flown", f.nozzles)
+            }
+        };
+        say!(
+            "  field: a strip {} m deep upwind of the edge at x = 0, {} nozzles {} m apart at {} m, travelling at {} m/s along +Y; {how}",
+            f.depth_m,
+            f.nozzles,
+            f.nozzle_spacing_m,
+            f.height_m,
+            f.speed_m_s
+        )?;
+        say!(
+            "  collectors {} m wide at {:?} m downwind; masts at {:?} m with {} bands of {} m",
+            f.collector_width_m,
+            f.collectors_m,
+            f.masts_m,
+            f.mast_bands,
+            f.mast_band_m
+        )?;
+        if let Some(r) = &f.reference_nozzle {
+            say!("  reference nozzle for the drift reduction: `{}`", r.model.name)?;
+        }
+        let d = scene.domain();
+        say!("  domain (from the field): {:?} to {:?} m", d.min.to_array(), d.max.to_array())?;
+    }
     if let Some(t) = &scene.transverse() {
         say!(
             "  transverse distribution on `{}`, {} mm gutters",

@@ -139,6 +139,11 @@ fn write_all(dir: &Path, report: &Report) -> Result<(), OutputError> {
     if let Some(drift) = &report.drift {
         write_drift(dir, report, drift)?;
     }
+    if let Some(rows) = &report.deposition {
+        write_csv(&dir.join("deposition.csv"), rows)?;
+        let path = dir.join("deposition.svg");
+        plots::deposition(&path, rows, &report.summary.scene).map_err(|e| fail(&path, e))?;
+    }
     if let Some((wind, rows)) = &report.wind {
         write_csv(&dir.join("wind.csv"), rows)?;
         let path = dir.join("wind.svg");

@@ -2,7 +2,8 @@
 
 use crate::physics::LogProfileWind;
 use crate::report::{
-    BASIC_DRIFT_FIELD_CROPS, DriftCurve, DriftRow, Spectrum, TransverseProfile, WindRow,
+    BASIC_DRIFT_FIELD_CROPS, DepositionRow, DriftCurve, DriftRow, Spectrum, TransverseProfile,
+    WindRow,
 };
 use plotters::prelude::*;
 use std::path::Path;
@@ -236,6 +237,47 @@ pub fn drift(
     draw(&curve.rows, format!("simulated ({method}), with 95 % intervals"), BLUE)?;
     if let Some(r) = reference {
         draw(&r.rows, "reference nozzle".into(), RED)?;
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+    root.present()?;
+    Ok(())
+}
+
+/// Each region's deposition rate against time, as a step line per region.
+pub fn deposition(path: &Path, rows: &[DepositionRow], scene: &str) -> PlotResult {
+    let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let end = rows.iter().map(|r| r.time_end_s).fold(0.0, f64::max).max(1e-9);
+    let top = rows.iter().map(|r| r.rate_percent_of_dose_per_s).fold(0.0, f64::max).max(1e-12);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("Deposition rate by region ({scene})"), ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..end, 0.0..top * 1.1)?;
+    chart
+        .configure_mesh()
+        .x_desc("time, s")
+        .y_desc("deposition rate, % of the dose per s")
+        .draw()?;
+    let mut regions: Vec<&str> = Vec::new();
+    for r in rows {
+        if !regions.contains(&r.region.as_str()) {
+            regions.push(&r.region);
+        }
+    }
+    for (k, region) in regions.iter().enumerate() {
+        let colour = PALETTE[k % PALETTE.len()];
+        let steps = rows.iter().filter(|r| r.region == *region).flat_map(|r| {
+            [
+                (r.time_start_s, r.rate_percent_of_dose_per_s),
+                (r.time_end_s, r.rate_percent_of_dose_per_s),
+            ]
+        });
+        chart
+            .draw_series(LineSeries::new(steps, colour.stroke_width(2)))?
+            .label(*region)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
     }
     legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;

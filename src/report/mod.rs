@@ -3,6 +3,7 @@
 //! and the run's books; the report holds everything the output writers write.
 
 mod bodies;
+mod deposition;
 mod drift;
 mod droplets;
 mod films;
@@ -13,6 +14,7 @@ mod transverse;
 mod wind;
 
 pub use bodies::PoseRow;
+pub use deposition::{DepositionReport, DepositionRow, RegionFigures};
 pub use drift::{
     AirborneRow, BASIC_DRIFT_FIELD_CROPS, DriftCurve, DriftReduction, DriftRow, Estimate,
     REDUCTION_CLASSES_PERCENT, REDUCTION_RANGE_M, ReductionRow, curve as drift_curve,
@@ -50,6 +52,9 @@ pub struct Summary {
     /// The ground's deposit map, for scenes that collect one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ground_map: Option<GroundFigures>,
+    /// Each region's deposition over time, when the scene asks for it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub deposition: Option<BTreeMap<String, RegionFigures>>,
     /// A field scene's drift curve, and its nozzle's drift reduction when it has a reference.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub drift: Option<DriftFigures>,
@@ -188,6 +193,8 @@ pub struct Report {
     pub wind: Option<(crate::physics::LogProfileWind, Vec<WindRow>)>,
     /// A field scene's drift (drift.csv, drift.svg, airborne.csv).
     pub drift: Option<DriftCurve>,
+    /// Deposition over time per region (deposition.csv, deposition.svg).
+    pub deposition: Option<Vec<DepositionRow>>,
     /// The reference nozzle's drift, when the field has one.
     pub reference_drift: Option<DriftCurve>,
 }
@@ -258,6 +265,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
     let ground = books.ground_map.as_ref().map(|g| GroundDeposit::of(g, scene.ground_z_m()));
     let organs = leaves::organ_rows(world, books);
     let drift = drift::curve(scene, books);
+    let deposition = deposition::deposition(scene, world, books);
     let work = &books.work;
     let droplets = books.emitted.droplets;
     let summary = Summary {
@@ -277,6 +285,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         arrival,
         canopy: leaves::canopy_figures(scene, world, books, &organs),
         ground_map: ground.as_ref().map(|g| g.figures.clone()),
+        deposition: deposition.as_ref().map(|d| d.regions.clone()),
         drift: drift.as_ref().map(|d| DriftFigures {
             method: d.method,
             collector_width_m: d.collector_width_m,
@@ -315,6 +324,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         bodies: bodies::rows(world),
         wind: wind::profile(scene),
         drift,
+        deposition: deposition.map(|d| d.rows),
         reference_drift: None,
     }
 }

@@ -31,7 +31,7 @@ use crate::geometry::{Aabb, Placement, Target, World};
 use crate::nozzle::Nozzle;
 use crate::output::ScaleKind;
 use crate::physics::{Air, Effects, Evaporation, Liquid, Terms, Turbulence, WindField};
-use crate::spray::{Accuracy, BookLayout, DriftLayout};
+use crate::spray::{Accuracy, BookLayout, DepositionLayout, DriftLayout};
 use parry3d_f64::math::Pose;
 use std::ops::RangeInclusive;
 use std::path::PathBuf;
@@ -76,6 +76,8 @@ pub struct Scene {
     pub(crate) top_view_scale: ScaleKind,
     /// Whether droplets.csv (every droplet's birth and fate) is kept and written.
     pub(crate) keep_droplets: bool,
+    /// Deposition over time, when the scene asks for it.
+    pub(crate) deposition: Option<Deposition>,
     /// The grid that collects the ground's deposit, if the scene asks for one.
     pub(crate) ground_map: Option<GroundMap>,
     /// The drift trial the scene lays out, if it has a `[field]`.
@@ -207,6 +209,28 @@ impl GroundMap {
     pub const MAX_CELLS: usize = 1_000_000;
 }
 
+/// Each region's deposition over time (deposition.csv): every target, the ground, and the
+/// ground's named rectangles, in intervals of `interval_s` from time zero.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Deposition {
+    pub interval_s: f64,
+    pub regions: Vec<GroundRegion>,
+}
+
+impl Deposition {
+    pub const MAX_INTERVALS: usize = 100_000;
+    /// The region of the whole ground.
+    pub const GROUND: &'static str = "ground";
+}
+
+/// A named rectangle of the ground, m: [x, y].
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroundRegion {
+    pub name: String,
+    pub min_m: [f64; 2],
+    pub max_m: [f64; 2],
+}
+
 /// Where and how finely the transverse distribution is collected, as on a patternator.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Transverse {
@@ -296,6 +320,10 @@ impl Scene {
         })
     }
 
+    pub fn deposition(&self) -> Option<&Deposition> {
+        self.deposition.as_ref()
+    }
+
     pub fn field(&self) -> Option<&Field> {
         self.field.as_ref()
     }
@@ -359,6 +387,11 @@ impl Scene {
             transverse: self.transverse.clone(),
             spread_factor: self.spread_factor,
             keep_droplets: self.keep_droplets,
+            deposition: self.deposition.as_ref().map(|d| DepositionLayout {
+                interval_s: d.interval_s,
+                intervals: (self.end_time_s / d.interval_s).ceil() as usize,
+                regions: d.regions.iter().map(|r| [r.min_m, r.max_m]).collect(),
+            }),
             ground_map: self.ground_map.clone(),
             drift: self.field.as_ref().map(|f| DriftLayout {
                 x0_m: self.domain.min.x,

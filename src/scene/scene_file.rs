@@ -8,7 +8,7 @@ use super::canopy_file::{self, PlantEntry, RowEntry};
 use super::error::{Check, MAX_COORDINATE_M, exactly};
 use super::field_file::{self, FieldFile};
 use super::nozzle_file::{check_held, diameter_range, l_min_to_m3_s, read_nozzle_file, read_text};
-use super::{GroundMap, Scene, SceneError, Transverse};
+use super::{Deposition, GroundMap, GroundRegion, Scene, SceneError, Transverse};
 use crate::Vec3;
 use crate::geometry::{Aabb, Placement, Target, TargetShape};
 use crate::nozzle::{FamilyKind, Measure, Nozzle, NozzleModel, Parametric};
@@ -260,6 +260,22 @@ struct OutputsFile {
     /// Write droplets.csv: every droplet's birth and fate.
     #[serde(default)]
     droplets: bool,
+    /// Write deposition.csv/svg: each region's deposition rate over time, in intervals of
+    /// this length.
+    deposition_interval_s: Option<f64>,
+    /// Rectangles of the ground that deposition.csv reports apart.
+    #[serde(default)]
+    regions: Vec<RegionEntry>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RegionEntry {
+    name: String,
+    #[serde(deserialize_with = "exactly")]
+    min_m: [f64; 2],
+    #[serde(deserialize_with = "exactly")]
+    max_m: [f64; 2],
 }
 
 impl Default for OutputsFile {
@@ -269,6 +285,8 @@ impl Default for OutputsFile {
             spread_factor: default_spread_factor(),
             top_view_scale: default_top_view_scale(),
             droplets: false,
+            deposition_interval_s: None,
+            regions: Vec::new(),
         }
     }
 }
@@ -545,6 +563,7 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
     let name = file.name.clone().unwrap_or_else(|| {
         path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
     });
+    let deposition = deposition(&c, &file.outputs, &targets, end_time_s)?;
     inputs.sort();
     inputs.dedup();
     Ok(Scene {
@@ -571,10 +590,53 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
         spread_factor: c.within("outputs.spread_factor", file.outputs.spread_factor, 1.0, 10.0)?,
         top_view_scale: file.outputs.top_view_scale,
         keep_droplets: file.outputs.droplets,
+        deposition,
         ground_map,
         field,
         inputs,
     })
+}
+
+/// Deposition over time: intervals over the run, and the ground's named rectangles.
+fn deposition(
+    c: &Check,
+    o: &OutputsFile,
+    targets: &[Target],
+    end_time_s: f64,
+) -> Result<Option<Deposition>, SceneError> {
+    let Some(interval) = o.deposition_interval_s else {
+        if !o.regions.is_empty() {
+            return Err(c.invalid("outputs.regions", "needs outputs.deposition_interval_s"));
+        }
+        return Ok(None);
+    };
+    let interval_s = c.positive("outputs.deposition_interval_s", interval)?;
+    if end_time_s / interval_s > Deposition::MAX_INTERVALS as f64 {
+        return Err(c.invalid(
+            "outputs.deposition_interval_s",
+            format!("cuts end_time_s into more than {} intervals", Deposition::MAX_INTERVALS),
+        ));
+    }
+    let mut regions: Vec<GroundRegion> = Vec::new();
+    for (i, r) in o.regions.iter().enumerate() {
+        let key = |s: &str| format!("outputs.regions[{i}].{s}");
+        target_name(&r.name).map_err(|p| c.invalid(key("name"), p))?;
+        let taken = targets.iter().any(|t| t.name == r.name)
+            || regions.iter().any(|g| g.name == r.name)
+            || r.name == Deposition::GROUND;
+        if taken {
+            return Err(c.invalid(key("name"), format!("`{}` names another region", r.name)));
+        }
+        for axis in 0..2 {
+            c.finite(&key("min_m"), r.min_m[axis])?;
+            c.finite(&key("max_m"), r.max_m[axis])?;
+        }
+        if !(r.min_m[0] < r.max_m[0] && r.min_m[1] < r.max_m[1]) {
+            return Err(c.invalid(key("max_m"), "must lie above min_m on both axes"));
+        }
+        regions.push(GroundRegion { name: r.name.clone(), min_m: r.min_m, max_m: r.max_m });
+    }
+    Ok(Some(Deposition { interval_s, regions }))
 }
 
 /// The body a field's boom is.

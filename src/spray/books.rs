@@ -464,6 +464,56 @@ impl GroundBook {
     }
 }
 
+/// How deposition over time is laid out: intervals from time zero, and the ground's
+/// rectangles ([min, max] of [x, y]) reported apart.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DepositionLayout {
+    pub interval_s: f64,
+    pub intervals: usize,
+    pub regions: Vec<[[f64; 2]; 2]>,
+}
+
+/// The dose that arrived in each interval, region by region: every target, the ground, then
+/// the ground's rectangles (region-major).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DepositionBook {
+    pub layout: DepositionLayout,
+    pub arrived: Vec<Volume>,
+}
+
+impl DepositionBook {
+    fn new(layout: &DepositionLayout, targets: usize) -> Self {
+        let regions = targets + 1 + layout.regions.len();
+        Self {
+            layout: layout.clone(),
+            arrived: vec![Volume::default(); regions * layout.intervals],
+        }
+    }
+
+    #[inline]
+    fn add(&mut self, region: usize, time_s: f64, volume: Volume) {
+        let n = self.layout.intervals;
+        let i = ((time_s / self.layout.interval_s) as usize).min(n - 1);
+        self.arrived[region * n + i] += volume;
+    }
+
+    /// A droplet on the ground at `position`, in the ground's region and every rectangle
+    /// that holds it; the ground is region `ground`.
+    fn land(&mut self, ground: usize, time_s: f64, x: f64, y: f64, volume: Volume) {
+        self.add(ground, time_s, volume);
+        for k in 0..self.layout.regions.len() {
+            let [lo, hi] = self.layout.regions[k];
+            if x >= lo[0] && x < hi[0] && y >= lo[1] && y < hi[1] {
+                self.add(ground + 1 + k, time_s, volume);
+            }
+        }
+    }
+
+    fn merge(&mut self, other: &DepositionBook) {
+        self.arrived.iter_mut().zip(&other.arrived).for_each(|(a, b)| *a += *b);
+    }
+}
+
 /// How a drift trial's collectors are laid out in the books.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DriftLayout {
@@ -574,6 +624,7 @@ pub struct BookLayout {
     pub keep_droplets: bool,
     pub ground_map: Option<GroundMap>,
     pub drift: Option<DriftLayout>,
+    pub deposition: Option<DepositionLayout>,
 }
 
 /// The liquid as the droplets met their fates, and what evaporated on the way. The other
@@ -626,6 +677,8 @@ pub struct Books {
     pub ground_map: Option<GroundBook>,
     /// A drift trial's collectors, in a field scene.
     pub drift: Option<DriftBook>,
+    /// Deposition over time, when the scene asks for it.
+    pub deposition: Option<DepositionBook>,
     pub work: Work,
     /// Every droplet's birth and outcome, in birth order, when the layout keeps them.
     pub droplets: Option<Vec<(Birth, Outcome)>>,
@@ -654,6 +707,7 @@ impl Books {
             transverse: layout.transverse.as_ref().map(TransverseBook::new),
             ground_map: layout.ground_map.as_ref().map(GroundBook::new),
             drift: layout.drift.as_ref().map(DriftBook::new),
+            deposition: layout.deposition.as_ref().map(|d| DepositionBook::new(d, layout.targets)),
             work: Work::default(),
             droplets: layout.keep_droplets.then(Vec::new),
             spread_factor: layout.spread_factor,
@@ -683,6 +737,9 @@ impl Books {
                     t.front.add(v)
                 }
                 self.deposited[target as usize].add(d, liquid);
+                if let Some(book) = &mut self.deposition {
+                    book.add(target as usize, outcome.time_s, v);
+                }
                 self.arrival[target as usize].add(d, outcome.time_s - birth.time_s, v);
                 if let Some(tr) = &mut self.transverse
                     && tr.spec.target == target as usize
@@ -707,6 +764,10 @@ impl Books {
                 }
                 if let Some(drift) = &mut self.drift {
                     drift.land(outcome.position.x, v);
+                }
+                if let Some(book) = &mut self.deposition {
+                    let p = outcome.position;
+                    book.land(self.targets.len(), outcome.time_s, p.x, p.y, v);
                 }
             }
             Fate::LeftDomain => {
@@ -767,6 +828,9 @@ impl Books {
             a.merge(b);
         }
         if let (Some(a), Some(b)) = (&mut self.drift, &other.drift) {
+            a.merge(b);
+        }
+        if let (Some(a), Some(b)) = (&mut self.deposition, &other.deposition) {
             a.merge(b);
         }
         self.work.steps += other.work.steps;
@@ -839,6 +903,7 @@ mod tests {
             keep_droplets: true,
             ground_map: None,
             drift: None,
+            deposition: None,
         }
     }
 

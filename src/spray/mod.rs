@@ -11,9 +11,9 @@ mod impact;
 
 use births::Births;
 pub use books::{
-    ArrivalBook, BookLayout, Books, DriftBook, DriftLayout, Droplets, Exact, Flown, GroundBook,
-    Histogram, OrganBook, SpectrumBook, SpectrumClass, StainArea, Tally, TransverseBook,
-    TriangleDeposit, Unit, Volume, VolumeSquared, Work,
+    ArrivalBook, BookLayout, Books, DepositionBook, DepositionLayout, DriftBook, DriftLayout,
+    Droplets, Exact, Flown, GroundBook, Histogram, OrganBook, SpectrumBook, SpectrumClass,
+    StainArea, Tally, TransverseBook, TriangleDeposit, Unit, Volume, VolumeSquared, Work,
 };
 pub use flight::{Accuracy, Collision, Course, Flight, Step};
 pub use impact::{EverythingStays, Impact, ImpactModel, ImpactOutcome};
