@@ -82,6 +82,12 @@ impl Footprint {
                 .transverse
                 .as_ref()
                 .map_or(0, |t| (t.across.bins() + t.gutters.len()) as u64)
+                * size_of::<Volume>() as u64
+            // A field's ground line and mast bands (each with its squares), deposition over
+            // time.
+            + one_book.drift.as_ref().map_or(0, |d| 2 * d.line.len() as u64 + 3 * d.downwind.len() as u64)
+                * size_of::<Volume>() as u64
+            + one_book.deposition.as_ref().map_or(0, |d| d.arrived.len() as u64)
                 * size_of::<Volume>() as u64;
         // Every body's recorded poses (and rapier's own copy while it steps), and the rows
         // of bodies.csv (every 10 ms).

@@ -243,22 +243,28 @@ pub fn drift(
     Ok(())
 }
 
-/// Each region's deposition rate against time, as a step line per region.
+/// Each region's deposition rate against time, as a step line per region, on a log axis
+/// (regions take up the dose at rates decades apart), up to the last deposit.
 pub fn deposition(path: &Path, rows: &[DepositionRow], scene: &str) -> PlotResult {
     let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
     root.fill(&WHITE)?;
-    let end = rows.iter().map(|r| r.time_end_s).fold(0.0, f64::max).max(1e-9);
-    let top = rows.iter().map(|r| r.rate_percent_of_dose_per_s).fold(0.0, f64::max).max(1e-12);
+    let positive = |r: &&DepositionRow| r.rate_percent_of_dose_per_s > 0.0;
+    let end = rows.iter().filter(positive).map(|r| r.time_end_s).fold(0.0, f64::max);
+    let end = if end > 0.0 { end * 1.1 } else { rows.last().map_or(1.0, |r| r.time_end_s) };
+    let rates = rows.iter().filter(positive).map(|r| r.rate_percent_of_dose_per_s);
+    let (lo, hi) = rates.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = if lo <= hi { (lo / 2.0, hi * 2.0) } else { (1e-6, 1.0) };
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("Deposition rate by region ({scene})"), ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)
-        .build_cartesian_2d(0.0..end, 0.0..top * 1.1)?;
+        .build_cartesian_2d(0.0..end, (lo..hi).log_scale())?;
     chart
         .configure_mesh()
         .x_desc("time, s")
         .y_desc("deposition rate, % of the dose per s")
+        .y_label_formatter(&|v| if *v >= 0.1 { format!("{v:.1}") } else { format!("{v:.0e}") })
         .draw()?;
     let mut regions: Vec<&str> = Vec::new();
     for r in rows {
@@ -268,16 +274,25 @@ pub fn deposition(path: &Path, rows: &[DepositionRow], scene: &str) -> PlotResul
     }
     for (k, region) in regions.iter().enumerate() {
         let colour = PALETTE[k % PALETTE.len()];
-        let steps = rows.iter().filter(|r| r.region == *region).flat_map(|r| {
-            [
-                (r.time_start_s, r.rate_percent_of_dose_per_s),
-                (r.time_end_s, r.rate_percent_of_dose_per_s),
-            ]
-        });
-        chart
-            .draw_series(LineSeries::new(steps, colour.stroke_width(2)))?
-            .label(*region)
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+        // Steps of the intervals with a deposit; an empty interval breaks the line.
+        let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+        for r in rows.iter().filter(|r| r.region == *region && r.time_start_s < end) {
+            let v = r.rate_percent_of_dose_per_s;
+            if v > 0.0 {
+                let run = runs.last_mut().expect("never empty");
+                run.extend([(r.time_start_s, v), (r.time_end_s, v)]);
+            } else if !runs.last().expect("never empty").is_empty() {
+                runs.push(Vec::new());
+            }
+        }
+        for (i, run) in runs.into_iter().filter(|r| !r.is_empty()).enumerate() {
+            let series = chart.draw_series(LineSeries::new(run, colour.stroke_width(2)))?;
+            if i == 0 {
+                series.label(*region).legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            }
+        }
     }
     legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;

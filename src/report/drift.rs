@@ -254,7 +254,7 @@ pub fn reduction(nozzle: &DriftCurve, reference: &DriftCurve) -> DriftReduction 
         _ => None,
     };
     let class_percent = summed.as_ref().and_then(|s| {
-        REDUCTION_CLASSES_PERCENT.iter().copied().filter(|&c| s.reduction_percent >= c).last()
+        REDUCTION_CLASSES_PERCENT.iter().copied().rfind(|&c| s.reduction_percent >= c)
     });
     DriftReduction { range_m: REDUCTION_RANGE_M, summed, class_percent, at }
 }
