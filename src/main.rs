@@ -471,7 +471,8 @@ fn sweep(a: &SweepArgs) -> Result<(), Failure> {
     let scenes = sweep::scenes(&a.scene, &cases, a.droplets)
         .map_err(|e| Failure::Input(format!("{}: {e}", a.scene.display())))?;
     let folder = OutputFolder::claim(&a.out, scenes[0].inputs())?;
-    let total: usize = scenes.iter().map(Scene::droplets).sum();
+    let runs = |s: &Scene| 1 + s.with_reference_nozzle().is_some() as usize;
+    let total: usize = scenes.iter().map(|s| runs(s) * s.droplets()).sum();
     let bar = ProgressBar::new(total as u64).with_style(
         ProgressStyle::with_template(
             "{elapsed_precise} [{bar:40}] {pos}/{len} droplets (eta {eta})",

@@ -4,7 +4,7 @@
 //! (its books depend on its scene and seed only), so a sweep gives the same table on any
 //! thread count.
 
-use crate::report::{DriftCurve, drift_curve};
+use crate::report::{DriftCurve, DriftReduction, drift_curve, drift_reduction};
 use crate::scene::{Scene, SceneError, Setting, read_scene_with};
 use crate::spray::simulate;
 use rayon::prelude::*;
@@ -24,6 +24,8 @@ pub struct SweepCase {
     pub figures: CaseFigures,
     /// The field's drift curve, in a field scene.
     pub drift: Option<DriftCurve>,
+    /// Its nozzle's drift reduction, when the field has a reference nozzle (flown too).
+    pub reduction: Option<DriftReduction>,
 }
 
 /// The key outputs of a case, percent of the emitted dose.
@@ -91,7 +93,8 @@ pub fn scenes(
         .collect()
 }
 
-/// Flies every case, in parallel; `progress` hears of every droplet that lands.
+/// Flies every case, in parallel, with its reference nozzle too when its field has one;
+/// `progress` hears of every droplet that lands.
 pub fn run(
     scenes: &[Scene],
     cases: &[Vec<Setting>],
@@ -113,7 +116,14 @@ pub fn run(
                 evaporated_percent: percent(books.evaporated.volume),
                 mean_steps_per_droplet: books.work.steps as f64 / books.emitted.droplets as f64,
             };
-            SweepCase { settings: settings.clone(), figures, drift: drift_curve(scene, &books) }
+            let drift = drift_curve(scene, &books);
+            let reduction = scene.with_reference_nozzle().and_then(|reference| {
+                let world = reference.world();
+                let books = simulate(&reference, &world, progress);
+                let reference = drift_curve(&reference, &books)?;
+                Some(drift_reduction(drift.as_ref()?, &reference))
+            });
+            SweepCase { settings: settings.clone(), figures, drift, reduction }
         })
         .collect()
 }

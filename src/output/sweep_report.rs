@@ -53,6 +53,9 @@ fn table(path: &Path, factors: &[Factor], cases: &[SweepCase]) -> Result<(), csv
     header.extend(
         [
             "drift_summed_1_to_20m_percent_m",
+            "drift_reduction_percent",
+            "drift_reduction_ci_low",
+            "drift_reduction_ci_high",
             "deposited_percent",
             "ground_percent",
             "left_domain_percent",
@@ -74,6 +77,10 @@ fn table(path: &Path, factors: &[Factor], cases: &[SweepCase]) -> Result<(), csv
             row.extend((0..3).map(|k| opt(at.map(|a| a[k]))));
         }
         row.push(opt(c.drift.as_ref().and_then(|d| d.summed).map(|s| s.value)));
+        let reduction = c.reduction.as_ref().and_then(|r| r.summed.as_ref());
+        row.push(opt(reduction.map(|r| r.reduction_percent)));
+        row.push(opt(reduction.map(|r| r.ci_low)));
+        row.push(opt(reduction.map(|r| r.ci_high)));
         let f = &c.figures;
         row.extend(
             [

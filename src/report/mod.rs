@@ -18,6 +18,7 @@ pub use deposition::{DepositionReport, DepositionRow, RegionFigures};
 pub use drift::{
     AirborneRow, BASIC_DRIFT_FIELD_CROPS, DriftCurve, DriftReduction, DriftRow, Estimate,
     REDUCTION_CLASSES_PERCENT, REDUCTION_RANGE_M, ReductionRow, curve as drift_curve,
+    reduction as drift_reduction,
 };
 pub use droplets::DropletRow;
 pub use films::{Film, FilmRow};

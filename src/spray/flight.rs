@@ -76,8 +76,6 @@ pub struct Flight<'c, 'a, F: Term, W, S> {
     noise: Option<Vec3>,
     steps: u32,
     rejected_steps: u32,
-    /// The world's curtains the path has crossed.
-    crossings: Vec<CurtainCrossing>,
 }
 
 /// What one try of a step did.
@@ -94,22 +92,34 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
     }
 
     /// As [`Course::fly`], adding the world's curtains the path crosses to `crossings` (a
-    /// buffer the caller keeps, so that watching allocates nothing per droplet).
+    /// buffer the caller keeps, so that watching allocates nothing per droplet). One loop
+    /// for both, so that every composition compiles one flight loop; without curtains a
+    /// step costs one predictable branch more.
     pub fn fly_watched(
         &self,
         birth: &Birth,
         droplet: Droplet,
         crossings: &mut Vec<CurtainCrossing>,
     ) -> Outcome {
+        let curtains = self.world.curtains();
+        let watched = !curtains.is_empty();
         let mut flight = self.start(birth, droplet);
-        std::mem::swap(&mut flight.crossings, crossings);
-        let outcome = loop {
-            if let Step::Ended(outcome) = flight.step() {
-                break outcome;
+        loop {
+            let from = flight.droplet.state.position;
+            match flight.step() {
+                Step::Accepted { .. } if watched => {
+                    curtains.cross(from, flight.droplet.state.position, crossings)
+                }
+                Step::Accepted { .. } | Step::Rejected => {}
+                Step::Ended(outcome) => {
+                    if watched {
+                        // The last stretch, to where the droplet met its fate.
+                        curtains.cross(from, outcome.position, crossings);
+                    }
+                    return outcome;
+                }
             }
-        };
-        std::mem::swap(&mut flight.crossings, crossings);
-        outcome
+        }
     }
 
     /// The droplet at its birth, for a caller that steps it itself (to watch each step).
@@ -124,7 +134,6 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
             noise: None,
             steps: 0,
             rejected_steps: 0,
-            crossings: Vec::new(),
         }
     }
 }
@@ -223,10 +232,8 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
                 Crossing::Exit { fraction } => (Fate::LeftDomain, fraction),
             };
             let (time_s, position) = (t0 + fraction * step, from + (to - from) * fraction);
-            c.world.curtains().cross(from, position, &mut self.crossings);
             return Step::Ended(self.end(fate, time_s, position, false, false));
         }
-        c.world.curtains().cross(from, to, &mut self.crossings);
         self.droplet.state = advance.state;
         self.t = t1;
         if F::CHANGES {
