@@ -227,6 +227,24 @@ fn sweeps_are_reproducible_on_any_thread_count() {
         std::fs::read_to_string(out.join("sweep.csv")).unwrap()
     };
     let (one, two) = (run("1", "one"), run("2", "two"));
+    // A factor of words has no axis: its cases are tabulated, not drawn (a drawing of no
+    // points once hung the sweep).
+    let out = dir.path().join("words");
+    let o = dropcast()
+        .args([
+            "sweep".as_ref(),
+            scene.as_os_str(),
+            "--set".as_ref(),
+            "field.method=direct".as_ref(),
+        ])
+        .args(["--droplets", "200", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert!(table.lines().nth(1).is_some_and(|l| l.starts_with("1,direct,")), "{table}");
+    assert!(!out.join("sweep_field_method.svg").exists());
     assert_eq!(one, two, "the sweep's table differs between 1 and 2 threads");
     let rows: Vec<Vec<&str>> = one.lines().skip(1).map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 4, "one factor at a time: 2 + 2 cases\n{one}");

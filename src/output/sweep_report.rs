@@ -1,5 +1,6 @@
 //! A sweep's table and figures: sweep.csv (a row per case: its settings and key outputs),
-//! sweep_drift.csv (each case's drift curve), and one figure per factor, sweep_<key>.svg.
+//! sweep_drift.csv (each case's drift curve), and one figure per factor with numeric values,
+//! sweep_<key>.svg.
 
 use super::plots::{PALETTE, legend};
 use super::{OutputError, fail};
@@ -17,7 +18,9 @@ pub fn write(dir: &Path, factors: &[Factor], cases: &[SweepCase]) -> Result<(), 
         let path = dir.join("sweep_drift.csv");
         drift_table(&path, cases).map_err(|e| fail(&path, e))?;
     }
-    for f in factors {
+    // A factor of words or files has no axis to draw against: its cases are in the table.
+    let numeric = |f: &&Factor| f.values.iter().all(|v| number(&v.value).is_some());
+    for f in factors.iter().filter(numeric) {
         let name: String =
             f.key.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
         let path = dir.join(format!("sweep_{name}.svg"));
@@ -70,7 +73,10 @@ fn table(path: &Path, factors: &[Factor], cases: &[SweepCase]) -> Result<(), csv
     for (i, c) in cases.iter().enumerate() {
         let mut row = vec![(i + 1).to_string()];
         for f in factors {
-            row.push(value_of(c, &f.key).map_or(String::new(), |v| v.to_string()));
+            row.push(value_of(c, &f.key).map_or(String::new(), |v| match v {
+                toml::Value::String(s) => s.clone(),
+                v => v.to_string(),
+            }));
         }
         for d in DRIFT_AT_M {
             let at = drift_at(c, d);
