@@ -167,7 +167,7 @@ fn the_basic_drift_values_are_the_shared_table() {
 #[test]
 fn bad_fields_are_refused_by_key() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: [(&str, &str, &str, &str); 5] = [
+    let cases: [(&str, &str, &str, &str); 6] = [
         (
             "nozzle_spacing_m = 0.5",
             "nozzle_spacing_m = 0.3",
@@ -188,6 +188,12 @@ fn bad_fields_are_refused_by_key() {
             "implied by [field]",
         ),
         ("masts_m = [5.0]", "masts_m = [5.0, 2.0]", "field.masts_m", "increase strictly"),
+        (
+            "[ground]",
+            "[[targets]]\nkind = \"plate\"\nname = \"dish\"\ncenter_m = [2, 0, 0.01]\nsize_m = [0.1, 0.1]\ncell_mm = 50\n\n[ground]",
+            "field.method",
+            "method = \"direct\"",
+        ),
     ];
     for (from, to, key, problem) in cases {
         let text = scene_text("drift-boom.toml").replace(from, to);

@@ -329,12 +329,13 @@ impl Scene {
     }
 
     /// The same field sprayed with its reference nozzle, for drift reduction: every nozzle of
-    /// the boom takes the reference's model and flow.
+    /// the boom takes the reference's model, angles and flow.
     pub fn with_reference_nozzle(&self) -> Option<Scene> {
         let reference = self.field.as_ref()?.reference_nozzle.as_ref()?;
         let mut scene = self.clone();
         for n in &mut scene.nozzles {
             n.model = reference.model.clone();
+            n.orientation = reference.orientation;
             n.flow_rate_m3_s = reference.flow_rate_m3_s;
         }
         if let Some(field) = &mut scene.field {

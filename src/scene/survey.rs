@@ -110,7 +110,25 @@ pub fn survey(scene: &Scene) -> Survey {
             scene.droplets as f64 * steps.min(scene.accuracy.max_steps as f64)
         ));
     }
+    if let Some(f) = &scene.field {
+        field_warnings(&mut s.warnings, scene, f);
+    }
     s
+}
+
+/// Trials take their drift across the wind: ISO 22866 accepts a wind within 30 degrees of
+/// the normal to the field's edge.
+const LARGEST_WIND_ANGLE_DEG: f64 = 30.0;
+
+fn field_warnings(warnings: &mut Vec<String>, scene: &Scene, field: &super::Field) {
+    let at = crate::Vec3::new(0.0, 0.0, scene.ground_z_m() + field.height_m);
+    let wind = scene.wind.velocity_at(at);
+    let angle = wind.y.atan2(wind.x).to_degrees();
+    if wind.x.hypot(wind.y) > 0.0 && angle.abs() > LARGEST_WIND_ANGLE_DEG {
+        warnings.push(format!(
+            "the wind at the boom blows {angle:.0} deg from +X, more than {LARGEST_WIND_ANGLE_DEG} deg off the normal to the field's edge: the drift curve is still read along +X"
+        ));
+    }
 }
 
 /// Warnings about the models of one canopy: sizes no crop has, a model lying on its side,
