@@ -505,27 +505,10 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
                 "superposition needs the same ground under every nozzle: a field with targets takes method = \"direct\"",
             ));
         }
-        let frame = motion.bodies[0].start;
-        let at = (&domain, frame);
-        let entry = &f.boom.nozzle;
-        let first = entry.placed(field.nozzle_x_m(0), BOOM);
-        let keys = ("field.boom.nozzle", "boom", "field.boom.height_m");
-        let first = nozzle(&c, keys, &first, at, ground_z_m, liquid, &mut inputs)?;
-        let flown = match field.method {
-            super::FieldMethod::Superposition => 1,
-            super::FieldMethod::Direct => field.nozzles,
-        };
-        for k in 0..flown {
-            let position = Vec3::new(field.nozzle_x_m(k), 0.0, 0.0);
-            let name = format!("{}-{k}", first.name);
-            nozzles.push(crate::nozzle::Nozzle { name, position, ..first.clone() });
+        let at = (&domain, motion.bodies[0].start);
+        for n in boom_nozzles(&c, f, field, at, (ground_z_m, liquid), &mut inputs)? {
+            nozzles.push(n);
             nozzle_bodies.push(Some(0));
-        }
-        if let Some(r) = &f.boom.reference_nozzle {
-            let keys = ("field.boom.reference_nozzle", "reference", "field.boom.height_m");
-            let placed = r.placed(field.nozzle_x_m(0), BOOM);
-            field.reference_nozzle =
-                Some(nozzle(&c, keys, &placed, at, ground_z_m, liquid, &mut inputs)?);
         }
     }
     if nozzles.is_empty() {
@@ -637,6 +620,38 @@ fn deposition(
         regions.push(GroundRegion { name: r.name.clone(), min_m: r.min_m, max_m: r.max_m });
     }
     Ok(Some(Deposition { interval_s, regions }))
+}
+
+/// The nozzles a field flies on its boom (body 0): the one at the edge (superposition) or
+/// every one across the strip (direct), from one reading of the nozzle's model; and the
+/// reference nozzle, kept in the field.
+fn boom_nozzles(
+    c: &Check,
+    f: &FieldFile,
+    field: &mut super::Field,
+    at: (&Aabb, Pose),
+    (ground_z_m, liquid): (Option<f64>, Liquid),
+    inputs: &mut Vec<std::path::PathBuf>,
+) -> Result<Vec<Nozzle>, SceneError> {
+    let keys = ("field.boom.nozzle", "boom", "field.boom.height_m");
+    let placed = f.boom.nozzle.placed(field.nozzle_x_m(0), BOOM);
+    let first = nozzle(c, keys, &placed, at, ground_z_m, liquid, inputs)?;
+    if let Some(r) = &f.boom.reference_nozzle {
+        let keys = ("field.boom.reference_nozzle", "reference", "field.boom.height_m");
+        let placed = r.placed(field.nozzle_x_m(0), BOOM);
+        field.reference_nozzle = Some(nozzle(c, keys, &placed, at, ground_z_m, liquid, inputs)?);
+    }
+    let flown = match field.method {
+        super::FieldMethod::Superposition => 1,
+        super::FieldMethod::Direct => field.nozzles,
+    };
+    Ok((0..flown)
+        .map(|k| Nozzle {
+            name: format!("{}-{k}", first.name),
+            position: Vec3::new(field.nozzle_x_m(k), 0.0, 0.0),
+            ..first.clone()
+        })
+        .collect())
 }
 
 /// The body a field's boom is.
