@@ -171,8 +171,16 @@ fn write_drift(
         write_csv(&dir.join("drift_reduction.csv"), &rows)?;
     }
     let path = dir.join("drift.svg");
-    plots::drift(&path, drift, report.reference_drift.as_ref(), &report.summary.scene)
-        .map_err(|e| fail(&path, e))
+    let method = match drift.method {
+        crate::scene::FieldMethod::Superposition => "superposed",
+        crate::scene::FieldMethod::Direct => "direct",
+    };
+    let mut curves = vec![(format!("simulated ({method}), with 95 % intervals"), &drift.rows[..])];
+    if let Some(reference) = &report.reference_drift {
+        curves.push(("reference nozzle".into(), &reference.rows[..]));
+    }
+    let title = format!("Ground deposit downwind of the field's edge ({})", report.summary.scene);
+    plots::drift(&path, &curves, &title).map_err(|e| fail(&path, e))
 }
 
 /// ground.csv and ground_top.svg: the ground's deposit map.

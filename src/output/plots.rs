@@ -2,8 +2,7 @@
 
 use crate::physics::LogProfileWind;
 use crate::report::{
-    BASIC_DRIFT_FIELD_CROPS, DepositionRow, DriftCurve, DriftRow, Spectrum, TransverseProfile,
-    WindRow,
+    BASIC_DRIFT_FIELD_CROPS, DepositionRow, DriftRow, Spectrum, TransverseProfile, WindRow,
 };
 use plotters::prelude::*;
 use std::path::Path;
@@ -168,17 +167,12 @@ pub fn spectra(path: &Path, spectra: &[(String, Spectrum)], bin_m: f64, bins: us
     Ok(())
 }
 
-/// The drift curve on log-log axes with its 95 % intervals, over the basic drift values
-/// (and the reference nozzle's curve, when there is one).
-pub fn drift(
-    path: &Path,
-    curve: &DriftCurve,
-    reference: Option<&DriftCurve>,
-    scene: &str,
-) -> PlotResult {
+/// Drift curves on log-log axes with their 95 % intervals, over the basic drift values:
+/// a run's (and its reference nozzle's), or a sweep's cases.
+pub fn drift(path: &Path, curves: &[(String, &[DriftRow])], title: &str) -> PlotResult {
     let root = SVGBackend::new(path, (900, 600)).into_drawing_area();
     root.fill(&WHITE)?;
-    let rows = || curve.rows.iter().chain(reference.into_iter().flat_map(|r| &r.rows));
+    let rows = || curves.iter().flat_map(|(_, rows)| rows.iter());
     let positive = |v: f64| v > 0.0 && v.is_finite();
     let values = rows()
         .flat_map(|r| [r.deposit_percent_of_dose, r.ci_high])
@@ -189,10 +183,7 @@ pub fn drift(
     let far = rows().map(|r| r.distance_m).fold(50.0, f64::max);
     let near = rows().map(|r| r.distance_m).fold(1.0, f64::min);
     let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("Ground deposit downwind of the field's edge ({scene})"),
-            ("sans-serif", 20),
-        )
+        .caption(title, ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)
@@ -211,32 +202,20 @@ pub fn drift(
         .label("basic drift values, field crops (JKI, 90th percentile of trials)")
         .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], grey.stroke_width(2)));
     chart.draw_series(basic.iter().map(|&p| Cross::new(p, 5, grey)))?;
-    let mut draw = |rows: &[DriftRow], label: String, colour: RGBColor| -> PlotResult {
-        let line: Vec<(f64, f64)> = rows
-            .iter()
-            .filter(|r| positive(r.deposit_percent_of_dose))
-            .map(|r| (r.distance_m, r.deposit_percent_of_dose))
-            .collect();
+    for (k, (label, rows)) in curves.iter().enumerate() {
+        let colour = PALETTE[k % PALETTE.len()];
+        let shown = || rows.iter().filter(|r| positive(r.deposit_percent_of_dose));
+        let line: Vec<(f64, f64)> =
+            shown().map(|r| (r.distance_m, r.deposit_percent_of_dose)).collect();
         chart
             .draw_series(LineSeries::new(line.clone(), colour.stroke_width(2)))?
-            .label(label)
+            .label(label.as_str())
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
         chart.draw_series(line.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
-        chart.draw_series(rows.iter().filter(|r| positive(r.deposit_percent_of_dose)).map(
-            |r| {
-                let low = if positive(r.ci_low) { r.ci_low } else { y0 };
-                PathElement::new([(r.distance_m, low), (r.distance_m, r.ci_high)], colour)
-            },
-        ))?;
-        Ok(())
-    };
-    let method = match curve.method {
-        crate::scene::FieldMethod::Superposition => "superposed",
-        crate::scene::FieldMethod::Direct => "direct",
-    };
-    draw(&curve.rows, format!("simulated ({method}), with 95 % intervals"), BLUE)?;
-    if let Some(r) = reference {
-        draw(&r.rows, "reference nozzle".into(), RED)?;
+        chart.draw_series(shown().map(|r| {
+            let low = if positive(r.ci_low) { r.ci_low } else { y0 };
+            PathElement::new([(r.distance_m, low), (r.distance_m, r.ci_high)], colour)
+        }))?;
     }
     legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;

@@ -1,6 +1,6 @@
 //! A sweep's table and figures: sweep.csv (a row per case: its settings and key outputs),
-//! sweep_drift.csv (each case's drift curve), and one figure per factor with numeric values,
-//! sweep_<key>.svg.
+//! sweep_drift.csv and sweep_drift.svg (each case's drift curve), and one figure per factor
+//! with numeric values, sweep_<key>.svg.
 
 use super::plots::{PALETTE, legend};
 use super::{OutputError, fail};
@@ -17,6 +17,16 @@ pub fn write(dir: &Path, factors: &[Factor], cases: &[SweepCase]) -> Result<(), 
     if cases.iter().any(|c| c.drift.is_some()) {
         let path = dir.join("sweep_drift.csv");
         drift_table(&path, cases).map_err(|e| fail(&path, e))?;
+        let curves: Vec<(String, &[crate::report::DriftRow])> = cases
+            .iter()
+            .filter_map(|c| {
+                let label = c.settings.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+                Some((label.join(", "), &c.drift.as_ref()?.rows[..]))
+            })
+            .collect();
+        let path = dir.join("sweep_drift.svg");
+        super::plots::drift(&path, &curves, "Drift curves of the sweep's cases")
+            .map_err(|e| fail(&path, e))?;
     }
     // A factor of words or files has no axis to draw against: its cases are in the table.
     let numeric = |f: &&Factor| f.values.iter().all(|v| number(&v.value).is_some());
