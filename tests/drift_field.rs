@@ -20,7 +20,7 @@ fn small_field(dir: &Path, name: &str, edit: impl Fn(String) -> String) -> Scene
             "collectors_m = [1, 2, 3, 5, 10]",
         )
         .replace("collector_width_m = 0.5", "collector_width_m = 1.0")
-        .replace("end_time_s = 60.0", "end_time_s = 30.0");
+        .replace("end_time_s = 300.0", "end_time_s = 30.0");
     read_scene(&write(dir, name, &edit(text))).unwrap()
 }
 
@@ -213,7 +213,7 @@ fn sweeps_are_reproducible_on_any_thread_count() {
     let dir = tempfile::tempdir().unwrap();
     let text = scene_text("drift-boom.toml")
         .replace("depth_m = 20.0", "depth_m = 2.0")
-        .replace("end_time_s = 60.0", "end_time_s = 20.0");
+        .replace("end_time_s = 300.0", "end_time_s = 20.0");
     let scene = write(dir.path(), "sweep.toml", &text);
     let run = |threads: &str, out: &str| {
         let out = dir.path().join(out);
