@@ -4,7 +4,7 @@
 //! and the domain, so that the rest of the run sees an ordinary scene.
 
 use super::error::Check;
-use super::scene_file::BoomNozzleEntry;
+use super::scene_file::NozzleEntry;
 use super::{Field, FieldMethod, SceneError};
 use crate::Vec3;
 use crate::geometry::Aabb;
@@ -40,9 +40,9 @@ pub(super) struct BoomFile {
     pub(super) height_m: f64,
     /// Along +Y, across the wind.
     pub(super) speed_m_s: f64,
-    pub(super) nozzle: BoomNozzleEntry,
+    pub(super) nozzle: NozzleEntry,
     /// A second nozzle the first is compared with, for its drift reduction.
-    pub(super) reference_nozzle: Option<BoomNozzleEntry>,
+    pub(super) reference_nozzle: Option<NozzleEntry>,
 }
 
 /// The distances of the German drift trials' collectors (and of the basic drift values).

@@ -130,12 +130,16 @@ struct GroundFile {
     cv_max_m: Option<[f64; 2]>,
 }
 
-#[derive(Deserialize)]
+/// A nozzle as the file has it: in `[[nozzles]]`, or as a field's boom nozzle, whose place
+/// (`position_m`, `body`) the field gives and whose fan lies along the boom at
+/// `fan_yaw_deg = 0`.
+#[derive(Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct NozzleEntry {
+pub(super) struct NozzleEntry {
     name: Option<String>,
-    #[serde(deserialize_with = "exactly")]
-    position_m: [f64; 3],
+    /// Required in `[[nozzles]]`.
+    #[serde(default, deserialize_with = "some_exactly")]
+    position_m: Option<[f64; 3]>,
     #[serde(default)]
     fan_yaw_deg: f64,
     #[serde(default)]
@@ -151,36 +155,19 @@ struct NozzleEntry {
     body: Option<String>,
 }
 
-/// A boom's nozzle: a nozzle entry without its place, which the field gives. The fan lies
-/// along the boom at `fan_yaw_deg = 0`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(super) struct BoomNozzleEntry {
-    name: Option<String>,
-    #[serde(default)]
-    fan_yaw_deg: f64,
-    #[serde(default)]
-    tilt_deg: f64,
-    file: Option<String>,
-    parametric: Option<ParametricFile>,
-    pressure_bar: Option<f64>,
-    flow_rate_l_min: Option<f64>,
-}
-
-impl BoomNozzleEntry {
-    /// The nozzle entry of this nozzle on the boom `body`, `x_m` along it.
-    fn placed(&self, x_m: f64, body: &str) -> NozzleEntry {
-        NozzleEntry {
-            name: self.name.clone(),
-            position_m: [x_m, 0.0, 0.0],
+impl NozzleEntry {
+    /// This boom nozzle placed on the boom `body`, `x_m` along it, its fan along the boom;
+    /// `key` names the entry, which must not give a place of its own.
+    fn on_boom(&self, c: &Check, key: &str, x_m: f64, body: &str) -> Result<Self, SceneError> {
+        let what = "a boom's nozzle (the field places it)";
+        c.absent(self.position_m.is_some(), format!("{key}.position_m"), what)?;
+        c.absent(self.body.is_some(), format!("{key}.body"), what)?;
+        Ok(NozzleEntry {
+            position_m: Some([x_m, 0.0, 0.0]),
             fan_yaw_deg: 90.0 + self.fan_yaw_deg,
-            tilt_deg: self.tilt_deg,
-            file: self.file.clone(),
-            parametric: self.parametric.clone(),
-            pressure_bar: self.pressure_bar,
-            flow_rate_l_min: self.flow_rate_l_min,
             body: Some(body.into()),
-        }
+            ..self.clone()
+        })
     }
 }
 
@@ -633,12 +620,15 @@ fn boom_nozzles(
     (ground_z_m, liquid): (Option<f64>, Liquid),
     inputs: &mut Vec<std::path::PathBuf>,
 ) -> Result<Vec<Nozzle>, SceneError> {
-    let keys = ("field.boom.nozzle", "boom", "field.boom.height_m");
-    let placed = f.boom.nozzle.placed(field.nozzle_x_m(0), BOOM);
-    let first = nozzle(c, keys, &placed, at, ground_z_m, liquid, inputs)?;
+    let x_m = field.nozzle_x_m(0);
+    let key = "field.boom.nozzle";
+    let placed = f.boom.nozzle.on_boom(c, key, x_m, BOOM)?;
+    let first =
+        nozzle(c, (key, "boom", "field.boom.height_m"), &placed, at, ground_z_m, liquid, inputs)?;
     if let Some(r) = &f.boom.reference_nozzle {
-        let keys = ("field.boom.reference_nozzle", "reference", "field.boom.height_m");
-        let placed = r.placed(field.nozzle_x_m(0), BOOM);
+        let key = "field.boom.reference_nozzle";
+        let placed = r.on_boom(c, key, x_m, BOOM)?;
+        let keys = (key, "reference", "field.boom.height_m");
         field.reference_nozzle = Some(nozzle(c, keys, &placed, at, ground_z_m, liquid, inputs)?);
     }
     let flown = match field.method {
@@ -861,7 +851,8 @@ fn nozzle(
         Some(q) => l_min_to_m3_s(c.positive(&key("flow_rate_l_min"), q)?),
         None => model.flow_rate_m3_s,
     };
-    let position = c.point(&key("position_m"), n.position_m)?;
+    let position_m = n.position_m.ok_or_else(|| c.invalid(key("position_m"), "is required"))?;
+    let position = c.point(&key("position_m"), position_m)?;
     let orientation = Nozzle::orientation(
         c.finite(&key("fan_yaw_deg"), n.fan_yaw_deg)?.to_radians(),
         c.within(&key("tilt_deg"), n.tilt_deg, -90.0, 90.0)?.to_radians(),
