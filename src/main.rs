@@ -694,6 +694,12 @@ fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
                 "superposition: the nozzle at the edge is flown and its deposit shifted to all {}",
                 f.nozzles
             ),
+            dropcast::scene::FieldMethod::Direct if f.passes > 1 => format!(
+                "direct: all {} nozzles flown, in {} passes of {} m one after another, turning at the headland",
+                f.nozzles,
+                f.passes,
+                f.depth_m / f.passes as f64
+            ),
             dropcast::scene::FieldMethod::Direct => {
                 format!("direct: all {} nozzles flown", f.nozzles)
             }

@@ -76,6 +76,45 @@ fn superposition_equals_the_direct_run_within_statistical_error() {
 }
 
 #[test]
+fn a_strip_sprayed_in_passes_drifts_as_one_boom_and_each_pass_sprays_in_its_turn() {
+    let dir = tempfile::tempdir().unwrap();
+    let direct = |name: &str, swath: &str| {
+        small_field(dir.path(), name, |t| {
+            t.replace("droplets = 400000", "droplets = 24000")
+                .replace("method = \"superposition\"", "method = \"direct\"")
+                .replace("speed_m_s = 2.0", &format!("speed_m_s = 2.0\nswath_m = {swath}"))
+        })
+    };
+    let (one, two) = (direct("one.toml", "4.0"), direct("two.toml", "2.0").keeping_droplets());
+    assert_eq!((one.field().unwrap().passes, two.field().unwrap().passes), (1, 2));
+    let (_, a) = fly(&one);
+    let world = two.world();
+    let books = simulate(&two, &world, &|_| {});
+    let b = drift_curve(&two, &books).unwrap();
+    // The air is steady: two passes deposit what one boom as wide as the strip does.
+    for (x, y) in a.rows.iter().zip(&b.rows) {
+        let (sa, sb) =
+            (se(x.ci_high, x.deposit_percent_of_dose), se(y.ci_high, y.deposit_percent_of_dose));
+        let (u, v) = (x.deposit_percent_of_dose, y.deposit_percent_of_dose);
+        assert!(
+            (u - v).abs() < 4.0 * sa.hypot(sb),
+            "{} m: one pass {u} +- {sa}, two {v} +- {sb}",
+            x.distance_m
+        );
+    }
+    // The pass at the edge (nozzles 0-3) sprays first going out along +Y, the second
+    // (nozzles 4-7) after it, coming back.
+    let half = 0.5 * two.spray_time_s();
+    for (birth, _) in books.droplets.as_ref().unwrap() {
+        let (first, t) = (birth.nozzle < 4, birth.time_s);
+        assert!(if first { t <= half } else { t >= half }, "nozzle {} born at {t} s", birth.nozzle);
+        // Born where the boom is: out along +Y at 2 m/s, then back from the track's end.
+        let track_y = if first { 2.0 * t } else { 2.0 * half - 2.0 * (t - half) };
+        assert!((birth.position.y - track_y).abs() < 0.5, "{birth:?}");
+    }
+}
+
+#[test]
 fn the_books_balance_with_the_collectors() {
     let dir = tempfile::tempdir().unwrap();
     // Curtains up to the domain's top, so that every droplet that ends beyond a mast has

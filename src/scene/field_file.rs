@@ -40,6 +40,8 @@ pub(super) struct BoomFile {
     pub(super) height_m: f64,
     /// Along +Y, across the wind.
     pub(super) speed_m_s: f64,
+    /// The boom's width: the strip is sprayed in depth_m / swath_m passes (default one).
+    pub(super) swath_m: Option<f64>,
     pub(super) nozzle: NozzleEntry,
     /// A second nozzle the first is compared with, for its drift reduction.
     pub(super) reference_nozzle: Option<NozzleEntry>,
@@ -94,6 +96,20 @@ pub(super) fn field(
             ),
         ));
     }
+    let swath_m = match b.swath_m {
+        Some(w) => c.within("field.boom.swath_m", w, spacing, depth_m)?,
+        None => depth_m,
+    };
+    let (passes, per_pass) = (depth_m / swath_m, swath_m / spacing);
+    let whole = |x: f64| (x - x.round()).abs() <= 1e-6 * x;
+    if !whole(passes) || !whole(per_pass) {
+        return Err(c.invalid(
+            "field.boom.swath_m",
+            format!(
+                "must divide depth_m ({depth_m} m) into whole passes and hold whole nozzle spacings"
+            ),
+        ));
+    }
     let height_m = c.within("field.boom.height_m", b.height_m, 0.05, 10.0)?;
     let speed_m_s = c.within("field.boom.speed_m_s", b.speed_m_s, 0.0, 20.0)?;
     c.increasing("field.collectors_m", &f.collectors_m)?;
@@ -120,6 +136,7 @@ pub(super) fn field(
         depth_m,
         nozzle_spacing_m: spacing,
         nozzles: nozzles.round() as usize,
+        passes: passes.round() as usize,
         height_m,
         speed_m_s,
         method: f.method,
@@ -142,4 +159,37 @@ pub(super) fn field(
         max: Vec3::new(reach + width + DOWNWIND_M, track_m + ALONG_TRACK_M, ground + TOP_M),
     };
     Ok((field, domain))
+}
+
+/// A pass of the boom: where its body is at time zero, how it moves, and when it sprays.
+pub(super) struct Pass {
+    pub start_m: [f64; 3],
+    pub velocity_m_s: [f64; 3],
+    pub window_s: [f64; 2],
+}
+
+/// The passes flown: the field's passes one after another over the spray time, the first
+/// along the edge travelling along +Y and each next one turning back at the headland
+/// (direct); or one pass over the whole spray time (superposition, where when a nozzle
+/// sprays does not change where its droplets land).
+pub(super) fn passes(field: &Field, ground_z_m: f64, spray_time_s: f64) -> Vec<Pass> {
+    let flown = match field.method {
+        FieldMethod::Direct => field.passes,
+        FieldMethod::Superposition => 1,
+    };
+    let (z, v) = (ground_z_m + field.height_m, field.speed_m_s);
+    let duration = spray_time_s / flown as f64;
+    let track_m = v * duration;
+    (0..flown)
+        .map(|p| {
+            let t0 = p as f64 * duration;
+            // At t0 the boom is at the start of its track: y = 0 going out, the far end coming back.
+            let (y0, vy) = if p % 2 == 0 { (-v * t0, v) } else { (track_m + v * t0, -v) };
+            Pass {
+                start_m: [0.0, y0, z],
+                velocity_m_s: [0.0, vy, 0.0],
+                window_s: [t0, if p + 1 == flown { spray_time_s } else { t0 + duration }],
+            }
+        })
+        .collect()
 }

@@ -66,6 +66,9 @@ pub struct Scene {
     pub(crate) nozzles: Vec<Nozzle>,
     /// The body that carries each nozzle, if one does (the nozzle is then in its frame).
     pub(crate) nozzle_bodies: Vec<Option<u32>>,
+    /// When each nozzle sprays, s: [0, spray_time_s], or its pass's share of it in a field
+    /// sprayed in passes. All last equally long.
+    pub(crate) spray_windows_s: Vec<[f64; 2]>,
     pub(crate) targets: Vec<Target>,
     /// The bodies that carry nozzles and targets, and how they move.
     pub(crate) motion: Motion,
@@ -97,6 +100,9 @@ pub struct Field {
     pub nozzle_spacing_m: f64,
     /// Nozzles across the strip: depth_m / nozzle_spacing_m.
     pub nozzles: usize,
+    /// Passes of a boom `depth_m / passes` wide, one after another over the spray time,
+    /// turning at the headland; flown as passes with `method = "direct"`.
+    pub passes: usize,
     pub height_m: f64,
     pub speed_m_s: f64,
     pub method: FieldMethod,
@@ -131,6 +137,11 @@ impl Field {
     /// then a spacing further upwind each.
     pub fn nozzle_x_m(&self, k: usize) -> f64 {
         -(k as f64 + 0.5) * self.nozzle_spacing_m
+    }
+
+    /// The pass that sprays the boom's `k`-th nozzle, with `method = "direct"`.
+    pub fn pass_of(&self, k: usize) -> usize {
+        k / (self.nozzles / self.passes)
     }
 
     /// The shifts that carry the simulated deposit to the field's: every nozzle's offset from

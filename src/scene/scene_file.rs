@@ -417,14 +417,15 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
         (Some(_), None, Some(_)) => {
             return Err(c.invalid("nozzles", "is not for a field scene: give field.boom.nozzle"));
         }
-        (Some(f), None, None) => {
-            let b = &f.boom;
-            let ground = ground_z_m.unwrap_or_default();
-            vec![BodyEntry::travelling(
-                BOOM,
-                [0.0, 0.0, ground + b.height_m],
-                [0.0, b.speed_m_s, 0.0],
-            )]
+        (Some(_), None, None) => {
+            let field = field.as_ref().expect("read with the scene's [field]");
+            let passes = field_file::passes(field, ground_z_m.unwrap_or_default(), spray_time_s);
+            let named = |p: usize| {
+                if passes.len() == 1 { BOOM.to_string() } else { format!("{BOOM}-pass{}", p + 1) }
+            };
+            (passes.iter().enumerate())
+                .map(|(p, pass)| BodyEntry::travelling(&named(p), pass.start_m, pass.velocity_m_s))
+                .collect()
         }
         (None, _, _) => Vec::new(),
     };
@@ -476,6 +477,7 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
 
     let mut nozzles = Vec::with_capacity(file.nozzles.len());
     let mut nozzle_bodies = Vec::with_capacity(file.nozzles.len());
+    let mut spray_windows_s = vec![[0.0, spray_time_s]; file.nozzles.len()];
     for (i, n) in file.nozzles.iter().enumerate() {
         let body = carrier(format!("nozzles[{i}].body"), &n.body)?;
         let frame = body.map_or(Pose::IDENTITY, |b| motion.bodies[b as usize].start);
@@ -493,9 +495,15 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
             ));
         }
         let at = (&domain, motion.bodies[0].start);
-        for n in boom_nozzles(&c, f, field, at, (ground_z_m, liquid), &mut inputs)? {
+        let passes = field_file::passes(field, ground_z_m.unwrap_or_default(), spray_time_s);
+        for (k, n) in boom_nozzles(&c, f, field, at, (ground_z_m, liquid), &mut inputs)?
+            .into_iter()
+            .enumerate()
+        {
+            let pass = if passes.len() == 1 { 0 } else { field.pass_of(k) };
             nozzles.push(n);
-            nozzle_bodies.push(Some(0));
+            nozzle_bodies.push(Some(pass as u32));
+            spray_windows_s.push(passes[pass].window_s);
         }
     }
     if nozzles.is_empty() {
@@ -554,6 +562,7 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
         ground_z_m,
         nozzles,
         nozzle_bodies,
+        spray_windows_s,
         targets,
         motion,
         transverse,

@@ -51,11 +51,9 @@ impl<'s> Births<'s> {
                 simulated_m3[n] += sphere_volume_m3(d);
             }
         }
-        births.weights = scene
-            .nozzles
-            .iter()
+        births.weights = (scene.nozzles.iter().zip(&scene.spray_windows_s))
             .zip(&simulated_m3)
-            .map(|(n, v)| n.flow_rate_m3_s * scene.spray_time_s / v)
+            .map(|((n, [t0, t1]), v)| n.flow_rate_m3_s * (t1 - t0) / v)
             .collect();
         births
     }
@@ -107,9 +105,10 @@ impl Births<'_> {
         let n = self.starts.partition_point(|&s| s <= i) - 1;
         let mut rng = ChaCha8Rng::seed_from_u64(self.scene.seed);
         rng.set_stream(i as u64);
-        // Creation times follow the flow: stratified uniform over the spray time.
+        // Creation times follow the flow: stratified uniform over the nozzle's spraying.
         let k = (i - self.starts[n]) as f64;
-        let time_s = self.scene.spray_time_s * (k + rng.random::<f64>()) / self.counts[n] as f64;
+        let [t0, t1] = self.scene.spray_windows_s[n];
+        let time_s = t0 + (t1 - t0) * (k + rng.random::<f64>()) / self.counts[n] as f64;
         (n, time_s, rng)
     }
 }
@@ -123,7 +122,8 @@ struct Drawn {
 }
 
 /// Droplet counts per nozzle in proportion to flow rate (largest remainders), so that every
-/// simulated droplet stands for about the same liquid volume; at least one per nozzle (a
+/// simulated droplet stands for about the same liquid volume (every nozzle sprays for the
+/// same time, if not over the same window); at least one per nozzle (a
 /// scene holds at least as many droplets as nozzles), so that every nozzle's flow is emitted.
 fn droplets_per_nozzle(scene: &Scene) -> Vec<usize> {
     debug_assert!(Scene::droplet_range(scene.nozzles.len()).contains(&scene.droplets));
