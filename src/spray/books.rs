@@ -124,9 +124,27 @@ impl Volume {
         Self::from_si(m3)
     }
 
+    /// The square, for the variance of sums of such volumes.
+    #[inline]
+    pub fn squared(self) -> VolumeSquared {
+        VolumeSquared::from_si(self.m3() * self.m3())
+    }
+
     pub fn m3(self) -> f64 {
         self.si()
     }
+}
+
+/// Adds `other` to `sums` element by element: how books of one layout merge.
+fn add_each<U>(sums: &mut [Exact<U>], other: &[Exact<U>]) {
+    sums.iter_mut().zip(other).for_each(|(a, b)| *a += *b);
+}
+
+/// A bin of `width` from `lo` holding `x`, values outside falling in the first or last of
+/// `bins`.
+#[inline]
+fn bin_of(x: f64, lo: f64, width: f64, bins: usize) -> usize {
+    (((x - lo) / width).floor().max(0.0) as usize).min(bins - 1)
 }
 
 impl<U> Add for Exact<U> {
@@ -220,8 +238,7 @@ impl Histogram {
 
     #[inline]
     fn index(&self, x: f64) -> usize {
-        let i = ((x - self.lo.get()) / self.bin.get()).floor();
-        (i.max(0.0) as usize).min(self.volumes.len() - 1)
+        bin_of(x, self.lo.get(), self.bin.get(), self.volumes.len())
     }
 
     #[inline]
@@ -237,7 +254,7 @@ impl Histogram {
     }
 
     fn merge(&mut self, other: &Histogram) {
-        self.volumes.iter_mut().zip(&other.volumes).for_each(|(a, b)| *a += *b);
+        add_each(&mut self.volumes, &other.volumes);
         if let (Some(a), Some(b)) = (&mut self.below, other.below) {
             a.0 += b.0;
         }
@@ -422,7 +439,7 @@ impl TransverseBook {
     }
 
     fn merge(&mut self, other: &TransverseBook) {
-        self.gutters.iter_mut().zip(&other.gutters).for_each(|(a, b)| *a += *b);
+        add_each(&mut self.gutters, &other.gutters);
         self.across.merge(&other.across);
     }
 }
@@ -450,17 +467,15 @@ impl GroundBook {
     #[inline]
     fn add(&mut self, x_m: f64, y_m: f64, volume: Volume) {
         let m = &self.map;
-        let index = |v: f64, axis: usize| {
-            (((v - m.min_m[axis]) / m.cell_m).floor().max(0.0) as usize).min(m.cells[axis] - 1)
-        };
+        let index = |v: f64, axis: usize| bin_of(v, m.min_m[axis], m.cell_m, m.cells[axis]);
         let cell = index(y_m, 1) * m.cells[0] + index(x_m, 0);
         self.cells[cell].add(volume);
-        self.squares[cell] += VolumeSquared::from_si(volume.m3() * volume.m3());
+        self.squares[cell] += volume.squared();
     }
 
     fn merge(&mut self, other: &GroundBook) {
         self.cells.iter_mut().zip(&other.cells).for_each(|(a, b)| a.merge(b));
-        self.squares.iter_mut().zip(&other.squares).for_each(|(a, b)| *a += *b);
+        add_each(&mut self.squares, &other.squares);
     }
 }
 
@@ -493,7 +508,7 @@ impl DepositionBook {
     #[inline]
     fn add(&mut self, region: usize, time_s: f64, volume: Volume) {
         let n = self.layout.intervals;
-        let i = ((time_s / self.layout.interval_s) as usize).min(n - 1);
+        let i = bin_of(time_s, 0.0, self.layout.interval_s, n);
         self.arrived[region * n + i] += volume;
     }
 
@@ -510,7 +525,7 @@ impl DepositionBook {
     }
 
     fn merge(&mut self, other: &DepositionBook) {
-        self.arrived.iter_mut().zip(&other.arrived).for_each(|(a, b)| *a += *b);
+        add_each(&mut self.arrived, &other.arrived);
     }
 }
 
@@ -556,9 +571,9 @@ impl DriftBook {
     #[inline]
     fn land(&mut self, x_m: f64, volume: Volume) {
         let l = &self.layout;
-        let bin = (((x_m - l.x0_m) / l.bin_m).floor().max(0.0) as usize).min(l.bins - 1);
+        let bin = bin_of(x_m, l.x0_m, l.bin_m, l.bins);
         self.line[bin] += volume;
-        self.line_squares[bin] += VolumeSquared::from_si(volume.m3() * volume.m3());
+        self.line_squares[bin] += volume.squared();
     }
 
     /// Books one droplet's crossings by their net count per band; empties `crossings`.
@@ -581,11 +596,11 @@ impl DriftBook {
     }
 
     fn merge(&mut self, other: &DriftBook) {
-        self.line.iter_mut().zip(&other.line).for_each(|(a, b)| *a += *b);
-        self.line_squares.iter_mut().zip(&other.line_squares).for_each(|(a, b)| *a += *b);
-        self.downwind.iter_mut().zip(&other.downwind).for_each(|(a, b)| *a += *b);
-        self.upwind.iter_mut().zip(&other.upwind).for_each(|(a, b)| *a += *b);
-        self.flux_squares.iter_mut().zip(&other.flux_squares).for_each(|(a, b)| *a += *b);
+        add_each(&mut self.line, &other.line);
+        add_each(&mut self.line_squares, &other.line_squares);
+        add_each(&mut self.downwind, &other.downwind);
+        add_each(&mut self.upwind, &other.upwind);
+        add_each(&mut self.flux_squares, &other.flux_squares);
     }
 }
 
@@ -641,7 +656,7 @@ pub struct LiquidBook {
 
 impl LiquidBook {
     fn merge(&mut self, other: &LiquidBook) {
-        self.targets.iter_mut().zip(&other.targets).for_each(|(a, b)| *a += *b);
+        add_each(&mut self.targets, &other.targets);
         self.ground += other.ground;
         self.left_domain += other.left_domain;
         self.airborne += other.airborne;
