@@ -44,6 +44,9 @@ pub struct DriftRow {
     pub deposit_percent_of_dose: f64,
     pub ci_low: f64,
     pub ci_high: f64,
+    /// The deposit's standard error, behind the interval.
+    #[serde(skip)]
+    pub se: f64,
 }
 
 /// airborne.csv: one height band of one mast.
@@ -160,7 +163,7 @@ pub fn curve(scene: &Scene, books: &Books) -> Option<DriftCurve> {
             let e = collector(d).of(book);
             let e = Estimate { value: percent * e.value, se: percent * e.se };
             let (ci_low, ci_high) = e.interval();
-            DriftRow { distance_m: d, deposit_percent_of_dose: e.value, ci_low, ci_high }
+            DriftRow { distance_m: d, deposit_percent_of_dose: e.value, ci_low, ci_high, se: e.se }
         })
         .collect();
     let summed =
@@ -242,10 +245,7 @@ pub fn reduction(nozzle: &DriftCurve, reference: &DriftCurve) -> DriftReduction 
             ci_high: value + Z95 * se,
         })
     };
-    let estimate = |r: &DriftRow| Estimate {
-        value: r.deposit_percent_of_dose,
-        se: (r.ci_high - r.deposit_percent_of_dose) / Z95,
-    };
+    let estimate = |r: &DriftRow| Estimate { value: r.deposit_percent_of_dose, se: r.se };
     let at = (nozzle.rows.iter().zip(&reference.rows))
         .filter_map(|(n, r)| ratio(n.distance_m, estimate(n), estimate(r)))
         .collect();
