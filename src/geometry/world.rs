@@ -309,6 +309,11 @@ impl World {
         self.triangle_organ[triangle as usize]
     }
 
+    /// The box droplets fly in.
+    pub fn domain(&self) -> Aabb {
+        self.domain
+    }
+
     pub fn names(&self) -> &[String] {
         &self.names
     }

@@ -104,6 +104,10 @@ fn write_all(dir: &Path, report: &Report) -> Result<(), OutputError> {
     json.push('\n');
     std::fs::write(&path, json).map_err(|e| fail(&path, e))?;
 
+    if let Some(map) = &report.regimes {
+        let path = dir.join("impacts.svg");
+        plots::impact_regimes(&path, map, &report.summary.scene).map_err(|e| fail(&path, e))?;
+    }
     if let Some(profile) = &report.transverse {
         write_csv(&dir.join("transverse.csv"), &profile.gutters)?;
         let path = dir.join("transverse.svg");

@@ -2,8 +2,10 @@
 
 use crate::physics::LogProfileWind;
 use crate::report::{
-    BASIC_DRIFT_FIELD_CROPS, DepositionRow, DriftRow, Spectrum, TransverseProfile, WindRow,
+    BASIC_DRIFT_FIELD_CROPS, DepositionRow, DriftRow, RegimeMap, Spectrum, TransverseProfile,
+    WindRow,
 };
+use crate::spray::RegimeKind;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -272,6 +274,69 @@ pub fn deposition(path: &Path, rows: &[DepositionRow], scene: &str) -> PlotResul
                 });
             }
         }
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+    root.present()?;
+    Ok(())
+}
+
+/// The impact regimes in the plane of the Weber number (normal impact speed) and the
+/// Ohnesorge number, with Mundo et al.'s splashing line, the bounce boundary of each
+/// surface, and a run's impacts as dots coloured by what they did.
+pub fn impact_regimes(path: &Path, map: &RegimeMap, scene: &str) -> PlotResult {
+    let root = SVGBackend::new(path, (900, 620)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let shown = |v: f64| v > 0.0 && v.is_finite();
+    let samples = || map.samples.iter().filter(|s| shown(s.weber) && shown(s.ohnesorge));
+    let (we_lo, we_hi) =
+        samples().fold((0.1f64, 1e3f64), |(a, b), s| (a.min(s.weber), b.max(s.weber)));
+    let (oh_lo, oh_hi) =
+        samples().fold((3e-3f64, 0.1f64), |(a, b), s| (a.min(s.ohnesorge), b.max(s.ohnesorge)));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("Impact regimes ({scene})"), ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(
+            (we_lo / 1.5..we_hi * 1.5).log_scale(),
+            (oh_lo / 1.5..oh_hi * 1.5).log_scale(),
+        )?;
+    chart
+        .configure_mesh()
+        .x_desc("Weber number of the normal impact speed, rho v_n^2 d / sigma")
+        .y_desc("Ohnesorge number, mu / sqrt(rho sigma d)")
+        .x_label_formatter(&|v| format!("{v:.0e}"))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .draw()?;
+    let kinds = [
+        (RegimeKind::Adheres, "adhered", RGBColor(0, 140, 0)),
+        (RegimeKind::Bounces, "bounced", BLUE),
+        (RegimeKind::Shatters, "shattered", RED),
+    ];
+    for (kind, label, colour) in kinds {
+        let n = samples().filter(|s| s.regime == kind).count();
+        chart
+            .draw_series(
+                samples()
+                    .filter(|s| s.regime == kind)
+                    .map(|s| Circle::new((s.weber, s.ohnesorge), 2, colour.mix(0.5).filled())),
+            )?
+            .label(format!("{label} ({n} impacts)"))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
+    }
+    let inside = |&(we, _): &(f64, f64)| we >= we_lo / 1.5 && we <= we_hi * 1.5;
+    let splash: Vec<_> = map.splash.iter().copied().filter(inside).collect();
+    chart
+        .draw_series(LineSeries::new(splash, BLACK.stroke_width(2)))?
+        .label("shatter above: K = Oh Re^1.25 = 57.7 (Mundo et al. 1995)")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    for (k, (theta, names, line)) in map.bounce.iter().enumerate() {
+        let colour = PALETTE[(k + 3) % PALETTE.len()];
+        let line: Vec<_> = line.iter().copied().filter(inside).collect();
+        chart
+            .draw_series(LineSeries::new(line, colour.stroke_width(2)))?
+            .label(format!("bounce right of: {theta:.0} deg ({names}; Mao et al. 1997)"))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
     }
     legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;

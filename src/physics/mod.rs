@@ -1,4 +1,5 @@
-//! The physics of a droplet in flight: air, drag law, equation of motion and its integrator.
+//! The physics of a droplet in flight: air, drag law, equation of motion and its integrator,
+//! and what becomes of it when it meets a leaf.
 //!
 //! Everything here is SI and knows nothing of files, targets or fates. To add an effect: a
 //! file with its [`Term`] term, its stage in [`Terms::compose`], and its scene key.
@@ -7,6 +8,7 @@ mod drag;
 mod droplet;
 mod evaporation;
 mod gravity;
+mod impact;
 mod integrators;
 mod motion;
 mod terms;
@@ -17,6 +19,9 @@ pub use drag::{Drag, DragLaw, terminal_velocity};
 pub use droplet::{Droplet, State};
 pub use evaporation::{EVAPORATION_RATE_M2_PER_S_K, Evaporation, wet_bulb_depression_k};
 pub use gravity::BodyForce;
+pub use impact::{
+    ImpactGroups, Regime, SHATTER_RETAINED, SPLASH_K, WATER_SURFACE_TENSION_N_M, Wetting, regime,
+};
 pub use integrators::{DormandPrince, ExplicitEuler, Exponential, Integrator, Rk4, Stepper};
 pub use motion::{Advance, Frozen, Motion};
 pub use terms::{Stepped, SuSp, Term, Terms, WithTerms};
@@ -49,12 +54,20 @@ pub struct Liquid {
     pub density_kg_m3: f64,
     /// Mass of what does not evaporate per volume of liquid, kg/m3 (g/L).
     pub nonvolatile_kg_m3: f64,
+    /// Decides, with the viscosity, what an impact does (an adjuvant lowers it).
+    pub surface_tension_n_m: f64,
+    pub viscosity_pa_s: f64,
 }
 
 impl Default for Liquid {
     /// Water at 20 C, nothing dissolved.
     fn default() -> Self {
-        Self { density_kg_m3: 998.0, nonvolatile_kg_m3: 0.0 }
+        Self {
+            density_kg_m3: 998.0,
+            nonvolatile_kg_m3: 0.0,
+            surface_tension_n_m: impact::WATER_SURFACE_TENSION_N_M,
+            viscosity_pa_s: 1.002e-3,
+        }
     }
 }
 

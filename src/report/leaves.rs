@@ -17,6 +17,7 @@ pub struct OrganRow {
     pub z_max_m: f64,
     /// One side.
     pub area_cm2: f64,
+    /// What the organ holds at the end: `retained_ul - runoff_ul + runon_ul`.
     pub volume_ul: f64,
     pub deposit_ul_per_cm2: f64,
     pub film_mean_um: f64,
@@ -32,6 +33,16 @@ pub struct OrganRow {
     /// Of the organ's volume; empty for an organ no droplet reached.
     pub upper_percent: Option<f64>,
     pub simulated_droplets: u64,
+    /// What stayed where it hit: droplets that adhered, and what shattered droplets kept.
+    pub retained_ul: f64,
+    /// Droplets that bounced off it.
+    pub bounced_ul: f64,
+    /// What shattered droplets' daughters carried off it.
+    pub shattered_ul: f64,
+    /// Film beyond what it holds, run off and dripped from its lowest point.
+    pub runoff_ul: f64,
+    /// Dripped onto it from organs above.
+    pub runon_ul: f64,
 }
 
 /// The canopy's totals in summary.json.
@@ -64,7 +75,8 @@ pub fn organ_rows(world: &World, books: &Books) -> Vec<OrganRow> {
         .organs()
         .iter()
         .zip(&books.organs)
-        .map(|(placed, reached)| {
+        .enumerate()
+        .map(|(k, (placed, reached))| {
             let (mut area, mut film_max) = (0.0, 0.0f64);
             let (mut volume, mut upper) = (Volume::default(), Volume::default());
             let (mut z_min, mut z_max) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -88,6 +100,14 @@ pub fn organ_rows(world: &World, books: &Books) -> Vec<OrganRow> {
             let (volume_m3, upper_m3) = (volume.m3(), upper.m3());
             let lower_m3 = volume.saturating_sub(upper).m3();
             let real = reached.real.si();
+            let rebounds = books.impacts.as_ref().map(|b| b.organs[k]).unwrap_or_default();
+            let nothing = Volume::default();
+            let (off, on) = books
+                .runoff
+                .as_ref()
+                .map_or((nothing, nothing), |b| (b.off_organs[k], b.on_organs[k]));
+            let retained = (volume + off).saturating_sub(on);
+            let ul = |v: Volume| UL_PER_M3 * v.m3();
             OrganRow {
                 target: world.names()[placed.target as usize].clone(),
                 plant: placed.organ.plant.clone(),
@@ -106,6 +126,11 @@ pub fn organ_rows(world: &World, books: &Books) -> Vec<OrganRow> {
                 lower_volume_ul: UL_PER_M3 * lower_m3,
                 upper_percent: (volume > Volume::default()).then(|| 100.0 * upper.ratio(volume)),
                 simulated_droplets: reached.simulated,
+                retained_ul: ul(retained),
+                bounced_ul: ul(rebounds.bounced.volume),
+                shattered_ul: ul(rebounds.shattered.volume),
+                runoff_ul: ul(off),
+                runon_ul: ul(on),
             }
         })
         .collect()

@@ -8,6 +8,7 @@ mod drift;
 mod droplets;
 mod films;
 mod ground;
+mod impacts;
 mod leaves;
 mod spectrum;
 mod transverse;
@@ -23,6 +24,7 @@ pub use drift::{
 pub use droplets::DropletRow;
 pub use films::{Film, FilmRow};
 pub use ground::{GroundCell, GroundDeposit, GroundFigures};
+pub use impacts::{ImpactFigures, RegimeMap, TargetImpacts};
 pub use leaves::{CanopyFigures, OrganRow, PlantFigures, organ_rows};
 pub use spectrum::Spectrum;
 pub use transverse::{Gutter, TransverseProfile};
@@ -59,6 +61,10 @@ pub struct Summary {
     /// A field scene's drift curve, and its nozzle's drift reduction when it has a reference.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub drift: Option<DriftFigures>,
+    /// What impacts did per target and what ran off, when the scene judges impacts or its
+    /// surfaces hold only so much.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub impacts: Option<ImpactFigures>,
     pub numerics: Numerics,
     pub threads: usize,
     pub wall_time_s: f64,
@@ -198,6 +204,8 @@ pub struct Report {
     pub deposition: Option<Vec<DepositionRow>>,
     /// The reference nozzle's drift, when the field has one.
     pub reference_drift: Option<DriftCurve>,
+    /// The impact regimes and a run's impacts in them (impacts.svg), when judged.
+    pub regimes: Option<RegimeMap>,
 }
 
 impl Report {
@@ -294,6 +302,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
             summed_1_to_20m: d.summed,
             reduction: None,
         }),
+        impacts: impacts::figures(scene, world, books),
         numerics: Numerics {
             tolerance_m: scene.accuracy.tolerance_m,
             max_step_s: scene.accuracy.max_step_s,
@@ -327,6 +336,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         drift,
         deposition: deposition.map(|d| d.rows),
         reference_drift: None,
+        regimes: impacts::regime_map(scene, books),
     }
 }
 

@@ -8,6 +8,7 @@ mod bodies_file;
 mod canopy_file;
 mod error;
 mod field_file;
+mod impacts_file;
 mod nozzle_file;
 mod obj_file;
 mod scene_file;
@@ -15,6 +16,7 @@ mod settings;
 mod survey;
 
 pub use error::SceneError;
+pub use impacts_file::{Impacts, Surface};
 pub use nozzle_file::{
     AngleFile, DiameterFile, FootprintFile, Header, MeasureFile, NozzleFile, PointFile, SpeedFile,
     read_nozzle_file, write_nozzle_file,
@@ -31,7 +33,9 @@ use crate::geometry::{Aabb, Placement, Target, World};
 use crate::nozzle::Nozzle;
 use crate::output::ScaleKind;
 use crate::physics::{Air, Effects, Evaporation, Liquid, Terms, Turbulence, WindField};
-use crate::spray::{Accuracy, BookLayout, DepositionLayout, DriftLayout};
+use crate::spray::{
+    Accuracy, BookLayout, DepositionLayout, DriftLayout, FilmCapacity, SurfaceImpacts,
+};
 use parry3d_f64::math::Pose;
 use std::ops::RangeInclusive;
 use std::path::PathBuf;
@@ -57,6 +61,8 @@ pub struct Scene {
     /// The d^2 law in this air, when the scene's effects name evaporation.
     pub(crate) evaporation: Option<Evaporation>,
     pub(crate) liquid: Liquid,
+    /// What happens where droplets meet surfaces.
+    pub(crate) impacts: Impacts,
     pub(crate) effects: Effects,
     pub(crate) accuracy: Accuracy,
     pub(crate) domain: Aabb,
@@ -412,7 +418,52 @@ impl Scene {
                 masts: f.masts_m.len(),
                 bands: f.mast_bands as usize,
             }),
+            impacts: self.impacts.judged,
         }
+    }
+
+    pub fn impacts(&self) -> &Impacts {
+        &self.impacts
+    }
+
+    /// The surface of every organ of `world`, and of every target (its own name's, for a
+    /// target without organs); `None` where none matches, which reading the scene refuses
+    /// when impacts are judged.
+    fn surfaces_in(&self, world: &World) -> (Vec<Option<usize>>, Vec<Option<usize>>) {
+        let organs = world.organs().iter().map(|o| self.impacts.surface_of(&o.organ.name));
+        let targets = self.targets.iter().map(|t| self.impacts.surface_of(&t.name));
+        (organs.collect(), targets.collect())
+    }
+
+    /// The impact model the scene asks for, when it judges impacts.
+    pub fn impact_model(&self, world: &World) -> Option<SurfaceImpacts> {
+        if !self.impacts.judged {
+            return None;
+        }
+        let (organs, targets) = self.surfaces_in(world);
+        // A target with organs never asks for its own surface.
+        let index = |s: Option<usize>| s.unwrap_or(0) as u32;
+        let wetting: Vec<_> = self.impacts.surfaces.iter().map(|s| s.wetting).collect();
+        Some(SurfaceImpacts::new(
+            self.liquid,
+            &wetting,
+            targets.into_iter().map(index).collect(),
+            organs.into_iter().map(index).collect(),
+        ))
+    }
+
+    /// How much film each surface holds, when one holds only so much.
+    pub fn film_capacity(&self, world: &World) -> Option<FilmCapacity> {
+        if !self.impacts.runs_off() {
+            return None;
+        }
+        let (organs, targets) = self.surfaces_in(world);
+        let capacity =
+            |s: Option<usize>| s.map_or(f64::INFINITY, |s| self.impacts.surfaces[s].capacity_m);
+        Some(FilmCapacity {
+            organs_m: organs.into_iter().map(capacity).collect(),
+            targets_m: targets.into_iter().map(capacity).collect(),
+        })
     }
 
     pub fn name(&self) -> &str {

@@ -7,6 +7,7 @@ use super::bodies_file::{self, BodyEntry, DynamicsEntry, TerrainEntry};
 use super::canopy_file::{self, PlantEntry, RowEntry};
 use super::error::{Check, MAX_COORDINATE_M, exactly};
 use super::field_file::{self, FieldFile};
+use super::impacts_file::{self, ImpactsFile};
 use super::nozzle_file::{check_held, diameter_range, l_min_to_m3_s, read_nozzle_file, read_text};
 use super::{Deposition, GroundMap, GroundRegion, Scene, SceneError, Transverse};
 use crate::Vec3;
@@ -31,6 +32,8 @@ struct SceneFile {
     air: AirFile,
     #[serde(default)]
     liquid: LiquidFile,
+    #[serde(default)]
+    impacts: ImpactsFile,
     physics: PhysicsFile,
     #[serde(default)]
     accuracy: AccuracyFile,
@@ -58,14 +61,19 @@ struct LiquidFile {
     /// or as a fraction of the liquid's volume.
     nonvolatile_g_per_l: Option<f64>,
     nonvolatile_fraction: Option<f64>,
+    surface_tension_n_m: f64,
+    viscosity_pa_s: f64,
 }
 
 impl Default for LiquidFile {
     fn default() -> Self {
+        let water = Liquid::default();
         Self {
-            density_kg_m3: Liquid::default().density_kg_m3,
+            density_kg_m3: water.density_kg_m3,
             nonvolatile_g_per_l: None,
             nonvolatile_fraction: None,
+            surface_tension_n_m: water.surface_tension_n_m,
+            viscosity_pa_s: water.viscosity_pa_s,
         }
     }
 }
@@ -336,7 +344,12 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
             }
             (None, None) => 0.0,
         };
-    let liquid = Liquid { density_kg_m3, nonvolatile_kg_m3 };
+    // From a superspreader's 0.02 N/m to above water's; from water to a thick oil.
+    let surface_tension_n_m =
+        c.within("liquid.surface_tension_n_m", file.liquid.surface_tension_n_m, 0.015, 0.08)?;
+    let viscosity_pa_s =
+        c.within("liquid.viscosity_pa_s", file.liquid.viscosity_pa_s, 2e-4, 1.0)?;
+    let liquid = Liquid { density_kg_m3, nonvolatile_kg_m3, surface_tension_n_m, viscosity_pa_s };
     let has = |e| file.physics.effects.contains(&e);
     let effects = Effects {
         gravity: has(Effect::Gravity),
@@ -542,6 +555,7 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
         path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
     });
     let deposition = deposition(&c, &file.outputs, &targets, end_time_s)?;
+    let impacts = impacts_file::impacts(&c, &file.impacts, &targets)?;
     inputs.sort();
     inputs.dedup();
     Ok(Scene {
@@ -556,6 +570,7 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
         weather,
         evaporation,
         liquid,
+        impacts,
         effects,
         accuracy,
         domain,

@@ -7,8 +7,9 @@
 //! times, positions across a patternator) are histograms of such volumes, fine enough that
 //! their quantiles differ from the droplets' own by less than a bin.
 
-use super::{Birth, Fate, Outcome, sphere_volume_m3};
+use super::{Birth, Fate, Impact, ImpactOutcome, Outcome, Parcel, sphere_volume_m3};
 use crate::geometry::{CurtainCrossing, NO_ORGAN, World};
+use crate::physics::Regime;
 use crate::scene::{GroundMap, Transverse};
 use std::marker::PhantomData;
 use std::ops::{Add, AddAssign};
@@ -113,6 +114,12 @@ impl<U: Unit> Exact<U> {
         Exact(self.0 * n as u128, PhantomData)
     }
 
+    /// `self` in `n` parts that add up to it exactly, the first ones one unit larger.
+    pub fn parts(self, n: u32) -> impl Iterator<Item = Self> {
+        let (each, over) = (self.0 / n as u128, self.0 % n as u128);
+        (0..n as u128).map(move |k| Exact(each + u128::from(k < over), PhantomData))
+    }
+
     /// `self / whole`, never above 1 when `self <= whole` (both are rounded the same way).
     pub fn ratio(self, whole: Self) -> f64 {
         self.0 as f64 / whole.0 as f64
@@ -194,6 +201,30 @@ impl TriangleDeposit {
         let mut t = self.front;
         t.merge(&self.back);
         t
+    }
+
+    /// Keeps at most `holds` of its film and of the liquid `running` onto it from above
+    /// (poured on its `upper` side, the back when true); returns what runs on, exactly.
+    /// Film taken off comes from both sides in proportion.
+    pub(super) fn hold(&mut self, holds: Volume, running: Volume, upper: bool) -> Volume {
+        let own = self.front.volume.0 + self.back.volume.0;
+        if own > holds.0 {
+            let excess = own - holds.0;
+            let (front, back) = (self.front.volume.0, self.back.volume.0);
+            let share = (excess as f64 * (front as f64 / own as f64)).round() as u128;
+            let from_front = share.clamp(excess.saturating_sub(back), front.min(excess));
+            self.front.volume.0 -= from_front;
+            self.back.volume.0 -= excess - from_front;
+            return running + Exact(excess, PhantomData);
+        }
+        let taken = (holds.0 - own).min(running.0);
+        self.pour(Exact(taken, PhantomData), upper);
+        Exact(running.0 - taken, PhantomData)
+    }
+
+    /// Adds liquid that arrived as a film, not as droplets, on one side.
+    pub(super) fn pour(&mut self, volume: Volume, back: bool) {
+        if back { self.back.volume += volume } else { self.front.volume += volume }
     }
 }
 
@@ -612,6 +643,84 @@ pub struct OrganBook {
     pub simulated: u64,
 }
 
+/// What left one surface at its impacts, as sprayed: droplets that bounced off, and the
+/// part of shattered droplets that their daughters carried away.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Rebounds {
+    pub bounced: Tally,
+    /// The daughters' dose, and how many daughters.
+    pub shattered: Tally,
+    /// The droplets that shattered on it.
+    pub shatters: u64,
+}
+
+impl Rebounds {
+    fn merge(&mut self, other: &Rebounds) {
+        self.bounced.merge(&other.bounced);
+        self.shattered.merge(&other.shattered);
+        self.shatters += other.shatters;
+    }
+}
+
+/// One impact as judged, for the figure of the regimes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImpactSample {
+    /// The droplet's number in the run, which orders the samples.
+    pub droplet: u32,
+    pub weber: f64,
+    pub ohnesorge: f64,
+    pub regime: RegimeKind,
+}
+
+/// A regime without its figures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum RegimeKind {
+    Adheres,
+    Bounces,
+    Shatters,
+}
+
+/// What the impacts did, per target and per organ, with the first droplets' impacts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImpactBook {
+    pub targets: Vec<Rebounds>,
+    pub organs: Vec<Rebounds>,
+    /// Every impact of the droplets numbered below [`IMPACT_SAMPLES`], in their order.
+    pub samples: Vec<ImpactSample>,
+}
+
+/// The droplets whose impacts are drawn on the figure of the regimes.
+pub const IMPACT_SAMPLES: u32 = 4000;
+
+impl ImpactBook {
+    fn new(targets: usize, organs: usize) -> Self {
+        Self {
+            targets: vec![Rebounds::default(); targets],
+            organs: vec![Rebounds::default(); organs],
+            samples: Vec::new(),
+        }
+    }
+
+    fn merge(&mut self, other: &ImpactBook) {
+        self.targets.iter_mut().zip(&other.targets).for_each(|(a, b)| a.merge(b));
+        self.organs.iter_mut().zip(&other.organs).for_each(|(a, b)| a.merge(b));
+        self.samples.extend_from_slice(&other.samples);
+        // Stable: one droplet's impacts are in one book, in the order they happened.
+        self.samples.sort_by_key(|s| s.droplet);
+    }
+}
+
+/// Liquid moved by runoff, as sprayed: off each organ (and target), onto each, and to the
+/// ground. What ran off equals what ran on and what reached the ground, exactly.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct RunoffBook {
+    pub off_targets: Vec<Volume>,
+    pub on_targets: Vec<Volume>,
+    pub off_organs: Vec<Volume>,
+    pub on_organs: Vec<Volume>,
+    pub ground: Volume,
+}
+
 /// The integrator's work.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Work {
@@ -640,6 +749,8 @@ pub struct BookLayout {
     pub ground_map: Option<GroundMap>,
     pub drift: Option<DriftLayout>,
     pub deposition: Option<DepositionLayout>,
+    /// Book what impacts do: when the scene judges them.
+    pub impacts: bool,
 }
 
 /// The liquid as the droplets met their fates, and what evaporated on the way. The other
@@ -694,6 +805,13 @@ pub struct Books {
     pub drift: Option<DriftBook>,
     /// Deposition over time, when the scene asks for it.
     pub deposition: Option<DepositionBook>,
+    /// The daughters of splashes: new droplets, with the dose they took from their parents.
+    /// The fates count emitted droplets and daughters; their doses add up to the emitted.
+    pub daughters: Tally,
+    /// What impacts did, when the scene judges them.
+    pub impacts: Option<ImpactBook>,
+    /// What ran off, when a surface holds only so much (after the flights).
+    pub runoff: Option<RunoffBook>,
     pub work: Work,
     /// Every droplet's birth and outcome, in birth order, when the layout keeps them.
     pub droplets: Option<Vec<(Birth, Outcome)>>,
@@ -723,22 +841,29 @@ impl Books {
             ground_map: layout.ground_map.as_ref().map(GroundBook::new),
             drift: layout.drift.as_ref().map(DriftBook::new),
             deposition: layout.deposition.as_ref().map(|d| DepositionBook::new(d, layout.targets)),
+            daughters: Tally::default(),
+            impacts: layout.impacts.then(|| ImpactBook::new(layout.targets, layout.organs)),
+            runoff: None,
             work: Work::default(),
             droplets: layout.keep_droplets.then(Vec::new),
             spread_factor: layout.spread_factor,
         }
     }
 
-    /// Books one droplet's birth and its single fate.
-    pub fn record(&mut self, birth: &Birth, outcome: &Outcome, world: &World) {
-        let v = birth.volume;
-        self.emitted.add(v);
-        self.generation.add(birth.diameter_m, v);
+    /// Books one droplet's birth.
+    pub fn record_birth(&mut self, birth: &Birth) {
+        self.emitted.add(birth.volume);
+        self.generation.add(birth.diameter_m, birth.volume);
+    }
+
+    /// Books one parcel's fate: a droplet's, or a piece's of it after a splash.
+    pub fn record_end(&mut self, birth: &Birth, parcel: &Parcel, outcome: &Outcome, world: &World) {
+        let v = parcel.dose;
         let d = outcome.diameter_m;
-        let liquid = if d == birth.diameter_m {
+        let liquid = if d == parcel.dose_diameter_m {
             v
         } else {
-            Volume::from_m3(v.m3() * (d / birth.diameter_m).powi(3))
+            Volume::from_m3(v.m3() * (d / parcel.dose_diameter_m).powi(3))
         };
         self.liquid.vapour += v.saturating_sub(liquid);
         match outcome.fate {
@@ -763,7 +888,7 @@ impl Books {
                 }
                 let organ = world.organ_of(triangle);
                 if organ != NO_ORGAN {
-                    let real = v.m3() / sphere_volume_m3(birth.diameter_m);
+                    let real = parcel.real_droplets;
                     let stain = std::f64::consts::FRAC_PI_4 * (self.spread_factor * d).powi(2);
                     let o = &mut self.organs[organ as usize];
                     o.real += Droplets::from_si(real);
@@ -807,6 +932,53 @@ impl Books {
         }
     }
 
+    /// Books one impact: what leaves the surface, and the figure's sample.
+    pub fn record_impact(
+        &mut self,
+        birth: &Birth,
+        parcel: &Parcel,
+        impact: &Impact,
+        outcome: &ImpactOutcome,
+    ) {
+        let Some(book) = &mut self.impacts else { return };
+        let regime = match outcome.regime {
+            Regime::Adheres => RegimeKind::Adheres,
+            Regime::Bounces { .. } => RegimeKind::Bounces,
+            Regime::Shatters { .. } => RegimeKind::Shatters,
+        };
+        let mut rebounds = [Some(impact.target as usize), None];
+        if impact.organ != NO_ORGAN {
+            rebounds[1] = Some(impact.organ as usize);
+        }
+        for (k, at) in rebounds.into_iter().enumerate() {
+            let Some(at) = at else { continue };
+            let r = if k == 0 { &mut book.targets[at] } else { &mut book.organs[at] };
+            match outcome.regime {
+                Regime::Adheres => {}
+                Regime::Bounces { .. } => r.bounced.add(parcel.dose),
+                Regime::Shatters { daughters } => {
+                    let (kept, _) = parcel.split(crate::physics::SHATTER_RETAINED, daughters);
+                    r.shattered.volume += parcel.dose.saturating_sub(kept);
+                    r.shattered.droplets += daughters as u64;
+                    r.shatters += 1;
+                }
+            }
+        }
+        if let Regime::Shatters { daughters } = outcome.regime {
+            let (kept, _) = parcel.split(crate::physics::SHATTER_RETAINED, daughters);
+            self.daughters.volume += parcel.dose.saturating_sub(kept);
+            self.daughters.droplets += daughters as u64;
+        }
+        if birth.index < IMPACT_SAMPLES {
+            book.samples.push(ImpactSample {
+                droplet: birth.index,
+                weber: outcome.weber,
+                ohnesorge: outcome.ohnesorge,
+                regime,
+            });
+        }
+    }
+
     /// Books the curtains one droplet of dose `volume` crossed; empties `crossings`.
     pub fn record_crossings(&mut self, volume: Volume, crossings: &mut Vec<CurtainCrossing>) {
         match &mut self.drift {
@@ -846,6 +1018,10 @@ impl Books {
             a.merge(b);
         }
         if let (Some(a), Some(b)) = (&mut self.deposition, &other.deposition) {
+            a.merge(b);
+        }
+        self.daughters.merge(&other.daughters);
+        if let (Some(a), Some(b)) = (&mut self.impacts, &other.impacts) {
             a.merge(b);
         }
         self.work.steps += other.work.steps;
@@ -919,6 +1095,7 @@ mod tests {
             ground_map: None,
             drift: None,
             deposition: None,
+            impacts: false,
         }
     }
 
@@ -959,7 +1136,8 @@ mod tests {
         let mut b = Books::new(&layout(world));
         for i in range {
             let (birth, outcome) = droplet(i);
-            b.record(&birth, &outcome, world);
+            b.record_birth(&birth);
+            b.record_end(&birth, &Parcel::of(&birth), &outcome, world);
         }
         b
     }

@@ -1,12 +1,15 @@
 //! One droplet's flight: adaptive steps of the motion, each step's segment cast against the
 //! world at the step's times, until the droplet meets its fate. Stages of a step: advance
-//! (the integrator), contact (the world), impact (the impact model).
+//! (the integrator), contact (the world), impact (the impact model, carried out by the
+//! flight: a droplet that bounces flies on, a splash's daughters fly after it).
 
 use super::impact::{Impact, ImpactModel, ImpactOutcome};
-use super::{Birth, Fate, Outcome};
+use super::{Birth, Fate, Outcome, Parcel};
 use crate::Vec3;
-use crate::geometry::{Crossing, CurtainCrossing, World};
-use crate::physics::{Droplet, Frozen, Integrator, Motion, Stepped, Stepper, Term, Wind};
+use crate::geometry::{Contact, Crossing, CurtainCrossing, World};
+use crate::physics::{
+    Droplet, Frozen, Integrator, Motion, Regime, SHATTER_RETAINED, Stepped, Stepper, Term, Wind,
+};
 
 /// How accurately flights are integrated.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,62 +83,143 @@ pub struct Flight<'c, 'a, F: Term, W, S> {
 
 /// What one try of a step did.
 pub enum Step {
-    Accepted { step_s: f64 },
+    Accepted {
+        step_s: f64,
+    },
     Rejected,
     Ended(Outcome),
+    /// Met a surface: the droplet is at the contact, and the caller carries out the outcome.
+    Impacted(Hit),
 }
 
 impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
-    /// Flies one droplet from its birth to its fate, or to the end time.
+    /// Flies one droplet from its birth to its fate, or to the end time, with no curtains
+    /// watched; what an impact launches is flown too, and the last fate returned.
     pub fn fly(&self, birth: &Birth, droplet: Droplet) -> Outcome {
-        self.fly_watched(birth, droplet, &mut Vec::new())
+        struct Last(Option<Outcome>);
+        impl Ledger for Last {
+            fn impact(&mut self, _: &Parcel, _: &Impact, _: &ImpactOutcome) {}
+            fn end(&mut self, _: &Parcel, outcome: &Outcome, crossings: &mut Vec<CurtainCrossing>) {
+                self.0 = Some(*outcome);
+                crossings.clear();
+            }
+        }
+        let mut last = Last(None);
+        self.fly_parcels(birth, droplet, &mut last, &mut Vec::new());
+        last.0.expect("every flight ends")
     }
 
-    /// As [`Course::fly`], adding the world's curtains the path crosses to `crossings` (a
-    /// buffer the caller keeps, so that watching allocates nothing per droplet). One loop
-    /// for both, so that every composition compiles one flight loop; without curtains a
-    /// step costs one predictable branch more.
-    pub fn fly_watched(
+    /// Flies one droplet and every parcel its impacts launch (a droplet bouncing on, the
+    /// daughters of a splash), telling `ledger` each impact and each parcel's fate, with
+    /// the world's curtains its path crossed in `crossings` (a buffer the caller keeps, so
+    /// that watching allocates nothing per droplet). One loop for every composition; without
+    /// curtains a step costs one predictable branch more.
+    pub fn fly_parcels(
         &self,
         birth: &Birth,
         droplet: Droplet,
+        ledger: &mut impl Ledger,
         crossings: &mut Vec<CurtainCrossing>,
-    ) -> Outcome {
+    ) {
         let curtains = self.world.curtains();
         let watched = !curtains.is_empty();
+        let mut parcel = Parcel::of(birth);
         let mut flight = self.start(birth, droplet);
+        let mut launched = Vec::new();
+        let mut streams = 0;
         loop {
             let from = flight.droplet.state.position;
-            match flight.step() {
+            let ended = match flight.step() {
                 Step::Accepted { .. } if watched => {
-                    curtains.cross(from, flight.droplet.state.position, crossings)
+                    curtains.cross(from, flight.droplet.state.position, crossings);
+                    None
                 }
-                Step::Accepted { .. } | Step::Rejected => {}
-                Step::Ended(outcome) => {
-                    if watched {
-                        // The last stretch, to where the droplet met its fate.
-                        curtains.cross(from, outcome.position, crossings);
+                Step::Accepted { .. } | Step::Rejected => None,
+                Step::Ended(outcome) => Some(outcome),
+                Step::Impacted(hit) => {
+                    parcel.impacts += 1;
+                    let mut outcome = hit.outcome;
+                    if parcel.impacts > MAX_IMPACTS {
+                        outcome.regime = Regime::Adheres;
                     }
-                    return outcome;
+                    ledger.impact(&parcel, &hit.impact, &outcome);
+                    match outcome.regime {
+                        Regime::Adheres => Some(flight.stays(&hit, 1.0)),
+                        Regime::Bounces { rebound_m_s } => {
+                            flight.leave(&hit, hit.impact.bounced_m_s(rebound_m_s));
+                            None
+                        }
+                        Regime::Shatters { daughters } => {
+                            let share = (1.0 - SHATTER_RETAINED) / daughters as f64;
+                            let (kept, doses) = parcel.split(SHATTER_RETAINED, daughters);
+                            for (k, dose) in (0..daughters).zip(doses) {
+                                streams += 1;
+                                let mut daughter = flight.daughter(&hit, share, streams);
+                                daughter.state.velocity = hit.impact.daughter_m_s(k, daughters)
+                                    + hit.impact.contact.surface_velocity_m_s;
+                                launched.push((parcel.piece(dose, share), daughter, hit.time_s));
+                            }
+                            parcel = parcel.piece(kept, SHATTER_RETAINED);
+                            Some(flight.stays(&hit, SHATTER_RETAINED))
+                        }
+                    }
                 }
+            };
+            let Some(outcome) = ended else { continue };
+            if watched {
+                // The last stretch, to where the parcel met its fate.
+                curtains.cross(from, outcome.position, crossings);
             }
+            ledger.end(&parcel, &outcome, crossings);
+            let Some((next, droplet, t)) = launched.pop() else { return };
+            parcel = next;
+            flight = self.resume(droplet, t);
         }
     }
 
     /// The droplet at its birth, for a caller that steps it itself (to watch each step).
     pub fn start<'c>(&'c self, birth: &Birth, mut droplet: Droplet) -> Flight<'c, 'a, F, W, S> {
         self.motion.terms.at_birth(&mut droplet);
+        self.resume(droplet, birth.time_s)
+    }
+
+    /// A droplet flying on from time `t` as it is (a splash's daughter).
+    fn resume<'c>(&'c self, droplet: Droplet, t: f64) -> Flight<'c, 'a, F, W, S> {
         Flight {
             course: self,
             frozen: self.motion.terms.freeze(&droplet),
             droplet,
-            t: birth.time_s,
+            t,
             h: self.accuracy.max_step_s,
             noise: None,
             steps: 0,
             rejected_steps: 0,
         }
     }
+}
+
+/// Impacts after which a parcel stays where it is: a droplet bouncing on and on between
+/// two leaves would otherwise never end.
+const MAX_IMPACTS: u32 = 32;
+
+/// How far from a surface a droplet that leaves it starts, m: off the plane it met, so that
+/// its next segment does not start on it.
+const LIFT_M: f64 = 1e-7;
+
+/// Who is told what a flight does.
+pub trait Ledger {
+    /// A parcel met a surface, with the outcome it will have.
+    fn impact(&mut self, parcel: &Parcel, impact: &Impact, outcome: &ImpactOutcome);
+    /// A parcel met its fate; `crossings` holds the curtains it crossed, to be emptied.
+    fn end(&mut self, parcel: &Parcel, outcome: &Outcome, crossings: &mut Vec<CurtainCrossing>);
+}
+
+/// A droplet's meeting with a surface, as the flight found it.
+pub struct Hit {
+    pub impact: Impact,
+    pub outcome: ImpactOutcome,
+    pub time_s: f64,
+    pub position: Vec3,
 }
 
 impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
@@ -215,18 +299,19 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
                 Crossing::Surface(contact) => {
                     let f = contact.fraction;
                     let velocity = state.velocity + (advance.state.velocity - state.velocity) * f;
+                    let triangle = contact.triangle;
                     let impact = Impact {
                         contact,
                         velocity_m_s: velocity - contact.surface_velocity_m_s,
                         diameter_m: self.droplet.diameter_m,
+                        target: c.world.target_of(triangle),
+                        organ: c.world.organ_of(triangle),
                     };
-                    match c.impacts.outcome(&impact) {
-                        ImpactOutcome::Stays => {
-                            let target = c.world.target_of(contact.triangle);
-                            let backface = contact.backface;
-                            (Fate::Deposited { target, triangle: contact.triangle, backface }, f)
-                        }
-                    }
+                    let outcome = c.impacts.outcome(&impact);
+                    let (time_s, position) = (t0 + f * step, from + (to - from) * f);
+                    self.t = time_s;
+                    self.droplet.state.position = position;
+                    return Step::Impacted(Hit { impact, outcome, time_s, position });
                 }
                 Crossing::Ground { fraction } => (Fate::Ground, fraction),
                 Crossing::Exit { fraction } => (Fate::LeftDomain, fraction),
@@ -243,6 +328,36 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         }
         self.h = (step * growth).min(c.accuracy.max_step_s).min(near);
         Step::Accepted { step_s: step }
+    }
+
+    /// The droplet, or the share `retained` of its volume, stays where it hit.
+    fn stays(&self, hit: &Hit, retained: f64) -> Outcome {
+        let Contact { triangle, backface, .. } = hit.impact.contact;
+        let fate = Fate::Deposited { target: hit.impact.target, triangle, backface };
+        let mut outcome = self.end(fate, hit.time_s, hit.position, false, false);
+        outcome.diameter_m *= retained.cbrt();
+        outcome
+    }
+
+    /// The droplet leaves the surface it hit with `velocity_m_s` relative to it.
+    fn leave(&mut self, hit: &Hit, velocity_m_s: Vec3) {
+        let contact = &hit.impact.contact;
+        self.droplet.state.position = hit.position + contact.normal * LIFT_M;
+        self.droplet.state.velocity = velocity_m_s + contact.surface_velocity_m_s;
+        self.h = self.course.accuracy.max_step_s;
+        self.frozen = self.course.motion.terms.freeze(&self.droplet);
+    }
+
+    /// A daughter holding the share `share` of the droplet's volume, at its contact, with
+    /// random stream `stream` of the droplet's own (the droplet itself is stream 0).
+    fn daughter(&self, hit: &Hit, share: f64, stream: u64) -> Droplet {
+        let mut d = self.droplet.clone();
+        d.diameter_m *= share.cbrt();
+        d.nonvolatile_kg *= share;
+        d.state.position = hit.position + hit.impact.contact.normal * LIFT_M;
+        d.rng.set_stream(d.rng.get_stream() + (stream << 32));
+        d.rng.set_word_pos(0);
+        d
     }
 
     fn end(
@@ -391,7 +506,7 @@ mod tests {
             match flight.step() {
                 Step::Accepted { step_s } => accepted.push((step_s, flight.droplet().state)),
                 Step::Rejected => rejected += 1,
-                Step::Ended(_) => break,
+                Step::Ended(_) | Step::Impacted(_) => break,
             }
         }
         assert!(rejected > 0 && accepted.len() > 10, "{rejected} rejected");

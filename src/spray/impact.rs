@@ -1,12 +1,14 @@
 //! Impacts: what becomes of a droplet that meets a surface. The geometry reports the
-//! contact; an impact model decides the outcome; the books record what stayed.
+//! contact; an impact model judges it (adhere, bounce, shatter); the flight carries the
+//! outcome out, launching what bounces or splashes off, and the books record it.
 //!
-//! Today every droplet that touches stays, as in the seed paper. Bounce, shatter and
-//! retention (Weber-number thresholds, leaf wettability) are further impact models: they
-//! return more outcomes here, and the droplets they launch fly on from the contact.
+//! Two models: [`EverythingStays`], the seed's (every droplet that touches stays), and
+//! [`SurfaceImpacts`], which judges each impact by the regimes of [`crate::physics::regime`]
+//! with the wettability of the surface it met.
 
 use crate::Vec3;
-use crate::geometry::Contact;
+use crate::geometry::{Contact, NO_ORGAN};
+use crate::physics::{ImpactGroups, Liquid, Regime, Wetting, regime};
 
 /// A droplet meeting a surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -15,16 +17,54 @@ pub struct Impact {
     /// The droplet's velocity relative to the surface at the contact, m/s.
     pub velocity_m_s: Vec3,
     pub diameter_m: f64,
+    pub target: u32,
+    /// The organ met, or [`NO_ORGAN`].
+    pub organ: u32,
 }
 
-/// What an impact leaves.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ImpactOutcome {
-    /// The whole droplet stays on the triangle it met.
-    Stays,
+impl Impact {
+    /// The speed toward the surface, m/s.
+    pub fn normal_speed_m_s(&self) -> f64 {
+        -self.velocity_m_s.dot(self.contact.normal)
+    }
+
+    fn tangential_m_s(&self) -> Vec3 {
+        self.velocity_m_s + self.contact.normal * self.normal_speed_m_s()
+    }
+
+    /// Leaving the surface at `rebound_m_s` along its normal, keeping the speed along it,
+    /// relative to the surface.
+    pub fn bounced_m_s(&self, rebound_m_s: f64) -> Vec3 {
+        self.tangential_m_s() + self.contact.normal * rebound_m_s
+    }
+
+    /// Daughter `k` of `n` of a splash, relative to the surface: a crown whose droplets
+    /// leave at 45 degrees to the surface, at 0.28 of the normal impact speed (0.2 along the
+    /// normal and 0.2 outward), evenly round it, on top of the speed along the surface.
+    pub fn daughter_m_s(&self, k: u32, n: u32) -> Vec3 {
+        let normal = self.contact.normal;
+        let along = self.tangential_m_s();
+        let e1 = along.try_normalize().unwrap_or_else(|| normal.any_orthonormal_vector());
+        let e2 = normal.cross(e1);
+        let phi = std::f64::consts::TAU * (k as f64 + 0.5) / n as f64;
+        let out = e1 * phi.cos() + e2 * phi.sin();
+        along + (normal + out) * (CROWN_SPEED * self.normal_speed_m_s())
+    }
 }
 
-/// Decides the outcome of each impact. Called once per impact, outside the step loop.
+/// Each component of a daughter's velocity, over the normal impact speed.
+const CROWN_SPEED: f64 = 0.2;
+
+/// An impact as judged: its regime, and the groups that decided it (zero when the model
+/// decides without them).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImpactOutcome {
+    pub regime: Regime,
+    pub weber: f64,
+    pub ohnesorge: f64,
+}
+
+/// Judges each impact. Called once per impact, outside the step loop.
 pub trait ImpactModel: Sync {
     fn outcome(&self, impact: &Impact) -> ImpactOutcome;
 }
@@ -35,6 +75,56 @@ pub struct EverythingStays;
 
 impl ImpactModel for EverythingStays {
     fn outcome(&self, _: &Impact) -> ImpactOutcome {
-        ImpactOutcome::Stays
+        ImpactOutcome { regime: Regime::Adheres, weber: 0.0, ohnesorge: 0.0 }
+    }
+}
+
+/// Adhesion, bounce and shatter on surfaces of known wettability, for one liquid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SurfaceImpacts {
+    liquid: Liquid,
+    /// The liquid's contact angle on each surface, rad.
+    angles_rad: Vec<f64>,
+    /// The surface of each target, for targets without organs.
+    target_surface: Vec<u32>,
+    /// The surface of each organ.
+    organ_surface: Vec<u32>,
+}
+
+impl SurfaceImpacts {
+    /// `target_surface` and `organ_surface` index into `wetting`, one for every target and
+    /// every organ of the world.
+    pub fn new(
+        liquid: Liquid,
+        wetting: &[Wetting],
+        target_surface: Vec<u32>,
+        organ_surface: Vec<u32>,
+    ) -> Self {
+        let angles_rad =
+            wetting.iter().map(|w| w.contact_angle_rad(liquid.surface_tension_n_m)).collect();
+        Self { liquid, angles_rad, target_surface, organ_surface }
+    }
+
+    /// The liquid's contact angle on the surface an impact met, rad.
+    pub fn contact_angle_rad(&self, target: u32, organ: u32) -> f64 {
+        let surface = if organ == NO_ORGAN {
+            self.target_surface[target as usize]
+        } else {
+            self.organ_surface[organ as usize]
+        };
+        self.angles_rad[surface as usize]
+    }
+}
+
+impl ImpactModel for SurfaceImpacts {
+    fn outcome(&self, impact: &Impact) -> ImpactOutcome {
+        let d = impact.diameter_m;
+        let groups = ImpactGroups::new(&self.liquid, impact.normal_speed_m_s().max(0.0), d);
+        let theta = self.contact_angle_rad(impact.target, impact.organ);
+        ImpactOutcome {
+            regime: regime(&self.liquid, &groups, theta, d),
+            weber: groups.weber,
+            ohnesorge: groups.ohnesorge,
+        }
     }
 }

@@ -1,6 +1,6 @@
 //! A run, in named stages: births (the nozzles' droplets, drawn on demand) -> flights (steps
 //! of the composed terms) -> contact (the world) -> impact (the impact model) -> books (exact
-//! accumulators of every reported figure). Droplets stream through the threads in blocks;
+//! accumulators of every reported figure) -> runoff (films a leaf cannot hold drip off). Droplets stream through the threads in blocks;
 //! nothing per droplet is kept unless the scene asks for it, so memory does not grow with
 //! the droplet count. The stepping core does no I/O; progress is reported through a callback.
 
@@ -8,18 +8,21 @@ mod births;
 mod books;
 mod flight;
 mod impact;
+mod runoff;
 
 use births::Births;
 pub use books::{
     ArrivalBook, BookLayout, Books, DepositionBook, DepositionLayout, DriftBook, DriftLayout,
-    Droplets, Exact, Flown, GroundBook, Histogram, OrganBook, SpectrumBook, SpectrumClass,
-    StainArea, Tally, TransverseBook, TriangleDeposit, Unit, Volume, VolumeSquared, Work,
+    Droplets, Exact, Flown, GroundBook, Histogram, IMPACT_SAMPLES, ImpactBook, ImpactSample,
+    OrganBook, Rebounds, RegimeKind, RunoffBook, SpectrumBook, SpectrumClass, StainArea, Tally,
+    TransverseBook, TriangleDeposit, Unit, Volume, VolumeSquared, Work,
 };
-pub use flight::{Accuracy, Collision, Course, Flight, Step};
-pub use impact::{EverythingStays, Impact, ImpactModel, ImpactOutcome};
+pub use flight::{Accuracy, Collision, Course, Flight, Hit, Ledger, Step};
+pub use impact::{EverythingStays, Impact, ImpactModel, ImpactOutcome, SurfaceImpacts};
+pub use runoff::FilmCapacity;
 
 use crate::Vec3;
-use crate::geometry::World;
+use crate::geometry::{CurtainCrossing, World};
 use crate::physics::{
     DormandPrince, Droplet, ExplicitEuler, Exponential, Integrator, Motion, Rk4, State, Stepper,
     Term, Terms, Wind, WindField, WithTerms,
@@ -45,6 +48,44 @@ pub struct Birth {
     /// The physical volume this simulated droplet represents: its own volume times its
     /// nozzle's statistical weight (flow rate x spray time / simulated volume).
     pub volume: Volume,
+}
+
+/// What a simulated droplet carries in flight: the dose it stands for. A droplet is one
+/// parcel from its birth; a splash splits it into the part that stays and its daughters,
+/// each a parcel of its own.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Parcel {
+    /// The liquid as sprayed that it stands for.
+    pub dose: Volume,
+    /// The diameter the droplet would have if it still held all of that liquid: its
+    /// liquid is `dose` times (diameter / dose_diameter_m)^3.
+    pub dose_diameter_m: f64,
+    /// How many real droplets it stands for, each doing what it does.
+    pub real_droplets: f64,
+    /// Surfaces met so far, by it and the parcels it came from.
+    pub impacts: u32,
+}
+
+impl Parcel {
+    pub fn of(birth: &Birth) -> Self {
+        Self {
+            dose: birth.volume,
+            dose_diameter_m: birth.diameter_m,
+            real_droplets: birth.volume.m3() / sphere_volume_m3(birth.diameter_m),
+            impacts: 0,
+        }
+    }
+
+    /// The dose split exactly: the share `retained`, and the rest in `n` equal parts.
+    pub fn split(&self, retained: f64, n: u32) -> (Volume, impl Iterator<Item = Volume> + use<>) {
+        let kept = Volume::from_m3(self.dose.m3() * retained).min(self.dose);
+        (kept, self.dose.saturating_sub(kept).parts(n))
+    }
+
+    /// A piece holding `dose`, the share `share` of this parcel's liquid.
+    pub fn piece(&self, dose: Volume, share: f64) -> Self {
+        Self { dose, dose_diameter_m: self.dose_diameter_m * share.cbrt(), ..*self }
+    }
 }
 
 /// Where a droplet ended. Every droplet has exactly one.
@@ -89,7 +130,17 @@ pub fn simulate(scene: &Scene, world: &World, progress: &(dyn Fn(usize) + Sync))
     let births = Births::new(scene, world);
     let all = FlyAll { scene, world, births: &births, progress };
     let accuracy = &scene.accuracy;
-    scene.terms().compose(Compose { wind: scene.wind, world, accuracy, job: all })
+    let surfaces = scene.impact_model(world);
+    let impacts: &dyn ImpactModel = match &surfaces {
+        Some(model) => model,
+        None => &EverythingStays,
+    };
+    let compose = Compose { wind: scene.wind, world, accuracy, impacts, job: all };
+    let mut books = scene.terms().compose(compose);
+    if let Some(holding) = scene.film_capacity(world) {
+        runoff::run_off(&mut books, world, &holding, scene.end_time_s);
+    }
+    books
 }
 
 /// Flies one droplet with the given terms, wind and integrator, as `simulate` would; its
@@ -121,7 +172,8 @@ pub fn fly_one(
         }
     }
     let wind = wind.into();
-    terms.compose(Compose { wind, world, accuracy, job: One { birth, droplet, end_time_s } })
+    let job = One { birth, droplet, end_time_s };
+    terms.compose(Compose { wind, world, accuracy, impacts: &EverythingStays, job })
 }
 
 /// What to do once the flight loop is composed: fly one droplet, or a whole run.
@@ -138,6 +190,7 @@ struct Compose<'a, J> {
     wind: WindField,
     world: &'a World,
     accuracy: &'a Accuracy,
+    impacts: &'a dyn ImpactModel,
     job: J,
 }
 
@@ -168,7 +221,7 @@ impl<J: Flights> Compose<'_, J> {
             stepper,
             world: self.world,
             accuracy: self.accuracy,
-            impacts: &EverythingStays,
+            impacts: self.impacts,
             end_time_s,
         })
     }
@@ -190,18 +243,36 @@ impl Flights for FlyAll<'_> {
     }
 
     fn fly<F: Term, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Books {
-        let fly_block = |book: &mut Books, droplets: std::ops::Range<usize>| {
+        let fly_block = |books: &mut Books, droplets: std::ops::Range<usize>| {
             let mut crossings = Vec::new();
             for i in droplets {
                 let (birth, droplet) = self.births.birth(i);
-                let outcome = course.fly_watched(&birth, droplet, &mut crossings);
-                book.record(&birth, &outcome, self.world);
-                if !crossings.is_empty() {
-                    book.record_crossings(birth.volume, &mut crossings);
-                }
+                books.record_birth(&birth);
+                let mut ledger = Booking { books, world: self.world, birth: &birth };
+                course.fly_parcels(&birth, droplet, &mut ledger, &mut crossings);
             }
         };
         in_blocks(&self.scene.book_layout(self.world), self.births.len(), &fly_block, self.progress)
+    }
+}
+
+/// A droplet's flight told to the books.
+struct Booking<'b> {
+    books: &'b mut Books,
+    world: &'b World,
+    birth: &'b Birth,
+}
+
+impl Ledger for Booking<'_> {
+    fn impact(&mut self, parcel: &Parcel, impact: &Impact, outcome: &ImpactOutcome) {
+        self.books.record_impact(self.birth, parcel, impact, outcome);
+    }
+
+    fn end(&mut self, parcel: &Parcel, outcome: &Outcome, crossings: &mut Vec<CurtainCrossing>) {
+        self.books.record_end(self.birth, parcel, outcome, self.world);
+        if !crossings.is_empty() {
+            self.books.record_crossings(parcel.dose, crossings);
+        }
     }
 }
 

@@ -1,0 +1,204 @@
+//! What a scene says happens at impacts, `[impacts]`: the model, and the surfaces' wetting
+//! and how much film they hold, matched to organs by name.
+//!
+//! ```toml
+//! [impacts]
+//! model = "outcomes"                 # adhere, bounce or shatter; "stays" (the default) keeps all
+//!
+//! [[impacts.surfaces]]               # the first entry whose pattern matches applies
+//! organs = "*.leaf1"                 # the organ's name (a plate's: its target's); * is any run
+//! wettability = "difficult"          # or contact_angle_deg = 150 (water's static angle)
+//! wax_contact_angle_deg = 105        # water's angle on the surface's wax, smooth
+//! max_retained_ul_per_cm2 = 15       # film beyond this runs off (none: holds any amount)
+//! ```
+
+use super::SceneError;
+use super::error::Check;
+use crate::geometry::Target;
+use crate::physics::Wetting;
+use serde::Deserialize;
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ImpactsFile {
+    #[serde(default)]
+    model: ModelKey,
+    #[serde(default)]
+    surfaces: Vec<SurfaceEntry>,
+}
+
+#[derive(Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum ModelKey {
+    #[default]
+    Stays,
+    Outcomes,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SurfaceEntry {
+    organs: String,
+    wettability: Option<Wettability>,
+    contact_angle_deg: Option<f64>,
+    wax_contact_angle_deg: Option<f64>,
+    max_retained_ul_per_cm2: Option<f64>,
+}
+
+/// Classes of leaf surfaces, each with water's static contact angle (degrees) we give it.
+#[derive(Clone, Copy, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum Wettability {
+    /// Most broad leaves without heavy wax (bean, cotton, sugar beet): 60 degrees.
+    Easy,
+    /// Waxy cereal and brassica leaves (wheat, barley, rice, cabbage), above about 140: 150.
+    Difficult,
+    /// Lotus-like: 160.
+    Superhydrophobic,
+}
+
+impl Wettability {
+    fn water_contact_angle_deg(self) -> f64 {
+        match self {
+            Wettability::Easy => 60.0,
+            Wettability::Difficult => 150.0,
+            Wettability::Superhydrophobic => 160.0,
+        }
+    }
+}
+
+/// Water's angle on smooth films of plant wax, degrees: about 100-110.
+const WAX_CONTACT_ANGLE_DEG: f64 = 105.0;
+
+/// A surface as the scene describes it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Surface {
+    /// Matches organs (a plate's target) by name; `*` is any run of characters.
+    pub pattern: String,
+    pub wetting: Wetting,
+    /// The most film it holds, m (volume over area); infinite when it holds any amount.
+    pub capacity_m: f64,
+}
+
+/// What happens at impacts.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Impacts {
+    /// Impacts are judged (adhere, bounce, shatter); otherwise everything stays.
+    pub judged: bool,
+    pub surfaces: Vec<Surface>,
+}
+
+impl Impacts {
+    /// The first surface whose pattern matches `name`.
+    pub fn surface_of(&self, name: &str) -> Option<usize> {
+        self.surfaces.iter().position(|s| glob(&s.pattern, name))
+    }
+
+    /// Whether any surface holds only so much film.
+    pub fn runs_off(&self) -> bool {
+        self.surfaces.iter().any(|s| s.capacity_m.is_finite())
+    }
+}
+
+/// Reads `[impacts]`; when impacts are judged every organ and every target without organs
+/// must match a surface.
+pub(super) fn impacts(
+    c: &Check,
+    file: &ImpactsFile,
+    targets: &[Target],
+) -> Result<Impacts, SceneError> {
+    let mut surfaces = Vec::new();
+    for (i, s) in file.surfaces.iter().enumerate() {
+        let key = |k: &str| format!("impacts.surfaces[{i}].{k}");
+        if s.organs.is_empty() {
+            return Err(c.invalid(key("organs"), "is empty; `*` matches every organ"));
+        }
+        let water = match (s.wettability, s.contact_angle_deg) {
+            (Some(_), Some(_)) => {
+                return Err(c.invalid(
+                    key("contact_angle_deg"),
+                    "give either wettability or contact_angle_deg",
+                ));
+            }
+            (Some(w), None) => w.water_contact_angle_deg(),
+            (None, Some(a)) => c.within(&key("contact_angle_deg"), a, 0.0, 180.0)?,
+            (None, None) if file.model == ModelKey::Outcomes => {
+                return Err(c.invalid(
+                    key("wettability"),
+                    "is needed to judge impacts: easy, difficult, superhydrophobic, or give contact_angle_deg",
+                ));
+            }
+            (None, None) => WAX_CONTACT_ANGLE_DEG,
+        };
+        let wax = s.wax_contact_angle_deg.unwrap_or(WAX_CONTACT_ANGLE_DEG);
+        let wax = c.within(&key("wax_contact_angle_deg"), wax, 0.0, 180.0)?;
+        // 1 uL/cm2 is a film 10 um thick.
+        let capacity_m = match s.max_retained_ul_per_cm2 {
+            Some(v) => c.positive(&key("max_retained_ul_per_cm2"), v)? * 1e-5,
+            None => f64::INFINITY,
+        };
+        surfaces.push(Surface {
+            pattern: s.organs.clone(),
+            wetting: Wetting {
+                water_contact_angle_rad: water.to_radians(),
+                wax_contact_angle_rad: wax.to_radians(),
+            },
+            capacity_m,
+        });
+    }
+    let impacts = Impacts { judged: file.model == ModelKey::Outcomes, surfaces };
+    if impacts.judged {
+        for t in targets {
+            let names: Vec<&str> = match t.shape.canopy() {
+                Some(canopy) => canopy
+                    .models
+                    .iter()
+                    .flat_map(|m| m.organs.iter().map(|o| o.name.as_str()))
+                    .collect(),
+                None => vec![t.name.as_str()],
+            };
+            if let Some(name) = names.into_iter().find(|n| impacts.surface_of(n).is_none()) {
+                return Err(c.invalid(
+                    "impacts.surfaces",
+                    format!(
+                        "no entry matches `{name}` of target `{}`; add one, or a last entry with organs = \"*\"",
+                        t.name
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(impacts)
+}
+
+/// Whether `name` matches `pattern`, where `*` stands for any run of characters.
+fn glob(pattern: &str, name: &str) -> bool {
+    let mut parts = pattern.split('*');
+    let first = parts.next().unwrap_or("");
+    let Some(mut rest) = name.strip_prefix(first) else { return false };
+    let parts: Vec<&str> = parts.collect();
+    let Some((last, middle)) = parts.split_last() else { return rest.is_empty() };
+    for part in middle {
+        match rest.find(part) {
+            Some(at) => rest = &rest[at + part.len()..],
+            None => return false,
+        }
+    }
+    rest.len() >= last.len() && rest.ends_with(last)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::glob;
+
+    #[test]
+    fn a_star_stands_for_any_run_of_characters() {
+        assert!(glob("*", "main.leaf1"));
+        assert!(glob("*.leaf1", "t2.leaf1"));
+        assert!(!glob("*.leaf1", "t2.leaf10"));
+        assert!(glob("*.leaf*", "t2.leaf10.senescent"));
+        assert!(glob("main.stem", "main.stem") && !glob("main.stem", "main.stem2"));
+        assert!(glob("a*b*c", "abc") && glob("a*b*c", "a-b-b-c") && !glob("a*b*c", "acb"));
+        assert!(!glob("ab*ba", "aba"));
+    }
+}

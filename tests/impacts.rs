@@ -1,0 +1,138 @@
+//! Impact outcomes and runoff as a run books them: what bounces off and what stays with
+//! the surface's wettability and the liquid's surface tension, daughters and runoff that
+//! conserve the dose exactly, and the same books on any thread count.
+
+mod common;
+
+use common::{manifest, on_threads, write};
+use dropcast::scene::read_scene;
+use dropcast::spray::{Books, Volume, simulate};
+use std::path::Path;
+
+/// An upper leaf tilted 40 degrees under the fitted 110-03 at 0.8 m, and a flat lower leaf
+/// under its low edge; `surface` is the `[[impacts.surfaces]]` entry's body.
+fn scene(dir: &Path, model: &str, surface: &str, sigma_n_m: f64, spray_time_s: f64) -> Books {
+    let (c, s) = (40f64.to_radians().cos() * 0.1, 40f64.to_radians().sin() * 0.1);
+    let leaves = format!(
+        "o upper\nv {} -0.1 {}\nv {} -0.1 {}\nv {} 0.1 {}\nv {} 0.1 {}\nf 1 2 3 4\n\
+         o lower\nv -0.25 -0.15 0.1\nv -0.05 -0.15 0.1\nv -0.05 0.15 0.1\nv -0.25 0.15 0.1\nf 5 6 7 8\n",
+        -c,
+        0.4 - s,
+        c,
+        0.4 + s,
+        c,
+        0.4 + s,
+        -c,
+        0.4 - s
+    );
+    let model_file = write(dir, "leaves.obj", &leaves);
+    let text = format!(
+        r#"seed = 5
+droplets = 1500
+spray_time_s = {spray_time_s}
+end_time_s = 30.0
+[liquid]
+surface_tension_n_m = {sigma_n_m}
+[physics]
+effects = ["gravity", "drag"]
+[domain]
+min_m = [-1.5, -1.5, 0.0]
+max_m = [1.5, 1.5, 1.2]
+[ground]
+z_m = 0.0
+[[nozzles]]
+file = "{}"
+position_m = [0.0, 0.0, 0.8]
+pressure_bar = 3.0
+[[targets]]
+kind = "canopy"
+name = "leaves"
+[[targets.plants]]
+model = "{}"
+position_m = [0.0, 0.0, 0.0]
+[impacts]
+model = "{model}"
+[[impacts.surfaces]]
+organs = "*"
+{surface}
+"#,
+        manifest().join("assets/nozzles/11003-3bar-fitted.toml").display(),
+        model_file.display()
+    );
+    let path = write(dir, "leaves.toml", &text);
+    let scene = read_scene(&path).unwrap();
+    let world = scene.world();
+    simulate(&scene, &world, &|_| {})
+}
+
+/// The dose the upper leaf (organ 0) kept, bounced off, and what the run emitted.
+fn upper_leaf(b: &Books) -> (f64, f64) {
+    let e = b.emitted.volume.m3();
+    let i = b.impacts.as_ref().unwrap();
+    let kept: Volume =
+        (0..2).map(|t| b.triangles[t].total().volume).fold(Volume::default(), |a, v| a + v);
+    (kept.m3() / e, i.organs[0].bounced.volume.m3() / e)
+}
+
+#[test]
+fn a_superhydrophobic_leaf_bounces_what_a_wettable_one_keeps() {
+    let dir = tempfile::tempdir().unwrap();
+    let lotus = scene(dir.path(), "outcomes", "wettability = \"superhydrophobic\"", 0.072, 0.5);
+    let bean = scene(dir.path(), "outcomes", "wettability = \"easy\"", 0.072, 0.5);
+    let (lotus_kept, lotus_bounced) = upper_leaf(&lotus);
+    let (bean_kept, bean_bounced) = upper_leaf(&bean);
+    assert_eq!(bean_bounced, 0.0);
+    assert!(lotus_bounced > 0.02, "{lotus_bounced}");
+    assert!(lotus_kept < bean_kept - 0.02, "kept {lotus_kept} against {bean_kept}");
+}
+
+#[test]
+fn a_lower_surface_tension_keeps_more_on_a_waxy_leaf() {
+    let dir = tempfile::tempdir().unwrap();
+    let water = scene(dir.path(), "outcomes", "wettability = \"difficult\"", 0.072, 0.5);
+    let adjuvant = scene(dir.path(), "outcomes", "wettability = \"difficult\"", 0.03, 0.5);
+    let (water_kept, water_bounced) = upper_leaf(&water);
+    let (adjuvant_kept, adjuvant_bounced) = upper_leaf(&adjuvant);
+    assert!(water_bounced > 0.02 && adjuvant_bounced == 0.0, "{water_bounced} {adjuvant_bounced}");
+    assert!(adjuvant_kept > water_kept + 0.02, "kept {adjuvant_kept} against {water_kept}");
+}
+
+#[test]
+fn daughters_and_runoff_conserve_the_dose_exactly_on_any_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    // Holds 2 uL/cm2; two seconds of spray put several times that on the upper leaf.
+    let surface = "wettability = \"difficult\"\nmax_retained_ul_per_cm2 = 2.0";
+    let one = on_threads(1, || scene(dir.path(), "outcomes", surface, 0.072, 2.0));
+    let two = on_threads(2, || scene(dir.path(), "outcomes", surface, 0.072, 2.0));
+    assert_eq!(one, two);
+    let b = &one;
+    assert_eq!(b.mass_balance_rel_error(), 0.0);
+    // Every parcel meets one fate: the emitted droplets and the splashes' daughters.
+    assert!(b.daughters.droplets > 0);
+    let fates = b.deposited_total().droplets
+        + b.ground.droplets
+        + b.left_domain.droplets
+        + b.airborne.droplets
+        + b.evaporated.droplets;
+    assert_eq!(fates, b.emitted.droplets + b.daughters.droplets);
+    // Runoff moves the dose: off the upper leaf, onto the lower one and the ground.
+    let r = b.runoff.as_ref().unwrap();
+    assert!(r.off_organs[0] > Volume::default() && r.on_organs[1] > Volume::default());
+    let off = r.off_organs.iter().fold(Volume::default(), |a, &v| a + v);
+    let on = r.on_organs.iter().fold(Volume::default(), |a, &v| a + v);
+    assert_eq!(off, on + r.ground);
+    let held = b.triangles.iter().fold(Volume::default(), |a, t| a + t.total().volume);
+    assert_eq!(held + r.ground, b.deposited_total().volume);
+    // The upper leaf holds what it can, to the rounding of its capacity.
+    let area = 0.2 * 0.2;
+    let upper = (0..2).fold(Volume::default(), |a, t| a + b.triangles[t].total().volume);
+    assert!((upper.m3() / (2e-5 * area) - 1.0).abs() < 1e-9, "{:e}", upper.m3());
+}
+
+#[test]
+fn the_seed_model_keeps_every_droplet_that_touches() {
+    let dir = tempfile::tempdir().unwrap();
+    let b = scene(dir.path(), "stays", "wettability = \"superhydrophobic\"", 0.072, 0.5);
+    assert!(b.impacts.is_none() && b.runoff.is_none());
+    assert_eq!(b.daughters.droplets, 0);
+}
