@@ -207,6 +207,7 @@ fn write_ground(
 /// leaves.csv and leaves.json, a PLY per canopy coloured by deposit, and the top view.
 fn write_canopy(dir: &Path, report: &Report) -> Result<(), OutputError> {
     write_csv(&dir.join("leaves.csv"), &report.organs)?;
+    write_csv(&dir.join("ranks.csv"), &report.ranks)?;
     let deposit = |f: &Film| f.rows.iter().map(|r| r.deposit_ul_per_cm2).collect::<Vec<_>>();
     let canopy: Vec<f64> = report.films.iter().filter(|f| f.canopy).flat_map(deposit).collect();
     let scale = colour::Scale::of(&canopy, "deposit_ul_per_cm2", report.top_view_scale);

@@ -324,7 +324,9 @@ pub fn impact_regimes(path: &Path, map: &RegimeMap, scene: &str) -> PlotResult {
             .label(format!("{label} ({n} impacts)"))
             .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
     }
-    let inside = |&(we, _): &(f64, f64)| we >= we_lo / 1.5 && we <= we_hi * 1.5;
+    let inside = |&(we, oh): &(f64, f64)| {
+        (we_lo / 1.5..=we_hi * 1.5).contains(&we) && (oh_lo / 1.5..=oh_hi * 1.5).contains(&oh)
+    };
     let splash: Vec<_> = map.splash.iter().copied().filter(inside).collect();
     chart
         .draw_series(LineSeries::new(splash, BLACK.stroke_width(2)))?
@@ -338,7 +340,7 @@ pub fn impact_regimes(path: &Path, map: &RegimeMap, scene: &str) -> PlotResult {
             .label(format!("bounce right of: {theta:.0} deg ({names}; Mao et al. 1997)"))
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
     }
-    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present()?;
     Ok(())
 }

@@ -90,9 +90,10 @@ impl ImpactGroups {
             + 0.2 * self.weber.powf(0.83) / self.reynolds.max(f64::MIN_POSITIVE).powf(0.33);
         let b = self.weber / 12.0 + 1.0;
         let f = |x: f64| (a * x * x - b) * x + 2.0 / 3.0;
-        // The cubic's minimum for x > 0; the larger root lies beyond it.
-        let (mut lo, mut hi) = ((b / (3.0 * a)).sqrt(), 2.0 * (b / a).sqrt() + 1.0);
-        if lo <= 1.0 || f(lo) >= 0.0 {
+        // The cubic falls to its minimum for x > 0 and rises beyond: a root above 1 lies
+        // beyond the minimum and 1.
+        let (mut lo, mut hi) = ((b / (3.0 * a)).sqrt().max(1.0), 2.0 * (b / a).sqrt() + 1.0);
+        if f(lo) >= 0.0 {
             return 1.0;
         }
         for _ in 0..60 {
@@ -158,6 +159,84 @@ mod tests {
         let g = ImpactGroups::new(&Liquid::default(), 2.0, 200e-6);
         assert!((g.weber - 998.0 * 4.0 * 200e-6 / 0.072).abs() < 1e-12);
         assert!((g.ohnesorge - g.weber.sqrt() / g.reynolds).abs() < 1e-15);
+    }
+
+    const WATER_150: f64 = 150.0;
+
+    fn angle(deg: f64) -> f64 {
+        deg.to_radians()
+    }
+
+    /// The regime of a water droplet of `d` at normal speed `v` on a surface at `theta`.
+    fn of(v: f64, d: f64, theta_deg: f64) -> Regime {
+        let water = Liquid::default();
+        regime(&water, &ImpactGroups::new(&water, v, d), angle(theta_deg), d)
+    }
+
+    #[test]
+    fn a_droplet_shatters_just_above_mundos_threshold_and_not_just_below() {
+        let (water, d) = (Liquid::default(), 300e-6);
+        // K = Oh Re^1.25 = 57.7 at v = (K / Oh)^0.8 mu / (rho d).
+        let oh = ImpactGroups::new(&water, 1.0, d).ohnesorge;
+        let v = (SPLASH_K / oh).powf(0.8) * water.viscosity_pa_s / (water.density_kg_m3 * d);
+        assert!((ImpactGroups::new(&water, v, d).splash_k() / SPLASH_K - 1.0).abs() < 1e-12);
+        assert_eq!(of(v * (1.0 - 1e-9), d, 60.0), Regime::Adheres);
+        assert_eq!(of(v * (1.0 + 1e-9), d, 60.0), Regime::Shatters { daughters: 2 });
+        assert_eq!(of(4.0 * v, d, 60.0), Regime::Shatters { daughters: 11 });
+    }
+
+    #[test]
+    fn a_droplet_bounces_just_above_the_rebound_energy_threshold_and_not_just_below() {
+        let (water, d) = (Liquid::default(), 100e-6);
+        let energy = |v: f64| ImpactGroups::new(&water, v, d).rebound_energy(angle(WATER_150));
+        // An independent evaluation of Mao et al.'s criterion puts the change between
+        // We = 5.5 (E = -0.04) and We = 11 (E = +0.04): 2.0-2.83 m/s here.
+        let (mut lo, mut hi) = (2.0, 2.83);
+        assert!(energy(lo) < 0.0 && energy(hi) > 0.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if energy(mid) > 0.0 { hi = mid } else { lo = mid }
+        }
+        assert_eq!(of(lo, d, WATER_150), Regime::Adheres);
+        let Regime::Bounces { rebound_m_s } = of(hi, d, WATER_150) else { panic!("stays") };
+        // At the threshold there is no energy left to leave with.
+        assert!(rebound_m_s < 1e-3, "{rebound_m_s}");
+        // The same droplet on a wettable surface stays, however close to shattering.
+        assert_eq!(of(hi, d, 60.0), Regime::Adheres);
+        assert_eq!(of(5.0, d, 60.0), Regime::Adheres);
+        let Regime::Bounces { rebound_m_s } = of(5.0, d, WATER_150) else { panic!("stays") };
+        assert!(rebound_m_s > 0.3 && rebound_m_s < 5.0, "{rebound_m_s}");
+    }
+
+    #[test]
+    fn the_spread_factor_is_the_larger_root_of_maos_balance() {
+        let g = ImpactGroups::new(&Liquid::default(), 3.0, 250e-6);
+        let theta = angle(120.0);
+        let b = g.spread_factor(theta);
+        let a = 0.25 * (1.0 - theta.cos()) + 0.2 * g.weber.powf(0.83) / g.reynolds.powf(0.33);
+        let residual = a * b.powi(3) - (g.weber / 12.0 + 1.0) * b + 2.0 / 3.0;
+        assert!(residual.abs() < 1e-9 && b > 1.5, "{b}: {residual}");
+        // Too slow to spread: no root beyond 1.
+        assert_eq!(ImpactGroups::new(&Liquid::default(), 0.05, 50e-6).spread_factor(theta), 1.0);
+    }
+
+    #[test]
+    fn a_waxy_leaf_wets_just_below_the_surface_tension_that_wets_its_wax() {
+        let leaf = Wetting {
+            water_contact_angle_rad: angle(WATER_150),
+            wax_contact_angle_rad: angle(105.0),
+        };
+        // The liquid's own angle on the wax reaches 90 degrees at sigma (1 + cos 105) / 1.
+        let wets = WATER_SURFACE_TENSION_N_M * (1.0 + angle(105.0).cos());
+        let above = leaf.contact_angle_rad(wets * (1.0 + 1e-9)).to_degrees();
+        let below = leaf.contact_angle_rad(wets * (1.0 - 1e-9)).to_degrees();
+        assert!(above > 145.0 && (below - 90.0).abs() < 1e-3, "{above} {below}");
+        // A smooth surface follows the adhesion tension at any surface tension.
+        let smooth = Wetting { water_contact_angle_rad: angle(80.0), ..leaf };
+        let theta = smooth.contact_angle_rad(0.05);
+        assert!(
+            (0.05 * (1.0 + theta.cos()) / (0.072 * (1.0 + angle(80.0).cos())) - 1.0).abs() < 1e-12
+        );
     }
 
     #[test]

@@ -45,6 +45,54 @@ pub struct OrganRow {
     pub runon_ul: f64,
 }
 
+/// A row of ranks.csv: the organs of one rank (the same name after their shoot's, so
+/// `main.leaf1` and `t1.leaf1` are both `leaf1`, the flag leaf) over the whole canopy.
+#[derive(Clone, Debug, Serialize)]
+pub struct RankRow {
+    pub rank: String,
+    pub organs: usize,
+    pub area_cm2: f64,
+    pub volume_ul: f64,
+    pub deposit_ul_per_cm2: f64,
+    /// Deposit per area over that of `leaf1`, when the canopy has one.
+    pub relative_to_leaf1: Option<f64>,
+    pub bounced_ul: f64,
+    pub shattered_ul: f64,
+    pub runoff_ul: f64,
+}
+
+/// Organs grouped by rank, in the order of their names.
+pub fn rank_rows(organs: &[OrganRow]) -> Vec<RankRow> {
+    let mut ranks: BTreeMap<&str, RankRow> = BTreeMap::new();
+    for o in organs {
+        let rank = o.organ.split_once('.').map_or(o.organ.as_str(), |(_, rank)| rank);
+        let r = ranks.entry(rank).or_insert_with(|| RankRow {
+            rank: rank.to_string(),
+            organs: 0,
+            area_cm2: 0.0,
+            volume_ul: 0.0,
+            deposit_ul_per_cm2: 0.0,
+            relative_to_leaf1: None,
+            bounced_ul: 0.0,
+            shattered_ul: 0.0,
+            runoff_ul: 0.0,
+        });
+        r.organs += 1;
+        r.area_cm2 += o.area_cm2;
+        r.volume_ul += o.volume_ul;
+        r.bounced_ul += o.bounced_ul;
+        r.shattered_ul += o.shattered_ul;
+        r.runoff_ul += o.runoff_ul;
+    }
+    let mut rows: Vec<RankRow> = ranks.into_values().collect();
+    rows.iter_mut().for_each(|r| r.deposit_ul_per_cm2 = r.volume_ul / r.area_cm2);
+    let top = rows.iter().find(|r| r.rank == "leaf1").map(|r| r.deposit_ul_per_cm2);
+    if let Some(top) = top.filter(|&t| t > 0.0) {
+        rows.iter_mut().for_each(|r| r.relative_to_leaf1 = Some(r.deposit_ul_per_cm2 / top));
+    }
+    rows
+}
+
 /// The canopy's totals in summary.json.
 #[derive(Debug, Serialize)]
 pub struct CanopyFigures {

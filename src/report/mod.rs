@@ -25,7 +25,7 @@ pub use droplets::DropletRow;
 pub use films::{Film, FilmRow};
 pub use ground::{GroundCell, GroundDeposit, GroundFigures};
 pub use impacts::{ImpactFigures, RegimeMap, TargetImpacts};
-pub use leaves::{CanopyFigures, OrganRow, PlantFigures, organ_rows};
+pub use leaves::{CanopyFigures, OrganRow, PlantFigures, RankRow, organ_rows, rank_rows};
 pub use spectrum::Spectrum;
 pub use transverse::{Gutter, TransverseProfile};
 pub use wind::WindRow;
@@ -186,6 +186,8 @@ pub struct Report {
     pub spectra: Vec<(String, Spectrum)>,
     /// One row per organ of every canopy.
     pub organs: Vec<OrganRow>,
+    /// The organs grouped by rank (ranks.csv).
+    pub ranks: Vec<RankRow>,
     /// Per-triangle film of each target, in the scene's order.
     pub films: Vec<Film>,
     /// How the top view of a canopy's deposit maps values to colours.
@@ -326,6 +328,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         summary,
         transverse,
         spectra,
+        ranks: leaves::rank_rows(&organs),
         organs,
         films: films::films(world, books),
         top_view_scale: scene.top_view_scale,
