@@ -146,6 +146,9 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
                     match outcome.regime {
                         Regime::Adheres => Some(flight.stays(&hit, 1.0)),
                         Regime::Bounces { rebound_m_s } => {
+                            if watched {
+                                curtains.cross(from, hit.position, crossings);
+                            }
                             flight.leave(&hit, hit.impact.bounced_m_s(rebound_m_s));
                             None
                         }
@@ -153,8 +156,10 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
                             let share = (1.0 - SHATTER_RETAINED) / daughters as f64;
                             let (kept, doses) = parcel.split(SHATTER_RETAINED, daughters);
                             for (k, dose) in (0..daughters).zip(doses) {
+                                // Stream 0 of the upper half is the droplet's own.
                                 streams += 1;
-                                let mut daughter = flight.daughter(&hit, share, streams);
+                                let stream = u64::from(birth.index) | (streams << 32);
+                                let mut daughter = flight.daughter(&hit, share, stream);
                                 daughter.state.velocity = hit.impact.daughter_m_s(k, daughters)
                                     + hit.impact.contact.surface_velocity_m_s;
                                 launched.push((parcel.piece(dose, share), daughter, hit.time_s));
@@ -202,9 +207,9 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
 /// two leaves would otherwise never end.
 const MAX_IMPACTS: u32 = 32;
 
-/// How far from a surface a droplet that leaves it starts, m: off the plane it met, so that
-/// its next segment does not start on it.
-const LIFT_M: f64 = 1e-7;
+/// How far from where it met a surface a droplet that leaves it starts, m, so that its
+/// next segment (or its swept sphere, already one radius off) does not start on it.
+const LIFT_M: f64 = 1e-6;
 
 /// Who is told what a flight does.
 pub trait Ledger {
@@ -349,13 +354,13 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
     }
 
     /// A daughter holding the share `share` of the droplet's volume, at its contact, with
-    /// random stream `stream` of the droplet's own (the droplet itself is stream 0).
+    /// random stream `stream` of the run's seed.
     fn daughter(&self, hit: &Hit, share: f64, stream: u64) -> Droplet {
         let mut d = self.droplet.clone();
         d.diameter_m *= share.cbrt();
         d.nonvolatile_kg *= share;
         d.state.position = hit.position + hit.impact.contact.normal * LIFT_M;
-        d.rng.set_stream(d.rng.get_stream() + (stream << 32));
+        d.rng.set_stream(stream);
         d.rng.set_word_pos(0);
         d
     }
