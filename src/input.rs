@@ -10,6 +10,8 @@ use std::path::Path;
 pub const TOML_LIMIT_BYTES: u64 = 16 << 20;
 /// The largest OBJ model: a scanned field plot of 20 million triangles.
 pub const OBJ_LIMIT_BYTES: u64 = 2 << 30;
+/// The largest plant architecture table (CSV): a plant has tens of rows.
+pub const TABLE_LIMIT_BYTES: u64 = 16 << 20;
 /// The largest instrument export (one VisiSize particle file, or a plain CSV of droplets).
 pub const MEASUREMENT_LIMIT_BYTES: u64 = 1 << 30;
 

@@ -12,7 +12,8 @@
 //! - [`geometry`]: targets as triangle meshes with their BVHs, fixed or carried along
 //!   bodies' tracks, ground and domain bounds;
 //! - [`spray`]: a run: births, flights, fates, and the deposit books;
-//! - [`crops`]: procedural wheat and sugar-beet plants (`dropcast plant`);
+//! - [`crops`]: plants built from architecture tables, wheat and sugar beet by default
+//!   (`dropcast plant`);
 //! - [`fit`]: nozzle models fitted from droplet measurements (`dropcast nozzle fit`);
 //! - [`report`]: the figures users read off a run (fates, spectra, transverse distribution);
 //! - [`study`]: what accuracy costs (`dropcast study accuracy`);

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{dropcast, manifest, scene_text, stderr, stdout, write};
+use common::{canopy_scene_text, dropcast, manifest, scene_text, stderr, stdout, write};
 use serde_json::Value;
 use std::path::Path;
 
@@ -91,8 +91,7 @@ fn the_upper_side_is_the_one_that_faces_up_whatever_the_winding() {
 #[test]
 fn the_plant_generator_writes_models_that_read_back() {
     let dir = tempfile::tempdir().unwrap();
-    for (crop, stage, organ) in
-        [("wheat", "45", "tiller1.leaf1"), ("sugar-beet", "18", "leaf1.blade")]
+    for (crop, stage, organ) in [("wheat", "45", "main.leaf1"), ("sugar-beet", "18", "leaf1.blade")]
     {
         let out = dir.path().join(format!("{crop}.obj"));
         let r = dropcast()
@@ -152,26 +151,7 @@ fn leaves_scene(
             )
         })
         .collect();
-    let text = format!(
-        r#"seed = 3
-droplets = 4000
-spray_time_s = {spray_time_s}
-end_time_s = 100.0
-[physics]
-effects = ["gravity", "drag"]
-[domain]
-min_m = [-2.0, -2.0, 0.0]
-max_m = [2.0, 2.0, 1.5]
-[ground]
-z_m = 0.0
-[[nozzles]]
-{nozzle}
-position_m = [0.0, 0.0, 0.8]
-[[targets]]
-kind = "canopy"
-name = "leaves"
-{plants}"#
-    );
+    let text = canopy_scene_text("leaves", &plants, nozzle, spray_time_s);
     write(dir, "leaves.toml", &text)
 }
 

@@ -13,23 +13,11 @@ fn load(text: &str, options: ObjOptions) -> Result<PlantModel, String> {
     read_obj(&path, options).map_err(|e| e.to_string())
 }
 
-fn area(m: &PlantModel) -> f64 {
-    m.organs
-        .iter()
-        .flat_map(|o| {
-            o.triangles.iter().map(|t| {
-                let [a, b, c] = t.map(|i| o.vertices[i as usize]);
-                0.5 * (b - a).cross(c - a).length()
-            })
-        })
-        .sum()
-}
-
 #[test]
 fn quads_and_ngons_are_triangulated() {
     let m = load("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 3 0 0\nv 3.5 1 0\nv 2.5 2 0\nv 1.5 1 0\nf 1 2 3 4\nf 5 6 7 8 9\n", Z_UP).unwrap();
     assert_eq!(m.triangle_count(), 2 + 3);
-    assert!((area(&m) - (1.0 + 2.5)).abs() < 1e-12, "{}", area(&m));
+    assert!((m.area_m2() - (1.0 + 2.5)).abs() < 1e-12, "{}", m.area_m2());
 }
 
 #[test]
@@ -47,7 +35,7 @@ fn several_groups_become_organs_with_their_names() {
 fn negative_indices_count_back_from_the_last_vertex() {
     let m = load("v 0 0 0\nv 2 0 0\nv 0 2 0\nf -3 -2 -1\nv 5 5 5\n", Z_UP).unwrap();
     assert_eq!(m.triangle_count(), 1);
-    assert!((area(&m) - 2.0).abs() < 1e-12);
+    assert!((m.area_m2() - 2.0).abs() < 1e-12);
 }
 
 #[test]
@@ -65,7 +53,7 @@ fn y_up_files_are_turned_z_up_and_scaled() {
     assert!(o.vertices.iter().all(|v| (v.z - 0.1).abs() < 1e-12), "{:?}", o.vertices);
     let [a, b, c] = o.triangles[0].map(|i| o.vertices[i as usize]);
     let normal = (b - a).cross(c - a);
-    assert!(normal.z > 0.0 && (area(&m) - 0.5).abs() < 1e-12, "{normal:?}");
+    assert!(normal.z > 0.0 && (m.area_m2() - 0.5).abs() < 1e-12, "{normal:?}");
 }
 
 #[test]

@@ -1,28 +1,132 @@
-//! Procedural crop plants written by the project: a cereal (wheat-like) and a broad-leaf
-//! rosette (sugar-beet-like), each organ a named group, at a chosen growth stage (BBCH).
-//! The dimensions used are documented on each generator and in README.md.
+//! Plants built from their architecture: a table of measured dimensions per leaf rank and
+//! per shoot (`Architecture`, read by `scene::read_plant_table`, with default tables for
+//! wheat and sugar beet at key growth stages, interpolated between them). Each organ is a
+//! named group: `{shoot}.leaf{k}` (k counted from the top: `main.leaf1` is the flag leaf),
+//! `{shoot}.stem`, `{shoot}.ear`; a rosette's `leaf{n}.blade` and `leaf{n}.petiole`; a
+//! senescent leaf's name ends in `.senescent`. README.md documents the tables and sources.
 
-mod beet;
-mod wheat;
+mod architecture;
+mod cereal;
+mod rosette;
+
+pub use architecture::{Architecture, Ear, LeafRank, RosetteLeaf, Shoot};
 
 use crate::Vec3;
 use crate::geometry::{ModelOrgan, PlantModel};
+use rand::{RngExt, SeedableRng};
 
-/// The crops the generator knows.
+/// The crops with default tables.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Crop {
     Wheat,
     SugarBeet,
 }
 
-/// Builds one plant at growth stage `bbch`, its base at the origin, Z up, in metres. `seed`
-/// varies the plant's details (angles, lengths) within the stage's ranges.
-pub fn generate(crop: Crop, bbch: u32, seed: u64) -> Result<PlantModel, String> {
-    let organs = match crop {
-        Crop::Wheat => wheat::plant(bbch, seed)?,
-        Crop::SugarBeet => beet::plant(bbch, seed)?,
+impl Crop {
+    /// The growth stages (BBCH) the crop is built for, in words.
+    pub fn stages(self) -> &'static str {
+        match self {
+            Crop::Wheat => "BBCH 21 to 69 (tillering to flowering)",
+            Crop::SugarBeet => "BBCH 12 to 19 and 31 to 39 (leaves, then rosette closing)",
+        }
+    }
+
+    /// Where `bbch` lies on the scale the crop's tables are interpolated along, or `None`
+    /// outside the stages it is built for. Wheat: BBCH itself. Sugar beet: its leaf count
+    /// (BBCH 1x has x leaves; from BBCH 31 on, 10 + (BBCH - 30)), so that the stages
+    /// 20 to 30, which the beet's scale does not use, take no room.
+    pub fn progress(self, bbch: u32) -> Option<f64> {
+        match (self, bbch) {
+            (Crop::Wheat, 21..=69) => Some(bbch as f64),
+            (Crop::SugarBeet, 12..=19) => Some(bbch as f64 - 10.0),
+            (Crop::SugarBeet, 31..=39) => Some(10.0 + (bbch as f64 - 30.0)),
+            _ => None,
+        }
+    }
+}
+
+/// The architecture of `crop` at `bbch` from its tables at key stages (`stages`: BBCH and
+/// table, in order): a key stage's own table, or the two around `bbch` interpolated
+/// (`Architecture::between`); before the first key stage the first, after the last the last.
+pub fn at_stage(
+    crop: Crop,
+    stages: &[(u32, Architecture)],
+    bbch: u32,
+) -> Result<Architecture, String> {
+    let Some(x) = crop.progress(bbch) else {
+        return Err(format!("{crop:?} is built for {}, got BBCH {bbch}", crop.stages()));
     };
-    Ok(PlantModel::new(format!("{crop:?} at BBCH {bbch}"), organs))
+    let at = |i: usize| crop.progress(stages[i].0).expect("key stages lie in the range");
+    let after = (0..stages.len()).find(|&i| at(i) >= x);
+    match after {
+        None => Ok(stages[stages.len() - 1].1.clone()),
+        Some(0) => Ok(stages[0].1.clone()),
+        Some(i) if at(i) == x => Ok(stages[i].1.clone()),
+        Some(i) => {
+            let t = (x - at(i - 1)) / (at(i) - at(i - 1));
+            Architecture::between(&stages[i - 1].1, &stages[i].1, t)
+        }
+    }
+}
+
+/// A built plant and what `dropcast plant` reports of it.
+#[derive(Clone, Debug)]
+pub struct Plant {
+    pub model: PlantModel,
+    /// The main stem's leaves from the top (a rosette's leaves in order), as built.
+    pub leaves: Vec<LeafFigures>,
+}
+
+/// One leaf as built, measured on its geometry.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LeafFigures {
+    pub organ: String,
+    pub blade_length_m: f64,
+    /// The height of the blade's base: a cereal leaf's collar, a rosette blade's petiole tip.
+    pub base_height_m: f64,
+    /// The largest horizontal distance from the blade's base to a point of its midrib, over
+    /// the blade's length: 0 for an upright blade, 1 for a flat straight one.
+    pub midrib_extent: f64,
+}
+
+impl Plant {
+    /// The highest point of the plant.
+    pub fn height_m(&self) -> f64 {
+        self.model.vertices().map(|v| v.z).fold(0.0, f64::max)
+    }
+
+    /// The area of every triangle (one side).
+    pub fn area_m2(&self) -> f64 {
+        self.model.area_m2()
+    }
+}
+
+/// Builds the plant of `architecture`, its base at the origin, Z up, in metres. `seed`
+/// varies its details within small ranges: lengths and widths by up to 5 %, collar heights
+/// by 3 %, leaf angles by 3 degrees at the base and 5 at the tip, leaf azimuths by 15 and a
+/// shoot's azimuth by 10 degrees, a tiller's lean by 2.
+pub fn build(architecture: &Architecture, name: impl Into<String>, seed: u64) -> Plant {
+    let mut vary = Vary(rand_chacha::ChaCha8Rng::seed_from_u64(seed));
+    let (organs, leaves) = match architecture {
+        Architecture::Cereal { leaves, shoots } => cereal::plant(leaves, shoots, &mut vary),
+        Architecture::Rosette { leaves } => rosette::plant(leaves, &mut vary),
+    };
+    Plant { model: PlantModel::new(name, organs), leaves }
+}
+
+/// The seed's small variations.
+struct Vary(rand_chacha::ChaCha8Rng);
+
+impl Vary {
+    /// A factor within 1 +- `spread`.
+    fn factor(&mut self, spread: f64) -> f64 {
+        1.0 + spread * (2.0 * self.0.random::<f64>() - 1.0)
+    }
+
+    /// An offset within +- `spread_deg`, in radians.
+    fn degrees(&mut self, spread_deg: f64) -> f64 {
+        (spread_deg * (2.0 * self.0.random::<f64>() - 1.0)).to_radians()
+    }
 }
 
 /// A surface swept along a centre line: cross-sections of `across` points (from one edge to
@@ -52,4 +156,46 @@ fn sweep(name: String, sections: &[Vec<Vec3>]) -> ModelOrgan {
 /// A unit vector at azimuth `phi` (from +X) and elevation `theta` (above horizontal).
 fn direction(phi: f64, theta: f64) -> Vec3 {
     Vec3::new(theta.cos() * phi.cos(), theta.cos() * phi.sin(), theta.sin())
+}
+
+/// A midrib from `base` toward azimuth `phi`, of `length`, whose angle from the vertical
+/// turns at a constant rate from `from` to `to`: a circular arc in its vertical plane.
+/// Returns `stations + 1` points, each with the midrib's direction there, and each point
+/// kept 2 mm above the soil (a drooping blade lies on it rather than through it).
+fn midrib(
+    base: Vec3,
+    phi: f64,
+    from: f64,
+    to: f64,
+    length: f64,
+    stations: usize,
+) -> Vec<(Vec3, Vec3)> {
+    let turn = to - from;
+    (0..=stations)
+        .map(|i| {
+            let s = length * i as f64 / stations as f64;
+            let theta = from + turn * s / length;
+            // Horizontal reach and rise along the arc (a straight line when it does not turn).
+            let (reach, rise) = if turn.abs() < 1e-9 {
+                (s * from.sin(), s * from.cos())
+            } else {
+                let k = turn / length;
+                ((from.cos() - theta.cos()) / k, (theta.sin() - from.sin()) / k)
+            };
+            let mut p = base + Vec3::new(reach * phi.cos(), reach * phi.sin(), rise);
+            p.z = p.z.max(0.002);
+            (p, direction(phi, std::f64::consts::FRAC_PI_2 - theta))
+        })
+        .collect()
+}
+
+/// The midrib's largest horizontal distance from its first point, over `length`.
+fn horizontal_extent(midrib: &[(Vec3, Vec3)], length: f64) -> f64 {
+    let base = midrib[0].0;
+    midrib.iter().map(|(p, _)| (p.x - base.x).hypot(p.y - base.y)).fold(0.0, f64::max) / length
+}
+
+/// A leaf's organ name, with the suffix of a senescent one.
+fn leaf_name(name: String, senescent: bool) -> String {
+    if senescent { format!("{name}.senescent") } else { name }
 }

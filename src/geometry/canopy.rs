@@ -50,6 +50,19 @@ impl PlantModel {
     pub fn bounds(&self) -> Aabb {
         Aabb::around(self.vertices())
     }
+
+    /// The area of every triangle (one side).
+    pub fn area_m2(&self) -> f64 {
+        self.organs
+            .iter()
+            .flat_map(|o| {
+                o.triangles.iter().map(|t| {
+                    let [p, q, r] = t.map(|i| o.vertices[i as usize]);
+                    0.5 * (q - p).cross(r - p).length()
+                })
+            })
+            .sum()
+    }
 }
 
 /// One plant of a canopy: which model, and how it is placed.

@@ -297,8 +297,8 @@ fn recover_stale(dir: &Path, beside: &Beside) {
 }
 
 /// Claims the file `path` for an output that reads `inputs`: refused when it is one of them,
-/// not a regular file, or a file dropcast did not write (its first line is a comment that
-/// names dropcast). The file is written beside it and renamed over it in one step.
+/// not a regular file, or a file dropcast did not write (its first line is a comment, `#` or
+/// `<!--`, that names dropcast). The file is written beside it and renamed over it in one step.
 pub fn write_file<E: From<ClaimError>>(
     path: &Path,
     inputs: &[PathBuf],
@@ -333,7 +333,8 @@ pub fn claim_file(path: &Path, inputs: &[PathBuf]) -> Result<(), ClaimError> {
     let _ = File::open(path)
         .and_then(|f| io::Read::read_to_end(&mut io::Read::take(f, 4096), &mut head));
     let first_line = head.split(|&b| b == b'\n').next().unwrap_or_default();
-    if first_line.starts_with(b"#") && first_line.windows(8).any(|w| w == b"dropcast") {
+    let comment = first_line.starts_with(b"#") || first_line.starts_with(b"<!--");
+    if comment && first_line.windows(8).any(|w| w == b"dropcast") {
         Ok(())
     } else {
         Err(ClaimError::NotOurs {

@@ -7,6 +7,7 @@ mod folder;
 mod obj;
 mod plots;
 mod ply;
+mod side_view;
 mod study_report;
 mod sweep_report;
 mod top_view;
@@ -95,6 +96,16 @@ pub fn write_plant(path: &Path, model: &PlantModel, comment: &str) -> Result<(),
                 w.flush()
             })
             .map_err(|e| fail(path, e))
+    })
+}
+
+/// A plant seen from the side (SVG), its first line a comment that names dropcast, so that
+/// a later `dropcast plant --side-view` may replace it.
+pub fn write_side_view(path: &Path, model: &PlantModel, title: &str) -> Result<(), OutputError> {
+    let svg = side_view::svg(model, title).map_err(|e| fail(path, e))?;
+    write_file(path, &[], |staging| {
+        let text = format!("<!-- {title}: drawn by dropcast (`dropcast plant`) -->\n{svg}");
+        std::fs::write(staging, text).map_err(|e| fail(path, e))
     })
 }
 

@@ -22,7 +22,20 @@
 //! random_yaw = true                     # each plant turned at random about the vertical
 //! jitter_m = 0.01                       # and moved at random by up to this, along and across
 //! seed = 1
+//!
+//! [[targets.rows]]                      # rows of plants of several variants
+//! models = ["../assets/plants/wheat-bbch39-1.obj", "../assets/plants/wheat-bbch39-2.obj"]
+//! origin_m = [-0.5, 0.5, 0.0]
+//! rows = 2
+//! row_spacing_m = 0.125
+//! plants_per_row = 20
+//! plant_spacing_m = 0.05
+//! seed = 2                              # also picks each plant's model
 //! ```
+//!
+//! A row takes either `model` or `models`, not both: with `models` each plant is one of them,
+//! drawn at random (from `seed`, so the same on every run; the draws of yaw and jitter are
+//! those the row makes with one model).
 //!
 //! Either entry takes the model's reading options: `up_axis` ("z" or "y"), `unit_m`
 //! (metres per file unit) and `split_components`.
@@ -78,7 +91,8 @@ pub(super) struct PlantEntry {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RowEntry {
-    model: String,
+    model: Option<String>,
+    models: Option<Vec<String>>,
     #[serde(default = "default_up")]
     up_axis: UpAxis,
     #[serde(default = "default_unit")]
@@ -119,7 +133,8 @@ struct Placing<'a> {
 }
 
 impl Placing<'_> {
-    fn model(&mut self, key: &str, m: ModelKeys) -> Result<usize, SceneError> {
+    /// The index of the model `m` (read once), whose file `model_key` names.
+    fn model(&mut self, key: &str, model_key: &str, m: ModelKeys) -> Result<usize, SceneError> {
         let unit_m = self.c.positive(&format!("{key}.unit_m"), m.unit_m)?;
         let options = ObjOptions { unit_m, up: m.up_axis, split_components: m.split_components };
         let base = self.c.path.parent().unwrap_or(Path::new("."));
@@ -128,7 +143,7 @@ impl Placing<'_> {
             return Ok(i);
         }
         let model = read_obj(&path, options)
-            .map_err(|e| self.c.in_file(format!("{key}.model"), "an OBJ model", e))?;
+            .map_err(|e| self.c.in_file(model_key.to_string(), "an OBJ model", e))?;
         let b = model.bounds();
         let radius = model.vertices().map(|v| v.x.hypot(v.y)).fold(0.0, f64::max);
         self.reach.push((radius, b.min.z, b.max.z));
@@ -202,7 +217,7 @@ pub(super) fn canopy(
             unit_m: p.unit_m,
             split_components: p.split_components,
         };
-        let model = placing.model(&k, keys)?;
+        let model = placing.model(&k, &format!("{k}.model"), keys)?;
         let position = c.point(&format!("{k}.position_m"), p.position_m)?;
         let yaw_rad = c.finite(&format!("{k}.yaw_deg"), p.yaw_deg)?.to_radians();
         let scale = c.positive(&format!("{k}.scale"), p.scale)?;
@@ -212,13 +227,33 @@ pub(super) fn canopy(
     }
     for (i, r) in rows.iter().enumerate() {
         let k = format!("{key}rows[{i}]");
-        let keys = ModelKeys {
-            model: &r.model,
-            up_axis: r.up_axis,
-            unit_m: r.unit_m,
-            split_components: r.split_components,
+        let (names, model_key): (Vec<&String>, String) = match (&r.model, &r.models) {
+            (Some(m), None) => (vec![m], format!("{k}.model")),
+            (None, Some(ms)) if !ms.is_empty() => (ms.iter().collect(), format!("{k}.models")),
+            (None, Some(_)) => {
+                return Err(c.invalid(format!("{k}.models"), "must name at least one model"));
+            }
+            (Some(_), Some(_)) => {
+                return Err(c.invalid(
+                    format!("{k}.models"),
+                    "is given with `model`: a row takes one of them",
+                ));
+            }
+            (None, None) => return Err(c.invalid(k, "needs `model` or `models`")),
         };
-        let model = placing.model(&k, keys)?;
+        let mut models = Vec::with_capacity(names.len());
+        for name in names {
+            let keys = ModelKeys {
+                model: name,
+                up_axis: r.up_axis,
+                unit_m: r.unit_m,
+                split_components: r.split_components,
+            };
+            models.push(placing.model(&k, &model_key, keys)?);
+        }
+        // Its own stream of the row's seed, so that yaw and jitter are those of one model.
+        let mut pick = rand_chacha::ChaCha8Rng::seed_from_u64(r.seed);
+        pick.set_stream(1);
         let origin = c.point(&format!("{k}.origin_m"), r.origin_m)?;
         let direction =
             c.finite(&format!("{k}.row_direction_deg"), r.row_direction_deg)?.to_radians();
@@ -251,6 +286,10 @@ pub(super) fn canopy(
                     + along * (plant as f64 * plant_spacing + da)
                     + across * (row as f64 * row_spacing + dc);
                 let name = format!("row{}.plant{}", rows_before + row + 1, plant + 1);
+                let model = match models.len() {
+                    1 => models[0],
+                    n => models[pick.random_range(0..n)],
+                };
                 let plant = PlacedPlant { name, model, position, yaw_rad, scale };
                 placing.place(&format!("{k}.origin_m"), plant)?;
             }

@@ -10,6 +10,7 @@ mod error;
 mod field_file;
 mod nozzle_file;
 mod obj_file;
+mod plant_table;
 mod scene_file;
 mod settings;
 mod survey;
@@ -20,6 +21,7 @@ pub use nozzle_file::{
     read_nozzle_file, write_nozzle_file,
 };
 pub use obj_file::{ObjOptions, UpAxis, read_obj};
+pub use plant_table::{default_tables, read_plant_table};
 pub use scene_file::read_scene;
 pub use settings::Setting;
 pub use survey::{CanopySurvey, Survey, motion_warnings, survey};

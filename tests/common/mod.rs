@@ -99,3 +99,29 @@ pub fn at_rest(index: u32, position: Vec3, diameter_m: f64) -> Birth {
         volume: Volume::from_m3(1e-12),
     }
 }
+
+/// A scene of one canopy target `name`, whose plants are `entries` (`[[targets.plants]]` or
+/// `[[targets.rows]]` tables), under `nozzle` (its model key) 0.8 m above the ground in still
+/// air, sprayed for `spray_time_s`, in a domain 4 m square and 1.5 m high.
+pub fn canopy_scene_text(name: &str, entries: &str, nozzle: &str, spray_time_s: f64) -> String {
+    format!(
+        r#"seed = 3
+droplets = 4000
+spray_time_s = {spray_time_s}
+end_time_s = 100.0
+[physics]
+effects = ["gravity", "drag"]
+[domain]
+min_m = [-2.0, -2.0, 0.0]
+max_m = [2.0, 2.0, 1.5]
+[ground]
+z_m = 0.0
+[[nozzles]]
+{nozzle}
+position_m = [0.0, 0.0, 0.8]
+[[targets]]
+kind = "canopy"
+name = "{name}"
+{entries}"#
+    )
+}

@@ -1,0 +1,123 @@
+//! A cereal (wheat) from its architecture: each shoot a stem, its leaf blades from their
+//! collars, and its ear when the stage has one.
+
+use super::{LeafFigures, LeafRank, Shoot, Vary, direction, horizontal_extent, leaf_name};
+use super::{midrib, sweep};
+use crate::Vec3;
+use crate::geometry::ModelOrgan;
+use std::f64::consts::FRAC_PI_2;
+
+/// Stations along a blade, and along a stem or an ear.
+const BLADE_STATIONS: usize = 14;
+const STEM_STATIONS: usize = 6;
+/// A tiller stands this far from the main stem.
+const TILLER_OFFSET_M: f64 = 0.008;
+
+pub(super) fn plant(
+    leaves: &[LeafRank],
+    shoots: &[Shoot],
+    vary: &mut Vary,
+) -> (Vec<ModelOrgan>, Vec<LeafFigures>) {
+    let mut organs = Vec::new();
+    let mut figures = Vec::new();
+    for (i, shoot) in shoots.iter().enumerate() {
+        let mut own: Vec<&LeafRank> =
+            leaves.iter().filter(|l| l.phytomer > shoot.leaves_lacking).collect();
+        if own.is_empty() || shoot.leaf_size_ratio <= 0.0 {
+            continue;
+        }
+        // From the top: the highest phytomer is leaf 1.
+        own.sort_by_key(|l| std::cmp::Reverse(l.phytomer));
+        let azimuth = shoot.azimuth_rad + vary.degrees(10.0);
+        let tilt = (shoot.tilt_rad + vary.degrees(2.0)).max(0.0);
+        let base = if i == 0 {
+            Vec3::ZERO
+        } else {
+            Vec3::new(TILLER_OFFSET_M * azimuth.cos(), TILLER_OFFSET_M * azimuth.sin(), 0.0)
+        };
+        let axis = direction(azimuth, FRAC_PI_2 - tilt);
+        let radius = 0.5 * shoot.stem_diameter_m;
+        let mut top: f64 = 0.0;
+        let mut blades = Vec::new();
+        for (k, leaf) in own.iter().enumerate() {
+            let collar = leaf.collar_height_m * shoot.height_ratio * vary.factor(0.03);
+            top = top.max(collar);
+            let length = leaf.blade_length_m * shoot.leaf_size_ratio * vary.factor(0.05);
+            let width = leaf.blade_width_m * shoot.leaf_size_ratio * vary.factor(0.05);
+            let phi = azimuth + leaf.azimuth_rad + vary.degrees(15.0);
+            let from = leaf.insertion_angle_rad + vary.degrees(3.0);
+            let to = leaf.tip_angle_rad + vary.degrees(5.0);
+            // The blade leaves the sheath's surface at the collar.
+            let start = base + axis * collar + Vec3::new(phi.cos(), phi.sin(), 0.0) * radius;
+            let line = midrib(start, phi, from, to, length, BLADE_STATIONS);
+            let name = leaf_name(format!("{}.leaf{}", shoot.name, k + 1), leaf.senescent);
+            if i == 0 {
+                figures.push(LeafFigures {
+                    organ: name.clone(),
+                    blade_length_m: length,
+                    base_height_m: start.z,
+                    midrib_extent: horizontal_extent(&line, length),
+                });
+            }
+            blades.push(blade(name, &line, phi, width));
+        }
+        let ear = shoot.ear.as_ref().filter(|e| e.length_m > 0.0 && e.width_m > 0.0);
+        let stem_top = ear.map_or(top, |e| top.max(e.base_height_m));
+        organs.push(prism(format!("{}.stem", shoot.name), base, axis, stem_top, radius));
+        organs.extend(blades);
+        if let Some(e) = ear {
+            let from = base + axis * e.base_height_m;
+            let length = e.length_m * vary.factor(0.05);
+            organs.push(prism(format!("{}.ear", shoot.name), from, axis, length, 0.5 * e.width_m));
+        }
+    }
+    (organs, figures)
+}
+
+/// A square prism along `axis` from `base`, `height` long and `2 half` wide: four faces swept
+/// along it, kept above the soil.
+fn prism(name: String, base: Vec3, axis: Vec3, height: f64, half: f64) -> ModelOrgan {
+    let side = axis.cross(Vec3::X).normalize_or(Vec3::Y);
+    let other = axis.cross(side);
+    let corners = [side + other, other - side, -side - other, side - other, side + other];
+    let sections: Vec<Vec<Vec3>> = (0..=STEM_STATIONS)
+        .map(|i| {
+            let centre = base + axis * (height * i as f64 / STEM_STATIONS as f64);
+            corners
+                .iter()
+                .map(|c| centre + *c * half)
+                .map(|p| Vec3::new(p.x, p.y, p.z.max(0.0)))
+                .collect()
+        })
+        .collect();
+    sweep(name, &sections)
+}
+
+/// A grass blade along `line`: three points across (the midrib raised a little, the blade
+/// folded along it), `width` at its widest. Its outline widens from 0.75 of the width at the
+/// collar to the full width at a quarter of its length, keeps it to 55 %, and tapers
+/// straight to the tip: a form factor (area over length times width) of 0.74, as the blades
+/// of ADEL-wheat's Soissons table (0.73 to 0.79).
+fn blade(name: String, line: &[(Vec3, Vec3)], phi: f64, width: f64) -> ModelOrgan {
+    let across = Vec3::new(-phi.sin(), phi.cos(), 0.0);
+    let last = line.len() - 1;
+    let sections: Vec<Vec<Vec3>> = line
+        .iter()
+        .enumerate()
+        .map(|(i, &(p, heading))| {
+            let u = i as f64 / last as f64;
+            let shape = if u < 0.25 {
+                0.75 + u
+            } else if u < 0.55 {
+                1.0
+            } else {
+                (1.0 - u) / 0.45
+            };
+            let half = 0.5 * width * shape;
+            let up = heading.cross(across).normalize_or(Vec3::Z) * (0.15 * half);
+            let lift = |q: Vec3| Vec3::new(q.x, q.y, q.z.max(0.002));
+            vec![lift(p - across * half), lift(p + up), lift(p + across * half)]
+        })
+        .collect();
+    sweep(name, &sections)
+}

@@ -1,0 +1,484 @@
+//! Plant architecture tables (CSV): what `dropcast plant --table` reads, and the default
+//! tables for wheat and sugar beet built into the binary.
+//!
+//! A cereal's leaf table has one row per leaf of the main stem:
+//!
+//! ```csv
+//! # comment lines start with '#'
+//! phytomer,blade_length_cm,blade_width_cm,collar_height_cm,insertion_angle_deg,tip_angle_deg,azimuth_deg,senescent
+//! 11,15.6,1.39,37.0,12,5,180,0
+//! ```
+//!
+//! Its shoots table (optional: without it the plant is its main stem, 4 mm thick) has one
+//! row per shoot, `main` first, then the tillers `t1`, `t2`, ... in order:
+//!
+//! ```csv
+//! shoot,leaves_lacking,leaf_size_ratio,height_ratio,tilt_deg,azimuth_deg,stem_diameter_mm,ear_base_cm,ear_length_cm,ear_width_cm
+//! main,0,1.0,1.0,0,0,5.0,0,0,0
+//! t1,3,0.97,0.87,8,100,4.5,0,0,0
+//! ```
+//!
+//! A rosette's leaf table (no shoots table):
+//!
+//! ```csv
+//! leaf,petiole_length_cm,petiole_angle_deg,blade_length_cm,blade_width_cm,blade_angle_deg,tip_angle_deg,azimuth_deg,senescent
+//! ```
+//!
+//! Columns may come in any order; each is required, and no other is allowed. Angles are
+//! from the vertical. Errors name the file, the line and the column.
+
+use super::SceneError;
+use crate::crops::{Architecture, Crop, Ear, LeafRank, RosetteLeaf, Shoot};
+use std::path::{Path, PathBuf};
+
+const CEREAL_LEAF: [&str; 8] = [
+    "phytomer",
+    "blade_length_cm",
+    "blade_width_cm",
+    "collar_height_cm",
+    "insertion_angle_deg",
+    "tip_angle_deg",
+    "azimuth_deg",
+    "senescent",
+];
+const ROSETTE_LEAF: [&str; 9] = [
+    "leaf",
+    "petiole_length_cm",
+    "petiole_angle_deg",
+    "blade_length_cm",
+    "blade_width_cm",
+    "blade_angle_deg",
+    "tip_angle_deg",
+    "azimuth_deg",
+    "senescent",
+];
+const SHOOT: [&str; 10] = [
+    "shoot",
+    "leaves_lacking",
+    "leaf_size_ratio",
+    "height_ratio",
+    "tilt_deg",
+    "azimuth_deg",
+    "stem_diameter_mm",
+    "ear_base_cm",
+    "ear_length_cm",
+    "ear_width_cm",
+];
+
+/// More rows than this is no plant.
+const MAX_ROWS: usize = 1000;
+
+/// The default tables, by crop: (BBCH, leaf table, shoots table).
+const WHEAT: [(u32, &str, &str, &str); 4] = [
+    (
+        21,
+        "wheat-bbch21.csv",
+        include_str!("../../assets/plants/tables/wheat-bbch21.csv"),
+        include_str!("../../assets/plants/tables/wheat-bbch21-shoots.csv"),
+    ),
+    (
+        30,
+        "wheat-bbch30.csv",
+        include_str!("../../assets/plants/tables/wheat-bbch30.csv"),
+        include_str!("../../assets/plants/tables/wheat-bbch30-shoots.csv"),
+    ),
+    (
+        39,
+        "wheat-bbch39.csv",
+        include_str!("../../assets/plants/tables/wheat-bbch39.csv"),
+        include_str!("../../assets/plants/tables/wheat-bbch39-shoots.csv"),
+    ),
+    (
+        65,
+        "wheat-bbch65.csv",
+        include_str!("../../assets/plants/tables/wheat-bbch65.csv"),
+        include_str!("../../assets/plants/tables/wheat-bbch65-shoots.csv"),
+    ),
+];
+const SUGAR_BEET: [(u32, &str, &str); 3] = [
+    (12, "sugar-beet-bbch12.csv", include_str!("../../assets/plants/tables/sugar-beet-bbch12.csv")),
+    (19, "sugar-beet-bbch19.csv", include_str!("../../assets/plants/tables/sugar-beet-bbch19.csv")),
+    (39, "sugar-beet-bbch39.csv", include_str!("../../assets/plants/tables/sugar-beet-bbch39.csv")),
+];
+
+/// The crop's default tables at its key stages (BBCH, architecture), in order. They are
+/// built into the binary; the files under `assets/plants/tables/` are their source.
+pub fn default_tables(crop: Crop) -> Vec<(u32, Architecture)> {
+    let built_in = |name: &str| PathBuf::from(format!("<built-in>/{name}"));
+    let fail = |e: SceneError| panic!("a default plant table does not read: {e}");
+    match crop {
+        Crop::Wheat => WHEAT
+            .iter()
+            .map(|&(bbch, name, leaves, shoots)| {
+                let path = built_in(name);
+                let shoots_path = built_in(&name.replace(".csv", "-shoots.csv"));
+                let table = architecture(&path, leaves, Some((&shoots_path, shoots)));
+                (bbch, table.unwrap_or_else(fail))
+            })
+            .collect(),
+        Crop::SugarBeet => SUGAR_BEET
+            .iter()
+            .map(|&(bbch, name, leaves)| {
+                (bbch, architecture(&built_in(name), leaves, None).unwrap_or_else(fail))
+            })
+            .collect(),
+    }
+}
+
+/// Reads a plant's architecture from its leaf table and, for a cereal, its shoots table.
+pub fn read_plant_table(leaves: &Path, shoots: Option<&Path>) -> Result<Architecture, SceneError> {
+    let leaf_text = read(leaves)?;
+    let shoot_text = shoots.map(|p| read(p).map(|t| (p, t))).transpose()?;
+    architecture(leaves, &leaf_text, shoot_text.as_ref().map(|(p, t)| (*p, t.as_str())))
+}
+
+fn read(path: &Path) -> Result<String, SceneError> {
+    let bytes = crate::input::read_bounded(path, crate::input::TABLE_LIMIT_BYTES)
+        .map_err(|source| SceneError::Io { path: path.into(), source })?;
+    String::from_utf8(bytes).map_err(|e| SceneError::Line {
+        path: path.into(),
+        line: line_of_byte(e.as_bytes(), e.utf8_error().valid_up_to()),
+        problem: "is not UTF-8 text".into(),
+    })
+}
+
+fn line_of_byte(bytes: &[u8], at: usize) -> usize {
+    1 + bytes[..at].iter().filter(|&&b| b == b'\n').count()
+}
+
+fn architecture(
+    path: &Path,
+    text: &str,
+    shoots: Option<(&Path, &str)>,
+) -> Result<Architecture, SceneError> {
+    let table = Table::parse(path, text)?;
+    if table.has("petiole_length_cm") {
+        if let Some((p, _)) = shoots {
+            return Err(file_error(p, "is a shoots table, but the leaf table is a rosette's"));
+        }
+        return rosette(&table).map(|leaves| Architecture::Rosette { leaves });
+    }
+    let leaves = cereal_leaves(&table)?;
+    let shoots = match shoots {
+        Some((p, t)) => self::shoots(&Table::parse(p, t)?, &leaves)?,
+        None => vec![Shoot::main_stem(0.004)],
+    };
+    Ok(Architecture::Cereal { leaves, shoots })
+}
+
+fn file_error(path: &Path, problem: impl Into<String>) -> SceneError {
+    SceneError::Line { path: path.into(), line: 1, problem: problem.into() }
+}
+
+/// A CSV table's rows, each with its line, and the checks that name them.
+struct Table<'a> {
+    path: &'a Path,
+    columns: Vec<String>,
+    rows: Vec<(usize, Vec<String>)>,
+}
+
+/// One row being read: its table and line.
+struct Row<'a, 'b> {
+    table: &'b Table<'a>,
+    line: usize,
+    fields: &'b [String],
+}
+
+impl<'a> Table<'a> {
+    fn parse(path: &'a Path, text: &str) -> Result<Self, SceneError> {
+        let mut reader = csv::ReaderBuilder::new()
+            .comment(Some(b'#'))
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
+        let header_line = text
+            .lines()
+            .position(|l| !l.trim().is_empty() && !l.starts_with('#'))
+            .map_or(1, |i| i + 1);
+        let error = |line: usize, e: csv::Error| SceneError::Line {
+            path: path.into(),
+            line: e.position().map_or(line, |p| p.line() as usize),
+            problem: format!("not a valid CSV row: {e}"),
+        };
+        let columns: Vec<String> =
+            reader.headers().map_err(|e| error(header_line, e))?.iter().map(String::from).collect();
+        let mut rows = Vec::new();
+        for record in reader.records() {
+            let record = record.map_err(|e| error(header_line, e))?;
+            let line = record.position().map_or(0, |p| p.line() as usize);
+            if rows.len() == MAX_ROWS {
+                return Err(SceneError::Line {
+                    path: path.into(),
+                    line,
+                    problem: format!("more than {MAX_ROWS} rows"),
+                });
+            }
+            rows.push((line, record.iter().map(String::from).collect()));
+        }
+        let table = Self { path, columns, rows };
+        if table.rows.is_empty() {
+            return Err(file_error(path, "holds no rows under its header"));
+        }
+        Ok(table)
+    }
+
+    fn has(&self, column: &str) -> bool {
+        self.columns.iter().any(|c| c == column)
+    }
+
+    /// Checks the header holds exactly `wanted`, in any order.
+    fn expect(&self, wanted: &[&str]) -> Result<(), SceneError> {
+        let line = |problem: String| SceneError::Line {
+            path: self.path.into(),
+            line: self.rows.first().map_or(1, |r| r.0.saturating_sub(1).max(1)),
+            problem,
+        };
+        if let Some(c) = self.columns.iter().find(|c| !wanted.contains(&c.as_str())) {
+            return Err(line(format!(
+                "the header has a column `{c}` this table does not take (columns: {})",
+                wanted.join(",")
+            )));
+        }
+        if let Some(c) = wanted.iter().find(|c| !self.has(c)) {
+            return Err(line(format!("the header lacks the column `{c}`")));
+        }
+        Ok(())
+    }
+
+    fn rows(&self) -> impl Iterator<Item = Row<'a, '_>> {
+        self.rows.iter().map(move |(line, fields)| Row { table: self, line: *line, fields })
+    }
+}
+
+impl Row<'_, '_> {
+    fn error(&self, column: &str, problem: impl std::fmt::Display) -> SceneError {
+        SceneError::Line {
+            path: self.table.path.into(),
+            line: self.line,
+            problem: format!("column `{column}`: {problem}"),
+        }
+    }
+
+    fn text(&self, column: &str) -> Result<&str, SceneError> {
+        let i = self.table.columns.iter().position(|c| c == column).expect("checked header");
+        self.fields.get(i).map(String::as_str).ok_or_else(|| self.error(column, "missing"))
+    }
+
+    fn number(&self, column: &str) -> Result<f64, SceneError> {
+        let text = self.text(column)?;
+        match text.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(self.error(column, format!("expected a finite number, got `{text}`"))),
+        }
+    }
+
+    /// A number in [lo, hi].
+    fn within(&self, column: &str, lo: f64, hi: f64) -> Result<f64, SceneError> {
+        let v = self.number(column)?;
+        if (lo..=hi).contains(&v) {
+            Ok(v)
+        } else {
+            Err(self.error(column, format!("must lie in [{lo}, {hi}], got {v}")))
+        }
+    }
+
+    /// A number > 0 and at most `hi`.
+    fn positive(&self, column: &str, hi: f64) -> Result<f64, SceneError> {
+        let v = self.number(column)?;
+        if v > 0.0 && v <= hi {
+            Ok(v)
+        } else {
+            Err(self.error(column, format!("must be > 0 and at most {hi}, got {v}")))
+        }
+    }
+
+    fn count(&self, column: &str, lo: u32) -> Result<u32, SceneError> {
+        let text = self.text(column)?;
+        match text.parse::<u32>() {
+            Ok(v) if v >= lo && v <= MAX_ROWS as u32 => Ok(v),
+            _ => Err(self.error(
+                column,
+                format!("expected a whole number from {lo} to {MAX_ROWS}, got `{text}`"),
+            )),
+        }
+    }
+
+    fn flag(&self, column: &str) -> Result<bool, SceneError> {
+        match self.text(column)? {
+            "0" => Ok(false),
+            "1" => Ok(true),
+            other => Err(self.error(column, format!("expected 0 or 1, got `{other}`"))),
+        }
+    }
+
+    fn centimetres(&self, column: &str, hi: f64) -> Result<f64, SceneError> {
+        Ok(0.01 * self.positive(column, hi)?)
+    }
+
+    fn angle(&self, column: &str, lo: f64, hi: f64) -> Result<f64, SceneError> {
+        Ok(self.within(column, lo, hi)?.to_radians())
+    }
+}
+
+/// Leaf numbers (`column`) must rise from row to row.
+fn rising(row: &Row, column: &str, value: u32, last: &mut u32) -> Result<(), SceneError> {
+    if value <= *last {
+        return Err(
+            row.error(column, format!("must rise from row to row, got {value} after {last}"))
+        );
+    }
+    *last = value;
+    Ok(())
+}
+
+fn cereal_leaves(table: &Table) -> Result<Vec<LeafRank>, SceneError> {
+    table.expect(&CEREAL_LEAF)?;
+    let mut last = 0;
+    table
+        .rows()
+        .map(|r| {
+            let phytomer = r.count("phytomer", 1)?;
+            rising(&r, "phytomer", phytomer, &mut last)?;
+            Ok(LeafRank {
+                phytomer,
+                blade_length_m: r.centimetres("blade_length_cm", 300.0)?,
+                blade_width_m: r.centimetres("blade_width_cm", 30.0)?,
+                collar_height_m: 0.01 * r.within("collar_height_cm", 0.0, 500.0)?,
+                insertion_angle_rad: r.angle("insertion_angle_deg", 0.0, 180.0)?,
+                tip_angle_rad: r.angle("tip_angle_deg", 0.0, 180.0)?,
+                azimuth_rad: r.angle("azimuth_deg", -360.0, 360.0)?,
+                senescent: r.flag("senescent")?,
+            })
+        })
+        .collect()
+}
+
+fn rosette(table: &Table) -> Result<Vec<RosetteLeaf>, SceneError> {
+    table.expect(&ROSETTE_LEAF)?;
+    let mut last = 0;
+    table
+        .rows()
+        .map(|r| {
+            let leaf = r.count("leaf", 1)?;
+            rising(&r, "leaf", leaf, &mut last)?;
+            Ok(RosetteLeaf {
+                leaf,
+                petiole_length_m: 0.01 * r.within("petiole_length_cm", 0.0, 300.0)?,
+                petiole_angle_rad: r.angle("petiole_angle_deg", 0.0, 90.0)?,
+                blade_length_m: r.centimetres("blade_length_cm", 300.0)?,
+                blade_width_m: r.centimetres("blade_width_cm", 300.0)?,
+                blade_angle_rad: r.angle("blade_angle_deg", 0.0, 180.0)?,
+                tip_angle_rad: r.angle("tip_angle_deg", 0.0, 180.0)?,
+                azimuth_rad: r.angle("azimuth_deg", -360.0, 360.0)?,
+                senescent: r.flag("senescent")?,
+            })
+        })
+        .collect()
+}
+
+fn shoots(table: &Table, leaves: &[LeafRank]) -> Result<Vec<Shoot>, SceneError> {
+    table.expect(&SHOOT)?;
+    let top = leaves.iter().map(|l| l.phytomer).max().unwrap_or(0);
+    table
+        .rows()
+        .enumerate()
+        .map(|(i, r)| {
+            let name = r.text("shoot")?;
+            let wanted = if i == 0 { "main".to_string() } else { format!("t{i}") };
+            if name != wanted {
+                return Err(r.error(
+                    "shoot",
+                    format!(
+                        "expected `{wanted}` (main first, then t1, t2, ... in order), got `{name}`"
+                    ),
+                ));
+            }
+            let leaves_lacking = r.count("leaves_lacking", 0)?;
+            if i == 0 && leaves_lacking != 0 {
+                return Err(r.error("leaves_lacking", "must be 0 for the main stem"));
+            }
+            if leaves_lacking >= top {
+                return Err(r.error(
+                    "leaves_lacking",
+                    format!(
+                        "leaves this shoot no leaf: the leaf table's highest phytomer is {top}"
+                    ),
+                ));
+            }
+            let ear_length = 0.01 * r.within("ear_length_cm", 0.0, 100.0)?;
+            let ear_width = 0.01 * r.within("ear_width_cm", 0.0, 20.0)?;
+            let ear_base = 0.01 * r.within("ear_base_cm", 0.0, 500.0)?;
+            if ear_length > 0.0 && ear_width == 0.0 {
+                return Err(r.error("ear_width_cm", "must be > 0 for an ear (ear_length_cm > 0)"));
+            }
+            Ok(Shoot {
+                name: wanted,
+                leaves_lacking,
+                leaf_size_ratio: r.positive("leaf_size_ratio", 10.0)?,
+                height_ratio: r.positive("height_ratio", 10.0)?,
+                tilt_rad: r.angle("tilt_deg", 0.0, 80.0)?,
+                azimuth_rad: r.angle("azimuth_deg", -360.0, 360.0)?,
+                stem_diameter_m: 0.001 * r.positive("stem_diameter_mm", 100.0)?,
+                ear: (ear_length > 0.0).then_some(Ear {
+                    base_height_m: ear_base,
+                    length_m: ear_length,
+                    width_m: ear_width,
+                }),
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEADER: &str = "phytomer,blade_length_cm,blade_width_cm,collar_height_cm,insertion_angle_deg,tip_angle_deg,azimuth_deg,senescent";
+
+    fn parse(text: &str) -> Result<Architecture, SceneError> {
+        architecture(Path::new("leaves.csv"), text, None)
+    }
+
+    #[test]
+    fn every_default_table_reads() {
+        assert_eq!(default_tables(Crop::Wheat).len(), 4);
+        assert_eq!(default_tables(Crop::SugarBeet).len(), 3);
+    }
+
+    #[test]
+    fn a_bad_value_is_refused_with_its_file_line_and_column() {
+        let text = format!(
+            "# a comment\n# another\n{HEADER}\n10,24.6,1.3,35,11,15,0,0\n11,15.6,1.4,37,12,5,180,0\n"
+        );
+        assert!(parse(&text).is_ok());
+        let bad = |from: &str, to: &str| parse(&text.replace(from, to)).unwrap_err().to_string();
+        let e = bad("11,15.6", "11,-3");
+        assert!(e.starts_with("leaves.csv:5: column `blade_length_cm`"), "{e}");
+        assert!(e.contains("got -3"), "{e}");
+        let e = bad("12,5,180", "12,200,180");
+        assert!(e.starts_with("leaves.csv:5: column `tip_angle_deg`: must lie in [0, 180]"), "{e}");
+        let e = bad("12,5,180,0", "12,5,180,yes");
+        assert!(e.contains(":5: column `senescent`: expected 0 or 1"), "{e}");
+        let e = bad("11,15.6", "10,15.6");
+        assert!(e.contains(":5: column `phytomer`: must rise"), "{e}");
+        let e = bad("senescent", "dead");
+        assert!(e.contains("leaves.csv:3: the header has a column `dead`"), "{e}");
+        let e = bad("11,15.6,1.4", "11,3");
+        assert!(e.starts_with("leaves.csv:5:"), "{e}");
+    }
+
+    #[test]
+    fn shoots_come_main_first_and_keep_a_leaf() {
+        let leaves = format!("{HEADER}\n10,24.6,1.3,35,11,15,0,0\n11,15,1.4,37,12,5,180,0\n");
+        let shoots =
+            format!("{}\nmain,0,1,1,0,0,5,0,0,0\nt1,3,0.9,0.9,8,100,4,0,0,0\n", SHOOT.join(","));
+        let read =
+            |s: &str| architecture(Path::new("l.csv"), &leaves, Some((Path::new("s.csv"), s)));
+        assert!(read(&shoots).is_ok());
+        let e = read(&shoots.replace("t1,3", "t2,3")).unwrap_err().to_string();
+        assert!(e.starts_with("s.csv:3: column `shoot`: expected `t1`"), "{e}");
+        let e = read(&shoots.replace("t1,3", "t1,11")).unwrap_err().to_string();
+        assert!(e.starts_with("s.csv:3: column `leaves_lacking`"), "{e}");
+        let e = read(&shoots.replace("8,100", "95,100")).unwrap_err().to_string();
+        assert!(e.starts_with("s.csv:3: column `tilt_deg`"), "{e}");
+    }
+}

@@ -1,0 +1,141 @@
+//! Plants built from architecture tables: the default wheat at BBCH 39 against the field's
+//! architecture, tables refused where they are wrong, seeds, and rows of several variants.
+
+mod common;
+
+use common::{canopy_scene_text, dropcast, stderr, stdout, write};
+use dropcast::crops::{Crop, Plant, at_stage, build};
+use dropcast::scene::{default_tables, read_plant_table, read_scene};
+
+fn wheat(bbch: u32, seed: u64) -> Plant {
+    let arch = at_stage(Crop::Wheat, &default_tables(Crop::Wheat), bbch).unwrap();
+    build(&arch, "wheat", seed)
+}
+
+#[test]
+fn wheat_at_bbch_39_has_an_upright_flag_leaf_shorter_than_the_leaf_below_and_stands_tall() {
+    for seed in 1..=8 {
+        let plant = wheat(39, seed);
+        let (flag, below) = (&plant.leaves[0], &plant.leaves[1]);
+        assert_eq!((flag.organ.as_str(), below.organ.as_str()), ("main.leaf1", "main.leaf2"));
+        // Field midribs of the upper leaves reach out 0.1-0.4 of their length; the flag leaf
+        // is nearly upright.
+        assert!(flag.midrib_extent < 0.3, "seed {seed}: {}", flag.midrib_extent);
+        assert!(plant.leaves[..4].iter().all(|l| l.midrib_extent < 0.45), "seed {seed}");
+        assert!(flag.blade_length_m < below.blade_length_m, "seed {seed}");
+        // Winter wheat stands 0.5-0.8 m at flag-leaf stage; the collars are well apart.
+        let height = plant.height_m();
+        assert!((0.5..0.8).contains(&height), "seed {seed}: {height} m");
+        assert!(below.base_height_m - plant.leaves[2].base_height_m > 0.05, "seed {seed}");
+        // Organs are named by shoot and by leaf rank from the top.
+        let names: Vec<&str> = plant.model.organs.iter().map(|o| o.name.as_str()).collect();
+        for name in ["main.stem", "main.leaf1", "t1.leaf1", "t3.stem", "main.leaf6.senescent"] {
+            assert!(names.contains(&name), "seed {seed}: no {name} in {names:?}");
+        }
+        assert!(!names.iter().any(|n| n.ends_with(".ear")), "no ear before heading");
+    }
+    // Flowering adds ears; the plant is taller still.
+    let flowering = wheat(65, 1);
+    assert!(flowering.model.organs.iter().any(|o| o.name == "main.ear"));
+    assert!(flowering.height_m() > wheat(39, 1).height_m());
+}
+
+#[test]
+fn the_same_seed_builds_the_same_plant_and_another_seed_another() {
+    assert_eq!(wheat(39, 7).model, wheat(39, 7).model);
+    assert_ne!(wheat(39, 7).model, wheat(39, 8).model);
+    // Between key stages the tables are interpolated: BBCH 35 lies between 30 and 39.
+    let (early, mid, late) =
+        (wheat(30, 1).height_m(), wheat(35, 1).height_m(), wheat(39, 1).height_m());
+    assert!(early < mid && mid < late, "{early} {mid} {late}");
+    let beet = at_stage(Crop::SugarBeet, &default_tables(Crop::SugarBeet), 35).unwrap();
+    let beet = build(&beet, "beet", 1);
+    assert!(beet.model.organs.iter().any(|o| o.name == "leaf14.blade"));
+    assert!(beet.model.organs.iter().any(|o| o.name == "leaf1.blade.senescent"));
+}
+
+#[test]
+fn a_table_with_a_bad_value_is_refused_naming_the_file_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let header = "phytomer,blade_length_cm,blade_width_cm,collar_height_cm,insertion_angle_deg,tip_angle_deg,azimuth_deg,senescent";
+    let good = write(
+        dir.path(),
+        "good.csv",
+        &format!("# leaves\n{header}\n10,24.6,1.3,35,11,15,0,0\n11,15.6,1.4,37,12,5,180,0\n"),
+    );
+    assert!(read_plant_table(&good, None).is_ok());
+    let bad = write(
+        dir.path(),
+        "bad.csv",
+        &format!("# leaves\n{header}\n10,24.6,1.3,35,11,15,0,0\n11,15.6,1.4,37,-12,5,180,0\n"),
+    );
+    let e = read_plant_table(&bad, None).unwrap_err().to_string();
+    assert!(e.contains("bad.csv:4: column `insertion_angle_deg`: must lie in [0, 180]"), "{e}");
+    // Through the command line: exit 2, the same message, and nothing written.
+    let out = dir.path().join("plant.obj");
+    let o =
+        dropcast().args(["plant", "--table"]).arg(&bad).arg("--out").arg(&out).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("bad.csv:4: column `insertion_angle_deg`"), "{}", stderr(&o));
+    assert!(!out.exists());
+    // A good table, in variants, with its side view.
+    let o = dropcast()
+        .args(["plant", "--variants", "2", "--table"])
+        .arg(&good)
+        .arg("--out")
+        .arg(&out)
+        .arg("--side-view")
+        .arg(dir.path().join("side.svg"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("main.leaf1"), "{}", stdout(&o));
+    for f in ["plant-1.obj", "plant-2.obj", "side.svg"] {
+        assert!(dir.path().join(f).is_file(), "{f}");
+    }
+    let first = std::fs::read_to_string(dir.path().join("plant-1.obj")).unwrap();
+    let second = std::fs::read_to_string(dir.path().join("plant-2.obj")).unwrap();
+    assert!(first.contains("seed 1") && second.contains("seed 2") && first != second);
+}
+
+/// A scene of one row of `plants` plants drawn from `models` (the row's model keys).
+fn row_scene(dir: &std::path::Path, models: &str, plants: usize) -> std::path::PathBuf {
+    let row = format!(
+        "[[targets.rows]]\n{models}\norigin_m = [-1.0, 0.0, 0.0]\nrows = 1\nrow_spacing_m = 0.1\nplants_per_row = {plants}\nplant_spacing_m = 0.05\nseed = 5\n"
+    );
+    let nozzle = "parametric = { fan_angle_deg = 80.0, flow_rate_l_min = 1.0, pressure_bar = 3.0, dv10_um = 120.0, dv50_um = 250.0, dv90_um = 420.0 }";
+    write(dir, "row.toml", &canopy_scene_text("row", &row, nozzle, 1.0))
+}
+
+#[test]
+fn a_row_of_models_draws_each_variant_and_a_row_takes_one_key_of_the_two() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, x) in [("a", "0.01"), ("b", "0.02"), ("c", "0.03")] {
+        let obj = format!("o leaf\nv 0 0 0.1\nv {x} 0 0.1\nv 0 {x} 0.1\nf 1 2 3\n");
+        write(dir.path(), &format!("{name}.obj"), &obj);
+    }
+    let scene = row_scene(dir.path(), r#"models = ["a.obj", "b.obj", "c.obj"]"#, 30);
+    let scene = read_scene(&scene).unwrap();
+    let canopy = scene.targets()[0].shape.canopy().expect("a canopy");
+    assert_eq!(canopy.models.len(), 3);
+    let mut counts = [0; 3];
+    for p in &canopy.plants {
+        counts[p.model] += 1;
+    }
+    assert!(counts.iter().all(|&n| n > 0), "{counts:?}");
+    // The same seed draws the same canopy, and its yaw and jitter are those of one model.
+    let again =
+        read_scene(&row_scene(dir.path(), r#"models = ["a.obj", "b.obj", "c.obj"]"#, 30)).unwrap();
+    assert_eq!(again.targets()[0].shape.canopy(), Some(canopy));
+    let one = read_scene(&row_scene(dir.path(), r#"model = "a.obj""#, 30)).unwrap();
+    let one = one.targets()[0].shape.canopy().unwrap();
+    for (p, q) in canopy.plants.iter().zip(&one.plants) {
+        assert_eq!((p.position, p.yaw_rad), (q.position, q.yaw_rad));
+    }
+    let both = row_scene(dir.path(), "model = \"a.obj\"\nmodels = [\"b.obj\"]", 3);
+    let e = read_scene(&both).unwrap_err().to_string();
+    assert!(e.contains("row.toml:") && e.contains("`targets[0].rows[0].models`"), "{e}");
+    let neither = row_scene(dir.path(), "", 3);
+    let e = read_scene(&neither).unwrap_err().to_string();
+    assert!(e.contains("needs `model` or `models`"), "{e}");
+}
