@@ -78,18 +78,29 @@ fn a_table_with_a_bad_value_is_refused_naming_the_file_line_and_column() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("bad.csv:4: column `insertion_angle_deg`"), "{}", stderr(&o));
     assert!(!out.exists());
-    // A good table, in variants, with its side view.
-    let o = dropcast()
-        .args(["plant", "--variants", "2", "--table"])
-        .arg(&good)
-        .arg("--out")
-        .arg(&out)
-        .arg("--side-view")
-        .arg(dir.path().join("side.svg"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stdout(&o).contains("main.leaf1"), "{}", stdout(&o));
+    // A good table, in variants, with its side view; a second run replaces what the first
+    // wrote, but not a file of someone else's.
+    let side = dir.path().join("side.svg");
+    let variants = || {
+        dropcast()
+            .args(["plant", "--variants", "2", "--table"])
+            .arg(&good)
+            .arg("--out")
+            .arg(&out)
+            .arg("--side-view")
+            .arg(&side)
+            .output()
+            .unwrap()
+    };
+    for _ in 0..2 {
+        let o = variants();
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stdout(&o).contains("main.leaf1"), "{}", stdout(&o));
+    }
+    std::fs::write(&side, "<svg>mine</svg>\n").unwrap();
+    let o = variants();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&side).unwrap(), "<svg>mine</svg>\n");
     for f in ["plant-1.obj", "plant-2.obj", "side.svg"] {
         assert!(dir.path().join(f).is_file(), "{f}");
     }
