@@ -173,6 +173,8 @@ fn file_error(path: &Path, problem: impl Into<String>) -> SceneError {
 /// A CSV table's rows, each with its line, and the checks that name them.
 struct Table<'a> {
     path: &'a Path,
+    /// The header's line.
+    header_line: usize,
     columns: Vec<String>,
     rows: Vec<(usize, Vec<String>)>,
 }
@@ -214,7 +216,7 @@ impl<'a> Table<'a> {
             }
             rows.push((line, record.iter().map(String::from).collect()));
         }
-        let table = Self { path, columns, rows };
+        let table = Self { path, header_line, columns, rows };
         if table.rows.is_empty() {
             return Err(file_error(path, "holds no rows under its header"));
         }
@@ -229,7 +231,7 @@ impl<'a> Table<'a> {
     fn expect(&self, wanted: &[&str]) -> Result<(), SceneError> {
         let line = |problem: String| SceneError::Line {
             path: self.path.into(),
-            line: self.rows.first().map_or(1, |r| r.0.saturating_sub(1).max(1)),
+            line: self.header_line,
             problem,
         };
         if let Some(c) = self.columns.iter().find(|c| !wanted.contains(&c.as_str())) {
