@@ -4,7 +4,7 @@
 use crate::geometry::PlantModel;
 use plotters::prelude::*;
 
-/// Colours of leaf ranks 1, 2, ... (the last for every lower rank).
+/// Colours of leaf ranks 1, 2, ... (the last for every higher number).
 const RANKS: [RGBColor; 6] = [
     RGBColor(215, 25, 28),
     RGBColor(253, 174, 97),
@@ -115,7 +115,7 @@ pub(super) fn svg(model: &PlantModel, title: &str) -> Result<String, Box<dyn std
         for p in seen {
             let label = match p {
                 Part::Leaf(1) => "leaf 1 (flag leaf on a cereal)".to_string(),
-                Part::Leaf(k) if k >= RANKS.len() => format!("leaf {} and below", RANKS.len()),
+                Part::Leaf(k) if k >= RANKS.len() => format!("leaf {}+", RANKS.len()),
                 Part::Leaf(k) => format!("leaf {k}"),
                 Part::Senescent => "senescent leaves".into(),
                 Part::Stem => "stems".into(),
