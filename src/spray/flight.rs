@@ -8,7 +8,8 @@ use super::{Birth, Fate, Outcome, Parcel};
 use crate::Vec3;
 use crate::geometry::{Contact, Crossing, CurtainCrossing, World};
 use crate::physics::{
-    Droplet, Frozen, Integrator, Motion, Regime, SHATTER_RETAINED, Stepped, Stepper, Term, Wind,
+    Droplet, Frozen, Integrator, Motion, Regime, SHATTER_RETAINED, State, Stepped, Stepper, Term,
+    Wind,
 };
 
 /// How accurately flights are integrated.
@@ -121,21 +122,12 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
         ledger: &mut impl Ledger,
         crossings: &mut Vec<CurtainCrossing>,
     ) {
-        let curtains = self.world.curtains();
-        let watched = !curtains.is_empty();
         let mut parcel = Parcel::of(birth);
         let mut flight = self.start(birth, droplet);
         let mut launched = Vec::new();
         let mut streams = 0;
         loop {
-            let from = flight.droplet.state.position;
-            let ended = match flight.step() {
-                Step::Accepted { .. } if watched => {
-                    curtains.cross(from, flight.droplet.state.position, crossings);
-                    None
-                }
-                Step::Accepted { .. } | Step::Rejected => None,
-                Step::Ended(outcome) => Some(outcome),
+            let outcome = match self.fly_on(&mut flight, crossings) {
                 Step::Impacted(hit) => {
                     parcel.impacts += 1;
                     let mut outcome = hit.outcome;
@@ -144,13 +136,10 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
                     }
                     ledger.impact(&parcel, &hit.impact, &outcome);
                     match outcome.regime {
-                        Regime::Adheres => Some(flight.stays(&hit, 1.0)),
+                        Regime::Adheres => flight.stays(&hit),
                         Regime::Bounces { rebound_m_s } => {
-                            if watched {
-                                curtains.cross(from, hit.position, crossings);
-                            }
                             flight.leave(&hit, hit.impact.bounced_m_s(rebound_m_s));
-                            None
+                            continue;
                         }
                         Regime::Shatters { daughters } => {
                             let share = (1.0 - SHATTER_RETAINED) / daughters as f64;
@@ -165,20 +154,52 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
                                 launched.push((parcel.piece(dose, share), daughter, hit.time_s));
                             }
                             parcel = parcel.piece(kept, SHATTER_RETAINED);
-                            Some(flight.stays(&hit, SHATTER_RETAINED))
+                            let mut outcome = flight.stays(&hit);
+                            outcome.diameter_m *= SHATTER_RETAINED.cbrt();
+                            outcome
                         }
                     }
                 }
+                Step::Ended(outcome) => outcome,
+                Step::Accepted { .. } | Step::Rejected => unreachable!("fly_on flies on"),
             };
-            let Some(outcome) = ended else { continue };
-            if watched {
-                // The last stretch, to where the parcel met its fate.
-                curtains.cross(from, outcome.position, crossings);
-            }
             ledger.end(&parcel, &outcome, crossings);
             let Some((next, droplet, t)) = launched.pop() else { return };
             parcel = next;
             flight = self.resume(droplet, t);
+        }
+    }
+
+    /// Steps a parcel until it meets a surface (`Step::Impacted`) or its fate
+    /// (`Step::Ended`), adding the curtains its path crosses to `crossings`. Not inlined
+    /// into the loop over parcels, so that the step and the integrator are inlined here:
+    /// the flat plate's run took 3 % more instructions otherwise.
+    #[inline(never)]
+    fn fly_on(
+        &self,
+        flight: &mut Flight<'_, 'a, F, W, S>,
+        crossings: &mut Vec<CurtainCrossing>,
+    ) -> Step {
+        let curtains = self.world.curtains();
+        let watched = !curtains.is_empty();
+        loop {
+            let from = flight.droplet.state.position;
+            let step = flight.step();
+            let to = match &step {
+                Step::Accepted { .. } | Step::Rejected => {
+                    if watched && matches!(step, Step::Accepted { .. }) {
+                        curtains.cross(from, flight.droplet.state.position, crossings);
+                    }
+                    continue;
+                }
+                Step::Ended(outcome) => outcome.position,
+                Step::Impacted(hit) => hit.position,
+            };
+            if watched {
+                // The last stretch, to where the parcel met the surface or its fate.
+                curtains.cross(from, to, crossings);
+            }
+            return step;
         }
     }
 
@@ -302,21 +323,7 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         if let Some(crossing) = crossing {
             let (fate, fraction) = match crossing {
                 Crossing::Surface(contact) => {
-                    let f = contact.fraction;
-                    let velocity = state.velocity + (advance.state.velocity - state.velocity) * f;
-                    let triangle = contact.triangle;
-                    let impact = Impact {
-                        contact,
-                        velocity_m_s: velocity - contact.surface_velocity_m_s,
-                        diameter_m: self.droplet.diameter_m,
-                        target: c.world.target_of(triangle),
-                        organ: c.world.organ_of(triangle),
-                    };
-                    let outcome = c.impacts.outcome(&impact);
-                    let (time_s, position) = (t0 + f * step, from + (to - from) * f);
-                    self.t = time_s;
-                    self.droplet.state.position = position;
-                    return Step::Impacted(Hit { impact, outcome, time_s, position });
+                    return Step::Impacted(self.meet(contact, &state, &advance.state, step));
                 }
                 Crossing::Ground { fraction } => (Fate::Ground, fraction),
                 Crossing::Exit { fraction } => (Fate::LeftDomain, fraction),
@@ -335,13 +342,33 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         Step::Accepted { step_s: step }
     }
 
-    /// The droplet, or the share `retained` of its volume, stays where it hit.
-    fn stays(&self, hit: &Hit, retained: f64) -> Outcome {
+    /// The droplet meets a surface on the step from `before` to `after`, `step` long: it
+    /// stands at the contact, and the impact model judges the impact.
+    #[inline]
+    fn meet(&mut self, contact: Contact, before: &State, after: &State, step: f64) -> Hit {
+        let c = self.course;
+        let f = contact.fraction;
+        let velocity = before.velocity + (after.velocity - before.velocity) * f;
+        let triangle = contact.triangle;
+        let impact = Impact {
+            contact,
+            velocity_m_s: velocity - contact.surface_velocity_m_s,
+            diameter_m: self.droplet.diameter_m,
+            target: c.world.target_of(triangle),
+            organ: c.world.organ_of(triangle),
+        };
+        let outcome = c.impacts.outcome(&impact);
+        let position = before.position + (after.position - before.position) * f;
+        self.t += f * step;
+        self.droplet.state.position = position;
+        Hit { impact, outcome, time_s: self.t, position }
+    }
+
+    /// The droplet stays where it hit: the whole of it, or what a splash left.
+    fn stays(&self, hit: &Hit) -> Outcome {
         let Contact { triangle, backface, .. } = hit.impact.contact;
         let fate = Fate::Deposited { target: hit.impact.target, triangle, backface };
-        let mut outcome = self.end(fate, hit.time_s, hit.position, false, false);
-        outcome.diameter_m *= retained.cbrt();
-        outcome
+        self.end(fate, hit.time_s, hit.position, false, false)
     }
 
     /// The droplet leaves the surface it hit with `velocity_m_s` relative to it.
