@@ -159,13 +159,14 @@ struct PlantArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Writes this many plants, of seeds seed, seed + 1, ..., as FILE-1.obj, FILE-2.obj, ...
-    #[arg(long)]
+    #[arg(long, requires = "out")]
     variants: Option<u32>,
     /// Also draws the plant (of --seed) from the side as an SVG.
     #[arg(long)]
     side_view: Option<PathBuf>,
+    /// The OBJ to write; without it the plant is only described.
     #[arg(long)]
-    out: PathBuf,
+    out: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -932,13 +933,14 @@ fn nozzle_fit(a: &FitArgs) -> Result<(), Failure> {
 }
 
 fn plant(a: &PlantArgs) -> Result<(), Failure> {
-    let outputs: Vec<PathBuf> = match a.variants {
-        None => vec![a.out.clone()],
-        Some(0) => return Err(Failure::Input("--variants must be at least 1".into())),
-        Some(n) if n > 1000 => {
+    let outputs: Vec<PathBuf> = match (&a.out, a.variants) {
+        (None, _) => Vec::new(),
+        (Some(out), None) => vec![out.clone()],
+        (_, Some(0)) => return Err(Failure::Input("--variants must be at least 1".into())),
+        (_, Some(n)) if n > 1000 => {
             return Err(Failure::Input("--variants must be at most 1000".into()));
         }
-        Some(n) => (1..=n).map(|i| numbered(&a.out, i)).collect(),
+        (Some(out), Some(n)) => (1..=n).map(|i| numbered(out, i)).collect(),
     };
     let inputs: Vec<PathBuf> = a.table.iter().chain(&a.shoots).cloned().collect();
     for out in outputs.iter().chain(&a.side_view) {
@@ -961,6 +963,12 @@ fn plant(a: &PlantArgs) -> Result<(), Failure> {
         }
         _ => unreachable!("clap requires --table or --crop and --bbch"),
     };
+    let first = dropcast::crops::build(&architecture, what.clone(), a.seed);
+    if let Some(svg) = &a.side_view {
+        let title = format!("{what}, seed {}", a.seed);
+        dropcast::output::write_side_view(svg, &first.model, &title)?;
+    }
+    plant_figures(&first, &what, a.seed)?;
     for (i, out) in outputs.iter().enumerate() {
         let seed = a.seed + i as u64;
         let plant = dropcast::crops::build(&architecture, what.clone(), seed);
@@ -969,16 +977,6 @@ fn plant(a: &PlantArgs) -> Result<(), Failure> {
             env!("CARGO_PKG_VERSION")
         );
         dropcast::output::write_plant(out, &plant.model, &comment)?;
-        if i == 0 {
-            if let Some(svg) = &a.side_view {
-                dropcast::output::write_side_view(
-                    svg,
-                    &plant.model,
-                    &format!("{what}, seed {seed}"),
-                )?;
-            }
-            plant_figures(&plant, &what, seed)?;
-        }
         say!("written to {}", out.display())?;
     }
     if let Some(svg) = &a.side_view {
