@@ -9,7 +9,7 @@ use dropcast::output::{ClaimError, OutputError, OutputFolder};
 use dropcast::physics::{
     Air, DragLaw, Effects, Liquid, STANDARD_GRAVITY_M_S2, Terms, WindField, terminal_velocity,
 };
-use dropcast::scene::{Scene, motion_warnings, read_scene, survey};
+use dropcast::scene::{Scene, Setting, motion_warnings, read_scene_with, survey};
 use dropcast::spray::{self, Accuracy, Birth, Fate, Volume};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
@@ -39,6 +39,10 @@ enum Command {
         /// Override the scene's seed.
         #[arg(long)]
         seed: Option<u64>,
+        /// Set a key of the scene file for this run, `KEY=VALUE` (a TOML value, e.g.
+        /// `impacts.model=stays` or `liquid.surface_tension_n_m=0.03`). Repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        settings: Vec<String>,
         #[command(flatten)]
         memory: MemoryArgs,
     },
@@ -272,8 +276,8 @@ fn parse_vector(s: &str) -> Result<Vec3, String> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { scene, out, droplets, seed, memory } => {
-            run(&scene, &out, droplets, seed, &memory)
+        Command::Run { scene, out, droplets, seed, settings, memory } => {
+            run(&scene, &out, (droplets, seed, &settings), &memory)
         }
         Command::Sweep(args) => sweep(&args),
         Command::Check { scene, memory } => check(&scene, &memory),
@@ -346,7 +350,24 @@ fn warn(message: &str) {
 }
 
 fn load(path: &Path, droplets: Option<usize>, seed: Option<u64>) -> Result<Scene, Failure> {
-    let mut scene = read_scene(path).map_err(|e| Failure::Input(e.to_string()))?;
+    load_with(path, &[], droplets, seed)
+}
+
+/// As [`load`], with some of the file's keys set (`--set KEY=VALUE`).
+fn load_with(
+    path: &Path,
+    settings: &[String],
+    droplets: Option<usize>,
+    seed: Option<u64>,
+) -> Result<Scene, Failure> {
+    let mut set = Vec::new();
+    for text in settings {
+        match Setting::values(text).map_err(|e| Failure::Input(format!("--set {e}")))?[..] {
+            [ref one] => set.push(one.clone()),
+            _ => return Err(Failure::Input(format!("--set `{text}`: run takes one value"))),
+        }
+    }
+    let mut scene = read_scene_with(path, &set).map_err(|e| Failure::Input(e.to_string()))?;
     if let Some(n) = droplets {
         droplet_count(&scene, "--droplets", n)?;
         scene = scene.with_droplets(n).expect("checked");
@@ -404,11 +425,10 @@ fn fits(scene: &Path, footprint: &Footprint, limit: Option<u64>) -> Result<(), F
 fn run(
     path: &Path,
     out: &Path,
-    droplets: Option<usize>,
-    seed: Option<u64>,
+    (droplets, seed, settings): (Option<usize>, Option<u64>, &[String]),
     memory: &MemoryArgs,
 ) -> Result<(), Failure> {
-    let scene = load(path, droplets, seed)?;
+    let scene = load_with(path, settings, droplets, seed)?;
     fits(path, &Footprint::of_run(&scene, rayon::current_num_threads()), memory_limit(memory)?)?;
     for w in survey(&scene).warnings {
         warn(&w);

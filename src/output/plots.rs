@@ -332,9 +332,10 @@ pub fn impact_regimes(path: &Path, map: &RegimeMap, scene: &str) -> PlotResult {
         .draw_series(LineSeries::new(splash, BLACK.stroke_width(2)))?
         .label("shatter above: K = Oh Re^1.25 = 57.7 (Mundo et al. 1995)")
         .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-    for (k, (theta, names, line)) in map.bounce.iter().enumerate() {
+    for (k, b) in map.bounce.iter().enumerate() {
         let colour = PALETTE[(k + 3) % PALETTE.len()];
-        let line: Vec<_> = line.iter().copied().filter(inside).collect();
+        let line: Vec<_> = b.points.iter().copied().filter(inside).collect();
+        let (theta, names) = (b.contact_angle_deg, &b.surfaces);
         chart
             .draw_series(LineSeries::new(line, colour.stroke_width(2)))?
             .label(format!("bounce right of: {theta:.0} deg ({names}; Mao et al. 1997)"))

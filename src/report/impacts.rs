@@ -44,9 +44,17 @@ pub struct RegimeMap {
     pub samples: Vec<ImpactSample>,
     /// Mundo et al.'s splashing threshold, as (We, Oh) points.
     pub splash: Vec<(f64, f64)>,
-    /// For each distinct contact angle of the scene's surfaces (degrees, with the surfaces
-    /// that have it), the smallest We at which droplets bounce, as (We, Oh) points.
-    pub bounce: Vec<(f64, String, Vec<(f64, f64)>)>,
+    /// For each distinct contact angle of the scene's surfaces, where droplets bounce.
+    pub bounce: Vec<BounceLine>,
+}
+
+/// The smallest We at which droplets bounce at one contact angle, as (We, Oh) points.
+#[derive(Debug)]
+pub struct BounceLine {
+    pub contact_angle_deg: f64,
+    /// The patterns of the surfaces with that angle.
+    pub surfaces: String,
+    pub points: Vec<(f64, f64)>,
 }
 
 pub fn figures(scene: &Scene, world: &World, books: &Books) -> Option<ImpactFigures> {
@@ -111,9 +119,10 @@ pub fn regime_map(scene: &Scene, books: &Books) -> Option<RegimeMap> {
     }
     let bounce = angles
         .into_iter()
-        .map(|(theta, names)| {
-            let line = ohs.iter().filter_map(|&oh| Some((bounce_weber(oh, theta)?, oh))).collect();
-            (theta, names, line)
+        .map(|(theta, surfaces)| BounceLine {
+            contact_angle_deg: theta,
+            surfaces,
+            points: ohs.iter().filter_map(|&oh| Some((bounce_weber(oh, theta)?, oh))).collect(),
         })
         .collect();
     Some(RegimeMap { samples, splash, bounce })

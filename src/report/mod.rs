@@ -24,7 +24,7 @@ pub use drift::{
 pub use droplets::DropletRow;
 pub use films::{Film, FilmRow};
 pub use ground::{GroundCell, GroundDeposit, GroundFigures};
-pub use impacts::{ImpactFigures, RegimeMap, TargetImpacts};
+pub use impacts::{BounceLine, ImpactFigures, RegimeMap, TargetImpacts};
 pub use leaves::{CanopyFigures, OrganRow, PlantFigures, RankRow, organ_rows, rank_rows};
 pub use spectrum::Spectrum;
 pub use transverse::{Gutter, TransverseProfile};
