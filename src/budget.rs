@@ -12,7 +12,8 @@ use crate::Vec3;
 use crate::report::{DropletRow, FilmRow, GroundCell};
 use crate::scene::Scene;
 use crate::spray::{
-    Birth, Books, OrganBook, Outcome, SpectrumClass, Tally, TriangleDeposit, Volume, VolumeSquared,
+    Birth, Books, OrganBook, Outcome, Rebounds, SpectrumClass, Tally, TriangleDeposit, Volume,
+    VolumeSquared,
 };
 use std::mem::size_of;
 
@@ -52,6 +53,11 @@ impl Footprint {
             .iter()
             .map(|t| t.shape.vertex_count() * if t.shape.canopy().is_some() { 2 } else { 1 })
             .sum();
+        // What reached each organ, and what left it at impacts when they are judged; its
+        // runoff's two accounts (in the merged book only, counted in every book here).
+        let per_organ = size_of::<OrganBook>()
+            + if scene.impacts.judged { size_of::<Rebounds>() } else { 0 }
+            + if scene.impacts.runs_off() { 2 * size_of::<Volume>() } else { 0 };
         // Kept droplets, the copy a merge makes of them, and their rows in the report.
         let per_droplet = 2 * size_of::<(Birth, Outcome)>() + size_of::<DropletRow>() + 16;
         // The world's mesh, boxes, areas and maps; the books; the report's film rows with
@@ -122,11 +128,7 @@ impl Footprint {
                     count: vertices,
                     bytes: vertices * size_of::<Vec3>() as u64,
                 },
-                Need {
-                    what: "organs",
-                    count: organs,
-                    bytes: organs * books * size_of::<OrganBook>() as u64,
-                },
+                Need { what: "organs", count: organs, bytes: organs * books * per_organ as u64 },
                 Need { what: "books", count: books, bytes: books * distributions },
                 Need {
                     what: "ground cells",

@@ -4,14 +4,28 @@
 
 mod common;
 
-use common::{manifest, on_threads, write};
+use common::{dropcast, manifest, on_threads, stderr, write};
 use dropcast::scene::read_scene;
 use dropcast::spray::{Books, Volume, simulate};
-use std::path::Path;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+/// The books of [`scene_file`]'s scene.
+fn scene(dir: &Path, model: &str, surface: &str, sigma_n_m: f64, spray_time_s: f64) -> Books {
+    let scene = read_scene(&scene_file(dir, model, surface, sigma_n_m, spray_time_s)).unwrap();
+    let world = scene.world();
+    simulate(&scene, &world, &|_| {})
+}
 
 /// An upper leaf tilted 40 degrees under the fitted 110-03 at 0.8 m, and a flat lower leaf
 /// under its low edge; `surface` is the `[[impacts.surfaces]]` entry's body.
-fn scene(dir: &Path, model: &str, surface: &str, sigma_n_m: f64, spray_time_s: f64) -> Books {
+fn scene_file(
+    dir: &Path,
+    model: &str,
+    surface: &str,
+    sigma_n_m: f64,
+    spray_time_s: f64,
+) -> PathBuf {
     let (c, s) = (40f64.to_radians().cos() * 0.1, 40f64.to_radians().sin() * 0.1);
     let leaves = format!(
         "o upper\nv {} -0.1 {}\nv {} -0.1 {}\nv {} 0.1 {}\nv {} 0.1 {}\nf 1 2 3 4\n\
@@ -59,10 +73,7 @@ organs = "*"
         manifest().join("assets/nozzles/11003-3bar-fitted.toml").display(),
         model_file.display()
     );
-    let path = write(dir, "leaves.toml", &text);
-    let scene = read_scene(&path).unwrap();
-    let world = scene.world();
-    simulate(&scene, &world, &|_| {})
+    write(dir, "leaves.toml", &text)
 }
 
 /// The dose the upper leaf (organ 0) kept, bounced off, and what the run emitted.
@@ -135,4 +146,26 @@ fn the_seed_model_keeps_every_droplet_that_touches() {
     let b = scene(dir.path(), "stays", "wettability = \"superhydrophobic\"", 0.072, 0.5);
     assert!(b.impacts.is_none() && b.runoff.is_none());
     assert_eq!(b.daughters.droplets, 0);
+}
+
+#[test]
+fn a_run_writes_the_regimes_and_ranks_and_set_turns_the_judging_off() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = scene_file(dir.path(), "outcomes", "wettability = \"difficult\"", 0.072, 0.5);
+    let summary = |out: &Path, set: &[&str]| -> Value {
+        let r = dropcast()
+            .args(["run".as_ref(), scene.as_os_str(), "--out".as_ref(), out.as_os_str()])
+            .args(set)
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "{}", stderr(&r));
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+    };
+    let judged = dir.path().join("judged");
+    let s = summary(&judged, &[]);
+    assert!(s["impacts"]["targets"]["leaves"]["bounced_fraction"].as_f64().unwrap() > 0.0);
+    assert!(judged.join("impacts.svg").is_file() && judged.join("ranks.csv").is_file());
+    let stays = dir.path().join("stays");
+    let s = summary(&stays, &["--set", "impacts.model=stays"]);
+    assert!(s.get("impacts").is_none() && !stays.join("impacts.svg").exists());
 }

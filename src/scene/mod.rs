@@ -421,6 +421,7 @@ impl Scene {
                 bands: f.mast_bands as usize,
             }),
             impacts: self.impacts.judged,
+            droplets: self.droplets,
         }
     }
 

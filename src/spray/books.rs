@@ -685,19 +685,22 @@ pub enum RegimeKind {
 pub struct ImpactBook {
     pub targets: Vec<Rebounds>,
     pub organs: Vec<Rebounds>,
-    /// Every impact of the droplets numbered below [`IMPACT_SAMPLES`], in their order.
+    /// Every impact of every `sample_every`-th droplet, in their order: about
+    /// [`IMPACT_SAMPLES`] droplets spread over the whole run.
     pub samples: Vec<ImpactSample>,
+    sample_every: u32,
 }
 
-/// The droplets whose impacts are drawn on the figure of the regimes.
-pub const IMPACT_SAMPLES: u32 = 4000;
+/// About how many droplets' impacts are drawn on the figure of the regimes.
+pub const IMPACT_SAMPLES: u32 = 8000;
 
 impl ImpactBook {
-    fn new(targets: usize, organs: usize) -> Self {
+    fn new(targets: usize, organs: usize, droplets: usize) -> Self {
         Self {
             targets: vec![Rebounds::default(); targets],
             organs: vec![Rebounds::default(); organs],
             samples: Vec::new(),
+            sample_every: droplets.div_ceil(IMPACT_SAMPLES as usize).max(1) as u32,
         }
     }
 
@@ -751,6 +754,8 @@ pub struct BookLayout {
     pub deposition: Option<DepositionLayout>,
     /// Book what impacts do: when the scene judges them.
     pub impacts: bool,
+    /// Droplets the run flies.
+    pub droplets: usize,
 }
 
 /// The liquid as the droplets met their fates, and what evaporated on the way. The other
@@ -842,7 +847,9 @@ impl Books {
             drift: layout.drift.as_ref().map(DriftBook::new),
             deposition: layout.deposition.as_ref().map(|d| DepositionBook::new(d, layout.targets)),
             daughters: Tally::default(),
-            impacts: layout.impacts.then(|| ImpactBook::new(layout.targets, layout.organs)),
+            impacts: layout
+                .impacts
+                .then(|| ImpactBook::new(layout.targets, layout.organs, layout.droplets)),
             runoff: None,
             work: Work::default(),
             droplets: layout.keep_droplets.then(Vec::new),
@@ -928,7 +935,8 @@ impl Books {
             self.work.stopped.add(v);
         }
         if let Some(droplets) = &mut self.droplets {
-            droplets.push((*birth, *outcome));
+            // A splash's pieces each get a row under their droplet's number, with their dose.
+            droplets.push((Birth { volume: v, ..*birth }, *outcome));
         }
     }
 
@@ -969,7 +977,7 @@ impl Books {
             self.daughters.volume += parcel.dose.saturating_sub(kept);
             self.daughters.droplets += daughters as u64;
         }
-        if birth.index < IMPACT_SAMPLES {
+        if birth.index % book.sample_every == 0 {
             book.samples.push(ImpactSample {
                 droplet: birth.index,
                 weber: outcome.weber,
@@ -1096,6 +1104,7 @@ mod tests {
             drift: None,
             deposition: None,
             impacts: false,
+            droplets: 1000,
         }
     }
 

@@ -119,7 +119,7 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
         &self,
         birth: &Birth,
         droplet: Droplet,
-        ledger: &mut impl Ledger,
+        ledger: &mut dyn Ledger,
         crossings: &mut Vec<CurtainCrossing>,
     ) {
         let mut parcel = Parcel::of(birth);
