@@ -940,44 +940,39 @@ impl Books {
         }
     }
 
-    /// Books one impact: what leaves the surface, and the figure's sample.
+    /// Books one impact: the dose `thrown` off the surface, and the figure's sample.
     pub fn record_impact(
         &mut self,
         birth: &Birth,
-        parcel: &Parcel,
         impact: &Impact,
         outcome: &ImpactOutcome,
+        thrown: Volume,
     ) {
         let Some(book) = &mut self.impacts else { return };
+        let organ = (impact.organ != NO_ORGAN).then_some(impact.organ as usize);
         let regime = match outcome.regime {
             Regime::Adheres => RegimeKind::Adheres,
             Regime::Bounces { .. } => RegimeKind::Bounces,
-            Regime::Shatters { .. } => RegimeKind::Shatters,
+            Regime::Shatters { daughters } => {
+                let daughters = Tally { volume: thrown, droplets: daughters as u64 };
+                self.daughters.merge(&daughters);
+                RegimeKind::Shatters
+            }
         };
-        let mut rebounds = [Some(impact.target as usize), None];
-        if impact.organ != NO_ORGAN {
-            rebounds[1] = Some(impact.organ as usize);
-        }
-        for (k, at) in rebounds.into_iter().enumerate() {
-            let Some(at) = at else { continue };
-            let r = if k == 0 { &mut book.targets[at] } else { &mut book.organs[at] };
+        let surfaces = [Some(&mut book.targets[impact.target as usize])]
+            .into_iter()
+            .chain([organ.map(|o| &mut book.organs[o])]);
+        for r in surfaces.flatten() {
             match outcome.regime {
                 Regime::Adheres => {}
-                Regime::Bounces { .. } => r.bounced.add(parcel.dose),
+                Regime::Bounces { .. } => r.bounced.add(thrown),
                 Regime::Shatters { daughters } => {
-                    let (kept, _) = parcel.split(crate::physics::SHATTER_RETAINED, daughters);
-                    r.shattered.volume += parcel.dose.saturating_sub(kept);
-                    r.shattered.droplets += daughters as u64;
+                    r.shattered.merge(&Tally { volume: thrown, droplets: daughters as u64 });
                     r.shatters += 1;
                 }
             }
         }
-        if let Regime::Shatters { daughters } = outcome.regime {
-            let (kept, _) = parcel.split(crate::physics::SHATTER_RETAINED, daughters);
-            self.daughters.volume += parcel.dose.saturating_sub(kept);
-            self.daughters.droplets += daughters as u64;
-        }
-        if birth.index % book.sample_every == 0 {
+        if birth.index.is_multiple_of(book.sample_every) {
             book.samples.push(ImpactSample {
                 droplet: birth.index,
                 weber: outcome.weber,

@@ -4,7 +4,7 @@
 //! flight: a droplet that bounces flies on, a splash's daughters fly after it).
 
 use super::impact::{Impact, ImpactModel, ImpactOutcome};
-use super::{Birth, Fate, Outcome, Parcel};
+use super::{Birth, Fate, Outcome, Parcel, Volume};
 use crate::Vec3;
 use crate::geometry::{Contact, Crossing, CurtainCrossing, World};
 use crate::physics::{
@@ -99,7 +99,7 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
     pub fn fly(&self, birth: &Birth, droplet: Droplet) -> Outcome {
         struct Last(Option<Outcome>);
         impl Ledger for Last {
-            fn impact(&mut self, _: &Parcel, _: &Impact, _: &ImpactOutcome) {}
+            fn impact(&mut self, _: &Parcel, _: &Impact, _: &ImpactOutcome, _: Volume) {}
             fn end(&mut self, _: &Parcel, outcome: &Outcome, crossings: &mut Vec<CurtainCrossing>) {
                 self.0 = Some(*outcome);
                 crossings.clear();
@@ -134,18 +134,24 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
                     if parcel.impacts > MAX_IMPACTS {
                         outcome.regime = Regime::Adheres;
                     }
-                    ledger.impact(&parcel, &hit.impact, &outcome);
                     match outcome.regime {
-                        Regime::Adheres => flight.stays(&hit),
+                        Regime::Adheres => {
+                            ledger.impact(&parcel, &hit.impact, &outcome, Volume::default());
+                            flight.stays(&hit)
+                        }
                         Regime::Bounces { rebound_m_s } => {
+                            ledger.impact(&parcel, &hit.impact, &outcome, parcel.dose);
                             flight.leave(&hit, hit.impact.bounced_m_s(rebound_m_s));
                             continue;
                         }
                         Regime::Shatters { daughters } => {
                             let share = (1.0 - SHATTER_RETAINED) / daughters as f64;
                             let (kept, doses) = parcel.split(SHATTER_RETAINED, daughters);
+                            let thrown = parcel.dose.saturating_sub(kept);
+                            ledger.impact(&parcel, &hit.impact, &outcome, thrown);
                             for (k, dose) in (0..daughters).zip(doses) {
-                                // Stream 0 of the upper half is the droplet's own.
+                                // A droplet's stream is its number; its daughters' streams
+                                // add theirs, in the order they are launched, above 2^32.
                                 streams += 1;
                                 let stream = u64::from(birth.index) | (streams << 32);
                                 let mut daughter = flight.daughter(&hit, share, stream);
@@ -234,8 +240,10 @@ const LIFT_M: f64 = 1e-6;
 
 /// Who is told what a flight does.
 pub trait Ledger {
-    /// A parcel met a surface, with the outcome it will have.
-    fn impact(&mut self, parcel: &Parcel, impact: &Impact, outcome: &ImpactOutcome);
+    /// A parcel met a surface, with the outcome it will have; `thrown` is the dose that
+    /// leaves the surface (the whole parcel's when it bounces, its daughters' when it
+    /// shatters).
+    fn impact(&mut self, parcel: &Parcel, impact: &Impact, outcome: &ImpactOutcome, thrown: Volume);
     /// A parcel met its fate; `crossings` holds the curtains it crossed, to be emptied.
     fn end(&mut self, parcel: &Parcel, outcome: &Outcome, crossings: &mut Vec<CurtainCrossing>);
 }

@@ -1,8 +1,9 @@
 //! A run, in named stages: births (the nozzles' droplets, drawn on demand) -> flights (steps
 //! of the composed terms) -> contact (the world) -> impact (the impact model) -> books (exact
-//! accumulators of every reported figure) -> runoff (films a leaf cannot hold drip off). Droplets stream through the threads in blocks;
-//! nothing per droplet is kept unless the scene asks for it, so memory does not grow with
-//! the droplet count. The stepping core does no I/O; progress is reported through a callback.
+//! accumulators of every reported figure) -> runoff (films a leaf cannot hold drip off).
+//! Droplets stream through the threads in blocks; nothing per droplet is kept unless the
+//! scene asks for it, so memory does not grow with the droplet count. The stepping core does
+//! no I/O; progress is reported through a callback.
 
 mod births;
 mod books;
@@ -88,7 +89,7 @@ impl Parcel {
     }
 }
 
-/// Where a droplet ended. Every droplet has exactly one.
+/// Where a parcel ended (a droplet, or a piece of a splash). Every parcel has exactly one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Fate {
     Deposited {
@@ -264,8 +265,8 @@ struct Booking<'b> {
 }
 
 impl Ledger for Booking<'_> {
-    fn impact(&mut self, parcel: &Parcel, impact: &Impact, outcome: &ImpactOutcome) {
-        self.books.record_impact(self.birth, parcel, impact, outcome);
+    fn impact(&mut self, _: &Parcel, impact: &Impact, outcome: &ImpactOutcome, thrown: Volume) {
+        self.books.record_impact(self.birth, impact, outcome, thrown);
     }
 
     fn end(&mut self, parcel: &Parcel, outcome: &Outcome, crossings: &mut Vec<CurtainCrossing>) {
