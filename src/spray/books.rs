@@ -1163,6 +1163,18 @@ mod tests {
     }
 
     #[test]
+    fn a_volume_splits_into_parts_that_add_up_to_it_exactly() {
+        let v = Volume::from_m3(1.234_567_891e-9);
+        for n in [1, 2, 3, 7, 16] {
+            let parts: Vec<Volume> = v.parts(n).collect();
+            assert_eq!(parts.len(), n as usize);
+            assert_eq!(parts.iter().fold(Volume::default(), |a, &p| a + p), v);
+            let (lo, hi) = (parts.iter().min().unwrap(), parts.iter().max().unwrap());
+            assert!(hi.saturating_sub(*lo) <= Exact(1, PhantomData));
+        }
+    }
+
+    #[test]
     fn quantiles_of_a_histogram_interpolate_within_their_bin() {
         let mut h = Histogram::with_floor(0.0, 1.0, 4, -1.0);
         let v = Volume::from_m3(1e-9);
