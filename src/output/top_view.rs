@@ -82,8 +82,7 @@ fn figure(
     let size = (pixels.0.len() as f64, pixels.1.len() as f64);
     let (raster, reduced) = within_budget(budget, x, y, size, triangles);
     let (image, tests) = raster.draw(triangles, deposit, scale);
-    let mut png = Vec::new();
-    image.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)?;
+    let png = image.png()?;
     // Right after the background, so that everything plotters drew lies above the map.
     let at = svg
         .find("<rect")
@@ -101,7 +100,7 @@ fn figure(
             base64::engine::general_purpose::STANDARD.encode(&png)
         ),
     );
-    let view = TopView { width_px: image.width(), height_px: image.height(), reduced };
+    let view = TopView { width_px: image.width, height_px: image.height, reduced };
     Ok((svg, view, tests))
 }
 
@@ -303,23 +302,18 @@ impl Raster {
     }
 
     /// The map, white outside the triangles, and the number of pixel tests made.
-    fn draw(
-        &self,
-        triangles: &[[Vec3; 3]],
-        deposit: &[f64],
-        scale: &Scale,
-    ) -> (image::RgbImage, u64) {
-        let mut image = image::RgbImage::from_pixel(self.w, self.h, image::Rgb([255, 255, 255]));
+    fn draw(&self, triangles: &[[Vec3; 3]], deposit: &[f64], scale: &Scale) -> (Image, u64) {
+        let mut image = Image::white(self.w, self.h);
         let mut top = vec![f64::NEG_INFINITY; (self.w * self.h) as usize];
         let mut tests = 0;
         for (t, &value) in triangles.iter().zip(deposit) {
             let Some(p) = self.project(t) else { continue };
-            let colour = image::Rgb(scale.colour(value));
+            let colour = scale.colour(value);
             let mut paint = |x: u32, y: u32, z: f64| {
                 let k = (y * self.w + x) as usize;
                 if z > top[k] {
                     top[k] = z;
-                    image.put_pixel(x, y, colour);
+                    image.rgb[k] = colour;
                 }
             };
             let (cols, rows) = self.bounds(&p);
@@ -355,6 +349,28 @@ impl Raster {
     }
 }
 
+/// The map's pixels, row by row from the top.
+struct Image {
+    width: u32,
+    height: u32,
+    rgb: Vec<[u8; 3]>,
+}
+
+impl Image {
+    fn white(width: u32, height: u32) -> Self {
+        Self { width, height, rgb: vec![[255; 3]; (width * height) as usize] }
+    }
+
+    fn png(&self) -> Result<Vec<u8>, png::EncodingError> {
+        let mut bytes = Vec::new();
+        let mut encoder = png::Encoder::new(&mut bytes, self.width, self.height);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.write_header()?.write_image_data(self.rgb.as_flattened())?;
+        Ok(bytes)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -374,7 +390,7 @@ mod tests {
     }
 
     /// Checks that `svg` is well-formed tag by tag and returns the PNG embedded in it.
-    fn embedded_png(svg: &str) -> image::RgbImage {
+    fn embedded_png(svg: &str) -> Image {
         let mut open = Vec::new();
         for tag in svg.split('<').skip(1).map(|t| &t[..t.find('>').expect("unclosed tag")]) {
             let name = |t: &str| t.split([' ', '/', '\n']).next().unwrap().to_string();
@@ -390,9 +406,22 @@ mod tests {
         let (_, rest) = rest.split_once("href=\"data:image/png;base64,").expect("no PNG href");
         let png =
             base64::engine::general_purpose::STANDARD.decode(&rest[..rest.find('"').unwrap()]);
-        image::load_from_memory_with_format(&png.unwrap(), image::ImageFormat::Png)
-            .unwrap()
-            .to_rgb8()
+        let mut reader = png::Decoder::new(std::io::Cursor::new(png.unwrap())).read_info().unwrap();
+        let mut bytes = vec![0; reader.output_buffer_size().unwrap()];
+        let frame = reader.next_frame(&mut bytes).unwrap();
+        assert_eq!(
+            (frame.color_type, frame.bit_depth),
+            (png::ColorType::Rgb, png::BitDepth::Eight)
+        );
+        let rgb =
+            bytes[..frame.buffer_size()].chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
+        Image { width: frame.width, height: frame.height, rgb }
+    }
+
+    impl Image {
+        fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
+            self.rgb[(y * self.width + x) as usize]
+        }
     }
 
     #[test]
@@ -405,13 +434,13 @@ mod tests {
                 figure(&triangles, &[0.0, 0.0, 2.0, 2.0], &scale(kind), "test", WORK_BUDGET)
                     .unwrap();
             let png = embedded_png(&svg);
-            assert_eq!((png.width(), png.height()), (view.width_px, view.height_px));
+            assert_eq!((png.width, png.height), (view.width_px, view.height_px));
             assert!(!view.reduced);
             assert!((990..=1010).contains(&view.width_px), "{view:?}");
             assert!(view.height_px.abs_diff(view.width_px / 2) <= 10, "{view:?}");
             let (w, h) = (view.width_px, view.height_px);
-            assert_eq!(png.get_pixel(w / 10, h / 2).0, NO_DEPOSIT);
-            assert_eq!(png.get_pixel(w / 2, h / 2).0, viridis(1.0));
+            assert_eq!(png.pixel(w / 10, h / 2), NO_DEPOSIT);
+            assert_eq!(png.pixel(w / 2, h / 2), viridis(1.0));
             let image_at = svg.find("<image").unwrap();
             for label in ["x, m", "y, m", "deposit, uL/cm2", "no deposit", "test"] {
                 let at = svg.find(label).unwrap_or_else(|| panic!("no {label}"));
@@ -453,7 +482,7 @@ mod tests {
                 figure(&triangles, &deposit, &scale(ScaleKind::Log), "degenerate", WORK_BUDGET)
                     .unwrap();
             let png = embedded_png(&svg);
-            assert_eq!((png.width(), png.height()), (view.width_px, view.height_px));
+            assert_eq!((png.width, png.height), (view.width_px, view.height_px));
         }
     }
 
@@ -474,7 +503,7 @@ mod tests {
         // Reduced just enough: it uses more than half the budget.
         assert!(tests as f64 > 0.5 * BUDGET as f64, "{tests} tests");
         let png = embedded_png(&svg);
-        assert_eq!(png.get_pixel(view.width_px / 2, view.height_px / 2).0, viridis(1.0));
+        assert_eq!(png.pixel(view.width_px / 2, view.height_px / 2), viridis(1.0));
     }
 
     #[test]
@@ -487,7 +516,7 @@ mod tests {
             figure(&triangles, &[0.0, 2.0], &scale(ScaleKind::Linear), "tiny", WORK_BUDGET)
                 .unwrap();
         let png = embedded_png(&svg);
-        let hit = png.pixels().filter(|p| p.0 == viridis(1.0)).count();
+        let hit = png.rgb.iter().filter(|&&p| p == viridis(1.0)).count();
         assert_eq!(hit, 1, "{view:?}");
     }
 
