@@ -12,6 +12,8 @@ pub const TOML_LIMIT_BYTES: u64 = 16 << 20;
 pub const OBJ_LIMIT_BYTES: u64 = 2 << 30;
 /// The largest plant architecture table (CSV): a plant has tens of rows.
 pub const TABLE_LIMIT_BYTES: u64 = 16 << 20;
+/// The largest shard's books: a shard of a canopy of 10^8 triangles, every one hit.
+pub const SHARD_BOOKS_LIMIT_BYTES: u64 = 64 << 30;
 /// The largest instrument export (one VisiSize particle file, or a plain CSV of droplets).
 pub const MEASUREMENT_LIMIT_BYTES: u64 = 1 << 30;
 

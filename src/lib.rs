@@ -38,3 +38,18 @@ pub mod sweep;
 
 /// The crate's vector type: parry 0.31 is built on glam, so we use its `DVec3` throughout.
 pub use parry3d_f64::glamx::DVec3 as Vec3;
+
+/// A [`Vec3`] in serde formats as its three components (parry's glam is built without
+/// serde).
+mod vec3_serde {
+    use super::Vec3;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &Vec3, s: S) -> Result<S::Ok, S::Error> {
+        v.to_array().serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec3, D::Error> {
+        <[f64; 3]>::deserialize(d).map(Vec3::from_array)
+    }
+}

@@ -43,6 +43,22 @@ enum Command {
         /// `impacts.model=stays` or `liquid.surface_tension_n_m=0.03`). Repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         settings: Vec<String>,
+        /// Fly only shard I of N (I from 0, as Slurm array and Kubernetes job indices
+        /// count) and write its books to the output folder, for `dropcast merge`.
+        #[arg(long, value_name = "I/N", value_parser = shard)]
+        shard: Option<spray::Shard>,
+        #[command(flatten)]
+        memory: MemoryArgs,
+    },
+    /// Combine the shards of a run (`run --shard I/N`) into the outputs of the whole run,
+    /// the same to the bit as a single run's.
+    Merge {
+        /// The shards' output folders, every shard of the run once.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Output folder, as for `run`.
+        #[arg(long)]
+        out: PathBuf,
         #[command(flatten)]
         memory: MemoryArgs,
     },
@@ -276,9 +292,13 @@ fn parse_vector(s: &str) -> Result<Vec3, String> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { scene, out, droplets, seed, settings, memory } => {
+        Command::Run { scene, out, droplets, seed, settings, shard: None, memory } => {
             run(&scene, &out, (droplets, seed, &settings), &memory)
         }
+        Command::Run { scene, out, droplets, seed, settings, shard: Some(shard), memory } => {
+            run_shard(&scene, &out, (droplets, seed, &settings), shard, &memory)
+        }
+        Command::Merge { shards, out, memory } => merge(&shards, &out, &memory),
         Command::Sweep(args) => sweep(&args),
         Command::Check { scene, memory } => check(&scene, &memory),
         Command::Trace(args) => trace(&args),
@@ -422,27 +442,43 @@ fn fits(scene: &Path, footprint: &Footprint, limit: Option<u64>) -> Result<(), F
     }
 }
 
-fn run(
+/// The scene of a run, checked against the memory available, its warnings printed, and its
+/// output folder claimed.
+fn prepare_run(
     path: &Path,
     out: &Path,
     (droplets, seed, settings): (Option<usize>, Option<u64>, &[String]),
     memory: &MemoryArgs,
-) -> Result<(), Failure> {
+) -> Result<(Scene, OutputFolder), Failure> {
     let scene = load_with(path, settings, droplets, seed)?;
     fits(path, &Footprint::of_run(&scene, rayon::current_num_threads()), memory_limit(memory)?)?;
     for w in survey(&scene).warnings {
         warn(&w);
     }
     let folder = OutputFolder::claim(out, scene.inputs())?;
-    let reference = scene.with_reference_nozzle();
-    let runs = 1 + reference.is_some() as u64;
-    let bar = ProgressBar::new(runs * scene.droplets() as u64).with_style(
+    Ok((scene, folder))
+}
+
+fn progress_bar(droplets: usize) -> ProgressBar {
+    ProgressBar::new(droplets as u64).with_style(
         ProgressStyle::with_template(
             "{elapsed_precise} [{bar:40}] {pos}/{len} droplets ({per_sec}, eta {eta})",
         )
         .expect("valid template")
         .progress_chars("=> "),
-    );
+    )
+}
+
+fn run(
+    path: &Path,
+    out: &Path,
+    args: (Option<usize>, Option<u64>, &[String]),
+    memory: &MemoryArgs,
+) -> Result<(), Failure> {
+    let (scene, folder) = prepare_run(path, out, args, memory)?;
+    let reference = scene.with_reference_nozzle();
+    let runs = 1 + reference.is_some() as usize;
+    let bar = progress_bar(runs * scene.droplets());
     let start = Instant::now();
     let world = scene.world();
     for w in motion_warnings(&scene, world.bodies()) {
@@ -465,6 +501,11 @@ fn run(
     }
     bar.finish_and_clear();
     dropcast::output::write_run(folder, &report)?;
+    finished(&scene, &report, out)
+}
+
+/// What a finished run prints: its figures, and a warning for droplets stopped early.
+fn finished(scene: &Scene, report: &dropcast::report::Report, out: &Path) -> Result<(), Failure> {
     let s = &report.summary;
     let n = &s.numerics;
     if n.droplets_stopped_at_step_limit > 0 {
@@ -487,6 +528,152 @@ fn run(
         100.0 * s.fates.airborne.fraction,
         out.display()
     )
+}
+
+/// `--shard I/N`: shard I of N, from 0.
+fn shard(text: &str) -> Result<spray::Shard, String> {
+    let bad = || format!("`{text}`: give I/N, shard I (from 0) of N, e.g. 0/8");
+    let (i, n) = text.split_once('/').ok_or_else(bad)?;
+    let (i, n) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    spray::Shard::new(i, n).ok_or_else(|| {
+        format!("`{text}`: shard {i} of {n} does not exist: I counts from 0 to N - 1")
+    })
+}
+
+/// A hash of the bytes of the files a scene read (FNV-1a, 64 bits): stable across builds and
+/// machines, so that a merge can tell that the shards read the same files.
+fn inputs_fingerprint(scene: &Scene) -> Result<String, Failure> {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for path in scene.inputs() {
+        let bytes = dropcast::input::read_bounded(path, dropcast::input::OBJ_LIMIT_BYTES)
+            .map_err(|e| Failure::Input(format!("{}: cannot read: {e}", path.display())))?;
+        for &b in path.as_os_str().as_encoded_bytes().iter().chain([&0u8]).chain(&bytes) {
+            hash = (hash ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    Ok(format!("{hash:016x}"))
+}
+
+/// `run --shard`: flies the shard's droplets (and the reference nozzle's) and writes their
+/// books, which `merge` settles and reports.
+fn run_shard(
+    path: &Path,
+    out: &Path,
+    args: (Option<usize>, Option<u64>, &[String]),
+    shard: spray::Shard,
+    memory: &MemoryArgs,
+) -> Result<(), Failure> {
+    let (scene, folder) = prepare_run(path, out, args, memory)?;
+    let path = std::path::absolute(path)
+        .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
+    let inputs_fingerprint = inputs_fingerprint(&scene)?;
+    let reference = scene.with_reference_nozzle();
+    let droplets_flown = shard.droplets(scene.droplets());
+    let bar = progress_bar((1 + reference.is_some() as usize) * droplets_flown);
+    let start = Instant::now();
+    let fly = |scene: &Scene| {
+        let world = scene.world();
+        spray::fly(scene, &world, shard, &|n| bar.inc(n as u64))
+    };
+    let books = fly(&scene);
+    let reference = reference.as_ref().map(fly);
+    bar.finish_and_clear();
+    let (droplets, seed, settings) = args;
+    let manifest = dropcast::output::ShardManifest {
+        scene: path,
+        settings: settings.to_vec(),
+        droplets,
+        seed,
+        inputs_fingerprint,
+        shard,
+        droplets_flown,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        threads: rayon::current_num_threads(),
+    };
+    let books = dropcast::output::ShardBooks { books, reference };
+    dropcast::output::write_shard(folder, &manifest, &books)?;
+    say!(
+        "{}: shard {} of {}, {} droplets in {:.2} s; books in {}",
+        scene.name(),
+        shard.index(),
+        shard.count(),
+        droplets_flown,
+        manifest.wall_time_s,
+        out.display()
+    )
+}
+
+/// `merge`: the shards' books added up, settled and reported as the whole run's.
+fn merge(dirs: &[PathBuf], out: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
+    let read = |dir: &PathBuf| {
+        dropcast::output::read_shard(dir).map_err(|e| Failure::Input(e.to_string()))
+    };
+    let (first, mut merged) = read(&dirs[0])?;
+    let count = first.shard.count() as usize;
+    let mut from: Vec<Option<&Path>> = vec![None; count];
+    let (mut wall_time_s, mut threads) = (0.0, 0);
+    for (k, dir) in dirs.iter().enumerate() {
+        let (manifest, books) = if k == 0 {
+            (first.clone(), None)
+        } else {
+            let (m, b) = read(dir)?;
+            (m, Some(b))
+        };
+        if !manifest.same_run(&first) {
+            return Err(Failure::Input(format!(
+                "{} is a shard of another run than {} (scene, settings, input files or shard count differ)",
+                dir.display(),
+                dirs[0].display()
+            )));
+        }
+        let i = manifest.shard.index() as usize;
+        if let Some(other) = from[i].replace(dir) {
+            return Err(Failure::Input(format!(
+                "{} and {} are both shard {i} of {count}",
+                other.display(),
+                dir.display()
+            )));
+        }
+        wall_time_s += manifest.wall_time_s;
+        threads = threads.max(manifest.threads);
+        if let Some(b) = books {
+            merged.books = merged.books.merge(b.books);
+            merged.reference = merged.reference.zip(b.reference).map(|(a, b)| a.merge(b));
+        }
+    }
+    if let Some(i) = from.iter().position(Option::is_none) {
+        return Err(Failure::Input(format!(
+            "shard {i} of {count} is missing: give the folders of all {count} shards"
+        )));
+    }
+    let scene = load_with(&first.scene, &first.settings, first.droplets, first.seed)?;
+    if inputs_fingerprint(&scene)? != first.inputs_fingerprint {
+        return Err(Failure::Input(format!(
+            "the files of {} changed since its shards ran: run the shards again",
+            first.scene.display()
+        )));
+    }
+    fits(&first.scene, &Footprint::of_run(&scene, 1), memory_limit(memory)?)?;
+    let mut inputs = scene.inputs().to_vec();
+    inputs.extend(
+        dirs.iter().flat_map(|d| [d.join(dropcast::output::BOOKS_FILE), d.join("shard.json")]),
+    );
+    let folder = OutputFolder::claim(out, &inputs)?;
+    let world = scene.world();
+    let books = spray::settle(&scene, &world, merged.books);
+    // The shards' flight times added up: what the run cost, wherever it ran.
+    let timing = dropcast::report::Timing { wall_time_s, threads };
+    let mut report = dropcast::report::report(&scene, &world, &books, timing);
+    drop((world, books));
+    if let (Some(reference), Some(books)) = (scene.with_reference_nozzle(), merged.reference) {
+        let world = reference.world();
+        let books = spray::settle(&reference, &world, books);
+        if let Some(curve) = dropcast::report::drift_curve(&reference, &books) {
+            report.compare_with_reference(curve);
+        }
+    }
+    dropcast::output::write_run(folder, &report)?;
+    finished(&scene, &report, out)
 }
 
 fn sweep(a: &SweepArgs) -> Result<(), Failure> {

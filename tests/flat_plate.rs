@@ -1,6 +1,8 @@
 //! The seed's validation case run as a user runs it: `dropcast run` on the committed scenes,
 //! on the fitted nozzle model and on the seed's own setup.
 
+mod common;
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -127,28 +129,9 @@ fn results_do_not_depend_on_the_thread_count() {
     let headwind = scene("flat-plate-500mm-headwind.toml");
     run(&headwind, &one, "1");
     run(&headwind, &two, "2");
-    let mut files: Vec<_> =
-        std::fs::read_dir(&one).unwrap().map(|e| e.unwrap().file_name()).collect();
-    files.sort();
     // Seven outputs and the marker that lists them.
-    assert_eq!(files.len(), 8);
-    for name in files {
-        let (a, b) =
-            (std::fs::read(one.join(&name)).unwrap(), std::fs::read(two.join(&name)).unwrap());
-        if name == "summary.json" {
-            // Everything but the timing fields must agree to the bit.
-            let strip = |bytes: &[u8]| {
-                let mut v: Value = serde_json::from_slice(bytes).unwrap();
-                for key in ["wall_time_s", "droplets_per_s", "threads"] {
-                    v.as_object_mut().unwrap().remove(key);
-                }
-                v
-            };
-            assert_eq!(strip(&a), strip(&b));
-        } else {
-            assert!(a == b, "{name:?} differs between 1 and 2 threads");
-        }
-    }
+    assert_eq!(common::listing(&one).len(), 8);
+    common::same_outputs(&one, &two, "1 and 2 threads");
 }
 
 #[test]

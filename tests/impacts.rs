@@ -6,7 +6,7 @@ mod common;
 
 use common::{dropcast, manifest, on_threads, stderr, write};
 use dropcast::scene::read_scene;
-use dropcast::spray::{Books, Volume, simulate};
+use dropcast::spray::{Books, Shard, Volume, fly, settle, simulate};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -138,6 +138,56 @@ fn daughters_and_runoff_conserve_the_dose_exactly_on_any_thread_count() {
     let area = 0.2 * 0.2;
     let upper = (0..2).fold(Volume::default(), |a, t| a + b.triangles[t].total().volume);
     assert!((upper.m3() / (2e-5 * area) - 1.0).abs() < 1e-9, "{:e}", upper.m3());
+}
+
+#[test]
+fn shards_merged_are_the_single_run_to_the_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let surface = "wettability = \"difficult\"\nmax_retained_ul_per_cm2 = 2.0";
+    let path = scene_file(dir.path(), "outcomes", surface, 0.072, 2.0);
+    // The books: bounces, splashes and runoff (which runs once, on all the shards' books).
+    let scene = read_scene(&path).unwrap();
+    let world = scene.world();
+    let whole = simulate(&scene, &world, &|_| {});
+    for n in [2, 7] {
+        let shard = |i| fly(&scene, &world, Shard::new(i, n).unwrap(), &|_| {});
+        let merged = (0..n).map(shard).reduce(Books::merge).unwrap();
+        assert!(settle(&scene, &world, merged) == whole, "{n} shards' books differ");
+    }
+    // The outputs, every droplet's row among them, through the command line.
+    let run = |args: &[&std::ffi::OsStr]| {
+        let o = dropcast().args(args).output().unwrap();
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    };
+    let out = |name: &str| dir.path().join(name);
+    let keep = ["--set".as_ref(), "outputs.droplets=true".as_ref()];
+    let single = out("single");
+    run(&[&["run".as_ref(), path.as_ref(), "--out".as_ref(), single.as_ref()], &keep[..]].concat());
+    for n in [1, 2, 7] {
+        let shards: Vec<_> = (0..n).map(|i| out(&format!("{n}-{i}"))).collect();
+        for (i, shard) in shards.iter().enumerate() {
+            let of = format!("{i}/{n}");
+            run(&[
+                &["run".as_ref(), path.as_ref(), "--out".as_ref(), shard.as_ref()],
+                &keep[..],
+                &["--shard".as_ref(), of.as_ref()],
+            ]
+            .concat());
+        }
+        let merged = out(&format!("merged-{n}"));
+        let mut args: Vec<&std::ffi::OsStr> =
+            vec!["merge".as_ref(), "--out".as_ref(), merged.as_ref()];
+        args.extend(shards.iter().map(|s| s.as_os_str()));
+        if n == 7 {
+            // A shard left out is refused, and nothing is written.
+            let o = dropcast().args(&args[..args.len() - 1]).output().unwrap();
+            assert_eq!(o.status.code(), Some(2));
+            assert!(stderr(&o).contains("shard 6 of 7 is missing"), "{}", stderr(&o));
+            assert!(!merged.exists());
+        }
+        run(&args);
+        common::same_outputs(&single, &merged, &format!("{n} shards merged"));
+    }
 }
 
 #[test]

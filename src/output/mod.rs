@@ -7,6 +7,7 @@ mod folder;
 mod obj;
 mod plots;
 mod ply;
+mod shard;
 mod side_view;
 mod study_report;
 mod sweep_report;
@@ -15,6 +16,7 @@ mod vtk;
 
 pub use colour::ScaleKind;
 pub use folder::{ClaimError, MARKER, OutputFolder, claim_file, write_file};
+pub use shard::{BOOKS_FILE, ShardBooks, ShardError, ShardManifest, read_shard, write_shard};
 
 use crate::fit::NozzleFit;
 use crate::geometry::PlantModel;

@@ -213,7 +213,7 @@ pub enum SceneChange {
 /// The ground's deposit map: square cells from the domain's lower corner over its extent
 /// (the last row and column cut by the domain), and the rectangle whose coefficients of
 /// variation are reported.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GroundMap {
     pub min_m: [f64; 2],
     pub max_m: [f64; 2],
@@ -251,11 +251,12 @@ pub struct GroundRegion {
 }
 
 /// Where and how finely the transverse distribution is collected, as on a patternator.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Transverse {
     /// Index into [`Scene::targets`] of the plate that collects.
     pub target: usize,
     /// That plate's centre and size, m ([along X, along Y]).
+    #[serde(with = "crate::vec3_serde")]
     pub center: Vec3,
     pub size_m: [f64; 2],
     pub gutter_width_m: f64,

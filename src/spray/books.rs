@@ -11,6 +11,7 @@ use super::{Birth, Fate, Impact, ImpactOutcome, Outcome, Parcel, sphere_volume_m
 use crate::geometry::{CurtainCrossing, NO_ORGAN, World};
 use crate::physics::Regime;
 use crate::scene::{GroundMap, Transverse};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::marker::PhantomData;
 use std::ops::{Add, AddAssign};
 
@@ -154,6 +155,19 @@ fn bin_of(x: f64, lo: f64, width: f64, bins: usize) -> usize {
     (((x - lo) / width).floor().max(0.0) as usize).min(bins - 1)
 }
 
+// By the integer alone: a shard's books read back are the books it wrote.
+impl<U> Serialize for Exact<U> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.0.serialize(s)
+    }
+}
+
+impl<'de, U> Deserialize<'de> for Exact<U> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        u128::deserialize(d).map(|n| Exact(n, PhantomData))
+    }
+}
+
 impl<U> Add for Exact<U> {
     type Output = Self;
     #[inline]
@@ -170,7 +184,7 @@ impl<U> AddAssign for Exact<U> {
 }
 
 /// Volume and droplet count of one account.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Tally {
     pub volume: Volume,
     pub droplets: u64,
@@ -190,7 +204,7 @@ impl Tally {
 }
 
 /// Film on one triangle, split by the side it was hit from.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct TriangleDeposit {
     pub front: Tally,
     pub back: Tally,
@@ -229,7 +243,7 @@ impl TriangleDeposit {
 }
 
 /// Volumes over equal bins of a variable, for volume-weighted quantiles.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Histogram {
     lo: Bits,
     bin: Bits,
@@ -239,7 +253,7 @@ pub struct Histogram {
 }
 
 /// An f64 kept by its bits, so that books compare exactly.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 struct Bits(u64);
 
 impl Bits {
@@ -319,7 +333,7 @@ impl Histogram {
 }
 
 /// One diameter class of a spectrum.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SpectrumClass {
     pub volume: Volume,
     /// Real droplets the class's simulated droplets stand for.
@@ -328,7 +342,7 @@ pub struct SpectrumClass {
 }
 
 /// A droplet spectrum in diameter classes of [`SpectrumBook::CLASS_M`].
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SpectrumBook {
     pub classes: Vec<SpectrumClass>,
 }
@@ -361,7 +375,7 @@ impl SpectrumBook {
 }
 
 /// A droplet's diameter and flight time, ordered by diameter then time.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Flown {
     diameter: Bits,
     flight: Bits,
@@ -387,7 +401,7 @@ impl Flown {
 }
 
 /// Flight times of the droplets that reached one target.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ArrivalBook {
     pub largest: Option<Flown>,
     pub smallest: Option<Flown>,
@@ -435,7 +449,7 @@ impl ArrivalBook {
 }
 
 /// The deposit on the patternator plate, gutter by gutter, and its spread across the fan.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TransverseBook {
     pub spec: Transverse,
     /// Index of the first gutter edge from the centre line, in gutter widths.
@@ -476,7 +490,7 @@ impl TransverseBook {
 }
 
 /// The ground's deposit, cell by cell.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GroundBook {
     pub map: GroundMap,
     /// Row by row along Y, each along X.
@@ -512,7 +526,7 @@ impl GroundBook {
 
 /// How deposition over time is laid out: intervals from time zero, and the ground's
 /// rectangles ([min, max] of [x, y]) reported apart.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DepositionLayout {
     pub interval_s: f64,
     pub intervals: usize,
@@ -521,7 +535,7 @@ pub struct DepositionLayout {
 
 /// The dose that arrived in each interval, region by region: every target, the ground, then
 /// the ground's rectangles (region-major).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DepositionBook {
     pub layout: DepositionLayout,
     pub arrived: Vec<Volume>,
@@ -561,7 +575,7 @@ impl DepositionBook {
 }
 
 /// How a drift trial's collectors are laid out in the books.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DriftLayout {
     /// The ground's deposit along the wind in bins of `bin_m` from `x0_m`, summed across it.
     pub x0_m: f64,
@@ -574,7 +588,7 @@ pub struct DriftLayout {
 /// A drift trial's collectors: the ground's deposit along the wind, summed over the track's
 /// whole length, and the net dose through each band of each mast's curtains. Both keep the
 /// sums of squares of what each droplet put there, for their sampling errors.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DriftBook {
     pub layout: DriftLayout,
     pub line: Vec<Volume>,
@@ -636,7 +650,7 @@ impl DriftBook {
 }
 
 /// What reached one organ: the real droplets it stands for, and their stains.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct OrganBook {
     pub real: Droplets,
     pub stains: StainArea,
@@ -645,7 +659,7 @@ pub struct OrganBook {
 
 /// What left one surface at its impacts, as sprayed: droplets that bounced off, and the
 /// part of shattered droplets that their daughters carried away.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Rebounds {
     pub bounced: Tally,
     /// The daughters' dose, and how many daughters.
@@ -663,7 +677,7 @@ impl Rebounds {
 }
 
 /// One impact as judged, for the figure of the regimes.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ImpactSample {
     /// The droplet's number in the run, which orders the samples.
     pub droplet: u32,
@@ -673,7 +687,7 @@ pub struct ImpactSample {
 }
 
 /// A regime without its figures.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum RegimeKind {
     Adheres,
     Bounces,
@@ -681,7 +695,7 @@ pub enum RegimeKind {
 }
 
 /// What the impacts did, per target and per organ, with the first droplets' impacts.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ImpactBook {
     pub targets: Vec<Rebounds>,
     pub organs: Vec<Rebounds>,
@@ -715,7 +729,7 @@ impl ImpactBook {
 
 /// Liquid moved by runoff, as sprayed: off each organ (and target), onto each, and to the
 /// ground. What ran off equals what ran on and what reached the ground, exactly.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RunoffBook {
     pub off_targets: Vec<Volume>,
     pub on_targets: Vec<Volume>,
@@ -725,7 +739,7 @@ pub struct RunoffBook {
 }
 
 /// The integrator's work.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Work {
     pub steps: u64,
     pub rejected_steps: u64,
@@ -760,7 +774,7 @@ pub struct BookLayout {
 
 /// The liquid as the droplets met their fates, and what evaporated on the way. The other
 /// accounts count the liquid as sprayed, the dose: what a tracer in it measures.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct LiquidBook {
     pub targets: Vec<Volume>,
     pub ground: Volume,
@@ -788,7 +802,7 @@ impl LiquidBook {
 
 /// Every account of a run. Volumes are the liquid as sprayed (the dose a tracer measures)
 /// except in `liquid`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Books {
     pub emitted: Tally,
     pub ground: Tally,

@@ -32,16 +32,19 @@ use crate::scene::Scene;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 
 /// A droplet as born, in world coordinates, with the liquid volume it stands for.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Birth {
     /// The droplet's number in the run: its random stream.
     pub index: u32,
     pub nozzle: u32,
     pub time_s: f64,
+    #[serde(with = "crate::vec3_serde")]
     pub position: Vec3,
+    #[serde(with = "crate::vec3_serde")]
     pub velocity: Vec3,
     pub diameter_m: f64,
     /// Of the droplet itself (not of the volume it stands for), kg.
@@ -90,7 +93,7 @@ impl Parcel {
 }
 
 /// Where a parcel ended (a droplet, or a piece of a splash). Every parcel has exactly one.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Fate {
     Deposited {
         target: u32,
@@ -106,10 +109,11 @@ pub enum Fate {
 }
 
 /// A droplet's fate with when and where it met it.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Outcome {
     pub fate: Fate,
     pub time_s: f64,
+    #[serde(with = "crate::vec3_serde")]
     pub position: Vec3,
     /// The droplet's diameter then.
     pub diameter_m: f64,
@@ -128,8 +132,56 @@ const BLOCK: usize = 512;
 /// called with the number of droplets finished since its last call. The books depend only
 /// on the scene (and its seed), not on the thread count.
 pub fn simulate(scene: &Scene, world: &World, progress: &(dyn Fn(usize) + Sync)) -> Books {
+    settle(scene, world, fly(scene, world, Shard::WHOLE, progress))
+}
+
+/// A deterministic slice of a run's droplets, for a run spread over processes or machines:
+/// block `b` of [`BLOCK`] droplets belongs to shard `b mod count`, so every shard meets
+/// every nozzle and every part of the spray time. Droplet `i` flies the same in any shard
+/// (its own random stream), and the books are exact, so the shards' books add up to the
+/// whole run's to the bit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    index: u32,
+    count: u32,
+}
+
+impl Shard {
+    /// The whole run.
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+
+    /// Shard `index` of `count` (from 0), if there is such a shard.
+    pub fn new(index: u32, count: u32) -> Option<Self> {
+        (index < count).then_some(Self { index, count })
+    }
+
+    pub fn index(&self) -> u32 {
+        self.index
+    }
+
+    pub fn count(&self) -> u32 {
+        self.count
+    }
+
+    /// The blocks of a run of `droplets` droplets that this shard flies.
+    fn blocks(&self, droplets: usize) -> impl Iterator<Item = std::ops::Range<usize>> + use<> {
+        let (index, count) = (self.index as usize, self.count as usize);
+        (index..droplets.div_ceil(BLOCK))
+            .step_by(count)
+            .map(move |b| b * BLOCK..((b + 1) * BLOCK).min(droplets))
+    }
+
+    /// How many of a run's `droplets` this shard flies.
+    pub fn droplets(&self, droplets: usize) -> usize {
+        self.blocks(droplets).map(|b| b.len()).sum()
+    }
+}
+
+/// Flies a shard's droplets: the books of their flights, before anything that happens
+/// once they have all landed ([`settle`]).
+pub fn fly(scene: &Scene, world: &World, shard: Shard, progress: &(dyn Fn(usize) + Sync)) -> Books {
     let births = Births::new(scene, world);
-    let all = FlyAll { scene, world, births: &births, progress };
+    let all = FlyAll { scene, world, births: &births, shard, progress };
     let accuracy = &scene.accuracy;
     let surfaces = scene.impact_model(world);
     let impacts: &dyn ImpactModel = match &surfaces {
@@ -137,7 +189,12 @@ pub fn simulate(scene: &Scene, world: &World, progress: &(dyn Fn(usize) + Sync))
         None => &EverythingStays,
     };
     let compose = Compose { wind: scene.wind, world, accuracy, impacts, job: all };
-    let mut books = scene.terms().compose(compose);
+    scene.terms().compose(compose)
+}
+
+/// What happens once every droplet has landed, on the books of all of them: films beyond
+/// what a surface holds run off.
+pub fn settle(scene: &Scene, world: &World, mut books: Books) -> Books {
     if let Some(holding) = scene.film_capacity(world) {
         runoff::run_off(&mut books, world, &holding, scene.end_time_s);
     }
@@ -233,6 +290,7 @@ struct FlyAll<'a> {
     scene: &'a Scene,
     world: &'a World,
     births: &'a Births<'a>,
+    shard: Shard,
     progress: &'a (dyn Fn(usize) + Sync),
 }
 
@@ -253,7 +311,8 @@ impl Flights for FlyAll<'_> {
                 course.fly_parcels(&birth, droplet, &mut ledger, &mut crossings);
             }
         };
-        in_blocks(&self.scene.book_layout(self.world), self.births.len(), &fly_block, self.progress)
+        let blocks: Vec<_> = self.shard.blocks(self.births.len()).collect();
+        in_blocks(&self.scene.book_layout(self.world), &blocks, &fly_block, self.progress)
     }
 }
 
@@ -283,17 +342,16 @@ impl Ledger for Booking<'_> {
 /// compiled once, not once for every composed flight loop.
 fn in_blocks(
     layout: &BookLayout,
-    droplets: usize,
+    blocks: &[std::ops::Range<usize>],
     fly_block: &(dyn Fn(&mut Books, std::ops::Range<usize>) + Sync),
     progress: &(dyn Fn(usize) + Sync),
 ) -> Books {
     let pool: Mutex<Vec<Books>> = Mutex::new(Vec::new());
-    (0..droplets.div_ceil(BLOCK)).into_par_iter().for_each(|b| {
+    blocks.par_iter().for_each(|block| {
         let taken = pool.lock().expect("no flight panics").pop();
         let mut book = taken.unwrap_or_else(|| Books::new(layout));
-        let block = b * BLOCK..((b + 1) * BLOCK).min(droplets);
         let n = block.len();
-        fly_block(&mut book, block);
+        fly_block(&mut book, block.clone());
         pool.lock().expect("no flight panics").push(book);
         progress(n);
     });

@@ -69,6 +69,27 @@ pub fn listing(dir: &Path) -> Vec<String> {
     names
 }
 
+/// Asserts that two runs' output folders hold the same files with the same bytes, but for
+/// summary.json's timing (`what` names the difference in the message).
+pub fn same_outputs(a: &Path, b: &Path, what: &str) {
+    assert_eq!(listing(a), listing(b), "{what}: other files");
+    for name in listing(a) {
+        let (x, y) = (std::fs::read(a.join(&name)).unwrap(), std::fs::read(b.join(&name)).unwrap());
+        if name == "summary.json" {
+            let strip = |bytes: &[u8]| {
+                let mut v: serde_json::Value = serde_json::from_slice(bytes).unwrap();
+                for key in ["wall_time_s", "droplets_per_s", "threads"] {
+                    v.as_object_mut().unwrap().remove(key);
+                }
+                v
+            };
+            assert_eq!(strip(&x), strip(&y), "{what}: summary.json");
+        } else {
+            assert!(x == y, "{what}: {name} differs");
+        }
+    }
+}
+
 /// Open air: no targets, a cube of 200 km, its ground at its floor.
 pub fn open_air() -> World {
     let far = 1e5;
