@@ -563,9 +563,10 @@ fn run_shard(
     shard: spray::Shard,
     memory: &MemoryArgs,
 ) -> Result<(), Failure> {
-    let (scene, folder) = prepare_run(path, out, args, memory)?;
+    // Read as the merge will read it, so that the inputs' paths hash alike.
     let path = std::path::absolute(path)
         .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
+    let (scene, folder) = prepare_run(&path, out, args, memory)?;
     let inputs_fingerprint = inputs_fingerprint(&scene)?;
     let reference = scene.with_reference_nozzle();
     let droplets_flown = shard.droplets(scene.droplets());

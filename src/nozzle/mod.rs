@@ -232,7 +232,7 @@ impl NozzleModel {
 
     /// The two supporting points nearest to (x, y) with their normalised inverse-distance
     /// weights; one point twice with weights summing to one when the model has one point.
-    /// Points are ranked by squared distance, and only the two nearest pay for a hypot.
+    /// Points are ranked by squared distance, and only the two nearest pay for a root.
     fn nearest_two(&self, x: f64, y: f64) -> ((&SupportingPoint, f64), (&SupportingPoint, f64)) {
         let squared = |p: &SupportingPoint| {
             let (dx, dy) = (p.position_m[0] - x, p.position_m[1] - y);
@@ -250,8 +250,8 @@ impl NozzleModel {
             }
         }
         let (p1, p2) = (&self.points[i1], &self.points[i2]);
-        let dist = |p: &SupportingPoint| (p.position_m[0] - x).hypot(p.position_m[1] - y);
-        let (l1, l2) = (dist(p1), if s2.is_infinite() { s2 } else { dist(p2) });
+        // Positions within a fan: no squares near overflow, so no need for hypot.
+        let (l1, l2) = (s1.sqrt(), s2.sqrt());
         if l2.is_infinite() || l1 == 0.0 {
             return ((p1, 1.0), (p2, 0.0));
         }

@@ -76,8 +76,71 @@ impl DragLaw {
     /// C_D Re / 24: how much faster than Stokes' law the droplet relaxes.
     #[inline]
     fn stokes_factor(&self, relative_speed_m_s: f64) -> f64 {
-        let re = self.reynolds(relative_speed_m_s);
-        (1.0 + 0.553 * (re / 24.0).powf(0.52)).powf(1.923)
+        STOKES_FACTOR.at(self.reynolds(relative_speed_m_s))
+    }
+}
+
+/// C_D Re / 24 by the correlation itself: two powers, which cost more than the rest of a
+/// step.
+fn stokes_factor_exact(re: f64) -> f64 {
+    (1.0 + 0.553 * (re / 24.0).powf(0.52)).powf(1.923)
+}
+
+/// Its derivative in Re.
+fn stokes_factor_slope(re: f64) -> f64 {
+    let a = 0.553 * (re / 24.0).powf(0.52);
+    1.923 * (1.0 + a).powf(0.923) * 0.52 * a / re
+}
+
+/// C_D Re / 24 in cubic Hermite pieces, 2^OCTAVE_BITS of them to an octave of Re from
+/// 2^LOWEST_OCTAVE to 2^HIGHEST_OCTAVE, found from the bits of Re itself (its exponent and
+/// leading mantissa bits) with the rest of the mantissa as the piece's parameter. It agrees
+/// with the correlation to 1.1e-9 (a test checks it), far inside the correlation's own 0.05 %
+/// and the flight's tolerances; outside its range (Re = 0, still air) the correlation is
+/// evaluated.
+struct StokesFactorTable {
+    pieces: Vec<[f64; 4]>,
+}
+
+const OCTAVE_BITS: u32 = 5;
+const LOWEST_OCTAVE: i32 = -30;
+const HIGHEST_OCTAVE: i32 = 16;
+/// The mantissa bits below a piece's index.
+const PIECE_SHIFT: u32 = 52 - OCTAVE_BITS;
+/// The index, in Re's bits shifted down by PIECE_SHIFT, of the first piece.
+const FIRST_PIECE: u64 = ((LOWEST_OCTAVE + 1023) as u64) << OCTAVE_BITS;
+
+static STOKES_FACTOR: std::sync::LazyLock<StokesFactorTable> =
+    std::sync::LazyLock::new(StokesFactorTable::new);
+
+impl StokesFactorTable {
+    fn new() -> Self {
+        let pieces = ((HIGHEST_OCTAVE - LOWEST_OCTAVE) as u64) << OCTAVE_BITS;
+        let start = |k: u64| f64::from_bits((FIRST_PIECE + k) << PIECE_SHIFT);
+        let pieces = (0..pieces)
+            .map(|k| {
+                let (x0, x1) = (start(k), start(k + 1));
+                let (f0, f1) = (stokes_factor_exact(x0), stokes_factor_exact(x1));
+                let (m0, m1) =
+                    ((x1 - x0) * stokes_factor_slope(x0), (x1 - x0) * stokes_factor_slope(x1));
+                [f0, m0, 3.0 * (f1 - f0) - 2.0 * m0 - m1, 2.0 * (f0 - f1) + m0 + m1]
+            })
+            .collect();
+        Self { pieces }
+    }
+
+    #[inline]
+    fn at(&self, re: f64) -> f64 {
+        let bits = re.to_bits();
+        let piece = (bits >> PIECE_SHIFT).wrapping_sub(FIRST_PIECE);
+        match self.pieces.get(piece as usize) {
+            Some(c) => {
+                let t =
+                    (bits & ((1 << PIECE_SHIFT) - 1)) as f64 * (1.0 / (1u64 << PIECE_SHIFT) as f64);
+                c[0] + t * (c[1] + t * (c[2] + t * c[3]))
+            }
+            None => stokes_factor_exact(re),
+        }
     }
 }
 
@@ -110,6 +173,18 @@ mod tests {
         let stokes = 998.0 * 1e-8 / (18.0 * 1.818e-5);
         assert!((drag.relaxation_time_s(0.0) - stokes).abs() < 1e-15);
         assert!(drag.relaxation_time_s(10.0) < 0.5 * stokes);
+    }
+
+    #[test]
+    fn the_table_is_the_correlation() {
+        let mut worst: f64 = 0.0;
+        for k in 0..200_000 {
+            let re = 2f64.powf(LOWEST_OCTAVE as f64 - 2.0 + 50.0 * k as f64 / 200_000.0);
+            let (table, exact) = (STOKES_FACTOR.at(re), stokes_factor_exact(re));
+            worst = worst.max((table / exact - 1.0).abs());
+        }
+        assert!(worst < 1.5e-9, "{worst:e}");
+        assert_eq!(STOKES_FACTOR.at(0.0), 1.0);
     }
 
     #[test]

@@ -51,6 +51,13 @@ impl<F: Term, W: Wind> Motion<F, W> {
         (self.terms.su_sp(&frozen.terms, s, air, frozen.noise), air)
     }
 
+    /// The summed terms' implicit rate at a state, 1/s: the inverse of the time in which the
+    /// droplet relaxes toward the air (zero without drag).
+    #[inline]
+    pub fn relaxation_rate_per_s(&self, frozen: &Frozen<F::Frozen>, s: &State, t: f64) -> f64 {
+        self.su_sp(frozen, s, t).0.sp
+    }
+
     /// The acceleration dv/dt, for the general-purpose integrators.
     #[inline]
     pub fn acceleration(&self, frozen: &Frozen<F::Frozen>, s: &State, t: f64) -> Vec3 {
@@ -62,10 +69,9 @@ impl<F: Term, W: Wind> Motion<F, W> {
     #[inline]
     pub fn relax(&self, frozen: &Frozen<F::Frozen>, s: &State, t: f64, h: f64) -> Advance {
         let (f0, air0) = self.su_sp(frozen, s, t);
-        let half = relax::<F>(s, f0, air0, 0.5 * h);
+        let [half, first_order] = relax_half_and_whole::<F>(s, f0, air0, h);
         let (f_mid, air_mid) = self.su_sp(frozen, &half, t + 0.5 * h);
         let state = relax::<F>(s, f_mid, air_mid, h);
-        let first_order = relax::<F>(s, f0, air0, h);
         Advance { state, error_m: (state.position - first_order.position).length() }
     }
 }
@@ -74,14 +80,35 @@ impl<F: Term, W: Wind> Motion<F, W> {
 #[inline]
 fn relax<F: Term>(s: &State, f: SuSp, air: Vec3, h: f64) -> State {
     if !F::IMPLICIT {
-        return State {
-            position: s.position + s.velocity * h + 0.5 * h * h * f.su,
-            velocity: s.velocity + f.su * h,
-        };
+        return ballistic(s, f, h);
     }
-    let tau = 1.0 / f.sp;
     let z = h * f.sp;
-    let one_minus_decay = -(-z).exp_m1();
+    relaxed(s, f, air, z, -(-z).exp_m1())
+}
+
+/// [`relax`] over h/2 and over h, from one exponential: e^-z = (e^-z/2)^2.
+#[inline]
+fn relax_half_and_whole<F: Term>(s: &State, f: SuSp, air: Vec3, h: f64) -> [State; 2] {
+    if !F::IMPLICIT {
+        return [ballistic(s, f, 0.5 * h), ballistic(s, f, h)];
+    }
+    let z = h * f.sp;
+    let half = -(-0.5 * z).exp_m1();
+    [relaxed(s, f, air, 0.5 * z, half), relaxed(s, f, air, z, half * (2.0 - half))]
+}
+
+#[inline]
+fn ballistic(s: &State, f: SuSp, h: f64) -> State {
+    State {
+        position: s.position + s.velocity * h + 0.5 * h * h * f.su,
+        velocity: s.velocity + f.su * h,
+    }
+}
+
+/// The relaxed state after z = h sp, given 1 - e^-z.
+#[inline]
+fn relaxed(s: &State, f: SuSp, air: Vec3, z: f64, one_minus_decay: f64) -> State {
+    let tau = 1.0 / f.sp;
     let terminal = air + f.su * tau;
     State {
         velocity: s.velocity + (terminal - s.velocity) * one_minus_decay,

@@ -217,18 +217,40 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
 
     /// A droplet flying on from time `t` as it is (a splash's daughter).
     fn resume<'c>(&'c self, droplet: Droplet, t: f64) -> Flight<'c, 'a, F, W, S> {
+        let frozen = self.motion.terms.freeze(&droplet);
         Flight {
             course: self,
-            frozen: self.motion.terms.freeze(&droplet),
+            h: self.first_step_s(frozen, &droplet, t),
+            frozen,
             droplet,
             t,
-            h: self.accuracy.max_step_s,
             noise: None,
             steps: 0,
             rejected_steps: 0,
         }
     }
 }
+
+impl<F: Term, W: Wind, S: Stepper> Course<'_, F, W, S> {
+    /// A flight's first step, at its birth or as it leaves a surface: for an adaptive scheme,
+    /// a fraction of the time in which the droplet relaxes toward the air, instead of
+    /// `max_step_s`, which the controller would shrink step by rejected step (a fifth of all
+    /// steps tried on a canopy were such).
+    fn first_step_s(&self, frozen: F::Frozen, droplet: &Droplet, t: f64) -> f64 {
+        if !S::ADAPTIVE {
+            // A fixed-step scheme steps at max_step_s throughout.
+            return self.accuracy.max_step_s;
+        }
+        let frozen = Frozen { terms: frozen, noise: Vec3::ZERO };
+        let rate = self.motion.relaxation_rate_per_s(&frozen, &droplet.state, t);
+        // Without drag (a rate of -0.0) nothing relaxes.
+        let relaxed = if rate > 0.0 { FIRST_STEP_RELAXATIONS / rate } else { f64::INFINITY };
+        relaxed.min(self.accuracy.max_step_s)
+    }
+}
+
+/// The first step of a flight, in relaxation times.
+const FIRST_STEP_RELAXATIONS: f64 = 0.25;
 
 /// Impacts after which a parcel stays where it is: a droplet bouncing on and on between
 /// two leaves would otherwise never end.
@@ -384,8 +406,8 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         let contact = &hit.impact.contact;
         self.droplet.state.position = hit.position + contact.normal * LIFT_M;
         self.droplet.state.velocity = velocity_m_s + contact.surface_velocity_m_s;
-        self.h = self.course.accuracy.max_step_s;
         self.frozen = self.course.motion.terms.freeze(&self.droplet);
+        self.h = self.course.first_step_s(self.frozen, &self.droplet, self.t);
     }
 
     /// A daughter holding the share `share` of the droplet's volume, at its contact, with
@@ -431,7 +453,9 @@ fn step_growth(error_m: f64, tolerance_m: f64, order: f64) -> f64 {
     if error_m <= tolerance_m * (0.9 / MAX_GROWTH).powi(order as i32) {
         return MAX_GROWTH;
     }
-    let factor = 0.9 * (tolerance_m / error_m).powf(1.0 / order);
+    let ratio = tolerance_m / error_m;
+    let root = if order == 3.0 { rough_cbrt(ratio) } else { ratio.powf(1.0 / order) };
+    let factor = 0.9 * root;
     if error_m <= tolerance_m {
         factor.clamp(1.0, MAX_GROWTH)
     } else if error_m.is_finite() {
@@ -440,6 +464,15 @@ fn step_growth(error_m: f64, tolerance_m: f64, order: f64) -> f64 {
         // An explicit scheme overflowed on this step: shrink hard and retry.
         0.1
     }
+}
+
+/// The cube root of a positive finite x to 0.2 %: a guess from its exponent's bits, one
+/// Newton step. Enough to choose the next step (the controller keeps a margin of 10 %), where
+/// the library's cube root and power took 5 % and 30 % of a canopy run.
+#[inline]
+fn rough_cbrt(x: f64) -> f64 {
+    let guess = f64::from_bits(x.to_bits() / 3 + 0x2A9F_7893_782D_A1CE);
+    guess - (guess - x / (guess * guess)) * (1.0 / 3.0)
 }
 
 #[cfg(test)]
@@ -465,6 +498,15 @@ mod tests {
 
     fn open_air() -> World {
         World::build(&[], 0.0, Aabb { min: Vec3::splat(-1e3), max: Vec3::splat(1e3) })
+    }
+
+    #[test]
+    fn the_rough_cube_root_is_within_its_bound() {
+        for k in -400..400 {
+            let x = 1.07f64.powi(k);
+            let r = rough_cbrt(x);
+            assert!((r / x.cbrt() - 1.0).abs() < 2e-3, "{x}: {r}");
+        }
     }
 
     fn accuracy(tolerance_m: f64, max_step_s: f64) -> Accuracy {
