@@ -1,9 +1,9 @@
 //! A triangle mesh with its BVH (parry's, over loosened boxes), and the two casts the world
 //! asks of it: a segment (watertight) and a ball swept along a segment.
 
-use super::ray_triangle::ShearedRay;
+use super::ray_triangle::{START_SLACK, ShearedRay};
 use crate::Vec3;
-use parry3d_f64::bounding_volume::Aabb as BoxAabb;
+use parry3d_f64::bounding_volume::{Aabb as BoxAabb, BoundingVolume};
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
 use parry3d_f64::query::Ray;
 
@@ -13,6 +13,8 @@ pub(super) struct Mesh {
     /// Over the triangles' boxes, loosened so that a ray through a triangle's edge or corner
     /// on the box's face is never culled by round-off.
     bvh: Bvh,
+    /// The union of those boxes (inverted when there are none).
+    bounds: BoxAabb,
 }
 
 /// Relative loosening of the triangles' boxes: far above round-off (1e-16), far below any
@@ -32,7 +34,8 @@ impl Mesh {
             })
             .collect();
         let bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &boxes);
-        Self { vertices, indices, bvh }
+        let bounds = boxes.iter().fold(BoxAabb::new_invalid(), |all, b| all.merged(b));
+        Self { vertices, indices, bvh, bounds }
     }
 
     pub(super) fn triangle_count(&self) -> usize {
@@ -49,6 +52,15 @@ impl Mesh {
     /// fraction of the step), with the fraction.
     #[inline(always)]
     pub(super) fn cast_segment(&self, from: Vec3, step: Vec3, best: f64) -> Option<(u32, f64)> {
+        // Most steps of a flight pass nowhere near the mesh (above a canopy, say): a box
+        // test settles them before the ray's set-up and the BVH's first node.
+        // From as far behind the start as the triangle test still counts a hit.
+        let (start, to) = (from - step * START_SLACK, from + step * best.min(1.0));
+        if start.min(to).cmpgt(self.bounds.maxs).any()
+            || start.max(to).cmplt(self.bounds.mins).any()
+        {
+            return None;
+        }
         // The BVH proposes candidates; the watertight test decides.
         let ray = Ray::new(from, step);
         let sheared = ShearedRay::new(from, step);

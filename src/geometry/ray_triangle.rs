@@ -12,7 +12,7 @@ use crate::Vec3;
 /// at the origin: a droplet born on a surface, or ending a step on one, is caught even when
 /// round-off puts its start a hair past the plane. Consecutive steps share their end points,
 /// so this also closes the seam between them.
-const START_SLACK: f64 = 1e-9;
+pub(super) const START_SLACK: f64 = 1e-9;
 
 /// The ray's shear, computed once per ray.
 #[derive(Clone, Copy, Debug)]
