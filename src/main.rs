@@ -504,6 +504,10 @@ fn run(
     finished(&scene, &report, out)
 }
 
+/// Below this many simulated droplets an organ's deposit is warned of as noisy: with n
+/// droplets of similar doses its relative error is about 1 / sqrt(n).
+const FEW_DROPLETS: u64 = 10;
+
 /// What a finished run prints: its figures, and a warning for droplets stopped early.
 fn finished(scene: &Scene, report: &dropcast::report::Report, out: &Path) -> Result<(), Failure> {
     let s = &report.summary;
@@ -514,6 +518,14 @@ fn finished(scene: &Scene, report: &dropcast::report::Report, out: &Path) -> Res
             n.droplets_stopped_at_step_limit,
             100.0 * n.fraction_stopped_at_step_limit,
             scene.accuracy().max_steps
+        ));
+    }
+    let few = report.organs.iter().filter(|o| (1..FEW_DROPLETS).contains(&o.simulated_droplets));
+    let (few, reached) = (few.count(), report.organs.iter().filter(|o| o.simulated_droplets > 0));
+    if few > 0 {
+        warn(&format!(
+            "{few} of the {} organs reached rest on fewer than {FEW_DROPLETS} simulated droplets: their volume_ul_se in leaves.csv is a third of their volume or more; run more droplets for them",
+            reached.count()
         ));
     }
     say!(

@@ -73,6 +73,27 @@ fn wheat_leaves_add_up_to_the_canopy_and_the_books_balance() {
 }
 
 #[test]
+fn each_leafs_standard_error_is_the_spread_between_seeds() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = manifest().join("scenes/wheat-canopy.toml");
+    let seeds = ["1", "2"].map(|seed| {
+        let out = dir.path().join(seed);
+        run(&scene, &out, &["--droplets", "30000", "--seed", seed]);
+        let leaves = out.join("leaves.csv");
+        (column(&leaves, "volume_ul"), column(&leaves, "volume_ul_se"))
+    });
+    let [(v1, se1), (v2, se2)] = &seeds;
+    // (v1 - v2)^2 / (se1^2 + se2^2) is chi-squared with one degree of freedom, mean 1, over
+    // several hundred leaves: its mean is within 0.1 of 1 at two standard deviations.
+    let z2: Vec<f64> = (0..v1.len())
+        .filter(|&k| se1[k] + se2[k] > 0.0)
+        .map(|k| (v1[k] - v2[k]).powi(2) / (se1[k].powi(2) + se2[k].powi(2)))
+        .collect();
+    let mean = z2.iter().sum::<f64>() / z2.len() as f64;
+    assert!(z2.len() > 300 && (0.7..1.4).contains(&mean), "{} leaves, {mean}", z2.len());
+}
+
+#[test]
 fn the_upper_side_is_the_one_that_faces_up_whatever_the_winding() {
     // A 20 cm square leaf 0.3 m up, written once counter-clockwise (normal up) and once
     // clockwise (normal down), under a nozzle in still air.

@@ -19,6 +19,10 @@ pub struct OrganRow {
     pub area_cm2: f64,
     /// What the organ holds at the end: `retained_ul - runoff_ul + runon_ul`.
     pub volume_ul: f64,
+    /// The sampling error of what reached it as sprayed, uL: droplets arriving at random
+    /// vary its sum by the sum of their squared doses. A test checks it against the spread
+    /// over seeds.
+    pub volume_ul_se: f64,
     pub deposit_ul_per_cm2: f64,
     pub film_mean_um: f64,
     pub film_max_um: f64,
@@ -164,6 +168,7 @@ pub fn organ_rows(world: &World, books: &Books) -> Vec<OrganRow> {
                 z_max_m: z_max,
                 area_cm2: CM2_PER_M2 * area,
                 volume_ul: UL_PER_M3 * volume_m3,
+                volume_ul_se: UL_PER_M3 * reached.squares.si().sqrt(),
                 deposit_ul_per_cm2: UL_PER_M3 * volume_m3 / (CM2_PER_M2 * area),
                 film_mean_um: 1e6 * volume_m3 / area,
                 film_max_um: 1e6 * film_max,

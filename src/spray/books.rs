@@ -655,6 +655,8 @@ pub struct OrganBook {
     pub real: Droplets,
     pub stains: StainArea,
     pub simulated: u64,
+    /// The squares of the doses that reached it, for the sampling error of its volume.
+    pub squares: VolumeSquared,
 }
 
 /// What left one surface at its impacts, as sprayed: droplets that bounced off, and the
@@ -915,6 +917,7 @@ impl Books {
                     o.real += Droplets::from_si(real);
                     o.stains += StainArea::from_si(real * stain);
                     o.simulated += 1;
+                    o.squares += v.squared();
                 }
             }
             Fate::Ground => {
@@ -1021,6 +1024,7 @@ impl Books {
             a.real += b.real;
             a.stains += b.stains;
             a.simulated += b.simulated;
+            a.squares += b.squares;
         }
         self.generation.merge(&other.generation);
         self.deposited.iter_mut().zip(&other.deposited).for_each(|(a, b)| a.merge(b));
