@@ -31,7 +31,7 @@ fn wheat_leaves_add_up_to_the_canopy_and_the_books_balance() {
         "leaves.csv",
         "leaves.json",
         "film_wheat.ply",
-        "film_wheat.vtk",
+        "film_wheat.vtu",
         "deposit_top.svg",
         "summary.json",
     ] {
@@ -68,8 +68,8 @@ fn wheat_leaves_add_up_to_the_canopy_and_the_books_balance() {
     // Coverage is a percentage that grows with the number of stains.
     let cover = column(&out.join("leaves.csv"), "coverage_percent");
     assert!(cover.iter().all(|c| (0.0..=100.0).contains(c)));
-    let ply = std::fs::read_to_string(out.join("film_wheat.ply")).unwrap();
-    assert!(ply.starts_with("ply\n") && ply.contains("element face 81600"));
+    let ply = std::fs::read(out.join("film_wheat.ply")).unwrap();
+    assert!(ply.starts_with(b"ply\n") && ply.windows(18).any(|w| w == b"element face 81600"));
 }
 
 #[test]
@@ -333,4 +333,236 @@ fn plants_of_two_rows_blocks_get_distinct_names() {
         canopy.plants.iter().map(|p| p.name.as_str()).collect();
     assert_eq!(canopy.plants.len(), 200);
     assert_eq!(names.len(), 200, "every plant named once");
+}
+
+#[test]
+fn films_read_back_from_their_binary_files() {
+    // Three square leaves (two triangles each) over a plate of 200 triangles.
+    let dir = tempfile::tempdir().unwrap();
+    let nozzle = "parametric = { fan_angle_deg = 80.0, flow_rate_l_min = 1.0, pressure_bar = 3.0, dv10_um = 120.0, dv50_um = 250.0, dv90_um = 420.0 }";
+    let leaves = [[0.0, 0.0, 0.3], [0.3, 0.0, 0.3], [-0.3, 0.1, 0.3]];
+    let scene = leaves_scene(dir.path(), "f 1 2 3\nf 1 3 4\n", &leaves, 0.2, nozzle);
+    let plate = "[[targets]]\nkind = \"plate\"\nname = \"plate\"\ncenter_m = [0.0, 0.0, 0.05]\nsize_m = [1.0, 1.0]\ncell_mm = 100.0\n";
+    std::fs::write(&scene, std::fs::read_to_string(&scene).unwrap() + plate).unwrap();
+    let out = dir.path().join("out");
+    run(&scene, &out, &["--droplets", "1000"]);
+
+    for (target, triangles) in [("leaves", 6), ("plate", 200)] {
+        let csv = out.join(format!("film_{target}.csv"));
+        let csv_column = |name: &str| column(&csv, name);
+        let centroids = ["centroid_x_m", "centroid_y_m", "centroid_z_m"].map(csv_column);
+        let (film_um, droplets) = (csv_column("film_um"), csv_column("droplets"));
+        assert_eq!(film_um.len(), triangles);
+        assert!(droplets.iter().any(|&d| d > 0.0), "{target} caught nothing");
+
+        let vtu = Vtu::read(&out.join(format!("film_{target}.vtu")));
+        assert_eq!(vtu.cells, triangles);
+        let n = triangles as i64;
+        assert_eq!(
+            le(vtu.array("connectivity", "Int64"), i64::from_le_bytes),
+            Vec::from_iter(0..3 * n)
+        );
+        let offsets: Vec<i64> = (1..=n).map(|i| 3 * i).collect();
+        assert_eq!(le(vtu.array("offsets", "Int64"), i64::from_le_bytes), offsets);
+        assert_eq!(vtu.array("types", "UInt8"), vec![5u8; triangles]);
+        let points = le(vtu.array("points", "Float64"), f64::from_le_bytes);
+        assert_eq!(points.len(), 9 * triangles);
+        for (k, corners) in points.chunks(9).enumerate() {
+            for (axis, centroid) in centroids.iter().enumerate() {
+                let c = (corners[axis] + corners[3 + axis] + corners[6 + axis]) / 3.0;
+                assert!((c - centroid[k]).abs() < 1e-12, "{target} {k}: {c}");
+            }
+        }
+        assert_eq!(le(vtu.array("film_um", "Float64"), f64::from_le_bytes), film_um);
+        let deposit = le(vtu.array("deposit_ul_per_cm2", "Float64"), f64::from_le_bytes);
+        assert_eq!(deposit, csv_column("deposit_ul_per_cm2"));
+        let vtu_droplets = le(vtu.array("droplets", "UInt64"), u64::from_le_bytes);
+        assert_eq!(vtu_droplets, Vec::from_iter(droplets.iter().map(|&d| d as u64)));
+        let organs = le(vtu.array("organ", "Int64"), i64::from_le_bytes);
+
+        if target == "plate" {
+            assert!(organs.iter().all(|&o| o == -1));
+            assert!(!out.join("film_plate.ply").exists(), "a PLY only for canopies");
+            continue;
+        }
+        // Each leaf is an organ of its own, numbered as in leaves.csv.
+        assert_eq!(organs, [0, 0, 1, 1, 2, 2]);
+        let ply = Ply::read(&out.join("film_leaves.ply"));
+        let (vertices, faces) = (ply.element("vertex"), ply.element("face"));
+        assert_eq!(vertices.properties, ["double x", "double y", "double z"]);
+        let indices = "list uchar int vertex_indices";
+        let per_face = [indices, "uchar red", "uchar green", "uchar blue", "int organ"];
+        assert_eq!(faces.properties, per_face);
+        let (vertices, faces) = (&vertices.instances, &faces.instances);
+        assert_eq!((vertices.len(), faces.len()), (3 * triangles, triangles));
+        for (k, face) in faces.iter().enumerate() {
+            let v = (3 * k) as f64;
+            assert_eq!(face[..4], [3.0, v, v + 1.0, v + 2.0], "face {k}");
+            for (i, corner) in face[1..4].iter().enumerate() {
+                let at = 9 * k + 3 * i;
+                assert_eq!(vertices[*corner as usize], points[at..at + 3]);
+            }
+            let grey = face[4..7] == [192.0; 3];
+            assert_eq!(grey, film_um[k] == 0.0, "face {k}: grey is no deposit");
+            assert_eq!(face[7], organs[k] as f64);
+        }
+    }
+}
+
+/// Little-endian values of N bytes each.
+fn le<const N: usize, T>(data: &[u8], from: fn([u8; N]) -> T) -> Vec<T> {
+    data.chunks_exact(N).map(|c| from(c.try_into().unwrap())).collect()
+}
+
+/// A VTK XML file with raw appended data (little-endian, UInt64 block headers), read as the
+/// VTK file formats document describes it: its XML header, then after `_` the blocks, each
+/// its length in bytes and its data, that each DataArray's offset points at.
+struct Vtu {
+    cells: usize,
+    /// Each array's name (the points' is "points"), type and data.
+    arrays: Vec<(String, String, Vec<u8>)>,
+}
+
+impl Vtu {
+    fn read(path: &Path) -> Self {
+        let bytes = std::fs::read(path).unwrap();
+        let tag = b"<AppendedData encoding=\"raw\">";
+        let at = bytes.windows(tag.len()).position(|w| w == tag).expect("raw appended data");
+        let header = std::str::from_utf8(&bytes[..at]).unwrap();
+        let file = attributes(header.split("<VTKFile").nth(1).unwrap());
+        assert_eq!(file["type"], "UnstructuredGrid");
+        assert_eq!(
+            (file["byte_order"].as_str(), file["header_type"].as_str()),
+            ("LittleEndian", "UInt64")
+        );
+        let underscore =
+            at + tag.len() + bytes[at + tag.len()..].iter().position(|&b| b == b'_').unwrap();
+        let data = &bytes[underscore + 1..];
+        let piece = attributes(header.split("<Piece").nth(1).unwrap());
+        let cells: usize = piece["NumberOfCells"].parse().unwrap();
+        assert_eq!(piece["NumberOfPoints"], (3 * cells).to_string());
+        let arrays = header
+            .split("<DataArray")
+            .skip(1)
+            .map(|a| {
+                let a = attributes(a.split("/>").next().unwrap());
+                assert_eq!(a["format"], "appended");
+                let offset: usize = a["offset"].parse().unwrap();
+                let length =
+                    u64::from_le_bytes(data[offset..offset + 8].try_into().unwrap()) as usize;
+                let block = data[offset + 8..offset + 8 + length].to_vec();
+                let name = a.get("Name").cloned().unwrap_or_else(|| "points".into());
+                (name, a["type"].clone(), block)
+            })
+            .collect();
+        Vtu { cells, arrays }
+    }
+
+    /// The data of the array `name`, whose type must be `ty`.
+    fn array(&self, name: &str, ty: &str) -> &[u8] {
+        let (_, t, data) =
+            self.arrays.iter().find(|a| a.0 == name).unwrap_or_else(|| panic!("no {name}"));
+        assert_eq!(t, ty, "{name}");
+        data
+    }
+}
+
+/// The attributes of an XML tag's text: `key="value"` pairs.
+fn attributes(tag: &str) -> std::collections::HashMap<String, String> {
+    let tag = tag.split('>').next().unwrap();
+    let mut pairs = std::collections::HashMap::new();
+    let mut rest = tag;
+    while let Some((key, after)) = rest.split_once("=\"") {
+        let (value, next) = after.split_once('"').unwrap();
+        pairs.insert(key.split_whitespace().last().unwrap().to_string(), value.to_string());
+        rest = next;
+    }
+    pairs
+}
+
+/// A binary little-endian PLY file, read as its format (Turk's) describes it: a header of
+/// elements and their properties (scalars or lists), then every element's instances.
+struct Ply {
+    elements: Vec<Element>,
+}
+
+struct Element {
+    name: String,
+    /// Each property's type and name (`list uchar int vertex_indices`, `double x`).
+    properties: Vec<String>,
+    /// Each instance's values in the order of the properties, a list as its count followed
+    /// by its items.
+    instances: Vec<Vec<f64>>,
+}
+
+impl Ply {
+    fn read(path: &Path) -> Self {
+        let bytes = std::fs::read(path).unwrap();
+        let end = b"end_header\n";
+        let body = bytes.windows(end.len()).position(|w| w == end).unwrap() + end.len();
+        let header = std::str::from_utf8(&bytes[..body]).unwrap();
+        let mut lines = header.lines();
+        assert_eq!(lines.next(), Some("ply"));
+        assert_eq!(lines.next(), Some("format binary_little_endian 1.0"));
+        let (mut elements, mut counts) = (Vec::<Element>::new(), Vec::new());
+        for line in lines {
+            match line.split_whitespace().collect::<Vec<_>>()[..] {
+                ["element", name, count] => {
+                    let (name, properties, instances) = (name.into(), vec![], vec![]);
+                    elements.push(Element { name, properties, instances });
+                    counts.push(count.parse::<usize>().unwrap());
+                }
+                ["property", ..] => {
+                    elements.last_mut().unwrap().properties.push(line["property ".len()..].into())
+                }
+                ["comment", ..] | ["end_header"] => {}
+                _ => panic!("unexpected header line {line:?}"),
+            }
+        }
+        let mut at = body;
+        let mut value = |ty: &str| {
+            let size = match ty {
+                "char" | "uchar" => 1,
+                "short" | "ushort" => 2,
+                "int" | "uint" | "float" => 4,
+                "double" => 8,
+                _ => panic!("type {ty}"),
+            };
+            let b = &bytes[at..at + size];
+            at += size;
+            match ty {
+                "char" => b[0] as i8 as f64,
+                "uchar" => b[0] as f64,
+                "short" => i16::from_le_bytes(b.try_into().unwrap()) as f64,
+                "ushort" => u16::from_le_bytes(b.try_into().unwrap()) as f64,
+                "int" => i32::from_le_bytes(b.try_into().unwrap()) as f64,
+                "uint" => u32::from_le_bytes(b.try_into().unwrap()) as f64,
+                "float" => f32::from_le_bytes(b.try_into().unwrap()) as f64,
+                _ => f64::from_le_bytes(b.try_into().unwrap()),
+            }
+        };
+        for (element, count) in elements.iter_mut().zip(counts) {
+            for _ in 0..count {
+                let mut values = Vec::new();
+                for property in &element.properties {
+                    match property.split_whitespace().collect::<Vec<_>>()[..] {
+                        ["list", count, ty, _] => {
+                            let n = value(count);
+                            values.push(n);
+                            values.extend((0..n as usize).map(|_| value(ty)));
+                        }
+                        [ty, _] => values.push(value(ty)),
+                        _ => panic!("property {property:?}"),
+                    }
+                }
+                element.instances.push(values);
+            }
+        }
+        assert_eq!(at, bytes.len(), "nothing after the last element");
+        Ply { elements }
+    }
+
+    fn element(&self, name: &str) -> &Element {
+        self.elements.iter().find(|e| e.name == name).unwrap_or_else(|| panic!("no {name}"))
+    }
 }

@@ -46,7 +46,7 @@ fn flat_plate_writes_every_output_balances_and_spreads_as_the_measured_fan() {
         "spectrum.csv",
         "spectrum.svg",
         "film_plate.csv",
-        "film_plate.vtk",
+        "film_plate.vtu",
     ] {
         assert!(out.join(file).is_file(), "missing {file}");
     }
@@ -102,8 +102,9 @@ fn flat_plate_writes_every_output_balances_and_spreads_as_the_measured_fan() {
         csv_column(&out.join("film_plate.csv"), "deposit_ul_per_cm2"),
     );
     assert!(um.iter().zip(&ul).all(|(a, b)| (a - 10.0 * b).abs() <= 1e-9 * a.max(1e-30)));
-    let vtk = std::fs::read_to_string(out.join("film_plate.vtk")).unwrap();
-    assert!(vtk.contains("CELL_DATA 7680") && vtk.contains("SCALARS film_um double 1"));
+    let vtu =
+        String::from_utf8_lossy(&std::fs::read(out.join("film_plate.vtu")).unwrap()).into_owned();
+    assert!(vtu.contains("NumberOfCells=\"7680\"") && vtu.contains("Name=\"film_um\""));
 }
 
 #[test]

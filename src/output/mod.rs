@@ -12,7 +12,7 @@ mod side_view;
 mod study_report;
 mod sweep_report;
 mod top_view;
-mod vtk;
+mod vtu;
 
 pub use colour::ScaleKind;
 pub use folder::{ClaimError, MARKER, OutputFolder, claim_file, write_file};
@@ -229,11 +229,7 @@ fn write_canopy(dir: &Path, report: &Report) -> Result<(), OutputError> {
         let colours: Vec<[u8; 3]> =
             film.rows.iter().map(|r| scale.colour(r.deposit_ul_per_cm2)).collect();
         let path = dir.join(format!("film_{}.ply", film.target));
-        let file = File::create(&path).map_err(|e| fail(&path, e))?;
-        let mut w = BufWriter::new(file);
-        ply::write(&mut w, &film.triangles, &colours, &film.organ)
-            .and_then(|_| w.flush())
-            .map_err(|e| fail(&path, e))?;
+        write_buffered(&path, |w| ply::write(w, &film.triangles, &colours, &film.organ))?;
     }
 
     let triangles: Vec<_> = report.films.iter().flat_map(|f| f.triangles.iter().copied()).collect();
@@ -280,26 +276,36 @@ fn spectrum_rows(report: &Report, bins: usize) -> Vec<SpectrumRow<'_>> {
     rows
 }
 
-/// film_<target>.csv and film_<target>.vtk: per-triangle film of one target.
+/// film_<target>.csv and film_<target>.vtu: per-triangle film of one target.
 fn write_film(dir: &Path, film: &Film) -> Result<(), OutputError> {
     let name = &film.target;
-    write_csv(&dir.join(format!("film_{name}.csv")), &film.rows)?;
     let rows = &film.rows;
+    write_csv(&dir.join(format!("film_{name}.csv")), rows)?;
+    let film_um: Vec<f64> = rows.iter().map(|r| r.film_um).collect();
+    let deposit: Vec<f64> = rows.iter().map(|r| r.deposit_ul_per_cm2).collect();
+    let droplets: Vec<u64> = rows.iter().map(|r| r.droplets).collect();
     let fields = [
-        ("film_um", rows.iter().map(|r| r.film_um).collect()),
-        ("deposit_ul_per_cm2", rows.iter().map(|r| r.deposit_ul_per_cm2).collect()),
-        ("droplets", rows.iter().map(|r| r.droplets as f64).collect()),
-        ("organ", film.organ.iter().map(|&o| o as f64).collect()),
+        ("film_um", vtu::Values::Float64(&film_um)),
+        ("deposit_ul_per_cm2", vtu::Values::Float64(&deposit)),
+        ("droplets", vtu::Values::UInt64(&droplets)),
+        ("organ", vtu::Values::Int64(&film.organ)),
     ];
-    let path = dir.join(format!("film_{name}.vtk"));
-    let mesh = vtk::CellMesh {
-        title: &format!("dropcast film on {name}"),
-        triangles: &film.triangles,
-        fields: &fields,
-    };
-    let file = File::create(&path).map_err(|e| fail(&path, e))?;
-    let mut w = BufWriter::new(file);
-    vtk::write(&mut w, &mesh).and_then(|_| w.flush()).map_err(|e| fail(&path, e))
+    let path = dir.join(format!("film_{name}.vtu"));
+    write_buffered(&path, |w| vtu::write(w, &film.triangles, &fields))
+}
+
+/// Writes `path` through a buffer.
+fn write_buffered(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+) -> Result<(), OutputError> {
+    File::create(path)
+        .and_then(|f| {
+            let mut w = BufWriter::new(f);
+            write(&mut w)?;
+            w.flush()
+        })
+        .map_err(|e| fail(path, e))
 }
 
 pub(crate) fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), OutputError> {

@@ -1,4 +1,4 @@
-//! Per-triangle film of each target: film_<target>.csv and .vtk, and the canopy views.
+//! Per-triangle film of each target: film_<target>.csv, .vtu and .ply, and the canopy views.
 
 use super::film;
 use crate::Vec3;
