@@ -60,17 +60,18 @@ impl Footprint {
             + if scene.impacts.runs_off() { 2 * size_of::<Volume>() } else { 0 };
         // Kept droplets, the copy a merge makes of them, and their rows in the report.
         let per_droplet = 2 * size_of::<(Birth, Outcome)>() + size_of::<DropletRow>() + 16;
-        // The world's mesh, boxes, areas and maps; the books; the report's film rows with
-        // their triangles and organ numbers.
+        // The world's mesh, boxes, areas and maps; the books; the report's triangles and
+        // their deposits (for film files or a canopy's top view), and the film files' rows
+        // and organ numbers.
+        let reported = scene.write_films || organs > 0;
         let per_triangle = size_of::<[u32; 3]>()
             + size_of::<[Vec3; 2]>()
             + size_of::<f64>()
             + 2 * size_of::<u32>()
             + 1
             + books as usize * size_of::<TriangleDeposit>()
-            + size_of::<FilmRow>()
-            + size_of::<[Vec3; 3]>()
-            + size_of::<i64>();
+            + if reported { size_of::<[Vec3; 3]>() + size_of::<f64>() } else { 0 }
+            + if scene.write_films { size_of::<FilmRow>() + size_of::<i64>() } else { 0 };
         // The spectra (generation and one per target) and arrival times in every book.
         let ground_cells =
             scene.ground_map.as_ref().map_or(0, |g| (g.cells[0] * g.cells[1]) as u64);

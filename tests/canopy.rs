@@ -336,7 +336,7 @@ fn plants_of_two_rows_blocks_get_distinct_names() {
 }
 
 #[test]
-fn films_read_back_from_their_binary_files() {
+fn films_read_back_from_their_binary_files_and_films_false_writes_none() {
     // Three square leaves (two triangles each) over a plate of 200 triangles.
     let dir = tempfile::tempdir().unwrap();
     let nozzle = "parametric = { fan_angle_deg = 80.0, flow_rate_l_min = 1.0, pressure_bar = 3.0, dv10_um = 120.0, dv50_um = 250.0, dv90_um = 420.0 }";
@@ -344,7 +344,7 @@ fn films_read_back_from_their_binary_files() {
     let scene = leaves_scene(dir.path(), "f 1 2 3\nf 1 3 4\n", &leaves, 0.2, nozzle);
     let plate = "[[targets]]\nkind = \"plate\"\nname = \"plate\"\ncenter_m = [0.0, 0.0, 0.05]\nsize_m = [1.0, 1.0]\ncell_mm = 100.0\n";
     std::fs::write(&scene, std::fs::read_to_string(&scene).unwrap() + plate).unwrap();
-    let out = dir.path().join("out");
+    let (out, lean) = (dir.path().join("out"), dir.path().join("lean"));
     run(&scene, &out, &["--droplets", "1000"]);
 
     for (target, triangles) in [("leaves", 6), ("plate", 200)] {
@@ -406,6 +406,19 @@ fn films_read_back_from_their_binary_files() {
             assert_eq!(grey, film_um[k] == 0.0, "face {k}: grey is no deposit");
             assert_eq!(face[7], organs[k] as f64);
         }
+    }
+
+    // Without films the run writes everything else, and the canopy's views are the same.
+    run(&scene, &lean, &["--droplets", "1000", "--set", "outputs.films=false"]);
+    let all = common::listing(&out);
+    let others: Vec<&String> = all.iter().filter(|f| !f.starts_with("film_")).collect();
+    assert_eq!(all.len(), others.len() + 5, "{all:?}");
+    assert_eq!(common::listing(&lean).iter().collect::<Vec<_>>(), others);
+    for same in ["leaves.csv", "leaves.json", "deposit_top.svg", "spectrum.csv"] {
+        assert!(
+            std::fs::read(out.join(same)).unwrap() == std::fs::read(lean.join(same)).unwrap(),
+            "{same}"
+        );
     }
 }
 

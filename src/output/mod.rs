@@ -20,7 +20,7 @@ pub use shard::{BOOKS_FILE, ShardBooks, ShardError, ShardManifest, read_shard, w
 
 use crate::fit::NozzleFit;
 use crate::geometry::PlantModel;
-use crate::report::{Film, Report, Spectrum};
+use crate::report::{Film, FilmTables, Report, Spectrum};
 use serde::Serialize;
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -139,7 +139,9 @@ fn write_all(dir: &Path, report: &Report) -> Result<(), OutputError> {
     plots::spectra(&path, &report.spectra, SPECTRUM_BIN_M, bins).map_err(|e| fail(&path, e))?;
 
     for film in &report.films {
-        write_film(dir, film)?;
+        if let Some(tables) = &film.tables {
+            write_film(dir, film, tables)?;
+        }
     }
     if !report.organs.is_empty() {
         write_canopy(dir, report)?;
@@ -217,23 +219,26 @@ fn write_ground(
         .map_err(|e| fail(&path, e))
 }
 
-/// leaves.csv and leaves.json, a PLY per canopy coloured by deposit, and the top view.
+/// leaves.csv and leaves.json, a PLY per canopy coloured by deposit (with film files), and
+/// the top view.
 fn write_canopy(dir: &Path, report: &Report) -> Result<(), OutputError> {
     write_csv(&dir.join("leaves.csv"), &report.organs)?;
     write_csv(&dir.join("ranks.csv"), &report.ranks)?;
-    let deposit = |f: &Film| f.rows.iter().map(|r| r.deposit_ul_per_cm2).collect::<Vec<_>>();
-    let canopy: Vec<f64> = report.films.iter().filter(|f| f.canopy).flat_map(deposit).collect();
+    let canopies = || report.films.iter().filter(|f| f.canopy);
+    let canopy: Vec<f64> = canopies().flat_map(|f| f.deposit_ul_per_cm2.iter().copied()).collect();
     let scale = colour::Scale::of(&canopy, "deposit_ul_per_cm2", report.top_view_scale);
 
-    for film in report.films.iter().filter(|f| f.canopy) {
+    for film in canopies() {
+        let Some(tables) = &film.tables else { continue };
         let colours: Vec<[u8; 3]> =
-            film.rows.iter().map(|r| scale.colour(r.deposit_ul_per_cm2)).collect();
+            film.deposit_ul_per_cm2.iter().map(|&d| scale.colour(d)).collect();
         let path = dir.join(format!("film_{}.ply", film.target));
-        write_buffered(&path, |w| ply::write(w, &film.triangles, &colours, &film.organ))?;
+        write_buffered(&path, |w| ply::write(w, &film.triangles, &colours, &tables.organ))?;
     }
 
     let triangles: Vec<_> = report.films.iter().flat_map(|f| f.triangles.iter().copied()).collect();
-    let deposit: Vec<f64> = report.films.iter().flat_map(deposit).collect();
+    let deposit: Vec<f64> =
+        report.films.iter().flat_map(|f| f.deposit_ul_per_cm2.iter().copied()).collect();
     let path = dir.join("deposit_top.svg");
     let title = format!("Deposit on {} seen from above", report.summary.scene);
     let top_view = top_view::write_svg(&path, &triangles, &deposit, &scale, &title)
@@ -277,18 +282,17 @@ fn spectrum_rows(report: &Report, bins: usize) -> Vec<SpectrumRow<'_>> {
 }
 
 /// film_<target>.csv and film_<target>.vtu: per-triangle film of one target.
-fn write_film(dir: &Path, film: &Film) -> Result<(), OutputError> {
+fn write_film(dir: &Path, film: &Film, tables: &FilmTables) -> Result<(), OutputError> {
     let name = &film.target;
-    let rows = &film.rows;
+    let rows = &tables.rows;
     write_csv(&dir.join(format!("film_{name}.csv")), rows)?;
     let film_um: Vec<f64> = rows.iter().map(|r| r.film_um).collect();
-    let deposit: Vec<f64> = rows.iter().map(|r| r.deposit_ul_per_cm2).collect();
     let droplets: Vec<u64> = rows.iter().map(|r| r.droplets).collect();
     let fields = [
         ("film_um", vtu::Values::Float64(&film_um)),
-        ("deposit_ul_per_cm2", vtu::Values::Float64(&deposit)),
+        ("deposit_ul_per_cm2", vtu::Values::Float64(&film.deposit_ul_per_cm2)),
         ("droplets", vtu::Values::UInt64(&droplets)),
-        ("organ", vtu::Values::Int64(&film.organ)),
+        ("organ", vtu::Values::Int64(&tables.organ)),
     ];
     let path = dir.join(format!("film_{name}.vtu"));
     write_buffered(&path, |w| vtu::write(w, &film.triangles, &fields))

@@ -22,7 +22,7 @@ pub use drift::{
     reduction as drift_reduction,
 };
 pub use droplets::DropletRow;
-pub use films::{Film, FilmRow};
+pub use films::{Film, FilmRow, FilmTables};
 pub use ground::{GroundCell, GroundDeposit, GroundFigures};
 pub use impacts::{BounceLine, ImpactFigures, RegimeMap, TargetImpacts};
 pub use leaves::{CanopyFigures, OrganRow, PlantFigures, RankRow, organ_rows, rank_rows};
@@ -188,7 +188,8 @@ pub struct Report {
     pub organs: Vec<OrganRow>,
     /// The organs grouped by rank (ranks.csv).
     pub ranks: Vec<RankRow>,
-    /// Per-triangle film of each target, in the scene's order.
+    /// Per-triangle film of each target, in the scene's order; empty when neither film
+    /// files nor a canopy's views need them.
     pub films: Vec<Film>,
     /// How the top view of a canopy's deposit maps values to colours.
     pub top_view_scale: crate::output::ScaleKind,
@@ -330,7 +331,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         spectra,
         ranks: leaves::rank_rows(&organs),
         organs,
-        films: films::films(world, books),
+        films: films::films(world, books, scene.write_films),
         top_view_scale: scene.top_view_scale,
         droplets: books.droplets.as_ref().map(|d| droplets::rows(world, d)),
         ground,

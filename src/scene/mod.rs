@@ -87,6 +87,8 @@ pub struct Scene {
     pub(crate) top_view_scale: ScaleKind,
     /// Whether droplets.csv (every droplet's birth and fate) is kept and written.
     pub(crate) keep_droplets: bool,
+    /// Whether film_<target>.csv, .vtu and .ply (every triangle's film) are written.
+    pub(crate) write_films: bool,
     /// Deposition over time, when the scene asks for it.
     pub(crate) deposition: Option<Deposition>,
     /// The grid that collects the ground's deposit, if the scene asks for one.

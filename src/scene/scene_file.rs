@@ -255,6 +255,9 @@ struct OutputsFile {
     /// Write droplets.csv: every droplet's birth and fate.
     #[serde(default)]
     droplets: bool,
+    /// Write film_<target>.csv, .vtu and .ply: every triangle's film.
+    #[serde(default = "default_films")]
+    films: bool,
     /// Write deposition.csv/svg: each region's deposition rate over time, in intervals of
     /// this length.
     deposition_interval_s: Option<f64>,
@@ -280,10 +283,15 @@ impl Default for OutputsFile {
             spread_factor: default_spread_factor(),
             top_view_scale: default_top_view_scale(),
             droplets: false,
+            films: default_films(),
             deposition_interval_s: None,
             regions: Vec::new(),
         }
     }
+}
+
+fn default_films() -> bool {
+    true
 }
 
 fn default_top_view_scale() -> ScaleKind {
@@ -584,6 +592,7 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
         spread_factor: c.within("outputs.spread_factor", file.outputs.spread_factor, 1.0, 10.0)?,
         top_view_scale: file.outputs.top_view_scale,
         keep_droplets: file.outputs.droplets,
+        write_films: file.outputs.films,
         deposition,
         ground_map,
         field,
