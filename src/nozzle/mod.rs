@@ -186,7 +186,13 @@ impl NozzleModel {
     /// deviates for speed and angle): blending two independent draws would narrow the
     /// spectrum, even between two identical points.
     pub fn sample<R: Rng>(&self, rng: &mut R) -> LocalBirth {
-        let (x, y, u) = self.draw_place(rng);
+        self.sample_by(rng, Draw::ByNumber).0
+    }
+
+    /// Draws one droplet as `draw` says, with its importance: how many droplets drawn by
+    /// number it stands for, per droplet (1 by number).
+    pub fn sample_by<R: Rng>(&self, rng: &mut R, draw: Draw) -> (LocalBirth, f64) {
+        let (x, y, u, importance) = self.draw_place(rng, draw);
         let (z_speed, z_angle): (f64, f64) =
             (rng.sample(StandardNormal), rng.sample(StandardNormal));
         let ((p1, w1), (p2, w2)) = self.nearest_two(x, y);
@@ -198,23 +204,25 @@ impl NozzleModel {
         let r = x.hypot(y);
         let outward = if r > 0.0 { Vec3::new(x / r, y / r, 0.0) } else { Vec3::Y };
         let direction = outward * angle.sin() - Vec3::Z * angle.cos();
-        LocalBirth {
+        let birth = LocalBirth {
             position: Vec3::new(x, y, -self.generation_depth_m),
             velocity: direction * speed,
             diameter_m: d,
-        }
+        };
+        (birth, importance)
     }
 
     /// The diameter [`NozzleModel::sample`] draws from the same stream, without the rest of
     /// the droplet: what the statistical weights need.
-    pub fn sample_diameter<R: Rng>(&self, rng: &mut R) -> f64 {
-        let (x, y, u) = self.draw_place(rng);
+    pub fn sample_diameter<R: Rng>(&self, rng: &mut R, draw: Draw) -> (f64, f64) {
+        let (x, y, u, importance) = self.draw_place(rng, draw);
         let ((p1, w1), (p2, w2)) = self.nearest_two(x, y);
-        w1 * p1.diameter.quantile(u) + w2 * p2.diameter.quantile(u)
+        (w1 * p1.diameter.quantile(u) + w2 * p2.diameter.quantile(u), importance)
     }
 
-    /// Where in the generation plane, and at which diameter quantile, a droplet is born.
-    fn draw_place<R: Rng>(&self, rng: &mut R) -> (f64, f64, f64) {
+    /// Where in the generation plane, and at which diameter quantile (with its importance),
+    /// a droplet is born.
+    fn draw_place<R: Rng>(&self, rng: &mut R, draw: Draw) -> (f64, f64, f64, f64) {
         let f = &self.footprint;
         let y = match &f.along {
             AlongFan::TruncatedNormal { sigma_m } => loop {
@@ -227,7 +235,11 @@ impl NozzleModel {
         };
         let sigma_x = f.sigma_x0_m * (1.0 - (y / f.y_max_m).powi(2)).max(0.0).sqrt();
         let x = sigma_x * rng.sample::<f64, _>(StandardNormal);
-        (x, y, rng.random())
+        let (u, importance) = match draw {
+            Draw::ByNumber => (rng.random(), 1.0),
+            Draw::ByVolume(quantiles) => quantiles.draw(rng.random()),
+        };
+        (x, y, u, importance)
     }
 
     /// The two supporting points nearest to (x, y) with their normalised inverse-distance
@@ -260,6 +272,69 @@ impl NozzleModel {
     }
 }
 
+/// How a nozzle's droplet diameters are drawn: by number, as the spray makes them, or by
+/// volume (`[accuracy] sampling`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sampling {
+    #[default]
+    Number,
+    Volume,
+}
+
+/// How one droplet's diameter quantile is drawn.
+#[derive(Clone, Copy, Debug)]
+pub enum Draw<'a> {
+    /// Uniform: every droplet stands for as many real ones per unit of its volume.
+    ByNumber,
+    ByVolume(&'a VolumeQuantiles),
+}
+
+/// Diameter quantiles drawn in proportion to the volume a droplet at each quantile carries
+/// in the nozzle's mean spectrum (its supporting points' quantiles averaged), so that the
+/// coarse droplets that carry the dose are drawn as often as their volume says, not their
+/// number. The density r(u) is uniform within cells that narrow toward u = 1, where the
+/// coarse tail is, and exact: a droplet drawn at u stands for 1 / r(u) droplets drawn by
+/// number, which keeps every number and volume statistic unbiased.
+#[derive(Clone, Debug)]
+pub struct VolumeQuantiles {
+    edges: Vec<f64>,
+    cdf: Vec<f64>,
+    guide: Guide,
+}
+
+/// Cells of [`VolumeQuantiles`]: 1 - u shrinks as the cube of the cell's distance to u = 1.
+const VOLUME_CELLS: usize = 4096;
+
+impl VolumeQuantiles {
+    pub fn new(model: &NozzleModel) -> Self {
+        let cell = |j: usize| 1.0 - (1.0 - j as f64 / VOLUME_CELLS as f64).powi(3);
+        let edges: Vec<f64> = (0..=VOLUME_CELLS).map(cell).collect();
+        let points = model.points.len() as f64;
+        let mean_d =
+            |u: f64| model.points.iter().map(|p| p.diameter.quantile(u)).sum::<f64>() / points;
+        let mut cdf = vec![0.0; VOLUME_CELLS + 1];
+        for j in 0..VOLUME_CELLS {
+            let (e0, e1) = (edges[j], edges[j + 1]);
+            cdf[j + 1] = cdf[j] + (e1 - e0) * mean_d(0.5 * (e0 + e1)).powi(3);
+        }
+        let total = cdf[VOLUME_CELLS];
+        cdf.iter_mut().for_each(|c| *c /= total);
+        let guide = Guide::new(&cdf, VOLUME_CELLS);
+        Self { edges, cdf, guide }
+    }
+
+    /// The quantile for a uniform `w` in [0, 1), and its importance 1 / r(u).
+    #[inline]
+    pub fn draw(&self, w: f64) -> (f64, f64) {
+        // The cell with cdf[j] <= w < cdf[j + 1]: never an empty one.
+        let j = (self.guide.count_at_most(&self.cdf, w) - 1).min(VOLUME_CELLS - 1);
+        let (c0, c1, e0, e1) = (self.cdf[j], self.cdf[j + 1], self.edges[j], self.edges[j + 1]);
+        let u = (e0 + (w - c0) / (c1 - c0) * (e1 - e0)).min(1.0 - f64::EPSILON / 2.0);
+        (u, (e1 - e0) / (c1 - c0))
+    }
+}
+
 /// A nozzle placed in the world.
 #[derive(Clone, Debug)]
 pub struct Nozzle {
@@ -285,18 +360,20 @@ impl Nozzle {
     }
 
     /// Draws one droplet in world coordinates.
-    /// The diameter [`Nozzle::sample`] draws from the same stream.
-    pub fn sample_diameter<R: Rng>(&self, rng: &mut R) -> f64 {
-        self.model.sample_diameter(rng)
+    /// The diameter [`Nozzle::sample_by`] draws from the same stream, with its importance.
+    pub fn sample_diameter<R: Rng>(&self, rng: &mut R, draw: Draw) -> (f64, f64) {
+        self.model.sample_diameter(rng, draw)
     }
 
-    pub fn sample<R: Rng>(&self, rng: &mut R) -> LocalBirth {
-        let local = self.model.sample(rng);
-        LocalBirth {
+    /// Draws one droplet in world coordinates, with its importance.
+    pub fn sample_by<R: Rng>(&self, rng: &mut R, draw: Draw) -> (LocalBirth, f64) {
+        let (local, importance) = self.model.sample_by(rng, draw);
+        let birth = LocalBirth {
             position: self.position + self.orientation * local.position,
             velocity: self.orientation * local.velocity,
             diameter_m: local.diameter_m,
-        }
+        };
+        (birth, importance)
     }
 }
 
@@ -351,6 +428,50 @@ mod tests {
         let dv50 =
             Spectrum::by_diameter((0..100_000).map(|_| m.sample(&mut rng).diameter_m)).dv(0.5);
         assert!((dv50 / 200e-6 - 1.0).abs() < 0.03, "{dv50}");
+    }
+
+    #[test]
+    fn drawing_by_volume_with_its_importance_keeps_number_and_volume_statistics() {
+        // A spectrum twice as coarse on one side of the fan.
+        let m = model(vec![point(-0.1, 150e-6), point(0.1, 300e-6)]);
+        let quantiles = VolumeQuantiles::new(&m);
+        let n = 200_000;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut draw = |by| -> Vec<(f64, f64, f64)> {
+            (0..n)
+                .map(|_| {
+                    let (b, importance) = m.sample_by(&mut rng, by);
+                    (b.diameter_m, b.position.y, importance)
+                })
+                .collect()
+        };
+        let (number, volume) = (draw(Draw::ByNumber), draw(Draw::ByVolume(&quantiles)));
+        let v = |d: f64| d * d * d;
+        // Per real droplet: its mean volume; per volume: the share on the coarse side, and
+        // the volume median diameter.
+        let figures = |drawn: &[(f64, f64, f64)]| {
+            let count: f64 = drawn.iter().map(|x| x.2).sum();
+            let total: f64 = drawn.iter().map(|x| v(x.0) * x.2).sum();
+            let coarse: f64 = drawn.iter().filter(|x| x.1 > 0.0).map(|x| v(x.0) * x.2).sum();
+            let mut sorted = drawn.to_vec();
+            sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let mut below = 0.0;
+            let dv50 = sorted.iter().find(|x| {
+                below += v(x.0) * x.2;
+                below >= 0.5 * total
+            });
+            [total / count, coarse / total, dv50.unwrap().0]
+        };
+        let (a, b) = (figures(&number), figures(&volume));
+        // Sampling errors at 200 000 droplets: about 1 % for the mean volume, which the few
+        // coarse droplets drawn by number make noisy, and well under 1 % for the rest.
+        assert!((b[0] / a[0] - 1.0).abs() < 0.03, "mean volume {a:?} {b:?}");
+        assert!((b[1] - a[1]).abs() < 0.01, "coarse side's share {a:?} {b:?}");
+        assert!((b[2] / a[2] - 1.0).abs() < 0.01, "DV50 {a:?} {b:?}");
+        // Drawn by volume, half the droplets are coarser than the volume median.
+        let above = volume.iter().filter(|x| x.0 > a[2]).count() as f64 / n as f64;
+        let above_by_number = number.iter().filter(|x| x.0 > a[2]).count() as f64 / n as f64;
+        assert!(above > 0.35 && above_by_number < 0.1, "{above} {above_by_number}");
     }
 
     #[test]

@@ -85,6 +85,8 @@ pub struct Scene {
     pub(crate) spread_factor: f64,
     /// How the top view of a canopy's deposit maps values to colours.
     pub(crate) top_view_scale: ScaleKind,
+    /// How droplets' diameters are drawn: by number, or by volume with weights.
+    pub(crate) sampling: crate::nozzle::Sampling,
     /// Whether droplets.csv (every droplet's birth and fate) is kept and written.
     pub(crate) keep_droplets: bool,
     /// Whether film_<target>.csv, .vtu and .ply (every triangle's film) are written.

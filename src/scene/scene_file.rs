@@ -102,6 +102,7 @@ struct AccuracyFile {
     max_steps: u32,
     integrator: Integrator,
     collision: Collision,
+    sampling: crate::nozzle::Sampling,
 }
 
 impl Default for AccuracyFile {
@@ -112,6 +113,7 @@ impl Default for AccuracyFile {
             max_steps: 1_000_000,
             integrator: Integrator::Exponential,
             collision: Collision::Ray,
+            sampling: crate::nozzle::Sampling::Number,
         }
     }
 }
@@ -591,6 +593,7 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
         transverse,
         spread_factor: c.within("outputs.spread_factor", file.outputs.spread_factor, 1.0, 10.0)?,
         top_view_scale: file.outputs.top_view_scale,
+        sampling: file.accuracy.sampling,
         keep_droplets: file.outputs.droplets,
         write_films: file.outputs.films,
         deposition,

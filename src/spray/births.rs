@@ -6,6 +6,7 @@
 
 use super::{Birth, Volume, sphere_volume_m3};
 use crate::geometry::{Track, World};
+use crate::nozzle::{Draw, Sampling, VolumeQuantiles};
 use crate::physics::{Droplet, State};
 use crate::scene::Scene;
 use rand::{RngExt, SeedableRng};
@@ -22,6 +23,8 @@ pub(crate) struct Births<'s> {
     counts: Vec<usize>,
     /// Represented volume per simulated volume, per nozzle.
     weights: Vec<f64>,
+    /// Each nozzle's quantiles drawn by volume, when the scene draws so.
+    by_volume: Vec<VolumeQuantiles>,
 }
 
 /// Droplets drawn at once while summing the simulated volumes: bounds that pass's memory.
@@ -36,19 +39,25 @@ impl<'s> Births<'s> {
         let starts: Vec<usize> =
             counts.iter().scan(0, |s, &c| Some(std::mem::replace(s, *s + c))).collect();
         let carriers = scene.nozzle_bodies.iter().map(|b| b.map(|b| world.track(b))).collect();
-        let mut births = Self { scene, carriers, starts, counts, weights: Vec::new() };
+        let by_volume = match scene.sampling {
+            Sampling::Number => Vec::new(),
+            Sampling::Volume => {
+                scene.nozzles.iter().map(|n| VolumeQuantiles::new(&n.model)).collect()
+            }
+        };
+        let mut births = Self { scene, carriers, starts, counts, weights: Vec::new(), by_volume };
         let mut simulated_m3 = vec![0.0; births.counts.len()];
         for first in (0..scene.droplets).step_by(SUM_BLOCK) {
             let last = (first + SUM_BLOCK).min(scene.droplets);
-            let drawn: Vec<(usize, f64)> = (first..last)
+            let drawn: Vec<(usize, (f64, f64))> = (first..last)
                 .into_par_iter()
                 .map(|i| {
                     let (n, _, mut rng) = births.stream(i);
-                    (n, scene.nozzles[n].sample_diameter(&mut rng))
+                    (n, scene.nozzles[n].sample_diameter(&mut rng, births.draw(n)))
                 })
                 .collect();
-            for (n, d) in drawn {
-                simulated_m3[n] += sphere_volume_m3(d);
+            for (n, (d, importance)) in drawn {
+                simulated_m3[n] += sphere_volume_m3(d) * importance;
             }
         }
         births.weights = (scene.nozzles.iter().zip(&scene.spray_windows_s))
@@ -64,7 +73,7 @@ impl<'s> Births<'s> {
 
     /// Droplet `i` as born, and in flight from there, with its stream.
     pub fn birth(&self, i: usize) -> (Birth, Droplet) {
-        let (n, time_s, Drawn { position, velocity, diameter_m, rng }) = self.draw(i);
+        let (n, time_s, Drawn { position, velocity, diameter_m, importance, rng }) = self.born(i);
         let own_m3 = sphere_volume_m3(diameter_m);
         let nonvolatile_kg = self.scene.liquid.nonvolatile_kg_m3 * own_m3;
         let birth = Birth {
@@ -75,16 +84,21 @@ impl<'s> Births<'s> {
             velocity,
             diameter_m,
             nonvolatile_kg,
-            volume: Volume::from_m3(self.weights[n] * own_m3),
+            volume: Volume::from_m3(self.weights[n] * own_m3 * importance),
         };
         let droplet = Droplet::new(State { position, velocity }, diameter_m, nonvolatile_kg, rng);
         (birth, droplet)
     }
 
+    /// How nozzle `n`'s diameters are drawn.
+    fn draw(&self, n: usize) -> Draw<'_> {
+        self.by_volume.get(n).map_or(Draw::ByNumber, Draw::ByVolume)
+    }
+
     /// Droplet `i`'s nozzle, creation time and local draw.
-    fn draw(&self, i: usize) -> (usize, f64, Drawn) {
+    fn born(&self, i: usize) -> (usize, f64, Drawn) {
         let (n, time_s, mut rng) = self.stream(i);
-        let b = self.scene.nozzles[n].sample(&mut rng);
+        let (b, importance) = self.scene.nozzles[n].sample_by(&mut rng, self.draw(n));
         let (position, velocity) = match self.carriers[n] {
             None => (b.position, b.velocity),
             Some(track) => {
@@ -93,7 +107,7 @@ impl<'s> Births<'s> {
                 (pose.transform_point(b.position), pose.transform_vector(b.velocity) + carried)
             }
         };
-        (n, time_s, Drawn { position, velocity, diameter_m: b.diameter_m, rng })
+        (n, time_s, Drawn { position, velocity, diameter_m: b.diameter_m, importance, rng })
     }
 }
 
@@ -118,6 +132,8 @@ struct Drawn {
     position: crate::Vec3,
     velocity: crate::Vec3,
     diameter_m: f64,
+    /// How many droplets drawn by number it stands for.
+    importance: f64,
     rng: ChaCha8Rng,
 }
 
