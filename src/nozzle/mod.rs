@@ -320,6 +320,8 @@ impl VolumeQuantiles {
         }
         let total = cdf[VOLUME_CELLS];
         cdf.iter_mut().for_each(|c| *c /= total);
+        // Exactly 1, so that every w < 1 falls in a cell.
+        cdf[VOLUME_CELLS] = 1.0;
         let guide = Guide::new(&cdf, VOLUME_CELLS);
         Self { edges, cdf, guide }
     }
