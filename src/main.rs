@@ -555,11 +555,25 @@ fn shard(text: &str) -> Result<spray::Shard, String> {
 /// A hash of the bytes of the files a scene read (FNV-1a, 64 bits): stable across builds and
 /// machines, so that a merge can tell that the shards read the same files.
 fn inputs_fingerprint(scene: &Scene) -> Result<String, Failure> {
+    fingerprint(scene.inputs(), true)
+}
+
+/// A hash of this program's own file: shards' books are read back only by the build that
+/// wrote them, since their layout follows the code.
+fn build_fingerprint() -> Result<String, Failure> {
+    let exe = std::env::current_exe()
+        .map_err(|e| Failure::Input(format!("cannot find this program's file: {e}")))?;
+    fingerprint(&[exe], false)
+}
+
+/// FNV-1a over the files' bytes, with their paths when `with_paths`.
+fn fingerprint(paths: &[PathBuf], with_paths: bool) -> Result<String, Failure> {
     let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    for path in scene.inputs() {
+    for path in paths {
         let bytes = dropcast::input::read_bounded(path, dropcast::input::OBJ_LIMIT_BYTES)
             .map_err(|e| Failure::Input(format!("{}: cannot read: {e}", path.display())))?;
-        for &b in path.as_os_str().as_encoded_bytes().iter().chain([&0u8]).chain(&bytes) {
+        let name = if with_paths { path.as_os_str().as_encoded_bytes() } else { &[] };
+        for &b in name.iter().chain([&0u8]).chain(&bytes) {
             hash = (hash ^ b as u64).wrapping_mul(0x0100_0000_01b3);
         }
     }
@@ -604,7 +618,7 @@ fn run_shard(
         threads: rayon::current_num_threads(),
     };
     let books = dropcast::output::ShardBooks { books, reference };
-    dropcast::output::write_shard(folder, &manifest, &books)?;
+    dropcast::output::write_shard(folder, &build_fingerprint()?, &manifest, &books)?;
     say!(
         "{}: shard {} of {}, {} droplets in {:.2} s; books in {}",
         scene.name(),
@@ -618,20 +632,18 @@ fn run_shard(
 
 /// `merge`: the shards' books added up, settled and reported as the whole run's.
 fn merge(dirs: &[PathBuf], out: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
+    let build = build_fingerprint()?;
     let read = |dir: &PathBuf| {
-        dropcast::output::read_shard(dir).map_err(|e| Failure::Input(e.to_string()))
+        dropcast::output::read_shard(dir, &build).map_err(|e| Failure::Input(e.to_string()))
     };
-    let (first, mut merged) = read(&dirs[0])?;
+    let mut shards = dirs.iter().map(|dir| read(dir).map(|shard| (dir, shard)));
+    let (_, (first, mut merged)) = shards.next().expect("clap asks for one shard at least")?;
     let count = first.shard.count() as usize;
     let mut from: Vec<Option<&Path>> = vec![None; count];
-    let (mut wall_time_s, mut threads) = (0.0, 0);
-    for (k, dir) in dirs.iter().enumerate() {
-        let (manifest, books) = if k == 0 {
-            (first.clone(), None)
-        } else {
-            let (m, b) = read(dir)?;
-            (m, Some(b))
-        };
+    from[first.shard.index() as usize] = Some(&dirs[0]);
+    let (mut wall_time_s, mut threads) = (first.wall_time_s, first.threads);
+    for shard in shards {
+        let (dir, (manifest, books)) = shard?;
         if !manifest.same_run(&first) {
             return Err(Failure::Input(format!(
                 "{} is a shard of another run than {} (scene, settings, input files or shard count differ)",
@@ -649,10 +661,8 @@ fn merge(dirs: &[PathBuf], out: &Path, memory: &MemoryArgs) -> Result<(), Failur
         }
         wall_time_s += manifest.wall_time_s;
         threads = threads.max(manifest.threads);
-        if let Some(b) = books {
-            merged.books = merged.books.merge(b.books);
-            merged.reference = merged.reference.zip(b.reference).map(|(a, b)| a.merge(b));
-        }
+        merged.books = merged.books.merge(books.books);
+        merged.reference = merged.reference.zip(books.reference).map(|(a, b)| a.merge(b));
     }
     if let Some(i) = from.iter().position(Option::is_none) {
         return Err(Failure::Input(format!(

@@ -1,6 +1,6 @@
 //! A shard's books on disk, for `dropcast merge`: `books.bin` holds what the shard ran and
-//! its exact books (postcard, after a line naming the format and the dropcast version that
-//! wrote it), and `shard.json` the same manifest for people and job scripts.
+//! its exact books (postcard, after a line naming the format, and the dropcast version and
+//! build that wrote it), and `shard.json` the same manifest for people and job scripts.
 
 use super::{OutputError, OutputFolder, fail};
 use crate::spray::{Books, Shard};
@@ -56,15 +56,17 @@ pub enum ShardError {
     /// `dropcast run --shard` that finished.
     #[error("{path}: cannot read: {message}")]
     Read { path: PathBuf, message: String },
-    /// The books file was written by another dropcast, or is damaged: run the shards and
-    /// the merge with the same dropcast.
+    /// The books file was written by another build of dropcast, or is damaged: run the
+    /// shards and the merge with the same binary.
     #[error("{path}: {message}")]
     Format { path: PathBuf, message: String },
 }
 
-/// Writes a shard's manifest and books into its claimed folder.
+/// Writes a shard's manifest and books into its claimed folder; `build` names the binary
+/// (books are read back only by the build that wrote them: their layout follows the code).
 pub fn write_shard(
     folder: OutputFolder,
+    build: &str,
     manifest: &ShardManifest,
     books: &ShardBooks,
 ) -> Result<(), OutputError> {
@@ -73,28 +75,34 @@ pub fn write_shard(
         let json = serde_json::to_string_pretty(manifest).map_err(|e| fail(&path, e))?;
         std::fs::write(&path, json + "\n").map_err(|e| fail(&path, e))?;
         let path = dir.join(BOOKS_FILE);
-        let mut bytes = format!("{MAGIC} {}\n", env!("CARGO_PKG_VERSION")).into_bytes();
+        let mut bytes = format!("{MAGIC} {}\n", writer(build)).into_bytes();
         let body = postcard::to_stdvec(&(manifest, books)).map_err(|e| fail(&path, e))?;
         bytes.extend_from_slice(&body);
         std::fs::write(&path, bytes).map_err(|e| fail(&path, e))
     })
 }
 
-/// Reads back the manifest and books a shard wrote into `dir`.
-pub fn read_shard(dir: &Path) -> Result<(ShardManifest, ShardBooks), ShardError> {
+/// Who writes books: the version and the build.
+fn writer(build: &str) -> String {
+    format!("{} build {build}", env!("CARGO_PKG_VERSION"))
+}
+
+/// Reads back the manifest and books a shard wrote into `dir`, if the build `build` wrote
+/// them.
+pub fn read_shard(dir: &Path, build: &str) -> Result<(ShardManifest, ShardBooks), ShardError> {
     let path = dir.join(BOOKS_FILE);
     let bytes = crate::input::read_bounded(&path, crate::input::SHARD_BOOKS_LIMIT_BYTES)
         .map_err(|e| ShardError::Read { path: path.clone(), message: e.to_string() })?;
     let format = |message: String| ShardError::Format { path: path.clone(), message };
     let line = bytes.iter().position(|&b| b == b'\n').unwrap_or(bytes.len());
     let head = String::from_utf8_lossy(&bytes[..line]);
-    let Some(version) = head.strip_prefix(MAGIC).map(str::trim) else {
+    let Some(written_by) = head.strip_prefix(MAGIC).map(str::trim) else {
         return Err(format("is not a dropcast shard's books file".into()));
     };
-    if version != env!("CARGO_PKG_VERSION") {
+    if written_by != writer(build) {
         return Err(format(format!(
-            "was written by dropcast {version}, this is dropcast {}",
-            env!("CARGO_PKG_VERSION")
+            "was written by dropcast {written_by}, this is dropcast {}",
+            writer(build)
         )));
     }
     let body = bytes.get(line + 1..).unwrap_or_default();
