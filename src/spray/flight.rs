@@ -468,7 +468,7 @@ fn step_growth(error_m: f64, tolerance_m: f64, order: f64) -> f64 {
 
 /// The cube root of a positive finite x to 0.2 %: a guess from its exponent's bits, one
 /// Newton step. Enough to choose the next step (the controller keeps a margin of 10 %), where
-/// the library's cube root and power took 5 % and 30 % of a canopy run.
+/// the library's cube root took 5 % of a canopy run.
 #[inline]
 fn rough_cbrt(x: f64) -> f64 {
     let guess = f64::from_bits(x.to_bits() / 3 + 0x2A9F_7893_782D_A1CE);
