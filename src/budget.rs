@@ -35,12 +35,28 @@ pub struct Footprint {
 /// indices, and the build's sorting workspace.
 const BVH_BYTES_PER_TRIANGLE: u64 = 2 * 56 + 16 + 32;
 
+/// A plant of an instanced canopy: its frame and numbering (64 bytes), its leaf in the
+/// plants' BVH, and its entry in the scene (name and placement, about 90 bytes).
+const PER_INSTANCE: u64 = 64 + BVH_BYTES_PER_TRIANGLE + 90;
+
 impl Footprint {
     /// The estimate for one run of `scene` on `threads` threads.
     pub fn of_run(scene: &Scene, threads: usize) -> Self {
         let books = threads as u64 + 1;
         let kept = if scene.keep_droplets { scene.droplets as u64 } else { 0 };
-        let triangles: u64 = scene.targets.iter().map(|t| t.shape.triangle_count()).sum();
+        // An instanced canopy holds its models' triangles once, and a box and a frame per
+        // plant.
+        let instanced =
+            |t: &&crate::geometry::Target| t.shape.canopy().is_some_and(|c| c.instanced);
+        let canopies = || scene.targets.iter().filter(instanced).filter_map(|t| t.shape.canopy());
+        let model_triangles: u64 =
+            canopies().flat_map(|c| c.models.iter()).map(|m| m.triangle_count() as u64).sum();
+        let model_vertices: u64 =
+            canopies().flat_map(|c| c.models.iter()).map(|m| m.vertex_count() as u64).sum();
+        let plants: u64 = canopies().map(|c| c.plants.len() as u64).sum();
+        let merged = || scene.targets.iter().filter(|t| !instanced(t));
+        let triangles: u64 =
+            merged().map(|t| t.shape.triangle_count()).sum::<u64>() + model_triangles;
         let organs: u64 = scene
             .targets
             .iter()
@@ -48,13 +64,15 @@ impl Footprint {
             .map(|c| c.organ_count() as u64)
             .sum();
         // A canopy's surface is built once and copied into the world's mesh.
-        let vertices: u64 = scene
-            .targets
-            .iter()
+        let vertices: u64 = merged()
             .map(|t| t.shape.vertex_count() * if t.shape.canopy().is_some() { 2 } else { 1 })
-            .sum();
+            .sum::<u64>()
+            + model_vertices;
         // What reached each organ, and what left it at impacts when they are judged; its
-        // runoff's two accounts (in the merged book only, counted in every book here).
+        // runoff's two accounts (in the merged book only, counted in every book here); its
+        // place in the world and its row in the report (once).
+        let per_organ_once =
+            size_of::<crate::geometry::PlacedOrgan>() + size_of::<crate::report::OrganRow>() + 48;
         let per_organ = size_of::<OrganBook>()
             + if scene.impacts.judged { size_of::<Rebounds>() } else { 0 }
             + if scene.impacts.runs_off() { 2 * size_of::<Volume>() } else { 0 };
@@ -129,7 +147,12 @@ impl Footprint {
                     count: vertices,
                     bytes: vertices * size_of::<Vec3>() as u64,
                 },
-                Need { what: "organs", count: organs, bytes: organs * books * per_organ as u64 },
+                Need {
+                    what: "organs",
+                    count: organs,
+                    bytes: organs * (books * per_organ as u64 + per_organ_once as u64),
+                },
+                Need { what: "instanced plants", count: plants, bytes: plants * PER_INSTANCE },
                 Need { what: "books", count: books, bytes: books * distributions },
                 Need {
                     what: "ground cells",

@@ -857,10 +857,16 @@ fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
             None => say!("  target `{}`: plate of {triangles} triangles", target.name)?,
             Some(c) => {
                 say!(
-                    "  target `{}`: canopy of {} plants, {} organs, {triangles} triangles ({} zero-area and {} repeated triangles dropped from its model files)",
+                    "  target `{}`: canopy of {} plants, {} organs, {triangles} triangles{} ({} zero-area and {} repeated triangles dropped from its model files)",
                     target.name,
                     c.plants.len(),
                     c.organ_count(),
+                    if c.instanced {
+                        let held: usize = c.models.iter().map(|m| m.triangle_count()).sum();
+                        format!(" (instanced: one mesh per model, {held} triangles held)")
+                    } else {
+                        String::new()
+                    },
                     c.degenerate_triangles(),
                     c.duplicate_triangles()
                 )?;

@@ -6,18 +6,24 @@ use super::Aabb;
 use crate::Vec3;
 use parry3d_f64::glamx::DMat3;
 use std::ops::Range;
+use std::sync::Arc;
 
 /// A plant in its own frame (metres, Z up, the plant's base at the origin), organ by organ.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlantModel {
     /// What users call it in messages: its file's name, or the crop it was generated as.
     pub name: String,
+    /// Read, not changed: the outline below is theirs.
     pub organs: Vec<ModelOrgan>,
     /// Zero-area triangles dropped on reading: they cannot carry film.
     pub degenerate_triangles: usize,
     /// Faces that repeated an earlier face of the same organ, dropped on reading: a copy
     /// would split one surface's deposit at random and slow every ray that meets it.
     pub duplicate_triangles: usize,
+    /// The convex hull of the vertices seen from above, and their lowest and highest z: a
+    /// placed plant's exact box from a few points, however it is turned.
+    outline: Vec<[f64; 2]>,
+    z_m: [f64; 2],
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -30,7 +36,17 @@ pub struct ModelOrgan {
 impl PlantModel {
     /// A model of these organs, with nothing dropped.
     pub fn new(name: impl Into<String>, organs: Vec<ModelOrgan>) -> Self {
-        Self { name: name.into(), organs, degenerate_triangles: 0, duplicate_triangles: 0 }
+        let points = organs.iter().flat_map(|o| o.vertices.iter());
+        let outline = hull_seen_from_above(points.clone().map(|v| [v.x, v.y]).collect());
+        let z_m = points
+            .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], v| [lo.min(v.z), hi.max(v.z)]);
+        let (degenerate_triangles, duplicate_triangles) = (0, 0);
+        Self { name: name.into(), organs, degenerate_triangles, duplicate_triangles, outline, z_m }
+    }
+
+    /// The same model, saying what its reader dropped.
+    pub fn with_dropped(self, degenerate_triangles: usize, duplicate_triangles: usize) -> Self {
+        Self { degenerate_triangles, duplicate_triangles, ..self }
     }
 
     pub fn triangle_count(&self) -> usize {
@@ -65,6 +81,32 @@ impl PlantModel {
     }
 }
 
+/// The convex hull of `points`, counter-clockwise (Andrew's monotone chain).
+fn hull_seen_from_above(mut points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    points.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    points.dedup();
+    if points.len() < 3 {
+        return points;
+    }
+    let turn = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut hull: Vec<[f64; 2]> = Vec::with_capacity(2 * points.len());
+    for pass in [&points[..], &points.iter().rev().copied().collect::<Vec<_>>()[..]] {
+        let floor = hull.len();
+        for &p in pass {
+            while hull.len() >= floor + 2
+                && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
 /// One plant of a canopy: which model, and how it is placed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlacedPlant {
@@ -90,13 +132,18 @@ impl PlacedPlant {
 pub struct Canopy {
     pub models: Vec<PlantModel>,
     pub plants: Vec<PlacedPlant>,
+    /// Plants share their model's mesh: the world keeps one mesh and BVH per model and a BVH
+    /// of the plants over them, and films per model triangle, summed over its plants. For
+    /// fields of plants, whose merged mesh would not fit.
+    pub instanced: bool,
 }
 
-/// A contiguous run of a surface's triangles that belongs to one organ of one plant.
+/// A contiguous run of a surface's triangles that belongs to one organ of one plant. The
+/// names are shared with every organ of the plant and every plant of the model.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Organ {
-    pub plant: String,
-    pub name: String,
+    pub plant: Arc<str>,
+    pub name: Arc<str>,
     pub triangles: Range<u32>,
 }
 
@@ -118,7 +165,7 @@ impl Canopy {
             yaw_rad: 0.0,
             scale: 1.0,
         };
-        Self { models: vec![model], plants: vec![plant] }
+        Self { models: vec![model], plants: vec![plant], instanced: false }
     }
 
     pub fn triangle_count(&self) -> usize {
@@ -134,9 +181,15 @@ impl Canopy {
         self.plants.iter().map(|p| self.models[p.model].organs.len()).sum()
     }
 
-    /// The box around one plant as placed.
+    /// The box around one plant as placed (exact: from its model's outline).
     pub fn plant_bounds(&self, plant: &PlacedPlant) -> Aabb {
-        Aabb::around(self.models[plant.model].vertices().map(|v| plant.place(v)))
+        let model = &self.models[plant.model];
+        let [lo, hi] = model.z_m;
+        let corners = model
+            .outline
+            .iter()
+            .flat_map(|&[x, y]| [lo, hi].map(|z| plant.place(Vec3::new(x, y, z))));
+        Aabb::around(corners)
     }
 
     /// The box around every plant.
@@ -163,14 +216,15 @@ impl Canopy {
             organs: Vec::with_capacity(self.organ_count()),
         };
         for plant in &self.plants {
+            let plant_name: Arc<str> = plant.name.as_str().into();
             for organ in &self.models[plant.model].organs {
                 let offset = s.vertices.len() as u32;
                 let first = s.triangles.len() as u32;
                 s.vertices.extend(organ.vertices.iter().map(|&v| plant.place(v)));
                 s.triangles.extend(organ.triangles.iter().map(|t| t.map(|i| i + offset)));
                 s.organs.push(Organ {
-                    plant: plant.name.clone(),
-                    name: organ.name.clone(),
+                    plant: plant_name.clone(),
+                    name: organ.name.as_str().into(),
                     triangles: first..s.triangles.len() as u32,
                 });
             }

@@ -4,8 +4,7 @@
 use super::ray_triangle::{START_SLACK, ShearedRay};
 use crate::Vec3;
 use parry3d_f64::bounding_volume::{Aabb as BoxAabb, BoundingVolume};
-use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
-use parry3d_f64::query::Ray;
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhNode};
 
 pub(super) struct Mesh {
     vertices: Vec<Vec3>,
@@ -17,9 +16,35 @@ pub(super) struct Mesh {
     bounds: BoxAabb,
 }
 
+/// A segment set up for the slab test against BVH nodes: parry's own test for f64 boxes
+/// divides by the direction at every node; this one multiplies by its inverse, taken once.
+pub(super) struct Slabs {
+    origin: Vec3,
+    inverse: Vec3,
+}
+
+impl Slabs {
+    #[inline(always)]
+    pub(super) fn new(from: Vec3, step: Vec3) -> Self {
+        Self { origin: from, inverse: step.recip() }
+    }
+
+    /// The fraction of the segment at which it enters the node's box, or `f64::MAX` when
+    /// it misses the box before `best`. Conservative: a zero direction's 0 * inf (NaN) is
+    /// passed over by `min` and `max`, which leaves the other axes to decide.
+    #[inline(always)]
+    pub(super) fn entry(&self, node: &BvhNode, best: f64) -> f64 {
+        let near = (node.mins() - self.origin) * self.inverse;
+        let far = (node.maxs() - self.origin) * self.inverse;
+        let enter = near.min(far).max_element().max(0.0);
+        let leave = near.max(far).min_element().min(best);
+        if enter <= leave { enter } else { f64::MAX }
+    }
+}
+
 /// Relative loosening of the triangles' boxes: far above round-off (1e-16), far below any
 /// triangle (a millimetre at 1 000 km from the origin).
-const BOX_SLACK: f64 = 1e-9;
+pub(super) const BOX_SLACK: f64 = 1e-9;
 
 impl Mesh {
     pub(super) fn new(vertices: Vec<Vec3>, indices: Vec<[u32; 3]>) -> Self {
@@ -62,12 +87,16 @@ impl Mesh {
             return None;
         }
         // The BVH proposes candidates; the watertight test decides.
-        let ray = Ray::new(from, step);
+        let slabs = Slabs::new(from, step);
         let sheared = ShearedRay::new(from, step);
-        self.bvh.cast_ray(&ray, best, |t, nearest| {
-            let [a, b, c] = self.triangle(t);
-            sheared.hit(a, b, c, nearest)
-        })
+        self.bvh.find_best(
+            best,
+            |node, best| slabs.entry(node, best),
+            |t, nearest| {
+                let [a, b, c] = self.triangle(t);
+                sheared.hit(a, b, c, nearest)
+            },
+        )
     }
 
     /// As [`Mesh::cast_segment`], for a ball of `radius` swept along the segment: the

@@ -8,6 +8,7 @@
 
 mod canopy;
 mod curtains;
+mod instances;
 mod mesh;
 mod plate;
 mod ray_triangle;
@@ -16,6 +17,7 @@ mod world;
 
 pub use canopy::{Canopy, ModelOrgan, Organ, PlacedPlant, PlantModel, Surface};
 pub use curtains::{CurtainCrossing, Curtains};
+pub use instances::ModelFilm;
 pub use plate::plate_cells;
 pub use track::Track;
 pub use world::{Contact, Crossing, NO_ORGAN, PlacedOrgan, World};

@@ -4,10 +4,12 @@
 //! them: where does a segment, travelled between two times, first meet something?
 //!
 //! A moving body's mesh is never moved: the segment is moved into the body's frame at its
-//! two times, as a renderer does with a moving primitive.
+//! two times, as a renderer does with a moving primitive. An instanced canopy is not merged:
+//! its plants share their models' meshes (`instances.rs`).
 
+use super::instances::{Instances, ModelFilm};
 use super::mesh::Mesh;
-use super::{Aabb, Curtains, Organ, Placement, Target, Track};
+use super::{Aabb, Curtains, Organ, Placement, Target, TargetShape, Track};
 use crate::Vec3;
 use parry3d_f64::math::Pose;
 use std::ops::Range;
@@ -50,15 +52,29 @@ struct CarriedMesh {
 pub struct PlacedOrgan {
     pub target: u32,
     pub organ: Organ,
+    /// Its triangles share their film books with the same organ of every plant of their
+    /// model (an instanced canopy's): its own deposit is in its organ book only.
+    pub shares_films: bool,
+}
+
+/// An instanced canopy target and where its film books start.
+struct InstancedCanopy {
+    plants: Instances,
+    target: u32,
+    first_film: u32,
 }
 
 /// Triangles are numbered fixed targets first (with those of bodies that never move), then
-/// the targets of each moving body; each target's triangles are one contiguous range.
+/// the targets of each moving body, then the instanced canopies; each target's triangles
+/// are one contiguous range. Film books are numbered as triangles up to the instanced
+/// canopies, whose model triangles have one each.
 pub struct World {
     fixed: Mesh,
     carried: Vec<CarriedMesh>,
+    instanced: Vec<InstancedCanopy>,
     /// Every body's motion over the run, and its name.
     bodies: Vec<(String, Track)>,
+    /// Per triangle outside the instanced canopies: these four.
     triangle_target: Vec<u32>,
     /// Each triangle's organ (index into `organs`), or `NO_ORGAN`.
     triangle_organ: Vec<u32>,
@@ -105,6 +121,7 @@ impl World {
         // Which mesh each target joins: the fixed one (None), with its pose there, or that of
         // its moving body.
         let still: Vec<bool> = bodies.iter().map(|(_, track)| track.is_still()).collect();
+        let instanced = |t: &Target| t.shape.canopy().is_some_and(|c| c.instanced);
         let group = |t: &Target| match t.placement {
             Placement::Fixed => (None, Pose::IDENTITY),
             Placement::Carried { body } if still[body as usize] => {
@@ -121,7 +138,7 @@ impl World {
             let mut gather = Gather::default();
             for (t, target) in targets.iter().enumerate() {
                 let (g, pose) = group(target);
-                if g != key {
+                if g != key || instanced(target) {
                     continue;
                 }
                 let mesh = target.shape.mesh();
@@ -138,16 +155,54 @@ impl World {
                         triangles: o.triangles.start + start..o.triangles.end + start,
                         ..o.clone()
                     },
+                    shares_films: false,
                 }));
             }
             if key.is_none() || !gather.indices.is_empty() {
                 gathers.push((key, first, gather));
             }
         }
+        // Instanced canopies, after every merged triangle; their organs' numbers follow the
+        // merged ones' (sorted below with them, keeping their order within a target).
+        let explicit = triangle_target.len() as u32;
+        let (mut next_triangle, mut next_film) = (explicit, explicit);
+        let mut instanced_canopies = Vec::new();
+        for (t, target) in targets.iter().enumerate() {
+            let (TargetShape::Canopy(canopy), true) = (&target.shape, instanced(target)) else {
+                continue;
+            };
+            assert_eq!(target.placement, Placement::Fixed, "an instanced canopy is fixed");
+            let surface_organs = canopy.plants.iter().flat_map(|p| {
+                let plant: std::sync::Arc<str> = p.name.as_str().into();
+                canopy.models[p.model].organs.iter().map(move |o| (plant.clone(), o))
+            });
+            let mut first = next_triangle;
+            for (plant, o) in surface_organs {
+                let last = first + o.triangles.len() as u32;
+                organs.push(PlacedOrgan {
+                    target: t as u32,
+                    organ: Organ { plant, name: o.name.as_str().into(), triangles: first..last },
+                    shares_films: true,
+                });
+                first = last;
+            }
+            let plants = Instances::new(canopy, next_triangle);
+            ranges[t] = plants.triangles();
+            next_triangle = plants.triangles().end;
+            let first_film = next_film;
+            next_film += plants.film_count();
+            instanced_canopies.push(InstancedCanopy { plants, target: t as u32, first_film });
+        }
         // Organs in the order of the scene's targets, as reports list them.
         organs.sort_by_key(|o: &PlacedOrgan| (o.target, o.organ.triangles.start));
+        // An instanced canopy's organs are numbered from its first in that order.
+        for c in &mut instanced_canopies {
+            let first = organs.partition_point(|o| o.target < c.target) as u32;
+            c.plants.number_organs_from(first);
+        }
+
         let mut triangle_organ = vec![NO_ORGAN; triangle_target.len()];
-        for (k, o) in organs.iter().enumerate() {
+        for (k, o) in organs.iter().enumerate().filter(|(_, o)| !o.shares_films) {
             let r = &o.organ.triangles;
             triangle_organ[r.start as usize..r.end as usize].fill(k as u32);
         }
@@ -182,6 +237,7 @@ impl World {
                     }
                 })
                 .collect(),
+            instanced: instanced_canopies,
             bodies,
             triangle_target,
             triangle_organ,
@@ -241,9 +297,7 @@ impl World {
     /// clear. On a tie the surface wins.
     #[inline]
     pub fn first_crossing(&self, from: Vec3, to: Vec3, t0: f64, t1: f64) -> Option<Crossing> {
-        self.first_crossing_with(from, to, t0, t1, |mesh, from, step, best| {
-            mesh.cast_segment(from, step, best)
-        })
+        self.first_crossing_with(from, to, t0, t1, Segment)
     }
 
     /// As [`World::first_crossing`], for a ball of `radius` swept along the segment: a surface
@@ -257,9 +311,7 @@ impl World {
         t1: f64,
         radius: f64,
     ) -> Option<Crossing> {
-        self.first_crossing_with(from, to, t0, t1, |mesh, from, step, best| {
-            mesh.cast_ball(from, step, radius, best)
-        })
+        self.first_crossing_with(from, to, t0, t1, Ball(radius))
     }
 
     #[inline(always)]
@@ -269,20 +321,28 @@ impl World {
         to: Vec3,
         t0: f64,
         t1: f64,
-        cast: impl Fn(&Mesh, Vec3, Vec3, f64) -> Option<(u32, f64)>,
+        probe: impl Probe,
     ) -> Option<Crossing> {
         let (bounds, mut best) = self.first_crossing_bounds(from, to);
         let step = to - from;
-        let mut hit = cast(&self.fixed, from, step, best).map(|(triangle, fraction)| {
+        let mut hit = probe.mesh(&self.fixed, from, step, best).map(|(triangle, fraction)| {
             best = fraction;
-            self.fixed_contact(triangle, fraction, step)
+            let [a, b, c] = self.fixed.triangle(triangle);
+            fixed_contact(triangle, fraction, (b - a).cross(c - a), step)
         });
+        for canopy in &self.instanced {
+            if let Some((triangle, fraction)) = probe.plants(&canopy.plants, from, step, best) {
+                best = fraction;
+                let front = canopy.plants.front_normal(triangle);
+                hit = Some(fixed_contact(triangle, fraction, front, step));
+            }
+        }
         for body in &self.carried {
             let track = self.track(body.body);
             let (pose0, pose1) = (track.pose_at(t0), track.pose_at(t1));
             let local_from = pose0.inverse_transform_point(from);
             let local_step = pose1.inverse_transform_point(to) - local_from;
-            if let Some((local, fraction)) = cast(&body.mesh, local_from, local_step, best) {
+            if let Some((local, fraction)) = probe.mesh(&body.mesh, local_from, local_step, best) {
                 best = fraction;
                 let segment = (local_from, local_step);
                 hit = Some(body.contact(local, fraction, segment, (pose0, pose1), t1 - t0));
@@ -291,22 +351,77 @@ impl World {
         hit.map(Crossing::Surface).or(bounds)
     }
 
-    /// A hit on a fixed triangle at `fraction` of `step`, on the side the step comes from.
+    /// The instanced canopy a triangle beyond the merged ones belongs to.
     #[inline]
-    fn fixed_contact(&self, triangle: u32, fraction: f64, step: Vec3) -> Contact {
-        let [a, b, c] = self.fixed.triangle(triangle);
-        let (backface, normal) = side_met((b - a).cross(c - a), step);
-        Contact { triangle, fraction, backface, normal, surface_velocity_m_s: Vec3::ZERO }
+    fn instanced_canopy(&self, triangle: u32) -> &InstancedCanopy {
+        let c = self.instanced.iter().rfind(|c| c.plants.triangles().start <= triangle);
+        c.expect("every triangle is numbered")
+    }
+
+    /// Whether a triangle is merged (has its own row in the per-triangle tables).
+    #[inline(always)]
+    fn merged(&self, triangle: u32) -> bool {
+        (triangle as usize) < self.triangle_target.len()
     }
 
     pub fn target_of(&self, triangle: u32) -> u32 {
-        self.triangle_target[triangle as usize]
+        match self.merged(triangle) {
+            true => self.triangle_target[triangle as usize],
+            false => self.instanced_canopy(triangle).target,
+        }
     }
 
     /// The organ (index into [`World::organs`]) a triangle belongs to, or [`NO_ORGAN`].
     #[inline]
     pub fn organ_of(&self, triangle: u32) -> u32 {
-        self.triangle_organ[triangle as usize]
+        match self.merged(triangle) {
+            true => self.triangle_organ[triangle as usize],
+            false => self.instanced_canopy(triangle).plants.organ_of(triangle),
+        }
+    }
+
+    /// The film book (index into `Books::triangles`) a deposit on a triangle adds to: the
+    /// triangle's own, or on an instanced canopy its model triangle's.
+    #[inline]
+    pub fn film_of(&self, triangle: u32) -> u32 {
+        match self.merged(triangle) {
+            true => triangle,
+            false => {
+                let c = self.instanced_canopy(triangle);
+                c.first_film + c.plants.film_of(triangle)
+            }
+        }
+    }
+
+    /// How many film books the world's triangles add to.
+    pub fn film_count(&self) -> usize {
+        self.triangle_target.len()
+            + self.instanced.iter().map(|c| c.plants.film_count() as usize).sum::<usize>()
+    }
+
+    /// An instanced canopy's models, with what their films need, and the canopy's first
+    /// film book; `None` for other targets.
+    pub fn model_films(&self, target: u32) -> Option<(Vec<ModelFilm>, u32)> {
+        let c = self.instanced.iter().find(|c| c.target == target)?;
+        Some((c.plants.model_films(), c.first_film))
+    }
+
+    /// Organ `k`'s area and its lowest and highest z at time zero.
+    pub fn organ_extent(&self, k: usize) -> (f64, [f64; 2]) {
+        let o = &self.organs[k];
+        if o.shares_films {
+            let c = self.instanced_canopy(o.organ.triangles.start);
+            return c.plants.organ_extent(k as u32);
+        }
+        let mut z = [f64::INFINITY, f64::NEG_INFINITY];
+        let mut area = 0.0;
+        for t in o.organ.triangles.clone() {
+            area += self.area_m2(t);
+            for p in self.triangle(t) {
+                z = [z[0].min(p.z), z[1].max(p.z)];
+            }
+        }
+        (area, z)
     }
 
     /// The box droplets fly in.
@@ -324,17 +439,27 @@ impl World {
     }
 
     pub fn triangle_count(&self) -> usize {
-        self.areas_m2.len()
+        self.instanced
+            .last()
+            .map_or(self.triangle_target.len(), |c| c.plants.triangles().end as usize)
     }
 
     pub fn area_m2(&self, triangle: u32) -> f64 {
-        self.areas_m2[triangle as usize]
+        match self.merged(triangle) {
+            true => self.areas_m2[triangle as usize],
+            false => self.instanced_canopy(triangle).plants.area_m2(triangle),
+        }
     }
 
     /// Whether a hit on the given side of a triangle lands on its upper side (the side whose
     /// outward normal points up, at rest).
+    #[inline]
     pub fn is_upper_side(&self, triangle: u32, backface: bool) -> bool {
-        self.front_up[triangle as usize] != backface
+        let up = match self.merged(triangle) {
+            true => self.front_up[triangle as usize],
+            false => self.instanced_canopy(triangle).plants.front_up(triangle),
+        };
+        up != backface
     }
 
     /// Every organ of every canopy target, in the order of the scene's targets.
@@ -347,6 +472,9 @@ impl World {
         let fixed = self.fixed.triangle_count() as u32;
         if triangle < fixed {
             return self.fixed.triangle(triangle);
+        }
+        if !self.merged(triangle) {
+            return self.instanced_canopy(triangle).plants.triangle(triangle);
         }
         let c = self.carried.iter().rfind(|c| c.first_triangle <= triangle).expect("numbered");
         let pose = self.track(c.body).pose_at(0.0);
@@ -398,6 +526,47 @@ impl CarriedMesh {
             normal: pose1.transform_vector(normal),
             surface_velocity_m_s: if dt > 0.0 { moved / dt } else { Vec3::ZERO },
         }
+    }
+}
+
+/// A hit on a fixed triangle of front normal `front` at `fraction` of `step`, on the side
+/// the step comes from.
+#[inline]
+fn fixed_contact(triangle: u32, fraction: f64, front: Vec3, step: Vec3) -> Contact {
+    let (backface, normal) = side_met(front, step);
+    Contact { triangle, fraction, backface, normal, surface_velocity_m_s: Vec3::ZERO }
+}
+
+/// What a crossing is looked for with: the segment itself, or a ball swept along it.
+trait Probe: Copy {
+    fn mesh(self, mesh: &Mesh, from: Vec3, step: Vec3, best: f64) -> Option<(u32, f64)>;
+    fn plants(self, plants: &Instances, from: Vec3, step: Vec3, best: f64) -> Option<(u32, f64)>;
+}
+
+#[derive(Clone, Copy)]
+struct Segment;
+
+/// Its radius, m.
+#[derive(Clone, Copy)]
+struct Ball(f64);
+
+impl Probe for Segment {
+    #[inline(always)]
+    fn mesh(self, mesh: &Mesh, from: Vec3, step: Vec3, best: f64) -> Option<(u32, f64)> {
+        mesh.cast_segment(from, step, best)
+    }
+    #[inline(always)]
+    fn plants(self, plants: &Instances, from: Vec3, step: Vec3, best: f64) -> Option<(u32, f64)> {
+        plants.cast_segment(from, step, best)
+    }
+}
+
+impl Probe for Ball {
+    fn mesh(self, mesh: &Mesh, from: Vec3, step: Vec3, best: f64) -> Option<(u32, f64)> {
+        mesh.cast_ball(from, step, self.0, best)
+    }
+    fn plants(self, plants: &Instances, from: Vec3, step: Vec3, best: f64) -> Option<(u32, f64)> {
+        plants.cast_ball(from, step, self.0, best)
     }
 }
 

@@ -236,9 +236,9 @@ fn write_canopy(dir: &Path, report: &Report) -> Result<(), OutputError> {
         write_buffered(&path, |w| ply::write(w, &film.triangles, &colours, &tables.organ))?;
     }
 
-    let triangles: Vec<_> = report.films.iter().flat_map(|f| f.triangles.iter().copied()).collect();
-    let deposit: Vec<f64> =
-        report.films.iter().flat_map(|f| f.deposit_ul_per_cm2.iter().copied()).collect();
+    let placed = || report.films.iter().filter(|f| f.in_world);
+    let triangles: Vec<_> = placed().flat_map(|f| f.triangles.iter().copied()).collect();
+    let deposit: Vec<f64> = placed().flat_map(|f| f.deposit_ul_per_cm2.iter().copied()).collect();
     let path = dir.join("deposit_top.svg");
     let title = format!("Deposit on {} seen from above", report.summary.scene);
     let top_view = top_view::write_svg(&path, &triangles, &deposit, &scale, &title)

@@ -2,8 +2,8 @@
 
 use super::film;
 use crate::Vec3;
-use crate::geometry::World;
-use crate::spray::Books;
+use crate::geometry::{ModelFilm, World};
+use crate::spray::{Books, TriangleDeposit};
 use serde::Serialize;
 
 /// A row of film_<target>.csv: one triangle.
@@ -23,13 +23,40 @@ pub struct FilmRow {
     pub back_volume_m3: f64,
 }
 
+impl FilmRow {
+    fn of(triangle: u32, &[a, b, c]: &[Vec3; 3], area_m2: f64, d: TriangleDeposit) -> Self {
+        let centroid = (a + b + c) / 3.0;
+        let total = d.total();
+        let (film_um, deposit_ul_per_cm2) = film(total.volume.m3(), area_m2);
+        FilmRow {
+            triangle,
+            centroid_x_m: centroid.x,
+            centroid_y_m: centroid.y,
+            centroid_z_m: centroid.z,
+            area_m2,
+            volume_m3: total.volume.m3(),
+            film_um,
+            deposit_ul_per_cm2,
+            droplets: total.droplets,
+            front_volume_m3: d.front.volume.m3(),
+            back_volume_m3: d.back.volume.m3(),
+        }
+    }
+}
+
 /// One target's film: its triangles (at rest) and their deposit, which a canopy's views
-/// colour, and the film files' tables when the scene writes them.
+/// colour, and the film files' tables when the scene writes them. An instanced canopy has
+/// one per model instead, in the model's frame: each model triangle's film summed over the
+/// plants placed from it, its area theirs together, so that its deposit is the mean plant's.
 #[derive(Clone, Debug)]
 pub struct Film {
+    /// What the files are named after: the target, or `target.model` for a model's film.
     pub target: String,
     /// Whether the target is a canopy (its triangles belong to organs).
     pub canopy: bool,
+    /// Whether the triangles are in the world (not in a model's own frame): the top view
+    /// draws only these.
+    pub in_world: bool,
     pub triangles: Vec<[Vec3; 3]>,
     pub deposit_ul_per_cm2: Vec<f64>,
     /// Only with `[outputs] films`.
@@ -40,8 +67,8 @@ pub struct Film {
 #[derive(Clone, Debug)]
 pub struct FilmTables {
     pub rows: Vec<FilmRow>,
-    /// Each triangle's organ, numbered within the target in the order of leaves.csv; -1
-    /// outside organs (plates).
+    /// Each triangle's organ, numbered within the target in the order of leaves.csv (within
+    /// the model, for a model's film); -1 outside organs (plates).
     pub organ: Vec<i64>,
 }
 
@@ -50,18 +77,21 @@ pub(super) fn films(world: &World, books: &Books, tables: bool) -> Vec<Film> {
     if !tables && world.organs().is_empty() {
         return Vec::new();
     }
-    let mut organ = vec![-1i64; world.triangle_count()];
+    let mut organ = vec![-1i64; world.film_count()];
     let mut next = vec![0i64; world.names().len()];
-    for o in world.organs() {
+    for o in world.organs().iter().filter(|o| !o.shares_films) {
         let id = &mut next[o.target as usize];
         organ[o.organ.triangles.start as usize..o.organ.triangles.end as usize].fill(*id);
         *id += 1;
     }
-    world
-        .names()
-        .iter()
-        .enumerate()
-        .map(|(t, name)| {
+    let mut films = Vec::new();
+    for (t, name) in world.names().iter().enumerate() {
+        if let Some((models, first_film)) = world.model_films(t as u32) {
+            films
+                .extend(models.into_iter().map(|m| model_film(name, m, first_film, books, tables)));
+            continue;
+        }
+        films.push({
             let range = world.triangles_of(t);
             let triangles: Vec<[Vec3; 3]> = range.clone().map(|i| world.triangle(i)).collect();
             let volume_m3 = |i: u32| books.triangles[i as usize].total().volume.m3();
@@ -71,25 +101,9 @@ pub(super) fn films(world: &World, books: &Books, tables: bool) -> Vec<Film> {
                 rows: range
                     .clone()
                     .zip(&triangles)
-                    .map(|(i, &[a, b, c])| {
+                    .map(|(i, corners)| {
                         let d = books.triangles[i as usize];
-                        let centroid = (a + b + c) / 3.0;
-                        let area = world.area_m2(i);
-                        let total = d.total();
-                        let (film_um, deposit) = film(total.volume.m3(), area);
-                        FilmRow {
-                            triangle: i - range.start,
-                            centroid_x_m: centroid.x,
-                            centroid_y_m: centroid.y,
-                            centroid_z_m: centroid.z,
-                            area_m2: area,
-                            volume_m3: total.volume.m3(),
-                            film_um,
-                            deposit_ul_per_cm2: deposit,
-                            droplets: total.droplets,
-                            front_volume_m3: d.front.volume.m3(),
-                            back_volume_m3: d.back.volume.m3(),
-                        }
+                        FilmRow::of(i - range.start, corners, world.area_m2(i), d)
                     })
                     .collect(),
                 organ: organ[range.start as usize..range.end as usize].to_vec(),
@@ -97,10 +111,39 @@ pub(super) fn films(world: &World, books: &Books, tables: bool) -> Vec<Film> {
             Film {
                 target: name.clone(),
                 canopy: next[t] > 0,
+                in_world: true,
                 triangles,
                 deposit_ul_per_cm2,
                 tables,
             }
-        })
-        .collect()
+        });
+    }
+    films
+}
+
+/// The film of one model of an instanced canopy `target`, whose film books start at
+/// `first_film`.
+fn model_film(target: &str, m: ModelFilm, first_film: u32, books: &Books, tables: bool) -> Film {
+    let book = |i: usize| books.triangles[(first_film + m.first_film) as usize + i];
+    // The model triangle's area over every plant placed from it.
+    let area = |i: usize| m.area_m2[i] * m.plants_scale2;
+    let deposit_ul_per_cm2 =
+        (0..m.triangles.len()).map(|i| film(book(i).total().volume.m3(), area(i)).1).collect();
+    let tables = tables.then(|| FilmTables {
+        rows: m
+            .triangles
+            .iter()
+            .enumerate()
+            .map(|(i, corners)| FilmRow::of(i as u32, corners, area(i), book(i)))
+            .collect(),
+        organ: m.organ.iter().map(|&o| o as i64).collect(),
+    });
+    Film {
+        target: format!("{target}.{}", m.name),
+        canopy: true,
+        in_world: false,
+        triangles: m.triangles,
+        deposit_ul_per_cm2,
+        tables,
+    }
 }

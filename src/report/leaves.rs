@@ -5,13 +5,14 @@ use crate::scene::Scene;
 use crate::spray::{Books, Volume};
 use serde::Serialize;
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 /// A row of leaves.csv: one organ of one plant.
 #[derive(Clone, Debug, Serialize)]
 pub struct OrganRow {
-    pub target: String,
-    pub plant: String,
-    pub organ: String,
+    pub target: Arc<str>,
+    pub plant: Arc<str>,
+    pub organ: Arc<str>,
     /// The organ's lowest and highest point: a stem reaches from the base up.
     pub z_min_m: f64,
     pub z_max_m: f64,
@@ -25,7 +26,9 @@ pub struct OrganRow {
     pub volume_ul_se: f64,
     pub deposit_ul_per_cm2: f64,
     pub film_mean_um: f64,
-    pub film_max_um: f64,
+    /// The thickest film on any of its triangles; empty on an instanced canopy, whose
+    /// plants keep films per model triangle only.
+    pub film_max_um: Option<f64>,
     /// The expected number of real droplets the deposit stands for: each simulated droplet
     /// stands for its represented volume over its own volume, hence a fraction.
     pub expected_droplets: f64,
@@ -69,7 +72,7 @@ pub struct RankRow {
 pub fn rank_rows(organs: &[OrganRow]) -> Vec<RankRow> {
     let mut ranks: BTreeMap<&str, RankRow> = BTreeMap::new();
     for o in organs {
-        let rank = o.organ.split_once('.').map_or(o.organ.as_str(), |(_, rank)| rank);
+        let rank = o.organ.split_once('.').map_or(&*o.organ, |(_, rank)| rank);
         let r = ranks.entry(rank).or_insert_with(|| RankRow {
             rank: rank.to_string(),
             organs: 0,
@@ -106,6 +109,10 @@ pub struct CanopyFigures {
     pub spread_factor: f64,
     /// Zero-area triangles dropped from the canopies' model files.
     pub degenerate_triangles_dropped: usize,
+    /// Every organ, and those leaves.csv lists: all but an instanced canopy's organs that no
+    /// droplet reached.
+    pub organs: usize,
+    pub organs_listed: usize,
     /// Per plant, keyed `target/plant`.
     pub plants: BTreeMap<String, PlantFigures>,
 }
@@ -123,31 +130,33 @@ const CM2_PER_M2: f64 = 1e4;
 
 /// Rows for every organ of every canopy target, in the order of the scene.
 pub fn organ_rows(world: &World, books: &Books) -> Vec<OrganRow> {
+    let targets: Vec<Arc<str>> = world.names().iter().map(|n| n.as_str().into()).collect();
     world
         .organs()
         .iter()
         .zip(&books.organs)
         .enumerate()
         .map(|(k, (placed, reached))| {
-            let (mut area, mut film_max) = (0.0, 0.0f64);
-            let (mut volume, mut upper) = (Volume::default(), Volume::default());
-            let (mut z_min, mut z_max) = (f64::INFINITY, f64::NEG_INFINITY);
-            for t in placed.organ.triangles.clone() {
-                let d = books.triangles[t as usize];
-                let a = world.area_m2(t);
-                let v = d.total().volume;
-                area += a;
-                volume += v;
-                film_max = film_max.max(v.m3() / a);
-                for (side, backface) in [(d.front, false), (d.back, true)] {
-                    if world.is_upper_side(t, backface) {
-                        upper += side.volume;
+            let (area, [z_min, z_max]) = world.organ_extent(k);
+            let (volume, upper, film_max) = if placed.shares_films {
+                (reached.upper + reached.lower, reached.upper, None)
+            } else {
+                // Its own films, which runoff may have changed since the droplets landed.
+                let (mut volume, mut upper, mut film_max) =
+                    (Volume::default(), Volume::default(), 0.0f64);
+                for t in placed.organ.triangles.clone() {
+                    let d = books.triangles[t as usize];
+                    let v = d.total().volume;
+                    volume += v;
+                    film_max = film_max.max(v.m3() / world.area_m2(t));
+                    for (side, backface) in [(d.front, false), (d.back, true)] {
+                        if world.is_upper_side(t, backface) {
+                            upper += side.volume;
+                        }
                     }
                 }
-                for p in world.triangle(t) {
-                    (z_min, z_max) = (z_min.min(p.z), z_max.max(p.z));
-                }
-            }
+                (volume, upper, Some(film_max))
+            };
             // Sums of exact integers, so the sides add up and the share never exceeds 100.
             let (volume_m3, upper_m3) = (volume.m3(), upper.m3());
             let lower_m3 = volume.saturating_sub(upper).m3();
@@ -161,7 +170,7 @@ pub fn organ_rows(world: &World, books: &Books) -> Vec<OrganRow> {
             let retained = (volume + off).saturating_sub(on);
             let ul = |v: Volume| UL_PER_M3 * v.m3();
             OrganRow {
-                target: world.names()[placed.target as usize].clone(),
+                target: targets[placed.target as usize].clone(),
                 plant: placed.organ.plant.clone(),
                 organ: placed.organ.name.clone(),
                 z_min_m: z_min,
@@ -171,7 +180,7 @@ pub fn organ_rows(world: &World, books: &Books) -> Vec<OrganRow> {
                 volume_ul_se: UL_PER_M3 * reached.squares.si().sqrt(),
                 deposit_ul_per_cm2: UL_PER_M3 * volume_m3 / (CM2_PER_M2 * area),
                 film_mean_um: 1e6 * volume_m3 / area,
-                film_max_um: 1e6 * film_max,
+                film_max_um: film_max.map(|f| 1e6 * f),
                 expected_droplets: real,
                 expected_droplets_per_cm2: real / (CM2_PER_M2 * area),
                 coverage_percent: 100.0 * coverage(reached.stains.si(), area),
@@ -196,6 +205,13 @@ pub fn coverage(stains_m2: f64, area_m2: f64) -> f64 {
     -(-stains_m2 / area_m2).exp_m1()
 }
 
+impl CanopyFigures {
+    /// The same figures, for a leaves.csv of `listed` organs.
+    pub fn listing(self, listed: usize) -> Self {
+        Self { organs_listed: listed, ..self }
+    }
+}
+
 /// The canopy totals, or `None` for a scene without canopies.
 pub fn canopy_figures(
     scene: &Scene,
@@ -208,15 +224,19 @@ pub fn canopy_figures(
     }
     let emitted = books.emitted.volume.m3();
     let mut plants: BTreeMap<String, PlantFigures> = BTreeMap::new();
-    for r in rows {
+    // A plant's organs are consecutive rows.
+    for organs in rows.chunk_by(|a, b| a.target == b.target && a.plant == b.plant) {
+        let r = &organs[0];
         let p = plants.entry(format!("{}/{}", r.target, r.plant)).or_insert(PlantFigures {
             area_cm2: 0.0,
             volume_ul: 0.0,
             fraction: 0.0,
             deposit_ul_per_cm2: 0.0,
         });
-        p.area_cm2 += r.area_cm2;
-        p.volume_ul += r.volume_ul;
+        for r in organs {
+            p.area_cm2 += r.area_cm2;
+            p.volume_ul += r.volume_ul;
+        }
     }
     for p in plants.values_mut() {
         p.fraction = p.volume_ul / (UL_PER_M3 * emitted);
@@ -238,6 +258,8 @@ pub fn canopy_figures(
             .iter()
             .map(|t| t.shape.dropped_triangles().0)
             .sum(),
+        organs: rows.len(),
+        organs_listed: rows.len(),
         plants,
     })
 }

@@ -275,7 +275,14 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
 
     let transverse = books.transverse.as_ref().map(|t| TransverseProfile::of(t, scene));
     let ground = books.ground_map.as_ref().map(|g| GroundDeposit::of(g, scene.ground_z_m()));
-    let organs = leaves::organ_rows(world, books);
+    let mut organs = leaves::organ_rows(world, books);
+    let ranks = leaves::rank_rows(&organs);
+    let canopy = leaves::canopy_figures(scene, world, books, &organs);
+    // A field's plants are listed where droplets reached them: the rest are zeros, and
+    // ranks and plant totals above count them.
+    let mut listed =
+        world.organs().iter().zip(&books.organs).map(|(o, b)| !o.shares_films || b.simulated > 0);
+    organs.retain(|_| listed.next().expect("a row per organ"));
     let drift = drift::curve(scene, books);
     let deposition = deposition::deposition(scene, world, books);
     let work = &books.work;
@@ -295,7 +302,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
             .collect(),
         transverse: transverse.as_ref().map(|p| p.figures()),
         arrival,
-        canopy: leaves::canopy_figures(scene, world, books, &organs),
+        canopy: canopy.map(|c| c.listing(organs.len())),
         ground_map: ground.as_ref().map(|g| g.figures.clone()),
         deposition: deposition.as_ref().map(|d| d.regions.clone()),
         drift: drift.as_ref().map(|d| DriftFigures {
@@ -329,7 +336,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         summary,
         transverse,
         spectra,
-        ranks: leaves::rank_rows(&organs),
+        ranks,
         organs,
         films: films::films(world, books, scene.write_films),
         top_view_scale: scene.top_view_scale,

@@ -398,10 +398,10 @@ impl Scene {
 
     /// What the run's books hold, in this scene's world.
     pub fn book_layout(&self, world: &World) -> BookLayout {
-        self.book_layout_sized(world.triangle_count(), world.organs().len())
+        self.book_layout_sized(world.film_count(), world.organs().len())
     }
 
-    /// The books' layout for a world of `triangles` triangles in `organs` organs.
+    /// The books' layout for a world of `triangles` film books in `organs` organs.
     pub(crate) fn book_layout_sized(&self, triangles: usize, organs: usize) -> BookLayout {
         BookLayout {
             targets: self.targets.len(),

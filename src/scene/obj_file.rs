@@ -121,12 +121,7 @@ pub fn read_obj(path: &Path, options: ObjOptions) -> Result<PlantModel, SceneErr
     let name = path
         .file_name()
         .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
-    Ok(PlantModel {
-        name,
-        organs,
-        degenerate_triangles: degenerate,
-        duplicate_triangles: duplicate,
-    })
+    Ok(PlantModel::new(name, organs).with_dropped(degenerate, duplicate))
 }
 
 /// The file as text: UTF-8 where it is, Latin-1 on the lines where it is not. OBJ keywords

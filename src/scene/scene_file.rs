@@ -228,6 +228,8 @@ struct TargetEntry {
     cell_mm: Option<f64>,
     plants: Option<Vec<PlantEntry>>,
     rows: Option<Vec<RowEntry>>,
+    /// A canopy's plants share their models' meshes (for fields of plants).
+    instanced: Option<bool>,
     /// The body that carries the target; its shape is then given in the body's frame.
     body: Option<String>,
 }
@@ -470,6 +472,12 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
     let mut targets: Vec<Target> = Vec::new();
     for (i, t) in file.targets.iter().enumerate() {
         let body = carrier(format!("targets[{i}].body"), &t.body)?;
+        if body.is_some() && t.instanced == Some(true) {
+            return Err(c.invalid(
+                format!("targets[{i}].instanced"),
+                "is for a canopy at rest: a carried canopy is merged into its body's mesh; drop `instanced` or `body`",
+            ));
+        }
         // A carried shape is checked against the domain where its body puts it.
         let frame = body.map(|b| motion.bodies[b as usize].start);
         let shape_domain = if frame.is_some() { anywhere() } else { domain };
@@ -566,6 +574,14 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
     });
     let deposition = deposition(&c, &file.outputs, &targets, end_time_s)?;
     let impacts = impacts_file::impacts(&c, &file.impacts, &targets)?;
+    if impacts.runs_off()
+        && let Some(i) = targets.iter().position(|t| t.shape.canopy().is_some_and(|c| c.instanced))
+    {
+        return Err(c.invalid(
+            format!("targets[{i}].instanced"),
+            "cannot be used with runoff (`[[impacts.surfaces]] max_retained_ul_per_cm2`): runoff needs each plant's own films, which an instanced canopy does not keep; set `instanced = false`",
+        ));
+    }
     inputs.sort();
     inputs.dedup();
     Ok(Scene {
@@ -761,6 +777,7 @@ fn target_shape(
         TargetKind::Plate => {
             refuses(t.plants.is_some(), "plants", "plate")?;
             refuses(t.rows.is_some(), "rows", "plate")?;
+            refuses(t.instanced.is_some(), "instanced", "plate")?;
             let required = |name: &str| c.invalid(k(name), "is required for a plate");
             let center_m = t.center_m.ok_or_else(|| required("center_m"))?;
             let size_m = t.size_m.ok_or_else(|| required("size_m"))?;
@@ -797,7 +814,8 @@ fn target_shape(
             }
             let (plants, rows) =
                 (t.plants.as_deref().unwrap_or(&[]), t.rows.as_deref().unwrap_or(&[]));
-            let canopy = canopy_file::canopy(c, key, plants, rows, domain, inputs)?;
+            let mut canopy = canopy_file::canopy(c, key, plants, rows, domain, inputs)?;
+            canopy.instanced = t.instanced.unwrap_or(false);
             Ok(TargetShape::Canopy(std::sync::Arc::new(canopy)))
         }
     }

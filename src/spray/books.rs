@@ -657,6 +657,10 @@ pub struct OrganBook {
     pub simulated: u64,
     /// The squares of the doses that reached it, for the sampling error of its volume.
     pub squares: VolumeSquared,
+    /// The dose that landed on its upper side and on its lower side, as it landed (an
+    /// instanced canopy's organ has no film books of its own to read them from).
+    pub upper: Volume,
+    pub lower: Volume,
 }
 
 /// What left one surface at its impacts, as sprayed: droplets that bounced off, and the
@@ -893,7 +897,7 @@ impl Books {
             Fate::Deposited { target, triangle, backface } => {
                 self.targets[target as usize].add(v);
                 self.liquid.targets[target as usize] += liquid;
-                let t = &mut self.triangles[triangle as usize];
+                let t = &mut self.triangles[world.film_of(triangle) as usize];
                 if backface {
                     t.back.add(v)
                 } else {
@@ -918,6 +922,10 @@ impl Books {
                     o.stains += StainArea::from_si(real * stain);
                     o.simulated += 1;
                     o.squares += v.squared();
+                    match world.is_upper_side(triangle, backface) {
+                        true => o.upper += v,
+                        false => o.lower += v,
+                    }
                 }
             }
             Fate::Ground => {
@@ -1025,6 +1033,8 @@ impl Books {
             a.stains += b.stains;
             a.simulated += b.simulated;
             a.squares += b.squares;
+            a.upper += b.upper;
+            a.lower += b.lower;
         }
         self.generation.merge(&other.generation);
         self.deposited.iter_mut().zip(&other.deposited).for_each(|(a, b)| a.merge(b));
@@ -1101,7 +1111,7 @@ mod tests {
     fn layout(world: &World) -> BookLayout {
         BookLayout {
             targets: 2,
-            triangles: world.triangle_count(),
+            triangles: world.film_count(),
             organs: 0,
             largest_diameter_m: 1e-3,
             end_time_s: 10.0,
