@@ -600,3 +600,59 @@ impl Ply {
         self.elements.iter().find(|e| e.name == name).unwrap_or_else(|| panic!("no {name}"))
     }
 }
+
+/// The film rows of a film_*.csv: (area_m2, volume_m3) per triangle.
+fn film_rows(path: &Path) -> Vec<(f64, f64)> {
+    column(path, "area_m2").into_iter().zip(column(path, "volume_m3")).collect()
+}
+
+#[test]
+fn an_instanced_canopy_books_what_the_merged_one_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = manifest().join("scenes/wheat-canopy.toml");
+    let (merged, instanced) = (dir.path().join("merged"), dir.path().join("instanced"));
+    run(&scene, &merged, &["--droplets", "20000"]);
+    run(&scene, &instanced, &["--droplets", "20000", "--set", "targets[0].instanced=true"]);
+
+    // The same organs, plant by plant, reached by the same droplets. The segment is cast
+    // in each plant's own frame, so a droplet that meets an edge to the last bit could
+    // land on the neighbour: a thousandth of the droplets may move.
+    let reached = |out: &Path| column(&out.join("leaves.csv"), "simulated_droplets");
+    let (m, i) = (reached(&merged), reached(&instanced));
+    assert_eq!(m.len(), 1600);
+    // The instanced canopy lists only the organs droplets reached.
+    let m_reached: Vec<f64> = m.iter().copied().filter(|&n| n > 0.0).collect();
+    let total: f64 = m_reached.iter().sum();
+    assert!(total > 10_000.0, "{total}");
+    let moved: f64 = m_reached.iter().zip(&i).map(|(a, b)| (a - b).abs()).sum();
+    assert!(m_reached.len() == i.len() && moved <= 1e-3 * total, "{moved} of {total}");
+    let volume = |out: &Path| column(&out.join("leaves.csv"), "volume_ul").iter().sum::<f64>();
+    assert!((volume(&instanced) / volume(&merged) - 1.0).abs() < 1e-3);
+    let ranks = |out: &Path| column(&out.join("ranks.csv"), "area_cm2");
+    for (a, b) in ranks(&merged).iter().zip(ranks(&instanced)) {
+        assert!((a / b - 1.0).abs() < 1e-9, "rank area {a} against {b} cm2");
+    }
+
+    // One film per model: each model triangle's film is the sum of its plants', and its
+    // area theirs together.
+    let per_plant = film_rows(&merged.join("film_wheat.csv"));
+    let per_model = film_rows(&instanced.join("film_wheat.wheat-bbch30.csv"));
+    assert_eq!(per_plant.len(), 100 * per_model.len());
+    let mut summed = vec![(0.0, 0.0); per_model.len()];
+    for (k, (a, v)) in per_plant.iter().enumerate() {
+        let s = &mut summed[k % per_model.len()];
+        *s = (s.0 + a, s.1 + v);
+    }
+    let deposited: f64 = per_plant.iter().map(|r| r.1).sum();
+    let mut off = 0.0;
+    for ((a, v), (sa, sv)) in per_model.iter().zip(&summed) {
+        assert!((a / sa - 1.0).abs() < 1e-9, "area {a} against {sa} m2");
+        off += (v - sv).abs();
+    }
+    assert!(off <= 1e-3 * deposited, "{off:e} of {deposited:e} m3 on other model triangles");
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(instanced.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(s["canopy"]["organs"], 1600);
+    assert_eq!(s["canopy"]["organs_listed"], i.len());
+}

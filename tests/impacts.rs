@@ -141,6 +141,25 @@ fn daughters_and_runoff_conserve_the_dose_exactly_on_any_thread_count() {
 }
 
 #[test]
+fn an_instanced_canopy_refuses_runoff_which_needs_each_plants_films() {
+    let dir = tempfile::tempdir().unwrap();
+    let surface = "wettability = \"difficult\"\nmax_retained_ul_per_cm2 = 2.0";
+    let file = scene_file(dir.path(), "outcomes", surface, 0.072, 0.1);
+    let out = dir.path().join("out");
+    let r = dropcast()
+        .arg("run")
+        .arg(&file)
+        .args(["--set", "targets[0].instanced=true", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    let e = stderr(&r);
+    assert!(e.contains("targets[0].instanced") && e.contains("runoff"), "{e}");
+    assert!(!out.exists());
+}
+
+#[test]
 fn shards_merged_are_the_single_run_to_the_bit() {
     let dir = tempfile::tempdir().unwrap();
     let surface = "wettability = \"difficult\"\nmax_retained_ul_per_cm2 = 2.0";

@@ -240,6 +240,107 @@ mod tests {
     }
 
     #[test]
+    fn an_instanced_canopy_is_met_where_its_merged_copy_is() {
+        // Two plants of a bent two-organ model, turned and scaled; segments rain down on them
+        // from a grid, and a ball is swept along some of them.
+        let blade = |name: &str, z: f64, tilt: f64| ModelOrgan {
+            name: name.into(),
+            vertices: vec![
+                Vec3::new(-0.1, -0.02, z),
+                Vec3::new(0.1, -0.02, z + tilt),
+                Vec3::new(0.1, 0.02, z + tilt),
+                Vec3::new(-0.1, 0.02, z),
+            ],
+            triangles: vec![[0, 1, 2], [0, 2, 3]],
+        };
+        let model =
+            PlantModel::new("bent", vec![blade("leaf1", 0.3, 0.05), blade("leaf2", 0.2, -0.04)]);
+        let plant = |name: &str, x: f64, yaw_rad: f64, scale: f64| PlacedPlant {
+            name: name.into(),
+            model: 0,
+            position: Vec3::new(x, 0.01, 0.0),
+            yaw_rad,
+            scale,
+        };
+        let plants = vec![plant("a", -0.05, 0.7, 1.3), plant("b", 0.12, 2.1, 0.8)];
+        let canopy = |instanced| Target {
+            name: "c".into(),
+            shape: TargetShape::Canopy(Arc::new(Canopy {
+                models: vec![model.clone()],
+                plants: plants.clone(),
+                instanced,
+            })),
+            placement: Placement::Fixed,
+        };
+        // A plate beside them, numbered first.
+        let beside = Target {
+            name: "plate".into(),
+            shape: TargetShape::Plate {
+                center: Vec3::new(1.2, 0.0, 0.5),
+                size_m: [0.4, 0.4],
+                cell_m: 0.1,
+            },
+            placement: Placement::Fixed,
+        };
+        let merged = World::build(&[beside.clone(), canopy(false)], 0.0, domain());
+        let instanced = World::build(&[beside, canopy(true)], 0.0, domain());
+        assert_eq!(merged.triangle_count(), instanced.triangle_count());
+        assert_eq!(instanced.film_count(), 32 + 4, "the plate's own, and the model's");
+        assert_eq!(merged.organs().len(), 4);
+        for (a, b) in merged.organs().iter().zip(instanced.organs()) {
+            assert_eq!((&a.organ, a.shares_films, b.shares_films), (&b.organ, false, true));
+        }
+        for t in 0..merged.triangle_count() as u32 {
+            assert_eq!(merged.organ_of(t), instanced.organ_of(t));
+            assert_eq!(merged.target_of(t), instanced.target_of(t));
+            assert_eq!(merged.is_upper_side(t, false), instanced.is_upper_side(t, false));
+            assert!((merged.area_m2(t) / instanced.area_m2(t) - 1.0).abs() < 1e-12);
+            for (p, q) in merged.triangle(t).iter().zip(instanced.triangle(t)) {
+                assert!((*p - q).length() < 1e-14);
+            }
+        }
+        for k in 0..4 {
+            let (area, z) = merged.organ_extent(k);
+            let (area_i, z_i) = instanced.organ_extent(k);
+            assert!((area / area_i - 1.0).abs() < 1e-12 && (z[0] - z_i[0]).abs() < 1e-14);
+            assert!((z[1] - z_i[1]).abs() < 1e-14);
+        }
+        let mut met = 0;
+        for i in 0..40 {
+            for j in 0..12 {
+                let from = Vec3::new(-0.25 + 0.0125 * i as f64, -0.06 + 0.01 * j as f64, 0.6);
+                let to = from + Vec3::new(0.03, -0.01, -0.5);
+                let (a, b) = (
+                    merged.first_crossing(from, to, 0.0, 1.0),
+                    instanced.first_crossing(from, to, 0.0, 1.0),
+                );
+                match (a, b) {
+                    (Some(Crossing::Surface(a)), Some(Crossing::Surface(b))) => {
+                        assert_eq!((a.triangle, a.backface), (b.triangle, b.backface));
+                        assert!((a.fraction - b.fraction).abs() < 1e-12);
+                        assert!((a.normal - b.normal).length() < 1e-12);
+                        met += (merged.organ_of(a.triangle) != NO_ORGAN) as usize;
+                    }
+                    (a, b) => assert_eq!(a, b),
+                }
+                if j % 4 == 0 {
+                    let ball = |w: &World| w.first_crossing_ball(from, to, 0.0, 1.0, 0.004);
+                    match (ball(&merged), ball(&instanced)) {
+                        (Some(Crossing::Surface(a)), Some(Crossing::Surface(b))) => {
+                            assert_eq!(a.triangle, b.triangle);
+                            // parry's swept ball stops within its own tolerance (GJK's),
+                            // which is not scaled with the plant: 1 um along the 0.5 m.
+                            assert!((a.fraction - b.fraction).abs() < 2e-6, "{a:?} {b:?}");
+                        }
+                        (a, b) => assert_eq!(a, b),
+                    }
+                }
+            }
+        }
+        assert!(met > 40, "{met} segments met the plants");
+    }
+
+    #[test]
     fn steps_near_a_turning_plate_are_bounded_by_how_far_its_path_bends() {
         // Spinning at 2 rad/s about the vertical through its centre: its corners, 1.118 m
         // out, accelerate at omega^2 r.
