@@ -448,3 +448,23 @@ fn errors_in_turbulence_and_evaporation_name_their_key() {
         assert!(err.contains(key) && err.contains(problem), "expected `{key}` {problem}: {err}");
     }
 }
+
+#[test]
+fn periodic_sides_with_a_moving_body_are_refused() {
+    let err = fails(|s| {
+        s.replace("[domain]", "[[bodies]]\nname = \"table\"\nkind = \"kinematic\"\nposition_m = [0.0, 0.0, 0.0]\nspin_rpm = 10.0\n\n[domain]\nperiodic_sides = true")
+    });
+    assert!(err.contains("domain.periodic_sides") && err.contains("moving body"), "{err}");
+}
+
+#[test]
+fn an_instanced_canopy_on_a_body_is_refused() {
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/plants/wheat-bbch30.obj");
+    let err = fails(|s| {
+        format!(
+            "{s}\n[[bodies]]\nname = \"cart\"\nkind = \"kinematic\"\nposition_m = [0.0, 0.0, 0.0]\n\n[[targets]]\nkind = \"canopy\"\nname = \"wheat\"\ninstanced = true\nbody = \"cart\"\n[[targets.plants]]\nmodel = \"{}\"\nposition_m = [0.0, 0.0, 0.0]\n",
+            model.display()
+        )
+    });
+    assert!(err.contains("targets[1].instanced") && err.contains("body"), "{err}");
+}

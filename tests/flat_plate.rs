@@ -150,3 +150,91 @@ fn a_headwind_moves_deposit_off_the_plate_and_downwind() {
     let fines = |v: &Value| f(&v["spectra"]["plate"]["percent_volume_below_100um"]);
     assert!(fines(&w) < 0.5 * fines(&s));
 }
+
+/// A scene of the fitted 110-03 at 1 m over a 1.0 m x 0.5 m plate at 0.5 m with 25 mm
+/// gutters across, in a domain `y_m` wide across the fan; one nozzle per entry of `nozzles_y_m`.
+fn boom_over_plate(droplets: usize, y_m: [f64; 2], periodic: bool, nozzles_y_m: &[f64]) -> String {
+    let nozzle = common::manifest().join("assets/nozzles/11003-3bar-fitted.toml");
+    let nozzles: String = nozzles_y_m
+        .iter()
+        .enumerate()
+        .map(|(k, y)| {
+            format!(
+                "[[nozzles]]\nname = \"n{k}\"\nfile = \"{}\"\nposition_m = [0.0, {y}, 1.0]\npressure_bar = 3.0\n",
+                nozzle.display()
+            )
+        })
+        .collect();
+    format!(
+        r#"seed = 1
+droplets = {droplets}
+spray_time_s = 10.0
+end_time_s = 60.0
+[physics]
+effects = ["gravity", "drag"]
+[accuracy]
+tolerance_m = 1e-4
+max_step_s = 1.0
+sampling = "volume"
+[domain]
+min_m = [-1.0, {}, 0.0]
+max_m = [1.0, {}, 1.5]
+periodic_sides = {periodic}
+[ground]
+z_m = 0.0
+{nozzles}
+[[targets]]
+kind = "plate"
+name = "plate"
+center_m = [0.0, 0.0, 0.5]
+size_m = [1.0, 0.5]
+cell_mm = 25.0
+[outputs.transverse]
+target = "plate"
+gutter_width_mm = 25.0
+"#,
+        y_m[0], y_m[1]
+    )
+}
+
+#[test]
+fn a_periodic_tile_under_one_nozzle_is_the_middle_of_an_endless_boom() {
+    // One nozzle in a tile one nozzle spacing (0.5 m) wide, against the middle 0.5 m of an
+    // open boom of seven nozzles, whose fans (about 1.4 m wide at the plate) reach the
+    // middle from three nozzles either side.
+    let dir = tempfile::tempdir().unwrap();
+    let tile = common::write(
+        dir.path(),
+        "tile.toml",
+        &boom_over_plate(20_000, [-0.25, 0.25], true, &[0.0]),
+    );
+    let boom: Vec<f64> = (-3..=3).map(|k| 0.5 * k as f64).collect();
+    let open = common::write(
+        dir.path(),
+        "open.toml",
+        &boom_over_plate(140_000, [-3.0, 3.0], false, &boom),
+    );
+    let (tile_out, open_out) = (dir.path().join("tile"), dir.path().join("open"));
+    run(&tile, &tile_out, "2");
+    run(&open, &open_out, "2");
+    // Per nozzle: the share of one nozzle's volume in each gutter.
+    let per_nozzle = |out: &Path, nozzles: f64| {
+        let emitted = f(&summary(out)["volume_emitted_m3"]) / nozzles;
+        csv_column(&out.join("transverse.csv"), "volume_m3")
+            .iter()
+            .map(|v| v / emitted)
+            .collect::<Vec<f64>>()
+    };
+    let (tiled, middle) = (per_nozzle(&tile_out, 1.0), per_nozzle(&open_out, 7.0));
+    // Nothing leaves a tile sideways: every droplet lands on the plate that spans it.
+    let s = summary(&tile_out);
+    assert_eq!(f(&s["fates"]["left_domain"]["fraction"]), 0.0);
+    assert!((tiled.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+    // The boom's middle catches a nozzle's worth: between seeds its total spreads by 1.3 %,
+    // and the nozzles beyond the seven would add their far tails (0.5 %).
+    let total: f64 = middle.iter().sum();
+    assert!((total - 1.0).abs() < 0.03, "the boom's middle caught {total} nozzles' worth");
+    // Gutter by gutter: two runs of either setup differ by an L1 of 0.045-0.05 here.
+    let l1: f64 = tiled.iter().zip(&middle).map(|(a, b)| (a - b).abs()).sum();
+    assert!(l1 < 0.1, "L1 {l1} between the tile and the boom's middle");
+}

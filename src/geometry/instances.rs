@@ -185,6 +185,12 @@ impl Instances {
         }
     }
 
+    /// The box around its plants, if it has any.
+    pub(super) fn bounds(&self) -> Option<super::Aabb> {
+        let b = &self.bounds;
+        b.mins.cmple(b.maxs).all().then_some(super::Aabb { min: b.mins, max: b.maxs })
+    }
+
     pub(super) fn triangles(&self) -> Range<u32> {
         self.first_triangle..self.first_triangle + self.triangle_count
     }

@@ -67,6 +67,12 @@ impl Mesh {
         self.indices.len()
     }
 
+    /// The box around its triangles, if it has any.
+    pub(super) fn bounds(&self) -> Option<super::Aabb> {
+        let b = &self.bounds;
+        b.mins.cmple(b.maxs).all().then_some(super::Aabb { min: b.mins, max: b.maxs })
+    }
+
     /// Corner positions of a triangle.
     #[inline]
     pub(super) fn triangle(&self, triangle: u32) -> [Vec3; 3] {

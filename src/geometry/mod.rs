@@ -12,6 +12,7 @@ mod instances;
 mod mesh;
 mod plate;
 mod ray_triangle;
+mod tile;
 mod track;
 mod world;
 
@@ -338,6 +339,70 @@ mod tests {
             }
         }
         assert!(met > 40, "{met} segments met the plants");
+    }
+
+    #[test]
+    fn periodic_sides_carry_a_segment_into_the_next_copy_and_show_what_reaches_over() {
+        // A 0.4 m square plate at the tile's -x side, and a leaf that reaches over its +y
+        // side by 0.1 m; the tile is the 4 m x 4 m domain.
+        let plate = Target {
+            name: "plate".into(),
+            shape: TargetShape::Plate {
+                center: Vec3::new(-1.8, 0.0, 0.5),
+                size_m: [0.4, 0.4],
+                cell_m: 0.1,
+            },
+            placement: Placement::Fixed,
+        };
+        let leaf = ModelOrgan {
+            name: "leaf".into(),
+            vertices: vec![
+                Vec3::new(-0.1, 1.9, 0.3),
+                Vec3::new(0.1, 1.9, 0.3),
+                Vec3::new(0.1, 2.1, 0.3),
+                Vec3::new(-0.1, 2.1, 0.3),
+            ],
+            triangles: vec![[0, 1, 2], [0, 2, 3]],
+        };
+        let canopy = Target {
+            name: "c".into(),
+            shape: TargetShape::Canopy(Arc::new(Canopy::single(
+                "p",
+                PlantModel::new("leaf", vec![leaf]),
+            ))),
+            placement: Placement::Fixed,
+        };
+        let open = World::build(&[plate.clone(), canopy.clone()], 0.0, domain());
+        let tiled = World::build(&[plate, canopy], 0.0, domain()).with_periodic_sides();
+        // Out through +x at 2 m, down onto the plate in the next copy at x = -1.9 m.
+        let (from, to) = (Vec3::new(1.95, 0.0, 0.6), Vec3::new(2.15, 0.0, 0.4));
+        assert!(matches!(open.first_crossing(from, to, 0.0, 1.0), Some(Crossing::Exit { .. })));
+        match tiled.first_crossing(from, to, 0.0, 1.0) {
+            Some(Crossing::Surface(c)) => {
+                assert!((c.fraction - 0.5).abs() < 1e-12, "{c:?}");
+                assert_eq!(tiled.target_of(c.triangle), 0);
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(
+            (tiled.fold(from + (to - from) * 0.5) - Vec3::new(-1.95, 0.0, 0.5)).length() < 1e-12
+        );
+        // The part of the leaf beyond y = 2 m is met at y = -2 m + 0.05 m, in the tile.
+        let (from, to) = (Vec3::new(0.0, -1.95, 0.4), Vec3::new(0.0, -1.95, 0.2));
+        assert_eq!(open.first_crossing(from, to, 0.0, 1.0), None);
+        match tiled.first_crossing(from, to, 0.0, 1.0) {
+            Some(Crossing::Surface(c)) => {
+                assert!((c.fraction - 0.5).abs() < 1e-12, "{c:?}");
+                assert_eq!(tiled.target_of(c.triangle), 1);
+            }
+            other => panic!("{other:?}"),
+        }
+        // Across a corner, over several copies: still the ground, never the boundary.
+        let (from, to) = (Vec3::new(1.9, 1.9, 0.1), Vec3::new(11.9, 9.9, -0.1));
+        assert_eq!(
+            tiled.first_crossing(from, to, 0.0, 1.0),
+            Some(Crossing::Ground { fraction: 0.5 })
+        );
     }
 
     #[test]

@@ -9,6 +9,7 @@
 
 use super::instances::{Instances, ModelFilm};
 use super::mesh::Mesh;
+use super::tile::Tile;
 use super::{Aabb, Curtains, Organ, Placement, Target, TargetShape, Track};
 use crate::Vec3;
 use parry3d_f64::math::Pose;
@@ -88,6 +89,8 @@ pub struct World {
     domain: Aabb,
     /// The masts' curtains the flights are watched through; none in most scenes.
     curtains: Curtains,
+    /// Periodic sides, when the scene asks for them.
+    tile: Option<Tile>,
 }
 
 /// A triangle outside any organ (a plate's).
@@ -249,6 +252,32 @@ impl World {
             ground_z,
             domain,
             curtains: Curtains::default(),
+            tile: None,
+        }
+    }
+
+    /// The same world with periodic sides: the domain is one tile of an endless field, and
+    /// a droplet that leaves through a side flies on into the next copy (`tile.rs`).
+    ///
+    /// # Panics
+    /// With targets on moving bodies: their paths would leave the tile.
+    pub fn with_periodic_sides(mut self) -> Self {
+        assert!(self.carried.is_empty(), "periodic sides with moving targets");
+        let targets = self
+            .fixed
+            .bounds()
+            .into_iter()
+            .chain(self.instanced.iter().filter_map(|c| c.plants.bounds()));
+        self.tile = Some(Tile::new(&self.domain, targets.reduce(Aabb::union)));
+        self
+    }
+
+    /// Where a point of the endless plane lies in the tile (itself, without periodic sides).
+    #[inline]
+    pub fn fold(&self, p: Vec3) -> Vec3 {
+        match &self.tile {
+            Some(tile) => p + tile.fold(p),
+            None => p,
         }
     }
 
@@ -323,7 +352,10 @@ impl World {
         t1: f64,
         probe: impl Probe,
     ) -> Option<Crossing> {
-        let (bounds, mut best) = self.first_crossing_bounds(from, to);
+        if let Some(tile) = &self.tile {
+            return self.first_crossing_in_tile(tile, from, to, probe);
+        }
+        let (bounds, mut best) = self.first_crossing_bounds(from, to, 3);
         let step = to - from;
         let mut hit = probe.mesh(&self.fixed, from, step, best).map(|(triangle, fraction)| {
             best = fraction;
@@ -349,6 +381,47 @@ impl World {
             }
         }
         hit.map(Crossing::Surface).or(bounds)
+    }
+
+    /// As [`World::first_crossing_with`] with periodic sides, for fixed targets: the segment
+    /// piece by piece between the sides it crosses, each piece moved into the tile and cast
+    /// there and at the neighbouring copies that targets reach into.
+    fn first_crossing_in_tile(
+        &self,
+        tile: &Tile,
+        from: Vec3,
+        to: Vec3,
+        probe: impl Probe,
+    ) -> Option<Crossing> {
+        let (bounds, last) = self.first_crossing_bounds(from, to, 1);
+        let step = to - from;
+        let mut shift = tile.fold(from);
+        loop {
+            let piece = from + shift;
+            let (side, wrap) = tile.side_crossed(piece, step);
+            let mut best = side.min(last);
+            let mut hit = None;
+            for copy in tile.copies() {
+                let a = piece + copy;
+                if let Some((triangle, fraction)) = probe.mesh(&self.fixed, a, step, best) {
+                    best = fraction;
+                    let [p, q, r] = self.fixed.triangle(triangle);
+                    hit = Some(fixed_contact(triangle, fraction, (q - p).cross(r - p), step));
+                }
+                for canopy in &self.instanced {
+                    if let Some((triangle, fraction)) = probe.plants(&canopy.plants, a, step, best)
+                    {
+                        best = fraction;
+                        let front = canopy.plants.front_normal(triangle);
+                        hit = Some(fixed_contact(triangle, fraction, front, step));
+                    }
+                }
+            }
+            if hit.is_some() || side >= last {
+                return hit.map(Crossing::Surface).or(bounds);
+            }
+            shift += wrap;
+        }
     }
 
     /// The instanced canopy a triangle beyond the merged ones belongs to.
@@ -483,13 +556,16 @@ impl World {
 
     /// The first of the ground and the domain boundary that the segment crosses, and the
     /// fraction of the segment a surface must be met within to come first (1 when neither
-    /// is crossed).
+    /// is crossed). The boundary is the domain's faces across the last `axes` of x, y, z:
+    /// all three, or only the top and bottom (periodic sides).
     #[inline]
-    fn first_crossing_bounds(&self, from: Vec3, to: Vec3) -> (Option<Crossing>, f64) {
+    fn first_crossing_bounds(&self, from: Vec3, to: Vec3, axes: usize) -> (Option<Crossing>, f64) {
         let mut first = None;
         let mut best = 1.0;
-        if !self.domain.contains(to) {
-            best = exit_fraction(&self.domain, from, to - from);
+        let inside =
+            (3 - axes..3).all(|a| (self.domain.min[a]..=self.domain.max[a]).contains(&to[a]));
+        if !inside {
+            best = exit_fraction(&self.domain, from, to - from, 3 - axes);
             first = Some(Crossing::Exit { fraction: best });
         }
         if to.z <= self.ground_z {
@@ -578,10 +654,11 @@ fn side_met(front: Vec3, step: Vec3) -> (bool, Vec3) {
     (backface, if backface { -unit } else { unit })
 }
 
-/// Fraction of `step` at which a segment starting inside `domain` leaves it.
-fn exit_fraction(domain: &Aabb, from: Vec3, step: Vec3) -> f64 {
+/// Fraction of `step` at which a segment starting inside `domain` leaves it through a face
+/// across an axis from `first_axis` on.
+fn exit_fraction(domain: &Aabb, from: Vec3, step: Vec3, first_axis: usize) -> f64 {
     let mut fraction: f64 = 1.0;
-    for axis in 0..3 {
+    for axis in first_axis..3 {
         let (p, d) = (from[axis], step[axis]);
         let bound = if d > 0.0 { domain.max[axis] } else { domain.min[axis] };
         if d != 0.0 {

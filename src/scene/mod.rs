@@ -68,6 +68,8 @@ pub struct Scene {
     pub(crate) effects: Effects,
     pub(crate) accuracy: Accuracy,
     pub(crate) domain: Aabb,
+    /// The domain's sides wrap: it is one tile of an endless field (fixed targets only).
+    pub(crate) periodic_sides: bool,
     /// Height of the ground plane, if the scene has one; without it droplets leave through the
     /// domain's floor.
     pub(crate) ground_z_m: Option<f64>,
@@ -311,6 +313,7 @@ impl Scene {
     pub fn world(&self) -> World {
         let tracks = self.motion.tracks(self.end_time_s);
         let world = World::with_bodies(&self.targets, tracks, self.ground_z_m(), self.domain);
+        let world = if self.periodic_sides { world.with_periodic_sides() } else { world };
         match &self.field {
             Some(f) if !f.masts_m.is_empty() => world.with_curtains(Curtains::new(
                 f.curtain_planes(),

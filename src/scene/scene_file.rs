@@ -125,6 +125,9 @@ struct DomainFile {
     min_m: [f64; 3],
     #[serde(deserialize_with = "exactly")]
     max_m: [f64; 3],
+    /// The sides wrap: the domain is one tile of an endless field.
+    #[serde(default)]
+    periodic_sides: bool,
 }
 
 #[derive(Deserialize)]
@@ -467,6 +470,22 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
         b.map(|b| Some(b as u32)).ok_or_else(|| c.invalid(key, format!("names no body: `{name}`")))
     };
 
+    let periodic_sides = file.domain.as_ref().is_some_and(|d| d.periodic_sides);
+    if periodic_sides && motion.moves() {
+        return Err(c.invalid(
+            "domain.periodic_sides",
+            "needs targets and nozzles at rest: a moving body would leave the tile; remove the moving bodies or the periodic sides",
+        ));
+    }
+    // With periodic sides, fixed targets may reach over a side by up to half the tile: the
+    // neighbouring copies' parts come in from the other side.
+    let target_domain = match periodic_sides {
+        true => {
+            let half = 0.5 * Vec3::new(domain.size().x, domain.size().y, 0.0);
+            Aabb { min: domain.min - half, max: domain.max + half }
+        }
+        false => domain,
+    };
     // Every file the run reads, so that no output can replace one.
     let mut inputs = vec![path.to_path_buf()];
     let mut targets: Vec<Target> = Vec::new();
@@ -480,7 +499,10 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
         }
         // A carried shape is checked against the domain where its body puts it.
         let frame = body.map(|b| motion.bodies[b as usize].start);
-        let shape_domain = if frame.is_some() { anywhere() } else { domain };
+        let shape_domain = match frame {
+            Some(_) => anywhere(),
+            None => target_domain,
+        };
         let shape = target_shape(&c, &format!("targets[{i}]."), t, shape_domain, &mut inputs)?;
         if let Some(pose) = frame {
             let placed = shape.bounds().transformed(&pose);
@@ -600,6 +622,7 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
         effects,
         accuracy,
         domain,
+        periodic_sides,
         ground_z_m,
         nozzles,
         nozzle_bodies,

@@ -433,7 +433,8 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         Outcome {
             fate,
             time_s,
-            position,
+            // In the tile, with periodic sides: where the books bin it.
+            position: self.course.world.fold(position),
             diameter_m: self.droplet.diameter_m,
             steps: self.steps,
             rejected_steps: self.rejected_steps,
