@@ -357,18 +357,7 @@ impl World {
         }
         let (bounds, mut best) = self.first_crossing_bounds(from, to, 3);
         let step = to - from;
-        let mut hit = probe.mesh(&self.fixed, from, step, best).map(|(triangle, fraction)| {
-            best = fraction;
-            let [a, b, c] = self.fixed.triangle(triangle);
-            fixed_contact(triangle, fraction, (b - a).cross(c - a), step)
-        });
-        for canopy in &self.instanced {
-            if let Some((triangle, fraction)) = probe.plants(&canopy.plants, from, step, best) {
-                best = fraction;
-                let front = canopy.plants.front_normal(triangle);
-                hit = Some(fixed_contact(triangle, fraction, front, step));
-            }
-        }
+        let mut hit = self.cast_fixed(probe, from, step, &mut best);
         for body in &self.carried {
             let track = self.track(body.body);
             let (pose0, pose1) = (track.pose_at(t0), track.pose_at(t1));
@@ -381,6 +370,31 @@ impl World {
             }
         }
         hit.map(Crossing::Surface).or(bounds)
+    }
+
+    /// The nearest fixed target (merged or instanced) the segment meets before `best`, which
+    /// it lowers to the contact's fraction.
+    #[inline(always)]
+    fn cast_fixed(
+        &self,
+        probe: impl Probe,
+        from: Vec3,
+        step: Vec3,
+        best: &mut f64,
+    ) -> Option<Contact> {
+        let mut hit = probe.mesh(&self.fixed, from, step, *best).map(|(triangle, fraction)| {
+            *best = fraction;
+            let [a, b, c] = self.fixed.triangle(triangle);
+            fixed_contact(triangle, fraction, (b - a).cross(c - a), step)
+        });
+        for canopy in &self.instanced {
+            if let Some((triangle, fraction)) = probe.plants(&canopy.plants, from, step, *best) {
+                *best = fraction;
+                let front = canopy.plants.front_normal(triangle);
+                hit = Some(fixed_contact(triangle, fraction, front, step));
+            }
+        }
+        hit
     }
 
     /// As [`World::first_crossing_with`] with periodic sides, for fixed targets: the segment
@@ -402,20 +416,7 @@ impl World {
             let mut best = side.min(last);
             let mut hit = None;
             for copy in tile.copies() {
-                let a = piece + copy;
-                if let Some((triangle, fraction)) = probe.mesh(&self.fixed, a, step, best) {
-                    best = fraction;
-                    let [p, q, r] = self.fixed.triangle(triangle);
-                    hit = Some(fixed_contact(triangle, fraction, (q - p).cross(r - p), step));
-                }
-                for canopy in &self.instanced {
-                    if let Some((triangle, fraction)) = probe.plants(&canopy.plants, a, step, best)
-                    {
-                        best = fraction;
-                        let front = canopy.plants.front_normal(triangle);
-                        hit = Some(fixed_contact(triangle, fraction, front, step));
-                    }
-                }
+                hit = self.cast_fixed(probe, piece + copy, step, &mut best).or(hit);
             }
             if hit.is_some() || side >= last {
                 return hit.map(Crossing::Surface).or(bounds);
