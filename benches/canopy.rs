@@ -1,5 +1,7 @@
 //! Canopies: loading a 1 000 000-triangle canopy and building its collision structure, and
-//! ray casts through one merged BVH against a BVH of per-plant BVHs.
+//! ray casts through one merged BVH against a BVH of per-plant BVHs: parry's own casts, and
+//! dropcast's world query (watertight test, dropcast's node test) on the same segments,
+//! merged and instanced.
 //! `cargo bench --bench canopy`.
 
 use dropcast::Vec3;
@@ -58,6 +60,8 @@ struct Fixture {
     _dir: tempfile::TempDir,
     rows: PathBuf,
     one_file: PathBuf,
+    /// The rows, `instanced`.
+    instanced: PathBuf,
 }
 
 fn fixture() -> &'static Fixture {
@@ -88,7 +92,13 @@ fn fixture() -> &'static Fixture {
         );
         let one_file = dir.path().join("one-file.toml");
         std::fs::write(&one_file, single).unwrap();
-        Fixture { _dir: dir, rows, one_file }
+        let instanced = dir.path().join("instanced.toml");
+        std::fs::write(
+            &instanced,
+            text.replace("name = \"wheat\"", "name = \"wheat\"\ninstanced = true"),
+        )
+        .unwrap();
+        Fixture { _dir: dir, rows, one_file, instanced }
     })
 }
 
@@ -174,6 +184,23 @@ fn cast_per_plant_bvhs(bencher: divan::Bencher) {
                     parts[plant as usize].cast_local_ray(r, best, false)
                 })
                 .is_some()
+            })
+            .count()
+    });
+}
+
+/// The same downward rays as segments from 1 m to the ground, through dropcast's world.
+#[divan::bench(sample_count = 5, args = ["merged", "instanced"])]
+fn cast_world(bencher: divan::Bencher, kind: &str) {
+    let f = fixture();
+    let scene = read_scene(if kind == "merged" { &f.rows } else { &f.instanced }).unwrap();
+    let world = scene.world();
+    let rays = rays(RAYS);
+    bencher.counter(divan::counter::ItemsCount::new(RAYS)).bench(|| {
+        rays.iter()
+            .filter(|r| {
+                let crossing = world.first_crossing(r.origin, r.origin + r.dir, 0.0, 1.0);
+                matches!(crossing, Some(dropcast::geometry::Crossing::Surface(_)))
             })
             .count()
     });

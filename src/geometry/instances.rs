@@ -39,6 +39,7 @@ struct Instance {
     cos: f64,
     sin: f64,
     scale: f64,
+    inverse_scale: f64,
     first_triangle: u32,
     first_organ: u32,
 }
@@ -49,7 +50,7 @@ impl Instance {
         let unturn = |v: Vec3| {
             Vec3::new(self.cos * v.x + self.sin * v.y, self.cos * v.y - self.sin * v.x, v.z)
         };
-        let inverse = 1.0 / self.scale;
+        let inverse = self.inverse_scale;
         (unturn(from - self.position) * inverse, unturn(step) * inverse)
     }
 
@@ -145,6 +146,7 @@ impl Instances {
                     cos: p.yaw_rad.cos(),
                     sin: p.yaw_rad.sin(),
                     scale: p.scale,
+                    inverse_scale: 1.0 / p.scale,
                     first_triangle: triangle,
                     first_organ: organ,
                 };
@@ -302,7 +304,7 @@ impl Instances {
             let plant = &self.plants[p as usize];
             let (from, step) = plant.to_model(from, step);
             let mesh = &self.models[plant.model as usize].mesh;
-            let (t, fraction) = mesh.cast_segment(from, step, nearest)?;
+            let (t, fraction) = mesh.cast_segment_into(from, step, nearest)?;
             met.set(plant.first_triangle + t);
             Some(fraction)
         })?;

@@ -92,6 +92,18 @@ impl Mesh {
         {
             return None;
         }
+        self.cast_segment_into(from, step, best)
+    }
+
+    /// As [`Mesh::cast_segment`], for a segment known to reach the mesh's box (an instanced
+    /// plant's, whose box the plants' BVH has tested).
+    #[inline(always)]
+    pub(super) fn cast_segment_into(
+        &self,
+        from: Vec3,
+        step: Vec3,
+        best: f64,
+    ) -> Option<(u32, f64)> {
         // The BVH proposes candidates; the watertight test decides.
         let slabs = Slabs::new(from, step);
         let sheared = ShearedRay::new(from, step);
