@@ -196,12 +196,19 @@ fn cast_world(bencher: divan::Bencher, kind: &str) {
     let scene = read_scene(if kind == "merged" { &f.rows } else { &f.instanced }).unwrap();
     let world = scene.world();
     let rays = rays(RAYS);
-    bencher.counter(divan::counter::ItemsCount::new(RAYS)).bench(|| {
+    let hits = || {
         rays.iter()
             .filter(|r| {
                 let crossing = world.first_crossing(r.origin, r.origin + r.dir, 0.0, 1.0);
                 matches!(crossing, Some(dropcast::geometry::Crossing::Surface(_)))
             })
             .count()
-    });
+    };
+    // The same segments meet the canopy as often as parry's own casts find it.
+    let s = surface();
+    let mesh = TriMesh::new(s.vertices.clone(), s.triangles.clone()).unwrap();
+    let parry = rays.iter().filter(|r| mesh.cast_local_ray(r, 1.0, false).is_some()).count();
+    let ours = hits();
+    assert!(ours.abs_diff(parry) <= RAYS / 10_000, "{ours} hits against parry's {parry}");
+    bencher.counter(divan::counter::ItemsCount::new(RAYS)).bench(hits);
 }

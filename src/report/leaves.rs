@@ -113,7 +113,7 @@ pub struct CanopyFigures {
     /// droplet reached.
     pub organs: usize,
     pub organs_listed: usize,
-    /// Per plant, keyed `target/plant`.
+    /// Per plant, keyed `target/plant`: those with an organ in leaves.csv.
     pub plants: BTreeMap<String, PlantFigures>,
 }
 
@@ -206,9 +206,13 @@ pub fn coverage(stains_m2: f64, area_m2: f64) -> f64 {
 }
 
 impl CanopyFigures {
-    /// The same figures, for a leaves.csv of `listed` organs.
-    pub fn listing(self, listed: usize) -> Self {
-        Self { organs_listed: listed, ..self }
+    /// The same figures for a leaves.csv of the organs `listed`: the plants of none of them
+    /// (an instanced canopy's that no droplet reached) are left out too.
+    pub fn listing(mut self, listed: &[OrganRow]) -> Self {
+        let keep: std::collections::HashSet<String> =
+            listed.iter().map(|r| format!("{}/{}", r.target, r.plant)).collect();
+        self.plants.retain(|plant, _| keep.contains(plant));
+        Self { organs_listed: listed.len(), ..self }
     }
 }
 

@@ -302,7 +302,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
             .collect(),
         transverse: transverse.as_ref().map(|p| p.figures()),
         arrival,
-        canopy: canopy.map(|c| c.listing(organs.len())),
+        canopy: canopy.map(|c| c.listing(&organs)),
         ground_map: ground.as_ref().map(|g| g.figures.clone()),
         deposition: deposition.as_ref().map(|d| d.regions.clone()),
         drift: drift.as_ref().map(|d| DriftFigures {
