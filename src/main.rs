@@ -938,6 +938,14 @@ fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
         Some(z) => say!("  ground at z = {z} m")?,
         None => say!("  no ground: droplets leave through the domain floor")?,
     }
+    if scene.periodic_sides() {
+        let size = scene.domain().size();
+        say!(
+            "  periodic sides: the domain is one {:.3} m x {:.3} m tile of an endless field, nozzles and targets repeated",
+            size.x,
+            size.y
+        )?;
+    }
     if let Some(f) = scene.field() {
         let how = match f.method {
             dropcast::scene::FieldMethod::Superposition => format!(

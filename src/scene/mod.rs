@@ -517,6 +517,11 @@ impl Scene {
     pub fn domain(&self) -> Aabb {
         self.domain
     }
+
+    /// Whether the domain's sides wrap (one tile of an endless field).
+    pub fn periodic_sides(&self) -> bool {
+        self.periodic_sides
+    }
     pub fn motion(&self) -> &Motion {
         &self.motion
     }
