@@ -264,6 +264,13 @@ mod tests {
             scale,
         };
         let plants = vec![plant("a", -0.05, 0.7, 1.3), plant("b", 0.12, 2.1, 0.8)];
+        // A plant's box from its model's outline is the box of its placed vertices.
+        let single = Canopy::single("m", model.clone());
+        for p in &plants {
+            let (b, exact) =
+                (single.plant_bounds(p), Aabb::around(model.vertices().map(|v| p.place(v))));
+            assert!((b.min - exact.min).length() < 1e-14 && (b.max - exact.max).length() < 1e-14);
+        }
         let canopy = |instanced| Target {
             name: "c".into(),
             shape: TargetShape::Canopy(Arc::new(Canopy {
@@ -339,6 +346,37 @@ mod tests {
             }
         }
         assert!(met > 40, "{met} segments met the plants");
+    }
+
+    #[test]
+    fn a_placed_plants_box_comes_exactly_from_its_models_outline() {
+        // A cloud of 200 points (most inside the outline seen from above), turned and scaled.
+        let mut state = 7u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let vertices: Vec<Vec3> =
+            (0..200).map(|_| Vec3::new(next(), 0.6 * next(), next() + 0.5)).collect();
+        let triangles = (0..198).map(|k| [k, k + 1, k + 2]).collect();
+        let model =
+            PlantModel::new("cloud", vec![ModelOrgan { name: "o".into(), vertices, triangles }]);
+        let canopy = Canopy::single("p", model.clone());
+        for k in 0..12 {
+            let p = PlacedPlant {
+                name: "p".into(),
+                model: 0,
+                position: Vec3::new(0.3 * k as f64, -0.2, 0.1),
+                yaw_rad: 0.55 * k as f64,
+                scale: 0.5 + 0.1 * k as f64,
+            };
+            let (b, exact) =
+                (canopy.plant_bounds(&p), Aabb::around(model.vertices().map(|v| p.place(v))));
+            assert!(
+                (b.min - exact.min).length() < 1e-14 && (b.max - exact.max).length() < 1e-14,
+                "{k}"
+            );
+        }
     }
 
     #[test]
