@@ -20,6 +20,7 @@ pub use canopy::{Canopy, ModelOrgan, Organ, PlacedPlant, PlantModel, Surface};
 pub use curtains::{CurtainCrossing, Curtains};
 pub use instances::ModelFilm;
 pub use plate::plate_cells;
+pub use ray_triangle::ShearedRay;
 pub use track::Track;
 pub use world::{Contact, Crossing, NO_ORGAN, PlacedOrgan, World};
 
