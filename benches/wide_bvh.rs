@@ -1,25 +1,18 @@
-//! A wide f32 BVH against parry's f64 one, on the same segments, both deciding hits with
-//! dropcast's watertight test: obvhs's compressed 8-wide BVH (CWBVH, Ylitie et al. 2017)
-//! against `World::first_crossing` on the merged canopy of `benches/canopy.rs` (36 x 35
-//! wheat plants, 1 028 160 triangles).
-//! `cargo bench --bench wide_bvh --features wide-bvh`.
-//!
-//! The f32 boxes are the triangles' boxes grown by 10 um plus 2^-20 of their coordinates
-//! and rounded outward, so that the f32 ray (its origin and direction rounded, 2^-24) never
-//! misses a box the f64 segment enters; the f64 test decides, and the traversal is told a
-//! hit's parameter rounded up, so it never prunes a nearer one.
+//! The wide f32 BVH dropcast casts segments through (obvhs's CWBVH, `geometry/wide_bvh.rs`)
+//! against parry's f64 BVH, on the same segments, both deciding hits with dropcast's
+//! watertight test: `World::first_crossing` on the merged canopy of `benches/canopy.rs`
+//! (36 x 35 wheat plants, 1 028 160 triangles) against parry's `Bvh::cast_ray` over the
+//! same triangles' loosened boxes.
+//! `cargo bench --bench wide_bvh`.
 
 use dropcast::Vec3;
 use dropcast::geometry::{Crossing, ShearedRay, World};
 use dropcast::scene::read_scene;
-use glam::Vec3A;
-use obvhs::aabb::Aabb;
-use obvhs::cwbvh::CwBvh;
-use obvhs::cwbvh::builder::build_cwbvh;
-use obvhs::ray::{Ray, RayHit};
+use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
+use parry3d_f64::query::Ray;
 use rand::{RngExt, SeedableRng};
 use std::sync::OnceLock;
-use std::time::Duration;
 
 fn main() {
     divan::main();
@@ -30,7 +23,7 @@ const SEGMENTS: usize = 200_000;
 struct Fixture {
     world: World,
     triangles: Vec<[Vec3; 3]>,
-    cwbvh: CwBvh,
+    parry: Bvh,
     /// Downward from 1 m to the ground, and short steps inside the canopy.
     long: Vec<(Vec3, Vec3)>,
     short: Vec<(Vec3, Vec3)>,
@@ -78,8 +71,16 @@ seed = 1
         let world = scene.world();
         let triangles: Vec<[Vec3; 3]> =
             (0..world.triangle_count() as u32).map(|t| world.triangle(t)).collect();
-        let boxes: Vec<Aabb> = triangles.iter().map(|&[a, b, c]| outward(a.min(b).min(c), a.max(b).max(c))).collect();
-        let cwbvh = build_cwbvh(&boxes, obvhs::BvhBuildParams::medium_build(), &mut Duration::default());
+        // Loosened as dropcast loosens a mesh's boxes for parry's BVH.
+        let boxes: Vec<Aabb> = triangles
+            .iter()
+            .map(|&[a, b, c]| {
+                let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+                let margin = 1e-9 * (lo.abs().max(hi.abs()).max_element() + (hi - lo).max_element());
+                Aabb::new(lo - Vec3::splat(margin), hi + Vec3::splat(margin))
+            })
+            .collect();
+        let parry = Bvh::from_leaves(BvhBuildStrategy::default(), &boxes);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         let long = (0..SEGMENTS)
             .map(|_| {
@@ -94,52 +95,18 @@ seed = 1
                 (from, from + 0.02 * d.normalize())
             })
             .collect();
-        Fixture { world, triangles, cwbvh, long, short }
+        Fixture { world, triangles, parry, long, short }
     })
 }
 
-/// The f32 box around [lo, hi], grown and rounded outward.
-fn outward(lo: Vec3, hi: Vec3) -> Aabb {
-    let grow = |v: f64| 1e-5 + v.abs() * 2f64.powi(-20);
-    let down = |v: f64| {
-        let f = (v - grow(v)) as f32;
-        if f as f64 > v - grow(v) { f.next_down() } else { f }
-    };
-    let up = |v: f64| {
-        let f = (v + grow(v)) as f32;
-        if (f as f64) < v + grow(v) { f.next_up() } else { f }
-    };
-    Aabb {
-        min: Vec3A::new(down(lo.x), down(lo.y), down(lo.z)),
-        max: Vec3A::new(up(hi.x), up(hi.y), up(hi.z)),
-    }
-}
-
-/// The nearest triangle the segment meets, through the wide BVH.
-fn cast_wide(f: &Fixture, from: Vec3, to: Vec3) -> Option<(u32, f64)> {
+/// The nearest triangle the segment meets, through parry's BVH.
+fn cast_parry(f: &Fixture, from: Vec3, to: Vec3) -> Option<(u32, f64)> {
     let step = to - from;
     let sheared = ShearedRay::new(from, step);
-    let ray = Ray::new(
-        Vec3A::new(from.x as f32, from.y as f32, from.z as f32),
-        Vec3A::new(step.x as f32, step.y as f32, step.z as f32),
-        0.0,
-        1.0f32.next_up(),
-    );
-    let mut best: Option<(u32, f64)> = None;
-    let mut hit = RayHit::none();
-    f.cwbvh.ray_traverse(ray, &mut hit, |_, id| {
-        let t = f.cwbvh.primitive_indices[id];
+    f.parry.cast_ray(&Ray::new(from, step), 1.0, |t, nearest| {
         let [a, b, c] = f.triangles[t as usize];
-        let nearest = best.map_or(1.0, |(_, g)| g);
-        match sheared.hit(a, b, c, nearest) {
-            Some(g) if best.is_none_or(|(_, h)| g < h) => {
-                best = Some((t, g));
-                (g as f32).next_up()
-            }
-            _ => f32::INFINITY,
-        }
-    });
-    best
+        sheared.hit(a, b, c, nearest)
+    })
 }
 
 fn segments(kind: &str) -> &'static [(Vec3, Vec3)] {
@@ -152,11 +119,11 @@ fn check_same_hits(kind: &str) {
     let f = fixture();
     let mut differ = 0;
     for &(from, to) in segments(kind) {
-        let parry = match f.world.first_crossing(from, to, 0.0, 1.0) {
+        let wide = match f.world.first_crossing(from, to, 0.0, 1.0) {
             Some(Crossing::Surface(c)) => Some((c.triangle, c.fraction)),
             _ => None,
         };
-        let wide = cast_wide(f, from, to);
+        let parry = cast_parry(f, from, to);
         if parry.map(|h| h.1) != wide.map(|h| h.1) {
             differ += 1;
         }
@@ -165,7 +132,7 @@ fn check_same_hits(kind: &str) {
 }
 
 #[divan::bench(sample_count = 5, args = ["long", "short"])]
-fn parry_f64_bvh(bencher: divan::Bencher, kind: &str) {
+fn dropcast_wide_f32(bencher: divan::Bencher, kind: &str) {
     let f = fixture();
     check_same_hits(kind);
     bencher.counter(divan::counter::ItemsCount::new(SEGMENTS)).bench(|| {
@@ -179,9 +146,9 @@ fn parry_f64_bvh(bencher: divan::Bencher, kind: &str) {
 }
 
 #[divan::bench(sample_count = 5, args = ["long", "short"])]
-fn obvhs_f32_cwbvh(bencher: divan::Bencher, kind: &str) {
+fn parry_f64(bencher: divan::Bencher, kind: &str) {
     let f = fixture();
     bencher
         .counter(divan::counter::ItemsCount::new(SEGMENTS))
-        .bench(|| segments(kind).iter().filter(|(a, b)| cast_wide(f, *a, *b).is_some()).count());
+        .bench(|| segments(kind).iter().filter(|(a, b)| cast_parry(f, *a, *b).is_some()).count());
 }

@@ -1,17 +1,22 @@
-//! A triangle mesh with its BVH (parry's, over loosened boxes), and the two casts the world
-//! asks of it: a segment (watertight) and a ball swept along a segment.
+//! A triangle mesh with its BVHs, and the two casts the world asks of it: a segment
+//! (watertight, through the wide BVH of `wide_bvh.rs`) and a ball swept along a segment
+//! (through parry's BVH, built when a ball is first cast).
 
 use super::ray_triangle::{START_SLACK, ShearedRay};
+use super::wide_bvh::WideBvh;
 use crate::Vec3;
 use parry3d_f64::bounding_volume::{Aabb as BoxAabb, BoundingVolume};
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhNode};
+use std::sync::OnceLock;
 
 pub(super) struct Mesh {
     vertices: Vec<Vec3>,
     indices: Vec<[u32; 3]>,
-    /// Over the triangles' boxes, loosened so that a ray through a triangle's edge or corner
-    /// on the box's face is never culled by round-off.
-    bvh: Bvh,
+    /// Over the triangles, for segments.
+    wide: WideBvh,
+    /// parry's, over the triangles' boxes loosened so that a ball through a triangle's edge
+    /// or corner on the box's face is never culled by round-off; only for balls.
+    ball_bvh: OnceLock<Bvh>,
     /// The union of those boxes (inverted when there are none).
     bounds: BoxAabb,
 }
@@ -48,19 +53,28 @@ pub(super) const BOX_SLACK: f64 = 1e-9;
 
 impl Mesh {
     pub(super) fn new(vertices: Vec<Vec3>, indices: Vec<[u32; 3]>) -> Self {
-        let boxes: Vec<BoxAabb> = indices
-            .iter()
-            .map(|t: &[u32; 3]| {
-                let [a, b, c] = t.map(|i| vertices[i as usize]);
-                let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
-                let margin =
-                    BOX_SLACK * (lo.abs().max(hi.abs()).max_element() + (hi - lo).max_element());
-                BoxAabb::new(lo - Vec3::splat(margin), hi + Vec3::splat(margin))
-            })
-            .collect();
-        let bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &boxes);
-        let bounds = boxes.iter().fold(BoxAabb::new_invalid(), |all, b| all.merged(b));
-        Self { vertices, indices, bvh, bounds }
+        let mut mesh = Self {
+            wide: WideBvh::new(std::iter::empty()),
+            ball_bvh: OnceLock::new(),
+            bounds: BoxAabb::new_invalid(),
+            vertices,
+            indices,
+        };
+        let boxes: Vec<BoxAabb> = mesh.loosened_boxes().collect();
+        mesh.bounds = boxes.iter().fold(BoxAabb::new_invalid(), |all, b| all.merged(b));
+        mesh.wide = WideBvh::new(boxes.iter().map(|b| [b.mins, b.maxs]));
+        mesh
+    }
+
+    /// Each triangle's box, loosened by round-off's far upper bound.
+    fn loosened_boxes(&self) -> impl Iterator<Item = BoxAabb> + '_ {
+        self.indices.iter().map(|t: &[u32; 3]| {
+            let [a, b, c] = t.map(|i| self.vertices[i as usize]);
+            let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+            let margin =
+                BOX_SLACK * (lo.abs().max(hi.abs()).max_element() + (hi - lo).max_element());
+            BoxAabb::new(lo - Vec3::splat(margin), hi + Vec3::splat(margin))
+        })
     }
 
     pub(super) fn triangle_count(&self) -> usize {
@@ -105,16 +119,11 @@ impl Mesh {
         best: f64,
     ) -> Option<(u32, f64)> {
         // The BVH proposes candidates; the watertight test decides.
-        let slabs = Slabs::new(from, step);
         let sheared = ShearedRay::new(from, step);
-        self.bvh.find_best(
-            best,
-            |node, best| slabs.entry(node, best),
-            |t, nearest| {
-                let [a, b, c] = self.triangle(t);
-                sheared.hit(a, b, c, nearest)
-            },
-        )
+        self.wide.cast(from, step, best, |t, nearest| {
+            let [a, b, c] = self.triangle(t);
+            sheared.hit(a, b, c, nearest)
+        })
     }
 
     /// As [`Mesh::cast_segment`], for a ball of `radius` swept along the segment: the
@@ -136,7 +145,11 @@ impl Mesh {
         let start = Pose::from_translation(from);
         let options = ShapeCastOptions::with_max_time_of_impact(best);
         let mut nearest: Option<(u32, f64)> = None;
-        for t in self.bvh.intersect_aabb(&swept) {
+        let bvh = self.ball_bvh.get_or_init(|| {
+            let boxes: Vec<BoxAabb> = self.loosened_boxes().collect();
+            Bvh::from_leaves(BvhBuildStrategy::default(), &boxes)
+        });
+        for t in bvh.intersect_aabb(&swept) {
             let [a, b, c] = self.triangle(t);
             let hit = cast_shapes(
                 &start,

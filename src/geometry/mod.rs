@@ -14,6 +14,7 @@ mod plate;
 mod ray_triangle;
 mod tile;
 mod track;
+mod wide_bvh;
 mod world;
 
 pub use canopy::{Canopy, ModelOrgan, Organ, PlacedPlant, PlantModel, Surface};
@@ -228,6 +229,24 @@ mod tests {
         }
         let up = t.first_crossing(Vec3::new(0.03, 0.01, 0.4), Vec3::new(0.03, 0.01, 0.6), 0.0, 1.0);
         assert!(matches!(up, Some(Crossing::Surface(Contact { backface: true, .. }))));
+    }
+
+    #[test]
+    fn a_segment_falling_straight_down_meets_the_plate_whatever_the_sign_of_its_zeros() {
+        // Directions whose sideways parts are -0.0, or round to it in f32 (the wide BVH's),
+        // as a droplet's do once its sideways speed has died away.
+        let t = world(Placement::Fixed);
+        for sideways in [0.0, -0.0, -1e-50, 1e-50, -1e-300, -3e-8, 3e-8] {
+            for (x, y) in [(0.03, 0.01), (0.0, 0.0), (0.1, -0.3)] {
+                let from = Vec3::new(x, y, 0.6);
+                let to = from + Vec3::new(sideways, sideways, -0.2);
+                let hit = t.first_crossing(from, to, 0.0, 1.0);
+                assert!(
+                    matches!(hit, Some(Crossing::Surface(c)) if (c.fraction - 0.5).abs() < 1e-9),
+                    "sideways {sideways:e} at ({x}, {y}): {hit:?}"
+                );
+            }
+        }
     }
 
     #[test]
