@@ -8,12 +8,12 @@
 //! Triangles are numbered as the merged canopy would number them, plant after plant and
 //! organ after organ, so that organs, droplets.csv and reports read the same either way.
 
-use super::mesh::{Mesh, Slabs};
+use super::mesh::Mesh;
+use super::wide_bvh::WideBvh;
 use super::{Canopy, PlacedPlant};
 use crate::Vec3;
 use parry3d_f64::bounding_volume::Aabb as BoxAabb;
-use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhNode};
-use std::cell::Cell;
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
 use std::ops::Range;
 
 /// A model's mesh in its own frame and what each of its triangles is.
@@ -77,7 +77,9 @@ struct Local<'a> {
 pub(super) struct Instances {
     models: Vec<ModelMesh>,
     plants: Vec<Instance>,
-    /// Over the plants' boxes in the world, loosened as a mesh's are.
+    /// Over the plants' boxes in the world, loosened as a mesh's are: the wide one for
+    /// segments, parry's for balls.
+    wide: WideBvh,
     bvh: Bvh,
     bounds: BoxAabb,
     first_triangle: u32,
@@ -170,6 +172,7 @@ impl Instances {
             all.merged(b)
         });
         Self {
+            wide: WideBvh::new(boxes.iter().map(|b| [b.mins, b.maxs])),
             bvh: Bvh::from_leaves(BvhBuildStrategy::default(), &boxes),
             bounds,
             models,
@@ -295,20 +298,18 @@ impl Instances {
         if !self.may_meet(from, step, best, 0.0) {
             return None;
         }
-        let slabs = Slabs::new(from, step);
-        let met = Cell::new(0);
+        let mut met = 0;
         // The model's cast only answers a hit nearer than `nearest`, which the BVH then
         // keeps: the last answer is the nearest.
-        let entry = |node: &BvhNode, best| slabs.entry(node, best);
-        let (_, fraction) = self.bvh.find_best(best, entry, |p, nearest| {
+        let (_, fraction) = self.wide.cast(from, step, best, |p, nearest| {
             let plant = &self.plants[p as usize];
             let (from, step) = plant.to_model(from, step);
             let mesh = &self.models[plant.model as usize].mesh;
             let (t, fraction) = mesh.cast_segment_into(from, step, nearest)?;
-            met.set(plant.first_triangle + t);
+            met = plant.first_triangle + t;
             Some(fraction)
         })?;
-        Some((met.get(), fraction))
+        Some((met, fraction))
     }
 
     /// As [`Mesh::cast_ball`]: the plants whose boxes the swept ball reaches, each with the

@@ -6,7 +6,7 @@ use super::ray_triangle::{START_SLACK, ShearedRay};
 use super::wide_bvh::WideBvh;
 use crate::Vec3;
 use parry3d_f64::bounding_volume::{Aabb as BoxAabb, BoundingVolume};
-use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhNode};
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
 use std::sync::OnceLock;
 
 pub(super) struct Mesh {
@@ -19,32 +19,6 @@ pub(super) struct Mesh {
     ball_bvh: OnceLock<Bvh>,
     /// The union of those boxes (inverted when there are none).
     bounds: BoxAabb,
-}
-
-/// A segment set up for the slab test against BVH nodes: parry's own test for f64 boxes
-/// divides by the direction at every node; this one multiplies by its inverse, taken once.
-pub(super) struct Slabs {
-    origin: Vec3,
-    inverse: Vec3,
-}
-
-impl Slabs {
-    #[inline(always)]
-    pub(super) fn new(from: Vec3, step: Vec3) -> Self {
-        Self { origin: from, inverse: step.recip() }
-    }
-
-    /// The fraction of the segment at which it enters the node's box, or `f64::MAX` when
-    /// it misses the box before `best`. Conservative: a zero direction's 0 * inf (NaN) is
-    /// passed over by `min` and `max`, which leaves the other axes to decide.
-    #[inline(always)]
-    pub(super) fn entry(&self, node: &BvhNode, best: f64) -> f64 {
-        let near = (node.mins() - self.origin) * self.inverse;
-        let far = (node.maxs() - self.origin) * self.inverse;
-        let enter = near.min(far).max_element().max(0.0);
-        let leave = near.max(far).min_element().min(best);
-        if enter <= leave { enter } else { f64::MAX }
-    }
 }
 
 /// Relative loosening of the triangles' boxes: far above round-off (1e-16), far below any
