@@ -14,6 +14,8 @@ use parry3d_f64::query::Ray;
 use rand::{RngExt, SeedableRng};
 use std::sync::OnceLock;
 
+mod common;
+
 fn main() {
     divan::main();
 }
@@ -32,41 +34,8 @@ struct Fixture {
 fn fixture() -> &'static Fixture {
     static FIXTURE: OnceLock<Fixture> = OnceLock::new();
     FIXTURE.get_or_init(|| {
-        let model = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/plants/wheat-bbch30.obj");
         let dir = tempfile::tempdir().unwrap();
-        let scene = dir.path().join("rows.toml");
-        std::fs::write(
-            &scene,
-            format!(
-                r#"seed = 1
-droplets = 1
-spray_time_s = 1.0
-end_time_s = 1.0
-[physics]
-effects = ["gravity", "drag"]
-[domain]
-min_m = [-10.0, -10.0, 0.0]
-max_m = [10.0, 10.0, 2.0]
-[[nozzles]]
-parametric = {{ fan_angle_deg = 110.0, flow_rate_l_min = 1.0, pressure_bar = 3.0, dv10_um = 100.0, dv50_um = 200.0, dv90_um = 350.0 }}
-position_m = [0.0, 0.0, 1.5]
-[[targets]]
-kind = "canopy"
-name = "wheat"
-[[targets.rows]]
-model = "{}"
-origin_m = [-2.2, -2.2, 0.0]
-rows = 36
-row_spacing_m = 0.125
-plants_per_row = 35
-plant_spacing_m = 0.125
-random_yaw = true
-seed = 1
-"#,
-                model.display()
-            ),
-        )
-        .unwrap();
+        let scene = common::rows_scene(dir.path());
         let scene = read_scene(&scene).unwrap();
         let world = scene.world();
         let triangles: Vec<[Vec3; 3]> =
@@ -76,7 +45,8 @@ seed = 1
             .iter()
             .map(|&[a, b, c]| {
                 let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
-                let margin = 1e-9 * (lo.abs().max(hi.abs()).max_element() + (hi - lo).max_element());
+                let margin =
+                    1e-9 * (lo.abs().max(hi.abs()).max_element() + (hi - lo).max_element());
                 Aabb::new(lo - Vec3::splat(margin), hi + Vec3::splat(margin))
             })
             .collect();
@@ -90,7 +60,11 @@ seed = 1
             .collect();
         let short = (0..SEGMENTS)
             .map(|_| {
-                let from = Vec3::new(rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0), rng.random_range(0.01..0.2));
+                let from = Vec3::new(
+                    rng.random_range(-2.0..2.0),
+                    rng.random_range(-2.0..2.0),
+                    rng.random_range(0.01..0.2),
+                );
                 let d = Vec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), -1.0);
                 (from, from + 0.02 * d.normalize())
             })
