@@ -207,6 +207,12 @@ impl Canopy {
         self.models.iter().map(|m| m.duplicate_triangles).sum()
     }
 
+    /// Each model's organ names, to be shared by every plant placed from it.
+    pub fn organ_names(&self) -> Vec<Vec<Arc<str>>> {
+        let names = |m: &PlantModel| m.organs.iter().map(|o| o.name.as_str().into()).collect();
+        self.models.iter().map(names).collect()
+    }
+
     /// The world mesh, plant after plant, organ after organ.
     pub fn surface(&self) -> Surface {
         let triangles = self.triangle_count();
@@ -215,16 +221,18 @@ impl Canopy {
             triangles: Vec::with_capacity(triangles),
             organs: Vec::with_capacity(self.organ_count()),
         };
+        let names = self.organ_names();
         for plant in &self.plants {
             let plant_name: Arc<str> = plant.name.as_str().into();
-            for organ in &self.models[plant.model].organs {
+            let models_organs = &self.models[plant.model].organs;
+            for (organ, name) in models_organs.iter().zip(&names[plant.model]) {
                 let offset = s.vertices.len() as u32;
                 let first = s.triangles.len() as u32;
                 s.vertices.extend(organ.vertices.iter().map(|&v| plant.place(v)));
                 s.triangles.extend(organ.triangles.iter().map(|t| t.map(|i| i + offset)));
                 s.organs.push(Organ {
                     plant: plant_name.clone(),
-                    name: organ.name.as_str().into(),
+                    name: name.clone(),
                     triangles: first..s.triangles.len() as u32,
                 });
             }

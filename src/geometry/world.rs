@@ -175,19 +175,23 @@ impl World {
                 continue;
             };
             assert_eq!(target.placement, Placement::Fixed, "an instanced canopy is fixed");
-            let surface_organs = canopy.plants.iter().flat_map(|p| {
-                let plant: std::sync::Arc<str> = p.name.as_str().into();
-                canopy.models[p.model].organs.iter().map(move |o| (plant.clone(), o))
-            });
+            let names = canopy.organ_names();
             let mut first = next_triangle;
-            for (plant, o) in surface_organs {
-                let last = first + o.triangles.len() as u32;
-                organs.push(PlacedOrgan {
-                    target: t as u32,
-                    organ: Organ { plant, name: o.name.as_str().into(), triangles: first..last },
-                    shares_films: true,
-                });
-                first = last;
+            for p in &canopy.plants {
+                let plant: std::sync::Arc<str> = p.name.as_str().into();
+                for (o, name) in canopy.models[p.model].organs.iter().zip(&names[p.model]) {
+                    let last = first + o.triangles.len() as u32;
+                    organs.push(PlacedOrgan {
+                        target: t as u32,
+                        organ: Organ {
+                            plant: plant.clone(),
+                            name: name.clone(),
+                            triangles: first..last,
+                        },
+                        shares_films: true,
+                    });
+                    first = last;
+                }
             }
             let plants = Instances::new(canopy, next_triangle);
             ranges[t] = plants.triangles();
