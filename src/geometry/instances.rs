@@ -10,7 +10,7 @@
 
 use super::mesh::Mesh;
 use super::wide_bvh::WideBvh;
-use super::{Canopy, PlacedPlant};
+use super::{Canopy, Organ, PlacedPlant};
 use crate::Vec3;
 use parry3d_f64::bounding_volume::Aabb as BoxAabb;
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
@@ -181,6 +181,23 @@ impl Instances {
             triangle_count: triangle - first_triangle,
             film_count: first_film,
         }
+    }
+
+    /// Every plant's organs, in the world's numbering of triangles, named as `canopy` (the
+    /// one they were built from) names them.
+    pub(super) fn organs<'c>(&'c self, canopy: &'c Canopy) -> impl Iterator<Item = Organ> + 'c {
+        let names = canopy.organ_names();
+        self.plants.iter().zip(&canopy.plants).flat_map(move |(plant, placed)| {
+            let name: std::sync::Arc<str> = placed.name.as_str().into();
+            let model = &self.models[plant.model as usize];
+            let first = plant.first_triangle;
+            let names = names[plant.model as usize].clone();
+            model.organs.iter().zip(names).map(move |((range, _, _), organ)| Organ {
+                plant: name.clone(),
+                name: organ,
+                triangles: first + range.start..first + range.end,
+            })
+        })
     }
 
     /// Numbers the organs from `first` on.

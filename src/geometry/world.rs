@@ -175,25 +175,12 @@ impl World {
                 continue;
             };
             assert_eq!(target.placement, Placement::Fixed, "an instanced canopy is fixed");
-            let names = canopy.organ_names();
-            let mut first = next_triangle;
-            for p in &canopy.plants {
-                let plant: std::sync::Arc<str> = p.name.as_str().into();
-                for (o, name) in canopy.models[p.model].organs.iter().zip(&names[p.model]) {
-                    let last = first + o.triangles.len() as u32;
-                    organs.push(PlacedOrgan {
-                        target: t as u32,
-                        organ: Organ {
-                            plant: plant.clone(),
-                            name: name.clone(),
-                            triangles: first..last,
-                        },
-                        shares_films: true,
-                    });
-                    first = last;
-                }
-            }
             let plants = Instances::new(canopy, next_triangle);
+            organs.extend(plants.organs(canopy).map(|organ| PlacedOrgan {
+                target: t as u32,
+                organ,
+                shares_films: true,
+            }));
             ranges[t] = plants.triangles();
             next_triangle = plants.triangles().end;
             let first_film = next_film;
