@@ -566,18 +566,21 @@ fn build_fingerprint() -> Result<String, Failure> {
     fingerprint(&[exe], false)
 }
 
-/// FNV-1a over the files' bytes, with their paths when `with_paths`.
+/// XXH3 (64 bits) over the files' bytes, with their paths when `with_paths`. The build's
+/// own file is tens of MB: hashed a byte at a time (FNV-1a), it cost a shard more than its
+/// first pass over the droplets.
 fn fingerprint(paths: &[PathBuf], with_paths: bool) -> Result<String, Failure> {
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut hash = xxhash_rust::xxh3::Xxh3Default::new();
     for path in paths {
         let bytes = dropcast::input::read_bounded(path, dropcast::input::OBJ_LIMIT_BYTES)
             .map_err(|e| Failure::Input(format!("{}: cannot read: {e}", path.display())))?;
-        let name = if with_paths { path.as_os_str().as_encoded_bytes() } else { &[] };
-        for &b in name.iter().chain([&0u8]).chain(&bytes) {
-            hash = (hash ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+        if with_paths {
+            hash.update(path.as_os_str().as_encoded_bytes());
         }
+        hash.update(&[0]);
+        hash.update(&bytes);
     }
-    Ok(format!("{hash:016x}"))
+    Ok(format!("{:016x}", hash.digest()))
 }
 
 /// `run --shard`: flies the shard's droplets (and the reference nozzle's) and writes their

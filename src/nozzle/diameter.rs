@@ -153,15 +153,17 @@ fn standard_normal_quantile(p: f64) -> f64 {
 /// density diverges at d -> 0 (Rosin-Rammler with shape < 3) is well defined on its range.
 #[derive(Clone, Debug)]
 pub struct DiameterSampler {
-    ln_d: Vec<f64>,
-    cdf: Vec<f64>,
-    /// So that a draw searches a few grid points instead of the whole grid.
+    /// (cdf, ln d) of each grid point side by side, so that a draw finds both of its grid
+    /// points in one or two cache lines: a fitted nozzle's supporting points' tables
+    /// together outgrow the cache, and a draw was a cache miss for each array it read.
+    knots: Vec<[f64; 2]>,
+    /// So that a draw searches a grid point or two instead of the whole grid.
     guide: Guide,
     held_fraction: f64,
 }
 
 const GRID: usize = 2048;
-const GUIDE: usize = 256;
+const GUIDE: usize = GRID;
 
 impl DiameterSampler {
     /// A range must hold at least this share of its distribution (by the distribution's own
@@ -202,12 +204,13 @@ impl DiameterSampler {
         cdf.iter_mut().for_each(|c| *c /= total);
         let held_fraction = integral(&own)[GRID - 1].min(1.0);
         let guide = Guide::new(&cdf, GUIDE);
-        Some(Self { ln_d, cdf, guide, held_fraction })
+        let knots = cdf.iter().zip(&ln_d).map(|(&c, &l)| [c, l]).collect();
+        Some(Self { knots, guide, held_fraction })
     }
 
     /// The largest diameter drawn, m.
     pub fn largest_m(&self) -> f64 {
-        self.ln_d[GRID - 1].exp()
+        self.knots[GRID - 1][1].exp()
     }
 
     /// The share of the distribution (by its own measure) inside the range drawn from.
@@ -218,10 +221,10 @@ impl DiameterSampler {
     /// The diameter (m) at number quantile `u` in [0, 1).
     #[inline]
     pub fn quantile(&self, u: f64) -> f64 {
-        let i = self.guide.count_at_most(&self.cdf, u).clamp(1, GRID - 1);
-        let (c0, c1) = (self.cdf[i - 1], self.cdf[i]);
+        let i = self.guide.count_at_most(&self.knots, |k| k[0], u).clamp(1, GRID - 1);
+        let ([c0, l0], [c1, l1]) = (self.knots[i - 1], self.knots[i]);
         let t = if c1 > c0 { (u - c0) / (c1 - c0) } else { 0.0 };
-        (self.ln_d[i - 1] + t * (self.ln_d[i] - self.ln_d[i - 1])).exp()
+        (l0 + t * (l1 - l0)).exp()
     }
 }
 
@@ -235,14 +238,14 @@ mod tests {
         let family = Family::fit_volume_percentiles(FamilyKind::RosinRammler, [1e-4, 2e-4, 3.5e-4]);
         let s = DiameterSampler::new(family, Measure::Volume, 10e-6, 1e-3).unwrap();
         let whole = |u: f64| {
-            let i = s.cdf.partition_point(|&c| c <= u).clamp(1, GRID - 1);
-            let (c0, c1) = (s.cdf[i - 1], s.cdf[i]);
+            let i = s.knots.partition_point(|k| k[0] <= u).clamp(1, GRID - 1);
+            let ([c0, l0], [c1, l1]) = (s.knots[i - 1], s.knots[i]);
             let t = if c1 > c0 { (u - c0) / (c1 - c0) } else { 0.0 };
-            (s.ln_d[i - 1] + t * (s.ln_d[i] - s.ln_d[i - 1])).exp()
+            (l0 + t * (l1 - l0)).exp()
         };
         let edges = (0..=GUIDE).map(|k| k as f64 / GUIDE as f64).filter(|&u| u < 1.0);
         let inner = (0..100_000).map(|i| (i as f64 + 0.37) / 100_000.0);
-        for u in edges.chain(inner).chain(s.cdf.iter().copied().filter(|&c| c < 1.0)) {
+        for u in edges.chain(inner).chain(s.knots.iter().map(|k| k[0]).filter(|&c| c < 1.0)) {
             assert_eq!(s.quantile(u).to_bits(), whole(u).to_bits(), "u = {u}");
         }
     }

@@ -16,9 +16,9 @@ use rand_distr::StandardNormal;
 /// tabulated at increasing diameters and interpolated linearly (held constant beyond).
 #[derive(Clone, Debug, PartialEq)]
 pub struct DiameterTable {
-    diameters_m: Vec<f64>,
-    mean: Vec<f64>,
-    sd: Vec<f64>,
+    /// (diameter m, mean, sd) of each row side by side, so that a draw reads a row from one
+    /// cache line instead of one in each of three arrays.
+    rows: Vec<[f64; 3]>,
 }
 
 impl DiameterTable {
@@ -27,22 +27,23 @@ impl DiameterTable {
     pub fn new(diameters_m: Vec<f64>, mean: Vec<f64>, sd: Vec<f64>) -> Self {
         debug_assert!(!diameters_m.is_empty() && diameters_m.len() == mean.len());
         debug_assert!(diameters_m.len() == sd.len());
-        Self { diameters_m, mean, sd }
+        let rows = diameters_m.iter().zip(&mean).zip(&sd).map(|((&d, &m), &s)| [d, m, s]).collect();
+        Self { rows }
     }
 
     /// A value drawn for diameter `d` at standard normal deviate `z`.
     #[inline]
     fn at(&self, d: f64, z: f64) -> f64 {
-        let x = &self.diameters_m;
-        let i = x.partition_point(|&xi| xi <= d);
-        let (mean, sd) = if i == 0 {
-            (self.mean[0], self.sd[0])
-        } else if i == x.len() {
-            (self.mean[i - 1], self.sd[i - 1])
+        let rows = &self.rows;
+        let i = rows.partition_point(|r| r[0] <= d);
+        let [mean, sd] = if i == 0 {
+            [rows[0][1], rows[0][2]]
+        } else if i == rows.len() {
+            [rows[i - 1][1], rows[i - 1][2]]
         } else {
-            let t = (d - x[i - 1]) / (x[i] - x[i - 1]);
-            let lerp = |v: &[f64]| v[i - 1] + t * (v[i] - v[i - 1]);
-            (lerp(&self.mean), lerp(&self.sd))
+            let ([d0, m0, s0], [d1, m1, s1]) = (rows[i - 1], rows[i]);
+            let t = (d - d0) / (d1 - d0);
+            [m0 + t * (m1 - m0), s0 + t * (s1 - s0)]
         };
         mean + sd * z
     }
@@ -59,6 +60,30 @@ pub struct SupportingPoint {
     /// Flight angle from the downward vertical, rad, positive away from the fan centre, in
     /// the vertical plane through the orifice and the droplet's position.
     pub angle: DiameterTable,
+}
+
+/// A nozzle's supporting points, their positions also kept side by side: the search for a
+/// droplet's two nearest points reads 16 bytes per point instead of a point's cache line.
+#[derive(Clone, Debug)]
+pub struct SupportingPoints {
+    points: Vec<SupportingPoint>,
+    positions_m: Vec<[f64; 2]>,
+}
+
+impl FromIterator<SupportingPoint> for SupportingPoints {
+    fn from_iter<I: IntoIterator<Item = SupportingPoint>>(points: I) -> Self {
+        let points: Vec<SupportingPoint> = points.into_iter().collect();
+        let positions_m = points.iter().map(|p| p.position_m).collect();
+        Self { points, positions_m }
+    }
+}
+
+impl std::ops::Deref for SupportingPoints {
+    type Target = [SupportingPoint];
+
+    fn deref(&self) -> &[SupportingPoint] {
+        &self.points
+    }
 }
 
 /// Where in the generation plane droplets are born: along the fan within |y| <= y_max, and
@@ -105,13 +130,14 @@ impl Guide {
         Self { starts }
     }
 
-    /// The number of grid points with cdf <= u, for u in [0, 1).
+    /// The number of grid points with cdf <= u, for u in [0, 1), on a grid whose points
+    /// hold their cdf where `cdf` finds it.
     #[inline]
-    pub(crate) fn count_at_most(&self, cdf: &[f64], u: f64) -> usize {
+    pub(crate) fn count_at_most<T>(&self, grid: &[T], cdf: impl Fn(&T) -> f64, u: f64) -> usize {
         let n = self.starts.len() - 1;
         let k = ((u * n as f64) as usize).min(n - 1);
         let (lo, hi) = (self.starts[k] as usize, self.starts[k + 1] as usize);
-        lo + cdf[lo..hi].partition_point(|&c| c <= u)
+        lo + grid[lo..hi].partition_point(|p| cdf(p) <= u)
     }
 }
 
@@ -138,7 +164,7 @@ impl FluxProfile {
 
     /// The position at probability `u`, inverting the piecewise-quadratic CDF exactly.
     fn quantile(&self, u: f64) -> f64 {
-        let i = self.guide.count_at_most(&self.cdf, u).clamp(1, self.cdf.len() - 1);
+        let i = self.guide.count_at_most(&self.cdf, |&c| c, u).clamp(1, self.cdf.len() - 1);
         let (y0, h) = (self.y_m[i - 1], self.y_m[i] - self.y_m[i - 1]);
         let (f0, slope) = (self.density[i - 1], (self.density[i] - self.density[i - 1]) / h);
         let m = u - self.cdf[i - 1];
@@ -163,7 +189,7 @@ pub struct NozzleModel {
     /// Distance of the generation plane below the orifice, m.
     pub generation_depth_m: f64,
     pub footprint: Footprint,
-    pub points: Vec<SupportingPoint>,
+    pub points: SupportingPoints,
 }
 
 /// A droplet as born, in the nozzle frame.
@@ -246,13 +272,13 @@ impl NozzleModel {
     /// weights; one point twice with weights summing to one when the model has one point.
     /// Points are ranked by squared distance, and only the two nearest pay for a root.
     fn nearest_two(&self, x: f64, y: f64) -> ((&SupportingPoint, f64), (&SupportingPoint, f64)) {
-        let squared = |p: &SupportingPoint| {
-            let (dx, dy) = (p.position_m[0] - x, p.position_m[1] - y);
+        let squared = |p: &[f64; 2]| {
+            let (dx, dy) = (p[0] - x, p[1] - y);
             dx * dx + dy * dy
         };
         let (mut i1, mut i2) = (0, 0);
         let (mut s1, mut s2) = (f64::INFINITY, f64::INFINITY);
-        for (i, p) in self.points.iter().enumerate() {
+        for (i, p) in self.points.positions_m.iter().enumerate() {
             let s = squared(p);
             if s < s1 {
                 (i2, s2) = (i1, s1);
@@ -330,7 +356,7 @@ impl VolumeQuantiles {
     #[inline]
     pub fn draw(&self, w: f64) -> (f64, f64) {
         // The cell with cdf[j] <= w < cdf[j + 1]: never an empty one.
-        let j = (self.guide.count_at_most(&self.cdf, w) - 1).min(VOLUME_CELLS - 1);
+        let j = (self.guide.count_at_most(&self.cdf, |&c| c, w) - 1).min(VOLUME_CELLS - 1);
         let (c0, c1, e0, e1) = (self.cdf[j], self.cdf[j + 1], self.edges[j], self.edges[j + 1]);
         let u = (e0 + (w - c0) / (c1 - c0) * (e1 - e0)).min(1.0 - f64::EPSILON / 2.0);
         (u, (e1 - e0) / (c1 - c0))
@@ -408,7 +434,7 @@ mod tests {
                 y_max_m: 0.14,
                 sigma_x0_m: 0.005,
             },
-            points,
+            points: points.into_iter().collect(),
         }
     }
 
