@@ -14,7 +14,7 @@ use crate::physics::{
     Air, Effects, Evaporation, Integrator, Liquid, Terms, Turbulence, TurbulenceField, WindField,
     wet_bulb_depression_k,
 };
-use crate::report::{TransverseProfile, organ_rows};
+use crate::report::{TransverseProfile, organ_volumes_ul};
 use crate::scene::Scene;
 use crate::spray::{
     Accuracy, Birth, Books, Collision, Fate, Volume, fly_one, simulate, sphere_volume_m3,
@@ -107,8 +107,8 @@ fn transverse(scene: &Scene, books: &Books) -> Option<Vec<f64>> {
 }
 
 fn leaves(world: &World, books: &Books) -> Option<Vec<f64>> {
-    let rows = organ_rows(world, books);
-    (!rows.is_empty()).then(|| rows.iter().map(|r| r.volume_ul).collect())
+    let volumes = organ_volumes_ul(world, books);
+    (!volumes.is_empty()).then_some(volumes)
 }
 
 fn l1(a: &[f64], b: &[f64]) -> f64 {

@@ -2,7 +2,7 @@
 
 use crate::geometry::World;
 use crate::scene::Scene;
-use crate::spray::{Books, Volume};
+use crate::spray::{Books, Rebounds, Volume};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -68,11 +68,13 @@ pub struct RankRow {
     pub runoff_ul: f64,
 }
 
-/// Organs grouped by rank, in the order of their names.
-pub fn rank_rows(organs: &[OrganRow]) -> Vec<RankRow> {
+/// Organs grouped by rank, in the order of their names: every organ of the canopy, listed
+/// in leaves.csv or not.
+pub fn rank_rows(world: &World, books: &Books) -> Vec<RankRow> {
     let mut ranks: BTreeMap<&str, RankRow> = BTreeMap::new();
-    for o in organs {
-        let rank = o.organ.split_once('.').map_or(&*o.organ, |(_, rank)| rank);
+    for (k, placed) in world.organs().iter().enumerate() {
+        let name = &*placed.organ.name;
+        let rank = name.split_once('.').map_or(name, |(_, rank)| rank);
         let r = ranks.entry(rank).or_insert_with(|| RankRow {
             rank: rank.to_string(),
             organs: 0,
@@ -84,12 +86,13 @@ pub fn rank_rows(organs: &[OrganRow]) -> Vec<RankRow> {
             shattered_ul: 0.0,
             runoff_ul: 0.0,
         });
+        let held = Held::of(world, books, k);
         r.organs += 1;
-        r.area_cm2 += o.area_cm2;
-        r.volume_ul += o.volume_ul;
-        r.bounced_ul += o.bounced_ul;
-        r.shattered_ul += o.shattered_ul;
-        r.runoff_ul += o.runoff_ul;
+        r.area_cm2 += CM2_PER_M2 * world.organ_extent(k).0;
+        r.volume_ul += ul(held.volume);
+        r.bounced_ul += ul(held.rebounds.bounced.volume);
+        r.shattered_ul += ul(held.rebounds.shattered.volume);
+        r.runoff_ul += ul(held.off);
     }
     let mut rows: Vec<RankRow> = ranks.into_values().collect();
     rows.iter_mut().for_each(|r| r.deposit_ul_per_cm2 = r.volume_ul / r.area_cm2);
@@ -128,47 +131,73 @@ pub struct PlantFigures {
 const UL_PER_M3: f64 = 1e9;
 const CM2_PER_M2: f64 = 1e4;
 
-/// Rows for every organ of every canopy target, in the order of the scene.
-pub fn organ_rows(world: &World, books: &Books) -> Vec<OrganRow> {
-    let targets: Vec<Arc<str>> = world.names().iter().map(|n| n.as_str().into()).collect();
-    world
-        .organs()
-        .iter()
-        .zip(&books.organs)
-        .enumerate()
-        .map(|(k, (placed, reached))| {
-            let (area, [z_min, z_max]) = world.organ_extent(k);
-            let (volume, upper, film_max) = if placed.shares_films {
-                (reached.upper + reached.lower, reached.upper, None)
-            } else {
-                // Its own films, which runoff may have changed since the droplets landed.
-                let (mut volume, mut upper, mut film_max) =
-                    (Volume::default(), Volume::default(), 0.0f64);
-                for t in placed.organ.triangles.clone() {
-                    let d = books.triangles[t as usize];
-                    let v = d.total().volume;
-                    volume += v;
-                    film_max = film_max.max(v.m3() / world.area_m2(t));
-                    for (side, backface) in [(d.front, false), (d.back, true)] {
-                        if world.is_upper_side(t, backface) {
-                            upper += side.volume;
-                        }
+fn ul(v: Volume) -> f64 {
+    UL_PER_M3 * v.m3()
+}
+
+/// What one organ holds at the end and what left it, from the books.
+struct Held {
+    volume: Volume,
+    upper: Volume,
+    /// The thickest film on its triangles: only an organ with films of its own has one.
+    film_max_m: Option<f64>,
+    rebounds: Rebounds,
+    off: Volume,
+    on: Volume,
+}
+
+impl Held {
+    fn of(world: &World, books: &Books, k: usize) -> Self {
+        let (placed, reached) = (&world.organs()[k], &books.organs[k]);
+        let (volume, upper, film_max_m) = if placed.shares_films {
+            (reached.upper + reached.lower, reached.upper, None)
+        } else {
+            // Its own films, which runoff may have changed since the droplets landed.
+            let (mut volume, mut upper, mut film_max) =
+                (Volume::default(), Volume::default(), 0.0f64);
+            for t in placed.organ.triangles.clone() {
+                let d = books.triangles[t as usize];
+                let v = d.total().volume;
+                volume += v;
+                film_max = film_max.max(v.m3() / world.area_m2(t));
+                for (side, backface) in [(d.front, false), (d.back, true)] {
+                    if world.is_upper_side(t, backface) {
+                        upper += side.volume;
                     }
                 }
-                (volume, upper, Some(film_max))
-            };
+            }
+            (volume, upper, Some(film_max))
+        };
+        let nothing = Volume::default();
+        let (off, on) =
+            books.runoff.as_ref().map_or((nothing, nothing), |b| (b.off_organs[k], b.on_organs[k]));
+        let rebounds = books.impacts.as_ref().map(|b| b.organs[k]).unwrap_or_default();
+        Self { volume, upper, film_max_m, rebounds, off, on }
+    }
+
+    /// Whether leaves.csv lists the organ: every organ but an instanced canopy's that no
+    /// droplet reached (most of a field's), whose row would be zeros.
+    fn listed(world: &World, books: &Books, k: usize) -> bool {
+        let rebounds = books.impacts.as_ref().map(|b| b.organs[k]).unwrap_or_default();
+        !world.organs()[k].shares_films
+            || books.organs[k].simulated > 0
+            || rebounds != Rebounds::default()
+    }
+}
+
+/// Rows of leaves.csv, in the order of the scene: every organ of every canopy target, but
+/// an instanced canopy's that no droplet reached.
+pub fn organ_rows(world: &World, books: &Books) -> Vec<OrganRow> {
+    let targets: Vec<Arc<str>> = world.names().iter().map(|n| n.as_str().into()).collect();
+    (0..world.organs().len())
+        .filter(|&k| Held::listed(world, books, k))
+        .map(|k| {
+            let (placed, reached) = (&world.organs()[k], &books.organs[k]);
+            let (area, [z_min, z_max]) = world.organ_extent(k);
+            let Held { volume, upper, film_max_m, rebounds, off, on } = Held::of(world, books, k);
             // Sums of exact integers, so the sides add up and the share never exceeds 100.
-            let (volume_m3, upper_m3) = (volume.m3(), upper.m3());
-            let lower_m3 = volume.saturating_sub(upper).m3();
+            let volume_m3 = volume.m3();
             let real = reached.real.si();
-            let rebounds = books.impacts.as_ref().map(|b| b.organs[k]).unwrap_or_default();
-            let nothing = Volume::default();
-            let (off, on) = books
-                .runoff
-                .as_ref()
-                .map_or((nothing, nothing), |b| (b.off_organs[k], b.on_organs[k]));
-            let retained = (volume + off).saturating_sub(on);
-            let ul = |v: Volume| UL_PER_M3 * v.m3();
             OrganRow {
                 target: targets[placed.target as usize].clone(),
                 plant: placed.organ.plant.clone(),
@@ -180,15 +209,15 @@ pub fn organ_rows(world: &World, books: &Books) -> Vec<OrganRow> {
                 volume_ul_se: UL_PER_M3 * reached.squares.si().sqrt(),
                 deposit_ul_per_cm2: UL_PER_M3 * volume_m3 / (CM2_PER_M2 * area),
                 film_mean_um: 1e6 * volume_m3 / area,
-                film_max_um: film_max.map(|f| 1e6 * f),
+                film_max_um: film_max_m.map(|f| 1e6 * f),
                 expected_droplets: real,
                 expected_droplets_per_cm2: real / (CM2_PER_M2 * area),
                 coverage_percent: 100.0 * coverage(reached.stains.si(), area),
-                upper_volume_ul: UL_PER_M3 * upper_m3,
-                lower_volume_ul: UL_PER_M3 * lower_m3,
+                upper_volume_ul: ul(upper),
+                lower_volume_ul: ul(volume.saturating_sub(upper)),
                 upper_percent: (volume > Volume::default()).then(|| 100.0 * upper.ratio(volume)),
                 simulated_droplets: reached.simulated,
-                retained_ul: ul(retained),
+                retained_ul: ul((volume + off).saturating_sub(on)),
                 bounced_ul: ul(rebounds.bounced.volume),
                 shattered_ul: ul(rebounds.shattered.volume),
                 runoff_ul: ul(off),
@@ -198,6 +227,12 @@ pub fn organ_rows(world: &World, books: &Books) -> Vec<OrganRow> {
         .collect()
 }
 
+/// What every organ holds at the end, uL, listed in leaves.csv or not, in the order of the
+/// scene: the same organs whatever the droplets reached, for comparing runs.
+pub fn organ_volumes_ul(world: &World, books: &Books) -> Vec<f64> {
+    (0..world.organs().len()).map(|k| ul(Held::of(world, books, k).volume)).collect()
+}
+
 /// The share of `area_m2` stained by stains of `stains_m2` in all that land independently
 /// and uniformly (a Poisson field of stains): 1 - exp(-stains / area). Far below full cover
 /// it is the stains' own area; near it, the overlaps count.
@@ -205,49 +240,48 @@ pub fn coverage(stains_m2: f64, area_m2: f64) -> f64 {
     -(-stains_m2 / area_m2).exp_m1()
 }
 
-impl CanopyFigures {
-    /// The same figures for a leaves.csv of the organs `listed`: the plants of none of them
-    /// (an instanced canopy's that no droplet reached) are left out too.
-    pub fn listing(mut self, listed: &[OrganRow]) -> Self {
-        let keep: std::collections::HashSet<String> =
-            listed.iter().map(|r| format!("{}/{}", r.target, r.plant)).collect();
-        self.plants.retain(|plant, _| keep.contains(plant));
-        Self { organs_listed: listed.len(), ..self }
-    }
-}
-
-/// The canopy totals, or `None` for a scene without canopies.
+/// The canopy totals, or `None` for a scene without canopies; `listed` is the number of
+/// rows of leaves.csv.
 pub fn canopy_figures(
     scene: &Scene,
     world: &World,
     books: &Books,
-    rows: &[OrganRow],
+    listed: usize,
 ) -> Option<CanopyFigures> {
-    if rows.is_empty() {
+    let organs = world.organs();
+    if organs.is_empty() {
         return None;
     }
     let emitted = books.emitted.volume.m3();
+    let targets = world.names();
     let mut plants: BTreeMap<String, PlantFigures> = BTreeMap::new();
-    // A plant's organs are consecutive rows.
-    for organs in rows.chunk_by(|a, b| a.target == b.target && a.plant == b.plant) {
-        let r = &organs[0];
-        let p = plants.entry(format!("{}/{}", r.target, r.plant)).or_insert(PlantFigures {
+    // A plant's organs are consecutive; it is listed when one of its organs is.
+    let mut first = 0;
+    for plant in organs.chunk_by(|a, b| a.target == b.target && a.organ.plant == b.organ.plant) {
+        let ks = first..first + plant.len();
+        first = ks.end;
+        if !ks.clone().any(|k| Held::listed(world, books, k)) {
+            continue;
+        }
+        let key = format!("{}/{}", targets[plant[0].target as usize], plant[0].organ.plant);
+        let area_cm2: f64 = ks.clone().map(|k| CM2_PER_M2 * world.organ_extent(k).0).sum();
+        let volume_ul: f64 = ks.map(|k| ul(Held::of(world, books, k).volume)).sum();
+        // A plant named twice in one target (a file's plant ids repeated) sums over both.
+        let p = plants.entry(key).or_insert(PlantFigures {
             area_cm2: 0.0,
             volume_ul: 0.0,
             fraction: 0.0,
             deposit_ul_per_cm2: 0.0,
         });
-        for r in organs {
-            p.area_cm2 += r.area_cm2;
-            p.volume_ul += r.volume_ul;
-        }
+        p.area_cm2 += area_cm2;
+        p.volume_ul += volume_ul;
     }
     for p in plants.values_mut() {
         p.fraction = p.volume_ul / (UL_PER_M3 * emitted);
         p.deposit_ul_per_cm2 = p.volume_ul / p.area_cm2;
     }
     let canopy_targets: Vec<u32> = {
-        let mut t: Vec<u32> = world.organs().iter().map(|o| o.target).collect();
+        let mut t: Vec<u32> = organs.iter().map(|o| o.target).collect();
         t.dedup();
         t
     };
@@ -262,8 +296,8 @@ pub fn canopy_figures(
             .iter()
             .map(|t| t.shape.dropped_triangles().0)
             .sum(),
-        organs: rows.len(),
-        organs_listed: rows.len(),
+        organs: organs.len(),
+        organs_listed: listed,
         plants,
     })
 }

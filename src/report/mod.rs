@@ -25,7 +25,9 @@ pub use droplets::DropletRow;
 pub use films::{Film, FilmRow, FilmTables};
 pub use ground::{GroundCell, GroundDeposit, GroundFigures};
 pub use impacts::{BounceLine, ImpactFigures, RegimeMap, TargetImpacts};
-pub use leaves::{CanopyFigures, OrganRow, PlantFigures, RankRow, organ_rows, rank_rows};
+pub use leaves::{
+    CanopyFigures, OrganRow, PlantFigures, RankRow, organ_rows, organ_volumes_ul, rank_rows,
+};
 pub use spectrum::Spectrum;
 pub use transverse::{Gutter, TransverseProfile};
 pub use wind::WindRow;
@@ -275,14 +277,9 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
 
     let transverse = books.transverse.as_ref().map(|t| TransverseProfile::of(t, scene));
     let ground = books.ground_map.as_ref().map(|g| GroundDeposit::of(g, scene.ground_z_m()));
-    let mut organs = leaves::organ_rows(world, books);
-    let ranks = leaves::rank_rows(&organs);
-    let canopy = leaves::canopy_figures(scene, world, books, &organs);
-    // A field's plants are listed where droplets reached them: the rest are zeros, and
-    // ranks and plant totals above count them.
-    let mut listed =
-        world.organs().iter().zip(&books.organs).map(|(o, b)| !o.shares_films || b.simulated > 0);
-    organs.retain(|_| listed.next().expect("a row per organ"));
+    let organs = leaves::organ_rows(world, books);
+    let ranks = leaves::rank_rows(world, books);
+    let canopy = leaves::canopy_figures(scene, world, books, organs.len());
     let drift = drift::curve(scene, books);
     let deposition = deposition::deposition(scene, world, books);
     let work = &books.work;
@@ -302,7 +299,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
             .collect(),
         transverse: transverse.as_ref().map(|p| p.figures()),
         arrival,
-        canopy: canopy.map(|c| c.listing(&organs)),
+        canopy,
         ground_map: ground.as_ref().map(|g| g.figures.clone()),
         deposition: deposition.as_ref().map(|d| d.regions.clone()),
         drift: drift.as_ref().map(|d| DriftFigures {
