@@ -341,11 +341,8 @@ impl Instances {
         if !self.may_meet(from, step, best, radius) {
             return None;
         }
-        let to = from + step;
-        let reach = Vec3::splat(radius);
-        let swept = BoxAabb::new(from.min(to) - reach, from.max(to) + reach);
         let mut nearest: Option<(u32, f64)> = None;
-        for p in self.bvh.intersect_aabb(&swept) {
+        for p in self.bvh.intersect_aabb(&super::mesh::swept_box(from, step, radius)) {
             let plant = &self.plants[p as usize];
             let (local_from, local_step) = plant.to_model(from, step);
             let mesh = &self.models[plant.model as usize].mesh;

@@ -21,6 +21,12 @@ pub(super) struct Mesh {
     bounds: BoxAabb,
 }
 
+/// The box a ball of `radius` sweeps along `from -> from + step`.
+pub(super) fn swept_box(from: Vec3, step: Vec3, radius: f64) -> BoxAabb {
+    let (to, reach) = (from + step, Vec3::splat(radius));
+    BoxAabb::new(from.min(to) - reach, from.max(to) + reach)
+}
+
 /// Relative loosening of the triangles' boxes: far above round-off (1e-16), far below any
 /// triangle (a millimetre at 1 000 km from the origin).
 pub(super) const BOX_SLACK: f64 = 1e-9;
@@ -112,9 +118,7 @@ impl Mesh {
         use parry3d_f64::math::Pose;
         use parry3d_f64::query::{ShapeCastOptions, cast_shapes};
         use parry3d_f64::shape::{Ball, Triangle};
-        let to = from + step;
-        let reach = Vec3::splat(radius);
-        let swept = BoxAabb::new(from.min(to) - reach, from.max(to) + reach);
+        let swept = swept_box(from, step, radius);
         let ball = Ball::new(radius);
         let start = Pose::from_translation(from);
         let options = ShapeCastOptions::with_max_time_of_impact(best);
