@@ -656,3 +656,31 @@ fn an_instanced_canopy_books_what_the_merged_one_does() {
     assert_eq!(s["canopy"]["organs"], 1600);
     assert_eq!(s["canopy"]["organs_listed"], i.len());
 }
+
+#[test]
+fn an_instanced_canopy_lists_the_organs_droplets_only_bounced_off() {
+    // Leaves hard to wet: many droplets bounce, and some organs see only bounces. Those
+    // hold nothing, but what bounced off them belongs in leaves.csv as in the merged run.
+    let dir = tempfile::tempdir().unwrap();
+    let text = scene_text("wheat-canopy.toml")
+        + "\n[impacts]\nmodel = \"outcomes\"\n\n[[impacts.surfaces]]\norgans = \"*\"\n\
+           wettability = \"difficult\"\n";
+    let scene = write(dir.path(), "bouncing.toml", &text);
+    let (merged, instanced) = (dir.path().join("merged"), dir.path().join("instanced"));
+    run(&scene, &merged, &["--droplets", "5000"]);
+    run(&scene, &instanced, &["--droplets", "5000", "--set", "targets[0].instanced=true"]);
+    let only_bounced = |out: &Path| {
+        let (held, off) = (column(&out.join("leaves.csv"), "simulated_droplets"), {
+            let b = column(&out.join("leaves.csv"), "bounced_ul");
+            let s = column(&out.join("leaves.csv"), "shattered_ul");
+            b.iter().zip(s).map(|(b, s)| b + s).collect::<Vec<f64>>()
+        });
+        let bounced = held.iter().zip(&off).filter(|(h, o)| **h == 0.0 && **o > 0.0).count();
+        (bounced, off.iter().sum::<f64>())
+    };
+    let ((m_organs, m_off), (i_organs, i_off)) = (only_bounced(&merged), only_bounced(&instanced));
+    assert!(m_organs >= 10, "{m_organs} organs with bounces only");
+    // As in the test above, a droplet meeting an edge may land on the neighbour.
+    assert!(i_organs.abs_diff(m_organs) <= 1, "{i_organs} against {m_organs}");
+    assert!((i_off / m_off - 1.0).abs() < 1e-2, "{i_off} against {m_off} uL off the leaves");
+}
