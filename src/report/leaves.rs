@@ -176,7 +176,8 @@ impl Held {
     }
 
     /// Whether leaves.csv lists the organ: every organ but an instanced canopy's that no
-    /// droplet reached (most of a field's), whose row would be zeros.
+    /// droplet reached (stayed on, bounced off or shattered on; most of a field's), whose
+    /// row would be zeros.
     fn listed(world: &World, books: &Books, k: usize) -> bool {
         let rebounds = books.impacts.as_ref().map(|b| b.organs[k]).unwrap_or_default();
         !world.organs()[k].shares_films
