@@ -1,8 +1,8 @@
 //! Per-organ (per-leaf) deposit and coverage, and the canopy's totals.
 
-use crate::geometry::World;
+use crate::geometry::{PlacedOrgan, World};
 use crate::scene::Scene;
-use crate::spray::{Books, Rebounds, Volume};
+use crate::spray::{Books, OrganBook, Rebounds, Volume};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -66,41 +66,6 @@ pub struct RankRow {
     pub bounced_ul: f64,
     pub shattered_ul: f64,
     pub runoff_ul: f64,
-}
-
-/// Organs grouped by rank, in the order of their names: every organ of the canopy, listed
-/// in leaves.csv or not.
-pub fn rank_rows(world: &World, books: &Books) -> Vec<RankRow> {
-    let mut ranks: BTreeMap<&str, RankRow> = BTreeMap::new();
-    for (k, placed) in world.organs().iter().enumerate() {
-        let name = &*placed.organ.name;
-        let rank = name.split_once('.').map_or(name, |(_, rank)| rank);
-        let r = ranks.entry(rank).or_insert_with(|| RankRow {
-            rank: rank.to_string(),
-            organs: 0,
-            area_cm2: 0.0,
-            volume_ul: 0.0,
-            deposit_ul_per_cm2: 0.0,
-            relative_to_leaf1: None,
-            bounced_ul: 0.0,
-            shattered_ul: 0.0,
-            runoff_ul: 0.0,
-        });
-        let held = Held::of(world, books, k);
-        r.organs += 1;
-        r.area_cm2 += CM2_PER_M2 * world.organ_extent(k).0;
-        r.volume_ul += ul(held.volume);
-        r.bounced_ul += ul(held.rebounds.bounced.volume);
-        r.shattered_ul += ul(held.rebounds.shattered.volume);
-        r.runoff_ul += ul(held.off);
-    }
-    let mut rows: Vec<RankRow> = ranks.into_values().collect();
-    rows.iter_mut().for_each(|r| r.deposit_ul_per_cm2 = r.volume_ul / r.area_cm2);
-    let top = rows.iter().find(|r| r.rank == "leaf1").map(|r| r.deposit_ul_per_cm2);
-    if let Some(top) = top.filter(|&t| t > 0.0) {
-        rows.iter_mut().for_each(|r| r.relative_to_leaf1 = Some(r.deposit_ul_per_cm2 / top));
-    }
-    rows
 }
 
 /// The canopy's totals in summary.json.
@@ -186,46 +151,117 @@ impl Held {
     }
 }
 
-/// Rows of leaves.csv, in the order of the scene: every organ of every canopy target, but
-/// an instanced canopy's that no droplet reached.
-pub fn organ_rows(world: &World, books: &Books) -> Vec<OrganRow> {
+/// The canopy's organs as the report gives them, from one pass over their books.
+pub struct Organs {
+    /// leaves.csv, in the order of the scene: every organ of every canopy target, but an
+    /// instanced canopy's that no droplet reached.
+    pub rows: Vec<OrganRow>,
+    /// ranks.csv: every organ grouped by rank, in the order of the ranks' names.
+    pub ranks: Vec<RankRow>,
+    /// Per plant with an organ in leaves.csv, keyed `target/plant`.
+    pub plants: BTreeMap<String, PlantFigures>,
+}
+
+pub fn organs(world: &World, books: &Books) -> Organs {
     let targets: Vec<Arc<str>> = world.names().iter().map(|n| n.as_str().into()).collect();
-    (0..world.organs().len())
-        .filter(|&k| Held::listed(world, books, k))
-        .map(|k| {
-            let (placed, reached) = (&world.organs()[k], &books.organs[k]);
-            let (area, [z_min, z_max]) = world.organ_extent(k);
-            let Held { volume, upper, film_max_m, rebounds, off, on } = Held::of(world, books, k);
-            // Sums of exact integers, so the sides add up and the share never exceeds 100.
-            let volume_m3 = volume.m3();
-            let real = reached.real.si();
-            OrganRow {
-                target: targets[placed.target as usize].clone(),
-                plant: placed.organ.plant.clone(),
-                organ: placed.organ.name.clone(),
-                z_min_m: z_min,
-                z_max_m: z_max,
-                area_cm2: CM2_PER_M2 * area,
-                volume_ul: UL_PER_M3 * volume_m3,
-                volume_ul_se: UL_PER_M3 * reached.squares.si().sqrt(),
-                deposit_ul_per_cm2: UL_PER_M3 * volume_m3 / (CM2_PER_M2 * area),
-                film_mean_um: 1e6 * volume_m3 / area,
-                film_max_um: film_max_m.map(|f| 1e6 * f),
-                expected_droplets: real,
-                expected_droplets_per_cm2: real / (CM2_PER_M2 * area),
-                coverage_percent: 100.0 * coverage(reached.stains.si(), area),
-                upper_volume_ul: ul(upper),
-                lower_volume_ul: ul(volume.saturating_sub(upper)),
-                upper_percent: (volume > Volume::default()).then(|| 100.0 * upper.ratio(volume)),
-                simulated_droplets: reached.simulated,
-                retained_ul: ul((volume + off).saturating_sub(on)),
-                bounced_ul: ul(rebounds.bounced.volume),
-                shattered_ul: ul(rebounds.shattered.volume),
-                runoff_ul: ul(off),
-                runon_ul: ul(on),
+    let mut rows = Vec::new();
+    let mut ranks: BTreeMap<&str, RankRow> = BTreeMap::new();
+    let mut plants: BTreeMap<String, PlantFigures> = BTreeMap::new();
+    // A plant's organs are consecutive; it is listed when one of its organs is.
+    let mut first = 0;
+    let same_plant =
+        |a: &PlacedOrgan, b: &PlacedOrgan| a.target == b.target && a.organ.plant == b.organ.plant;
+    for plant in world.organs().chunk_by(same_plant) {
+        let (mut area_cm2, mut volume_ul, mut listed) = (0.0, 0.0, false);
+        for (k, placed) in (first..).zip(plant) {
+            let extent = world.organ_extent(k);
+            let held = Held::of(world, books, k);
+            let name = &*placed.organ.name;
+            let rank = name.split_once('.').map_or(name, |(_, rank)| rank);
+            let r = ranks.entry(rank).or_insert_with(|| RankRow {
+                rank: rank.to_string(),
+                organs: 0,
+                area_cm2: 0.0,
+                volume_ul: 0.0,
+                deposit_ul_per_cm2: 0.0,
+                relative_to_leaf1: None,
+                bounced_ul: 0.0,
+                shattered_ul: 0.0,
+                runoff_ul: 0.0,
+            });
+            r.organs += 1;
+            r.area_cm2 += CM2_PER_M2 * extent.0;
+            r.volume_ul += ul(held.volume);
+            r.bounced_ul += ul(held.rebounds.bounced.volume);
+            r.shattered_ul += ul(held.rebounds.shattered.volume);
+            r.runoff_ul += ul(held.off);
+            area_cm2 += CM2_PER_M2 * extent.0;
+            volume_ul += ul(held.volume);
+            if Held::listed(world, books, k) {
+                listed = true;
+                let target = targets[placed.target as usize].clone();
+                rows.push(organ_row(placed, target, &books.organs[k], extent, held));
             }
-        })
-        .collect()
+        }
+        first += plant.len();
+        if listed {
+            // A plant named twice in one target (a file's plant ids repeated) sums over both.
+            let key = format!("{}/{}", targets[plant[0].target as usize], plant[0].organ.plant);
+            let p = plants.entry(key).or_insert(PlantFigures {
+                area_cm2: 0.0,
+                volume_ul: 0.0,
+                fraction: 0.0,
+                deposit_ul_per_cm2: 0.0,
+            });
+            p.area_cm2 += area_cm2;
+            p.volume_ul += volume_ul;
+        }
+    }
+    let mut ranks: Vec<RankRow> = ranks.into_values().collect();
+    ranks.iter_mut().for_each(|r| r.deposit_ul_per_cm2 = r.volume_ul / r.area_cm2);
+    let top = ranks.iter().find(|r| r.rank == "leaf1").map(|r| r.deposit_ul_per_cm2);
+    if let Some(top) = top.filter(|&t| t > 0.0) {
+        ranks.iter_mut().for_each(|r| r.relative_to_leaf1 = Some(r.deposit_ul_per_cm2 / top));
+    }
+    Organs { rows, ranks, plants }
+}
+
+/// The row of leaves.csv of an organ, with its area and lowest and highest z.
+fn organ_row(
+    placed: &PlacedOrgan,
+    target: Arc<str>,
+    reached: &OrganBook,
+    (area, [z_min, z_max]): (f64, [f64; 2]),
+    Held { volume, upper, film_max_m, rebounds, off, on }: Held,
+) -> OrganRow {
+    // Sums of exact integers, so the sides add up and the share never exceeds 100.
+    let volume_m3 = volume.m3();
+    let real = reached.real.si();
+    OrganRow {
+        target,
+        plant: placed.organ.plant.clone(),
+        organ: placed.organ.name.clone(),
+        z_min_m: z_min,
+        z_max_m: z_max,
+        area_cm2: CM2_PER_M2 * area,
+        volume_ul: UL_PER_M3 * volume_m3,
+        volume_ul_se: UL_PER_M3 * reached.squares.si().sqrt(),
+        deposit_ul_per_cm2: UL_PER_M3 * volume_m3 / (CM2_PER_M2 * area),
+        film_mean_um: 1e6 * volume_m3 / area,
+        film_max_um: film_max_m.map(|f| 1e6 * f),
+        expected_droplets: real,
+        expected_droplets_per_cm2: real / (CM2_PER_M2 * area),
+        coverage_percent: 100.0 * coverage(reached.stains.si(), area),
+        upper_volume_ul: ul(upper),
+        lower_volume_ul: ul(volume.saturating_sub(upper)),
+        upper_percent: (volume > Volume::default()).then(|| 100.0 * upper.ratio(volume)),
+        simulated_droplets: reached.simulated,
+        retained_ul: ul((volume + off).saturating_sub(on)),
+        bounced_ul: ul(rebounds.bounced.volume),
+        shattered_ul: ul(rebounds.shattered.volume),
+        runoff_ul: ul(off),
+        runon_ul: ul(on),
+    }
 }
 
 /// What every organ holds at the end, uL, listed in leaves.csv or not, in the order of the
@@ -241,12 +277,13 @@ pub fn coverage(stains_m2: f64, area_m2: f64) -> f64 {
     -(-stains_m2 / area_m2).exp_m1()
 }
 
-/// The canopy totals, or `None` for a scene without canopies; `listed` is the number of
-/// rows of leaves.csv.
+/// The canopy totals, or `None` for a scene without canopies, with the `plants` and the
+/// number of organs `listed` of [`organs`].
 pub fn canopy_figures(
     scene: &Scene,
     world: &World,
     books: &Books,
+    mut plants: BTreeMap<String, PlantFigures>,
     listed: usize,
 ) -> Option<CanopyFigures> {
     let organs = world.organs();
@@ -254,29 +291,6 @@ pub fn canopy_figures(
         return None;
     }
     let emitted = books.emitted.volume.m3();
-    let targets = world.names();
-    let mut plants: BTreeMap<String, PlantFigures> = BTreeMap::new();
-    // A plant's organs are consecutive; it is listed when one of its organs is.
-    let mut first = 0;
-    for plant in organs.chunk_by(|a, b| a.target == b.target && a.organ.plant == b.organ.plant) {
-        let ks = first..first + plant.len();
-        first = ks.end;
-        if !ks.clone().any(|k| Held::listed(world, books, k)) {
-            continue;
-        }
-        let key = format!("{}/{}", targets[plant[0].target as usize], plant[0].organ.plant);
-        let area_cm2: f64 = ks.clone().map(|k| CM2_PER_M2 * world.organ_extent(k).0).sum();
-        let volume_ul: f64 = ks.map(|k| ul(Held::of(world, books, k).volume)).sum();
-        // A plant named twice in one target (a file's plant ids repeated) sums over both.
-        let p = plants.entry(key).or_insert(PlantFigures {
-            area_cm2: 0.0,
-            volume_ul: 0.0,
-            fraction: 0.0,
-            deposit_ul_per_cm2: 0.0,
-        });
-        p.area_cm2 += area_cm2;
-        p.volume_ul += volume_ul;
-    }
     for p in plants.values_mut() {
         p.fraction = p.volume_ul / (UL_PER_M3 * emitted);
         p.deposit_ul_per_cm2 = p.volume_ul / p.area_cm2;

@@ -26,7 +26,7 @@ pub use films::{Film, FilmRow, FilmTables};
 pub use ground::{GroundCell, GroundDeposit, GroundFigures};
 pub use impacts::{BounceLine, ImpactFigures, RegimeMap, TargetImpacts};
 pub use leaves::{
-    CanopyFigures, OrganRow, PlantFigures, RankRow, organ_rows, organ_volumes_ul, rank_rows,
+    CanopyFigures, OrganRow, Organs, PlantFigures, RankRow, organ_volumes_ul, organs,
 };
 pub use spectrum::Spectrum;
 pub use transverse::{Gutter, TransverseProfile};
@@ -277,9 +277,8 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
 
     let transverse = books.transverse.as_ref().map(|t| TransverseProfile::of(t, scene));
     let ground = books.ground_map.as_ref().map(|g| GroundDeposit::of(g, scene.ground_z_m()));
-    let organs = leaves::organ_rows(world, books);
-    let ranks = leaves::rank_rows(world, books);
-    let canopy = leaves::canopy_figures(scene, world, books, organs.len());
+    let leaves::Organs { rows: organs, ranks, plants } = leaves::organs(world, books);
+    let canopy = leaves::canopy_figures(scene, world, books, plants, organs.len());
     let drift = drift::curve(scene, books);
     let deposition = deposition::deposition(scene, world, books);
     let work = &books.work;
