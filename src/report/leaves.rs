@@ -143,11 +143,8 @@ impl Held {
     /// Whether leaves.csv lists the organ: every organ but an instanced canopy's that no
     /// droplet reached (stayed on, bounced off or shattered on; most of a field's), whose
     /// row would be zeros.
-    fn listed(world: &World, books: &Books, k: usize) -> bool {
-        let rebounds = books.impacts.as_ref().map(|b| b.organs[k]).unwrap_or_default();
-        !world.organs()[k].shares_films
-            || books.organs[k].simulated > 0
-            || rebounds != Rebounds::default()
+    fn listed(&self, placed: &PlacedOrgan, reached: &OrganBook) -> bool {
+        !placed.shares_films || reached.simulated > 0 || self.rebounds != Rebounds::default()
     }
 }
 
@@ -162,6 +159,7 @@ pub struct Organs {
     pub plants: BTreeMap<String, PlantFigures>,
 }
 
+/// Every organ of every canopy target, read once.
 pub fn organs(world: &World, books: &Books) -> Organs {
     let targets: Vec<Arc<str>> = world.names().iter().map(|n| n.as_str().into()).collect();
     let mut rows = Vec::new();
@@ -197,10 +195,11 @@ pub fn organs(world: &World, books: &Books) -> Organs {
             r.runoff_ul += ul(held.off);
             area_cm2 += CM2_PER_M2 * extent.0;
             volume_ul += ul(held.volume);
-            if Held::listed(world, books, k) {
+            let reached = &books.organs[k];
+            if held.listed(placed, reached) {
                 listed = true;
                 let target = targets[placed.target as usize].clone();
-                rows.push(organ_row(placed, target, &books.organs[k], extent, held));
+                rows.push(organ_row(placed, target, reached, extent, held));
             }
         }
         first += plant.len();
