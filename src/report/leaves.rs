@@ -187,14 +187,15 @@ pub fn organs(world: &World, books: &Books) -> Organs {
                 shattered_ul: 0.0,
                 runoff_ul: 0.0,
             });
+            let (organ_area_cm2, organ_volume_ul) = (CM2_PER_M2 * extent.0, ul(held.volume));
             r.organs += 1;
-            r.area_cm2 += CM2_PER_M2 * extent.0;
-            r.volume_ul += ul(held.volume);
+            r.area_cm2 += organ_area_cm2;
+            r.volume_ul += organ_volume_ul;
             r.bounced_ul += ul(held.rebounds.bounced.volume);
             r.shattered_ul += ul(held.rebounds.shattered.volume);
             r.runoff_ul += ul(held.off);
-            area_cm2 += CM2_PER_M2 * extent.0;
-            volume_ul += ul(held.volume);
+            area_cm2 += organ_area_cm2;
+            volume_ul += organ_volume_ul;
             let reached = &books.organs[k];
             if held.listed(placed, reached) {
                 listed = true;
