@@ -5,7 +5,7 @@ use dropcast::Vec3;
 use dropcast::bodies::BodyKind;
 use dropcast::budget::{Footprint, gigabytes};
 use dropcast::geometry::{Aabb, World};
-use dropcast::output::{ClaimError, OutputError, OutputFolder};
+use dropcast::output::{ClaimError, OutputError, OutputFolder, RunIdentity, RunWeights};
 use dropcast::physics::{
     Air, DragLaw, Effects, Liquid, STANDARD_GRAVITY_M_S2, Terms, WindField, terminal_velocity,
 };
@@ -28,28 +28,22 @@ struct Cli {
 enum Command {
     /// Run a scene and write its outputs to a directory.
     Run {
-        scene: PathBuf,
-        /// Output folder: new, empty, or a previous dropcast output, which is replaced as a
-        /// whole when the run succeeds.
-        #[arg(long)]
-        out: PathBuf,
-        /// Override the scene's droplet count.
-        #[arg(long)]
-        droplets: Option<usize>,
-        /// Override the scene's seed.
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Set a key of the scene file for this run, `KEY=VALUE` (a TOML value, e.g.
-        /// `impacts.model=stays` or `liquid.surface_tension_n_m=0.03`). Repeatable.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        settings: Vec<String>,
+        #[command(flatten)]
+        run: RunArgs,
         /// Fly only shard I of N (I from 0, as Slurm array and Kubernetes job indices
         /// count) and write its books to the output folder, for `dropcast merge`.
         #[arg(long, value_name = "I/N", value_parser = shard)]
         shard: Option<spray::Shard>,
-        #[command(flatten)]
-        memory: MemoryArgs,
+        /// The run's weights, from `dropcast weights` with the same scene and flags: the
+        /// shard then draws its own droplets only, not every droplet of the run first.
+        #[arg(long, value_name = "DIR", requires = "shard")]
+        weights: Option<PathBuf>,
     },
+    /// Draw every droplet of a run once, to weigh them (the volume each nozzle's droplets
+    /// stand for depends on all their diameters), and write the weights for the run's
+    /// shards (`run --shard I/N --weights DIR`). Takes the shards' flags, and refuses what
+    /// they would refuse.
+    Weights(RunArgs),
     /// Combine the shards of a run (`run --shard I/N`) into the outputs of the whole run,
     /// the same to the bit as a single run's.
     Merge {
@@ -85,6 +79,28 @@ enum Command {
         #[command(subcommand)]
         command: NozzleCommand,
     },
+}
+
+/// A run's scene, output and flags: what `run` and `weights` share.
+#[derive(clap::Args)]
+struct RunArgs {
+    scene: PathBuf,
+    /// Output folder: new, empty, or a previous dropcast output, which is replaced as a
+    /// whole when the run succeeds.
+    #[arg(long)]
+    out: PathBuf,
+    /// Override the scene's droplet count.
+    #[arg(long)]
+    droplets: Option<usize>,
+    /// Override the scene's seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Set a key of the scene file for this run, `KEY=VALUE` (a TOML value, e.g.
+    /// `impacts.model=stays` or `liquid.surface_tension_n_m=0.03`). Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    settings: Vec<String>,
+    #[command(flatten)]
+    memory: MemoryArgs,
 }
 
 #[derive(clap::Args)]
@@ -292,12 +308,11 @@ fn parse_vector(s: &str) -> Result<Vec3, String> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { scene, out, droplets, seed, settings, shard: None, memory } => {
-            run(&scene, &out, (droplets, seed, &settings), &memory)
+        Command::Run { run: r, shard: None, .. } => run(&r),
+        Command::Run { run: r, shard: Some(shard), weights } => {
+            run_shard(&r, shard, weights.as_deref())
         }
-        Command::Run { scene, out, droplets, seed, settings, shard: Some(shard), memory } => {
-            run_shard(&scene, &out, (droplets, seed, &settings), shard, &memory)
-        }
+        Command::Weights(r) => weights(&r),
         Command::Merge { shards, out, memory } => merge(&shards, &out, &memory),
         Command::Sweep(args) => sweep(&args),
         Command::Check { scene, memory } => check(&scene, &memory),
@@ -444,18 +459,15 @@ fn fits(scene: &Path, footprint: &Footprint, limit: Option<u64>) -> Result<(), F
 
 /// The scene of a run, checked against the memory available, its warnings printed, and its
 /// output folder claimed.
-fn prepare_run(
-    path: &Path,
-    out: &Path,
-    (droplets, seed, settings): (Option<usize>, Option<u64>, &[String]),
-    memory: &MemoryArgs,
-) -> Result<(Scene, OutputFolder), Failure> {
-    let scene = load_with(path, settings, droplets, seed)?;
-    fits(path, &Footprint::of_run(&scene, rayon::current_num_threads()), memory_limit(memory)?)?;
+/// The scene of `r` read from `path` (its own, or made absolute), checked against the
+/// memory, its warnings told, and its output folder claimed.
+fn prepare_run(path: &Path, r: &RunArgs) -> Result<(Scene, OutputFolder), Failure> {
+    let scene = load_with(path, &r.settings, r.droplets, r.seed)?;
+    fits(path, &Footprint::of_run(&scene, rayon::current_num_threads()), memory_limit(&r.memory)?)?;
     for w in survey(&scene).warnings {
         warn(&w);
     }
-    let folder = OutputFolder::claim(out, scene.inputs())?;
+    let folder = OutputFolder::claim(&r.out, scene.inputs())?;
     Ok((scene, folder))
 }
 
@@ -469,13 +481,8 @@ fn progress_bar(droplets: usize) -> ProgressBar {
     )
 }
 
-fn run(
-    path: &Path,
-    out: &Path,
-    args: (Option<usize>, Option<u64>, &[String]),
-    memory: &MemoryArgs,
-) -> Result<(), Failure> {
-    let (scene, folder) = prepare_run(path, out, args, memory)?;
+fn run(r: &RunArgs) -> Result<(), Failure> {
+    let (scene, folder) = prepare_run(&r.scene, r)?;
     let reference = scene.with_reference_nozzle();
     let runs = 1 + reference.is_some() as usize;
     let bar = progress_bar(runs * scene.droplets());
@@ -501,7 +508,7 @@ fn run(
     }
     bar.finish_and_clear();
     dropcast::output::write_run(folder, &report)?;
-    finished(&scene, &report, out)
+    finished(&scene, &report, &r.out)
 }
 
 /// Below this many simulated droplets an organ's deposit is warned of as noisy: with n
@@ -583,40 +590,121 @@ fn fingerprint(paths: &[PathBuf], with_paths: bool) -> Result<String, Failure> {
     Ok(format!("{:016x}", hash.digest()))
 }
 
+/// A scene's path made absolute, as a merge will read it again, so that the inputs' paths
+/// of shards, weights and merge hash alike.
+fn absolute(path: &Path) -> Result<PathBuf, Failure> {
+    std::path::absolute(path).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
+}
+
+/// Which run `scene` is, read from the absolute `path` with these flags: for its shards and
+/// their weights.
+fn identify(path: PathBuf, r: &RunArgs, scene: &Scene) -> Result<RunIdentity, Failure> {
+    Ok(RunIdentity {
+        scene: path,
+        settings: r.settings.clone(),
+        droplets: r.droplets,
+        seed: r.seed,
+        inputs_fingerprint: inputs_fingerprint(scene)?,
+    })
+}
+
+/// `weights`: every droplet of a run drawn once, and their volumes summed nozzle by nozzle,
+/// for the run's shards.
+fn weights(r: &RunArgs) -> Result<(), Failure> {
+    let path = absolute(&r.scene)?;
+    let (scene, folder) = prepare_run(&path, r)?;
+    let run = identify(path, r, &scene)?;
+    let start = Instant::now();
+    let simulated = spray::SimulatedVolumes::of(&scene);
+    let reference = scene.with_reference_nozzle().map(|r| spray::SimulatedVolumes::of(&r));
+    let weights = RunWeights {
+        written_by: RunWeights::writer(&build_fingerprint()?),
+        run,
+        simulated,
+        reference,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        threads: rayon::current_num_threads(),
+    };
+    dropcast::output::write_weights(folder, &weights)?;
+    say!(
+        "{}: {} droplets weighed in {:.2} s; weights in {}",
+        scene.name(),
+        scene.droplets(),
+        weights.wall_time_s,
+        r.out.display()
+    )
+}
+
+/// The weights in `dir`, if they are this run's, read as `scene`.
+fn read_weights(dir: &Path, run: &RunIdentity, scene: &Scene) -> Result<RunWeights, Failure> {
+    let weights = dropcast::output::read_weights(dir, &build_fingerprint()?)
+        .map_err(|e| Failure::Input(e.to_string()))?;
+    let file = dir.join(dropcast::output::WEIGHTS_FILE);
+    let theirs = &weights.run;
+    let differs = [
+        (theirs.scene != run.scene, "scene file"),
+        (theirs.settings != run.settings, "--set settings"),
+        (theirs.droplets != run.droplets, "--droplets"),
+        (theirs.seed != run.seed, "--seed"),
+        (theirs.inputs_fingerprint != run.inputs_fingerprint, "input files' contents"),
+    ];
+    let differ: Vec<&str> = differs.iter().filter(|(d, _)| *d).map(|(_, what)| *what).collect();
+    if !differ.is_empty() {
+        return Err(Failure::Input(format!(
+            "{}: the weights of another run (its {} differ): run `dropcast weights` with the shards' scene and flags",
+            file.display(),
+            differ.join(", ")
+        )));
+    }
+    let reference = scene.with_reference_nozzle();
+    let fit = weights.simulated.fit(scene)
+        && match (&weights.reference, &reference) {
+            (Some(w), Some(r)) => w.fit(r),
+            (None, None) => true,
+            _ => false,
+        };
+    if !fit {
+        return Err(Failure::Input(format!(
+            "{}: its sums do not fit the scene's nozzles (one positive sum per nozzle): the file is damaged, run `dropcast weights` again",
+            file.display()
+        )));
+    }
+    Ok(weights)
+}
+
 /// `run --shard`: flies the shard's droplets (and the reference nozzle's) and writes their
-/// books, which `merge` settles and reports.
-fn run_shard(
-    path: &Path,
-    out: &Path,
-    args: (Option<usize>, Option<u64>, &[String]),
-    shard: spray::Shard,
-    memory: &MemoryArgs,
-) -> Result<(), Failure> {
-    // Read as the merge will read it, so that the inputs' paths hash alike.
-    let path = std::path::absolute(path)
-        .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
-    let (scene, folder) = prepare_run(&path, out, args, memory)?;
-    let inputs_fingerprint = inputs_fingerprint(&scene)?;
+/// books, which `merge` settles and reports. With the run's weights it draws its own
+/// droplets only; without, every droplet of the run first, to weigh them.
+fn run_shard(r: &RunArgs, shard: spray::Shard, weights: Option<&Path>) -> Result<(), Failure> {
+    let path = absolute(&r.scene)?;
+    let (scene, folder) = prepare_run(&path, r)?;
+    let run = identify(path, r, &scene)?;
+    let read = weights.map(|dir| read_weights(dir, &run, &scene)).transpose()?;
     let reference = scene.with_reference_nozzle();
     let droplets_flown = shard.droplets(scene.droplets());
     let bar = progress_bar((1 + reference.is_some() as usize) * droplets_flown);
     let start = Instant::now();
-    let fly = |scene: &Scene| {
+    let fly = |scene: &Scene, simulated: Option<&spray::SimulatedVolumes>| {
         let world = scene.world();
-        spray::fly(scene, &world, shard, &|n| bar.inc(n as u64))
+        let drawn;
+        let simulated = match simulated {
+            Some(read) => read,
+            None => {
+                drawn = spray::SimulatedVolumes::of(scene);
+                &drawn
+            }
+        };
+        spray::fly(scene, &world, shard, simulated, &|n| bar.inc(n as u64))
     };
-    let books = fly(&scene);
-    let reference = reference.as_ref().map(fly);
+    let books = fly(&scene, read.as_ref().map(|w| &w.simulated));
+    let reference =
+        reference.as_ref().map(|r| fly(r, read.as_ref().and_then(|w| w.reference.as_ref())));
     bar.finish_and_clear();
-    let (droplets, seed, settings) = args;
     let manifest = dropcast::output::ShardManifest {
-        scene: path,
-        settings: settings.to_vec(),
-        droplets,
-        seed,
-        inputs_fingerprint,
+        run,
         shard,
         droplets_flown,
+        weights_read: read.is_some(),
         wall_time_s: start.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
     };
@@ -629,7 +717,7 @@ fn run_shard(
         shard.count(),
         droplets_flown,
         manifest.wall_time_s,
-        out.display()
+        r.out.display()
     )
 }
 
@@ -672,14 +760,15 @@ fn merge(dirs: &[PathBuf], out: &Path, memory: &MemoryArgs) -> Result<(), Failur
             "shard {i} of {count} is missing: give the folders of all {count} shards"
         )));
     }
-    let scene = load_with(&first.scene, &first.settings, first.droplets, first.seed)?;
-    if inputs_fingerprint(&scene)? != first.inputs_fingerprint {
+    let run = &first.run;
+    let scene = load_with(&run.scene, &run.settings, run.droplets, run.seed)?;
+    if inputs_fingerprint(&scene)? != run.inputs_fingerprint {
         return Err(Failure::Input(format!(
             "the files of {} changed since its shards ran: run the shards again",
-            first.scene.display()
+            run.scene.display()
         )));
     }
-    fits(&first.scene, &Footprint::of_run(&scene, 1), memory_limit(memory)?)?;
+    fits(&run.scene, &Footprint::of_run(&scene, 1), memory_limit(memory)?)?;
     let mut inputs = scene.inputs().to_vec();
     inputs.extend(
         dirs.iter().flat_map(|d| [d.join(dropcast::output::BOOKS_FILE), d.join("shard.json")]),

@@ -6,7 +6,7 @@ mod common;
 
 use common::{dropcast, manifest, on_threads, stderr, write};
 use dropcast::scene::read_scene;
-use dropcast::spray::{Books, Shard, Volume, fly, settle, simulate};
+use dropcast::spray::{Books, Shard, SimulatedVolumes, Volume, fly, settle, simulate};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -168,8 +168,9 @@ fn shards_merged_are_the_single_run_to_the_bit() {
     let scene = read_scene(&path).unwrap();
     let world = scene.world();
     let whole = simulate(&scene, &world, &|_| {});
+    let simulated = SimulatedVolumes::of(&scene);
     for n in [2, 7] {
-        let shard = |i| fly(&scene, &world, Shard::new(i, n).unwrap(), &|_| {});
+        let shard = |i| fly(&scene, &world, Shard::new(i, n).unwrap(), &simulated, &|_| {});
         let merged = (0..n).map(shard).reduce(Books::merge).unwrap();
         assert!(settle(&scene, &world, merged) == whole, "{n} shards' books differ");
     }
@@ -182,16 +183,25 @@ fn shards_merged_are_the_single_run_to_the_bit() {
     let keep = ["--set".as_ref(), "outputs.droplets=true".as_ref()];
     let single = out("single");
     run(&[&["run".as_ref(), path.as_ref(), "--out".as_ref(), single.as_ref()], &keep[..]].concat());
+    // 7 shards read the run's weights, drawn once; the others draw them each.
+    let weights = out("weights");
+    run(&[&["weights".as_ref(), path.as_ref(), "--out".as_ref(), weights.as_ref()], &keep[..]]
+        .concat());
+    let weighed = ["--weights".as_ref(), weights.as_os_str()];
     for n in [1, 2, 7] {
         let shards: Vec<_> = (0..n).map(|i| out(&format!("{n}-{i}"))).collect();
         for (i, shard) in shards.iter().enumerate() {
             let of = format!("{i}/{n}");
-            run(&[
+            let mut args = [
                 &["run".as_ref(), path.as_ref(), "--out".as_ref(), shard.as_ref()],
                 &keep[..],
                 &["--shard".as_ref(), of.as_ref()],
             ]
-            .concat());
+            .concat();
+            if n == 7 {
+                args.extend(weighed);
+            }
+            run(&args);
         }
         let merged = out(&format!("merged-{n}"));
         let mut args: Vec<&std::ffi::OsStr> =
@@ -207,6 +217,19 @@ fn shards_merged_are_the_single_run_to_the_bit() {
         run(&args);
         common::same_outputs(&single, &merged, &format!("{n} shards merged"));
     }
+    // Weights of another run (here, of another seed) are refused, and nothing is written.
+    let shard = out("other-seed");
+    let o = dropcast()
+        .args(["run".as_ref(), path.as_os_str(), "--out".as_ref(), shard.as_os_str()])
+        .args(keep)
+        .args(["--shard", "0/2", "--seed", "9"])
+        .args(weighed)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("weights.json") && e.contains("--seed"), "{e}");
+    assert!(!shard.exists());
 }
 
 #[test]

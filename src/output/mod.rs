@@ -16,7 +16,10 @@ mod vtu;
 
 pub use colour::ScaleKind;
 pub use folder::{ClaimError, MARKER, OutputFolder, claim_file, write_file};
-pub use shard::{BOOKS_FILE, ShardBooks, ShardError, ShardManifest, read_shard, write_shard};
+pub use shard::{
+    BOOKS_FILE, RunIdentity, RunWeights, ShardBooks, ShardError, ShardManifest, WEIGHTS_FILE,
+    read_shard, read_weights, write_shard, write_weights,
+};
 
 use crate::fit::NozzleFit;
 use crate::geometry::PlantModel;

@@ -1,9 +1,11 @@
 //! A shard's books on disk, for `dropcast merge`: `books.bin` holds what the shard ran and
 //! its exact books (postcard, after a line naming the format, and the dropcast version and
 //! build that wrote it), and `shard.json` the same manifest for people and job scripts.
+//! And a run's simulated volumes, drawn once for all its shards (`dropcast weights`):
+//! `weights.json`.
 
 use super::{OutputError, OutputFolder, fail};
-use crate::spray::{Books, Shard};
+use crate::spray::{Books, Shard, SimulatedVolumes};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -12,10 +14,13 @@ pub const BOOKS_FILE: &str = "books.bin";
 /// The first line of [`BOOKS_FILE`], before the version that wrote it.
 const MAGIC: &str = "dropcast shard books";
 
-/// What a shard ran: enough to read its scene again as it did, and to tell that shards
-/// belong to one run.
+/// The file `dropcast weights` writes, and `run --shard --weights` reads.
+pub const WEIGHTS_FILE: &str = "weights.json";
+
+/// Which run: enough to read its scene again as it was read, and to tell that shards (and
+/// their weights) belong to one run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ShardManifest {
+pub struct RunIdentity {
     /// The scene file, as an absolute path.
     pub scene: PathBuf,
     /// The run's `--set` settings, `--droplets` and `--seed`.
@@ -25,8 +30,16 @@ pub struct ShardManifest {
     /// A hash of the bytes of every file the scene read: a file changed between the shards
     /// and the merge is refused.
     pub inputs_fingerprint: String,
+}
+
+/// What a shard ran.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShardManifest {
+    pub run: RunIdentity,
     pub shard: Shard,
     pub droplets_flown: usize,
+    /// Whether the run's simulated volumes were read from `dropcast weights`, not drawn.
+    pub weights_read: bool,
     pub wall_time_s: f64,
     pub threads: usize,
 }
@@ -35,10 +48,28 @@ impl ShardManifest {
     /// Whether `other` is a shard of the same run: the same scene, settings, input files
     /// and number of shards.
     pub fn same_run(&self, other: &Self) -> bool {
-        (&self.scene, &self.settings, self.droplets, self.seed)
-            == (&other.scene, &other.settings, other.droplets, other.seed)
-            && self.inputs_fingerprint == other.inputs_fingerprint
-            && self.shard.count() == other.shard.count()
+        self.run == other.run && self.shard.count() == other.shard.count()
+    }
+}
+
+/// A run's simulated volumes (the scene's, and its reference nozzle's in a drift trial),
+/// drawn once so that its shards need not each draw every droplet of the run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunWeights {
+    /// The dropcast version and build that drew them: read back by that build only, as
+    /// shards' books are.
+    pub written_by: String,
+    pub run: RunIdentity,
+    pub simulated: SimulatedVolumes,
+    pub reference: Option<SimulatedVolumes>,
+    pub wall_time_s: f64,
+    pub threads: usize,
+}
+
+impl RunWeights {
+    /// `written_by` for the build `build`.
+    pub fn writer(build: &str) -> String {
+        writer(build)
     }
 }
 
@@ -49,15 +80,15 @@ pub struct ShardBooks {
     pub reference: Option<Books>,
 }
 
-/// A shard's folder could not be read back.
+/// A shard's or a run's weights' folder could not be read back.
 #[derive(Debug, thiserror::Error)]
 pub enum ShardError {
-    /// The folder holds no readable books file: give the `--out` folder of a
-    /// `dropcast run --shard` that finished.
+    /// The folder holds no readable books (or weights) file: give the `--out` folder of a
+    /// `dropcast run --shard` (or `dropcast weights`) that finished.
     #[error("{path}: cannot read: {message}")]
     Read { path: PathBuf, message: String },
-    /// The books file was written by another build of dropcast, or is damaged: run the
-    /// shards and the merge with the same binary.
+    /// The file was written by another build of dropcast, or is damaged: run the weights,
+    /// the shards and the merge with the same binary.
     #[error("{path}: {message}")]
     Format { path: PathBuf, message: String },
 }
@@ -107,4 +138,73 @@ pub fn read_shard(dir: &Path, build: &str) -> Result<(ShardManifest, ShardBooks)
     }
     let body = bytes.get(line + 1..).unwrap_or_default();
     postcard::from_bytes(body).map_err(|e| format(format!("is damaged: {e}")))
+}
+
+/// Writes a run's weights into their claimed folder.
+pub fn write_weights(folder: OutputFolder, weights: &RunWeights) -> Result<(), OutputError> {
+    folder.write(|dir| {
+        let path = dir.join(WEIGHTS_FILE);
+        let json = serde_json::to_string_pretty(weights).map_err(|e| fail(&path, e))?;
+        std::fs::write(&path, json + "\n").map_err(|e| fail(&path, e))
+    })
+}
+
+/// Reads back the weights `dropcast weights` wrote into `dir`, if the build `build` wrote
+/// them.
+pub fn read_weights(dir: &Path, build: &str) -> Result<RunWeights, ShardError> {
+    let path = dir.join(WEIGHTS_FILE);
+    let bytes = crate::input::read_bounded(&path, crate::input::SHARD_BOOKS_LIMIT_BYTES)
+        .map_err(|e| ShardError::Read { path: path.clone(), message: e.to_string() })?;
+    let format = |message: String| ShardError::Format { path: path.clone(), message };
+    let weights: RunWeights = serde_json::from_slice(&bytes)
+        .map_err(|e| format(format!("is not a dropcast weights file: {e}")))?;
+    if weights.written_by != writer(build) {
+        return Err(format(format!(
+            "was written by dropcast {}, this is dropcast {}",
+            weights.written_by,
+            writer(build)
+        )));
+    }
+    Ok(weights)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weights_read_back_to_the_bit() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("weights");
+        // Sums with every bit of the mantissa in play.
+        let sums = |k: u64| (1..=9).map(|i| (i as f64 * 0.1 + k as f64).sqrt() * 1e-7).collect();
+        let weights = RunWeights {
+            written_by: writer("b"),
+            run: RunIdentity {
+                scene: "/s.toml".into(),
+                settings: vec!["seed=2".into()],
+                droplets: Some(7),
+                seed: None,
+                inputs_fingerprint: "f".into(),
+            },
+            simulated: SimulatedVolumes { per_nozzle_m3: sums(0) },
+            reference: Some(SimulatedVolumes { per_nozzle_m3: sums(1) }),
+            wall_time_s: 0.5,
+            threads: 2,
+        };
+        write_weights(OutputFolder::claim(&out, &[]).unwrap(), &weights).unwrap();
+        let back = read_weights(&out, "b").unwrap();
+        let bits = |w: &RunWeights| {
+            let all = w
+                .simulated
+                .per_nozzle_m3
+                .iter()
+                .chain(&w.reference.as_ref().unwrap().per_nozzle_m3);
+            all.map(|v| v.to_bits()).collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&back), bits(&weights));
+        assert_eq!(back, weights);
+        let e = read_weights(&out, "other").unwrap_err().to_string();
+        assert!(e.contains("weights.json") && e.contains("was written by"), "{e}");
+    }
 }

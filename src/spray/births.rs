@@ -15,14 +15,20 @@ use rayon::prelude::*;
 
 /// The nozzles' shares of a scene's droplets and the liquid volume they stand for.
 pub(crate) struct Births<'s> {
-    scene: &'s Scene,
+    draws: Draws<'s>,
     /// The track of the body that carries each nozzle, if one does.
     carriers: Vec<Option<&'s Track>>,
+    /// Represented volume per simulated volume, per nozzle.
+    weights: Vec<f64>,
+}
+
+/// Which nozzle gives birth to each droplet, when, and from which random stream its draw
+/// comes: what the births and the first pass over them share.
+struct Draws<'s> {
+    scene: &'s Scene,
     /// Index of each nozzle's first droplet.
     starts: Vec<usize>,
     counts: Vec<usize>,
-    /// Represented volume per simulated volume, per nozzle.
-    weights: Vec<f64>,
     /// Each nozzle's quantiles drawn by volume, when the scene draws so.
     by_volume: Vec<VolumeQuantiles>,
 }
@@ -30,52 +36,68 @@ pub(crate) struct Births<'s> {
 /// Droplets drawn at once while summing the simulated volumes: bounds that pass's memory.
 const SUM_BLOCK: usize = 1 << 16;
 
-impl<'s> Births<'s> {
-    /// Counts per nozzle follow the flow; each nozzle's weight makes its droplets carry its
-    /// flow over the spray time exactly. The simulated volumes are summed in droplet order,
-    /// block by block, so the weights do not depend on the thread count.
-    pub fn new(scene: &'s Scene, world: &'s World) -> Self {
-        let counts = droplets_per_nozzle(scene);
-        let starts: Vec<usize> =
-            counts.iter().scan(0, |s, &c| Some(std::mem::replace(s, *s + c))).collect();
-        let carriers = scene.nozzle_bodies.iter().map(|b| b.map(|b| world.track(b))).collect();
-        let by_volume = match scene.sampling {
-            Sampling::Number => Vec::new(),
-            Sampling::Volume => {
-                scene.nozzles.iter().map(|n| VolumeQuantiles::new(&n.model)).collect()
-            }
-        };
-        let mut births = Self { scene, carriers, starts, counts, weights: Vec::new(), by_volume };
-        let mut simulated_m3 = vec![0.0; births.counts.len()];
+/// The volume a run's simulated droplets hold, nozzle by nozzle, m3: each droplet's own
+/// volume times its importance, summed in droplet order. It sets the volume every droplet
+/// stands for, so it needs every droplet's diameter before the first flies: a pass over
+/// the whole run, which [`SimulatedVolumes::of`] makes once for all the shards of a run.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SimulatedVolumes {
+    pub per_nozzle_m3: Vec<f64>,
+}
+
+impl SimulatedVolumes {
+    /// Draws the diameter of every droplet of `scene`, blocks of them in parallel, and sums
+    /// their volumes in droplet order, so that the sums do not depend on the thread count.
+    pub fn of(scene: &Scene) -> Self {
+        let draws = Draws::new(scene);
+        let mut per_nozzle_m3 = vec![0.0; draws.counts.len()];
         for first in (0..scene.droplets).step_by(SUM_BLOCK) {
             let last = (first + SUM_BLOCK).min(scene.droplets);
             let drawn: Vec<(usize, (f64, f64))> = (first..last)
                 .into_par_iter()
                 .map(|i| {
-                    let (n, _, mut rng) = births.stream(i);
-                    (n, scene.nozzles[n].sample_diameter(&mut rng, births.draw(n)))
+                    let (n, _, mut rng) = draws.stream(i);
+                    (n, scene.nozzles[n].sample_diameter(&mut rng, draws.draw(n)))
                 })
                 .collect();
             for (n, (d, importance)) in drawn {
-                simulated_m3[n] += sphere_volume_m3(d) * importance;
+                per_nozzle_m3[n] += sphere_volume_m3(d) * importance;
             }
         }
-        births.weights = (scene.nozzles.iter().zip(&scene.spray_windows_s))
-            .zip(&simulated_m3)
+        Self { per_nozzle_m3 }
+    }
+
+    /// Whether these could be the sums of `scene`'s droplets: one positive finite sum per
+    /// nozzle. What identifies the run they came from is the caller's to check.
+    pub fn fit(&self, scene: &Scene) -> bool {
+        self.per_nozzle_m3.len() == scene.nozzles.len()
+            && self.per_nozzle_m3.iter().all(|v| v.is_finite() && *v > 0.0)
+    }
+}
+
+impl<'s> Births<'s> {
+    /// Counts per nozzle follow the flow; each nozzle's weight makes its droplets carry its
+    /// flow over the spray time exactly, given the run's simulated volumes (which
+    /// [`SimulatedVolumes::fit`] the scene).
+    pub fn new(scene: &'s Scene, world: &'s World, simulated: &SimulatedVolumes) -> Self {
+        assert!(simulated.fit(scene), "simulated volumes of another scene");
+        let carriers = scene.nozzle_bodies.iter().map(|b| b.map(|b| world.track(b))).collect();
+        let weights = (scene.nozzles.iter().zip(&scene.spray_windows_s))
+            .zip(&simulated.per_nozzle_m3)
             .map(|((n, [t0, t1]), v)| n.flow_rate_m3_s * (t1 - t0) / v)
             .collect();
-        births
+        Self { draws: Draws::new(scene), carriers, weights }
     }
 
     pub fn len(&self) -> usize {
-        self.scene.droplets
+        self.draws.scene.droplets
     }
 
     /// Droplet `i` as born, and in flight from there, with its stream.
     pub fn birth(&self, i: usize) -> (Birth, Droplet) {
         let (n, time_s, Drawn { position, velocity, diameter_m, importance, rng }) = self.born(i);
         let own_m3 = sphere_volume_m3(diameter_m);
-        let nonvolatile_kg = self.scene.liquid.nonvolatile_kg_m3 * own_m3;
+        let nonvolatile_kg = self.draws.scene.liquid.nonvolatile_kg_m3 * own_m3;
         let birth = Birth {
             index: i as u32,
             nozzle: n as u32,
@@ -90,15 +112,11 @@ impl<'s> Births<'s> {
         (birth, droplet)
     }
 
-    /// How nozzle `n`'s diameters are drawn.
-    fn draw(&self, n: usize) -> Draw<'_> {
-        self.by_volume.get(n).map_or(Draw::ByNumber, Draw::ByVolume)
-    }
-
     /// Droplet `i`'s nozzle, creation time and local draw.
     fn born(&self, i: usize) -> (usize, f64, Drawn) {
-        let (n, time_s, mut rng) = self.stream(i);
-        let (b, importance) = self.scene.nozzles[n].sample_by(&mut rng, self.draw(n));
+        let d = &self.draws;
+        let (n, time_s, mut rng) = d.stream(i);
+        let (b, importance) = d.scene.nozzles[n].sample_by(&mut rng, d.draw(n));
         let (position, velocity) = match self.carriers[n] {
             None => (b.position, b.velocity),
             Some(track) => {
@@ -111,7 +129,24 @@ impl<'s> Births<'s> {
     }
 }
 
-impl Births<'_> {
+impl<'s> Draws<'s> {
+    fn new(scene: &'s Scene) -> Self {
+        let counts = droplets_per_nozzle(scene);
+        let starts = counts.iter().scan(0, |s, &c| Some(std::mem::replace(s, *s + c))).collect();
+        let by_volume = match scene.sampling {
+            Sampling::Number => Vec::new(),
+            Sampling::Volume => {
+                scene.nozzles.iter().map(|n| VolumeQuantiles::new(&n.model)).collect()
+            }
+        };
+        Self { scene, starts, counts, by_volume }
+    }
+
+    /// How nozzle `n`'s diameters are drawn.
+    fn draw(&self, n: usize) -> Draw<'_> {
+        self.by_volume.get(n).map_or(Draw::ByNumber, Draw::ByVolume)
+    }
+
     /// Droplet `i`'s nozzle, creation time, and its stream positioned after the time's draw.
     /// Droplet i uses its own random stream (the scene's seed, stream i), so births do not
     /// depend on how work is split.

@@ -12,6 +12,7 @@ mod impact;
 mod runoff;
 
 use births::Births;
+pub use births::SimulatedVolumes;
 pub use books::{
     ArrivalBook, BookLayout, Books, DepositionBook, DepositionLayout, DriftBook, DriftLayout,
     Droplets, Exact, Flown, GroundBook, Histogram, IMPACT_SAMPLES, ImpactBook, ImpactSample,
@@ -132,7 +133,8 @@ const BLOCK: usize = 512;
 /// called with the number of droplets finished since its last call. The books depend only
 /// on the scene (and its seed), not on the thread count.
 pub fn simulate(scene: &Scene, world: &World, progress: &(dyn Fn(usize) + Sync)) -> Books {
-    settle(scene, world, fly(scene, world, Shard::WHOLE, progress))
+    let simulated = SimulatedVolumes::of(scene);
+    settle(scene, world, fly(scene, world, Shard::WHOLE, &simulated, progress))
 }
 
 /// A deterministic slice of a run's droplets, for a run spread over processes or machines:
@@ -178,9 +180,17 @@ impl Shard {
 }
 
 /// Flies a shard's droplets: the books of their flights, before anything that happens
-/// once they have all landed ([`settle`]).
-pub fn fly(scene: &Scene, world: &World, shard: Shard, progress: &(dyn Fn(usize) + Sync)) -> Books {
-    let births = Births::new(scene, world);
+/// once they have all landed ([`settle`]). `simulated` are the whole run's simulated
+/// volumes ([`SimulatedVolumes::of`] the scene, which every shard may compute, or read
+/// from one computation for all).
+pub fn fly(
+    scene: &Scene,
+    world: &World,
+    shard: Shard,
+    simulated: &SimulatedVolumes,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Books {
+    let births = Births::new(scene, world, simulated);
     let all = FlyAll { scene, world, births: &births, shard, progress };
     let accuracy = &scene.accuracy;
     let surfaces = scene.impact_model(world);
