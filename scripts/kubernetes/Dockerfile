@@ -1,4 +1,5 @@
-# The dropcast image for shards.yaml and merge.yaml. Build from the repository's root:
+# The dropcast image for weights.yaml, shards.yaml and merge.yaml. Build from the
+# repository's root:
 #   docker build -f scripts/kubernetes/Dockerfile -t REGISTRY/dropcast:VERSION .
 # Shards and their merge must run one image: a merge refuses books of another version.
 

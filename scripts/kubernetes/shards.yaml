@@ -1,7 +1,10 @@
 # A dropcast run as N shards on Kubernetes: an Indexed Job whose pod I runs
-# `dropcast run SCENE --shard I/N` (I from 0, the pod's JOB_COMPLETION_INDEX) onto a shared
-# PersistentVolumeClaim. merge.yaml combines the shards once this Job has completed:
+# `dropcast run SCENE --shard I/N --weights DIR` (I from 0, the pod's JOB_COMPLETION_INDEX)
+# onto the shared PersistentVolumeClaim of weights.yaml, whose Job wrote the run's weights
+# there first. merge.yaml combines the shards once this Job has completed:
 #
+#   kubectl apply -f scripts/kubernetes/weights.yaml
+#   kubectl wait --for=condition=complete --timeout=1h job/dropcast-weights
 #   kubectl apply -f scripts/kubernetes/shards.yaml
 #   kubectl wait --for=condition=complete --timeout=24h job/dropcast-shards
 #   kubectl apply -f scripts/kubernetes/merge.yaml
@@ -13,25 +16,13 @@
 # `kubectl describe job/dropcast-shards`.)
 #
 # To change the run: N is `completions` and SHARDS here and SHARDS in merge.yaml; the scene,
-# --droplets and the output folder are in `args`. Every pod mounts the claim at /data and
-# runs the same image, so the scene is at the same absolute path in each and in the merge,
-# as dropcast requires: a scene of the image (/opt/dropcast/scenes) or your own copied onto
-# the claim (/data/scenes/...). Jobs cannot be changed once created: for another run,
-# `kubectl delete job dropcast-shards dropcast-merge` first (the outputs on the claim stay,
-# and the next run replaces them).
----
-# The shards and the merge write to one volume from pods on any node: ReadWriteMany
-# (NFS, CephFS, a cloud file share). Set storageClassName to such a class of your cluster.
-apiVersion: v1
-kind: PersistentVolumeClaim
-metadata:
-  name: dropcast-runs
-spec:
-  accessModes: ["ReadWriteMany"]
-  # storageClassName: nfs-client   # <- a ReadWriteMany class of your cluster
-  resources:
-    requests:
-      storage: 10Gi
+# --droplets and the output folder are in `args`, here and in weights.yaml alike. Every pod
+# mounts the claim at /data and runs the same image, so the scene is at the same absolute
+# path in each and in the merge, as dropcast requires: a scene of the image
+# (/opt/dropcast/scenes) or your own copied onto the claim (/data/scenes/...). Jobs cannot
+# be changed once created: for another run, `kubectl delete job dropcast-weights
+# dropcast-shards dropcast-merge` first (the outputs on the claim stay, and the next run
+# replaces them).
 ---
 apiVersion: batch/v1
 kind: Job
@@ -71,6 +62,8 @@ spec:
             - /data/flat-plate/shards/shard-$(JOB_COMPLETION_INDEX)
             - --shard
             - $(JOB_COMPLETION_INDEX)/$(SHARDS)
+            - --weights
+            - /data/flat-plate/weights
             - --droplets
             - "10000000"
           # dropcast checks a run's memory against the pod's cgroup limit before it starts.

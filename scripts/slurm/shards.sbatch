@@ -8,6 +8,8 @@
 #   DROPCAST_SCENE  the scene file, at an absolute path that every node sees
 #   DROPCAST_OUT    the output root, on a filesystem that every node and the merge share
 #   DROPCAST_SHARDS N (default: the array's task count)
+#   DROPCAST_WEIGHTS the run's weights from weights.sbatch (OUT/weights); unset, each shard
+#                   draws every droplet of the run first, to weigh them
 # Arguments: more flags for `dropcast run`, the same for every shard (--droplets, --seed,
 # --set KEY=VALUE, --memory-limit-gb).
 #
@@ -29,6 +31,10 @@ shards=${DROPCAST_SHARDS:-${SLURM_ARRAY_TASK_COUNT:?set DROPCAST_SHARDS}}
 # CPUs Slurm allotted, not the whole node's.
 export RAYON_NUM_THREADS=${SLURM_CPUS_PER_TASK:-1}
 
+weights=()
+if [[ -n ${DROPCAST_WEIGHTS:-} ]]; then
+    weights=(--weights "$DROPCAST_WEIGHTS")
+fi
 exec "${DROPCAST:-dropcast}" run "$DROPCAST_SCENE" \
     --out "$DROPCAST_OUT/shards/shard-$SLURM_ARRAY_TASK_ID" \
-    --shard "$SLURM_ARRAY_TASK_ID/$shards" "$@"
+    --shard "$SLURM_ARRAY_TASK_ID/$shards" "${weights[@]}" "$@"

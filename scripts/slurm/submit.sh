@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Submits a dropcast run as N shards (a Slurm job array, shards.sbatch) and their merge
-# (merge.sbatch), which starts once every shard has succeeded. Prints both job ids.
+# Submits a dropcast run as the run's weights (weights.sbatch), N shards that read them (a
+# Slurm job array, shards.sbatch) once the weights have succeeded, and their merge
+# (merge.sbatch), which starts once every shard has succeeded. Prints the three job ids.
 #
 #   scripts/slurm/submit.sh SCENE OUT N [RUN FLAGS...]
 #   e.g. scripts/slurm/submit.sh scenes/flat-plate-500mm.toml /shared/runs/plate 8 --droplets 10000000
@@ -13,8 +14,8 @@
 #                           this same file, and shards refuse to merge across versions
 #   DROPCAST_CPUS_PER_TASK  CPUs (and so dropcast threads) per shard (default 1)
 # sbatch's own variables pass through: SBATCH_PARTITION, SBATCH_ACCOUNT, SBATCH_TIMELIMIT...
-# Outputs: OUT/shards/shard-I (the shards' books), OUT/merged (the run's outputs), and the
-# jobs' logs in OUT/logs.
+# Outputs: OUT/weights (the run's weights), OUT/shards/shard-I (the shards' books),
+# OUT/merged (the run's outputs), and the jobs' logs in OUT/logs.
 set -euo pipefail
 
 die() {
@@ -36,9 +37,14 @@ cpus=${DROPCAST_CPUS_PER_TASK:-1}
 
 mkdir -p "$out/shards" "$out/logs"
 export DROPCAST=$dropcast DROPCAST_SCENE=$scene DROPCAST_OUT=$out DROPCAST_SHARDS=$shards
+export DROPCAST_WEIGHTS=$out/weights
 
 # --parsable prints "id" or "id;cluster".
+weights=$(sbatch --parsable --export=ALL --cpus-per-task="$cpus" \
+    --output="$out/logs/weights.out" "$here/weights.sbatch" "$@")
+weights=${weights%%;*}
 array=$(sbatch --parsable --export=ALL --array="0-$((shards - 1))" \
+    --dependency="afterok:$weights" --kill-on-invalid-dep=yes \
     --cpus-per-task="$cpus" --output="$out/logs/shard-%a.out" \
     "$here/shards.sbatch" "$@")
 array=${array%%;*}
@@ -49,5 +55,6 @@ merge=$(sbatch --parsable --export=ALL --dependency="afterok:$array" \
     "$here/merge.sbatch")
 merge=${merge%%;*}
 
-echo "shards: job $array (array 0-$((shards - 1)), $cpus CPU each), books in $out/shards"
+echo "weights: job $weights ($cpus CPU), in $out/weights"
+echo "shards: job $array (array 0-$((shards - 1)), $cpus CPU each, after the weights), books in $out/shards"
 echo "merge:  job $merge (after every shard succeeds), outputs in $out/merged"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Tries the Slurm scripts on this one Debian machine: installs Slurm and MUNGE from Debian's
-# packages, runs a single-node cluster on localhost, submits a scene's shards and their
-# merge through submit.sh, runs the same scene as one `dropcast run`, and checks that the
+# packages, runs a single-node cluster on localhost, submits a scene's weights, shards and
+# their merge through submit.sh, runs the same scene as one `dropcast run`, and checks that the
 # merge wrote the same outputs: every file byte-identical, summary.json equal once its
 # timing fields (wall_time_s, droplets_per_s, threads) are left out. Exits 1 on a mismatch.
 #
@@ -167,25 +167,27 @@ wait_for 60 sh -c "sinfo -h -n '$name' -o %t | grep -qE '^(idle|mix|alloc)'" ||
     die "node $name is $(state): see /var/log/slurm/slurmd.log"
 say "slurm is up: $(sinfo -h -o '%P %D node %c CPUs %m MB %t')"
 
-# -- The shards and their merge, through submit.sh ---------------------------------------
+# -- The weights, the shards and their merge, through submit.sh ----------------------------
 mkdir -p "$out"
 submitted=$(DROPCAST=$dropcast "$repo/scripts/slurm/submit.sh" "$scene" "$out" "$shards" \
     --droplets "$droplets")
 echo "$submitted"
+weights=$(awk '$1 == "weights:" { print $3 }' <<<"$submitted")
 array=$(awk '$1 == "shards:" { print $3 }' <<<"$submitted")
 merge=$(awk '$1 == "merge:" { print $3 }' <<<"$submitted")
-[[ -n $array && -n $merge ]] || die "submit.sh printed no job ids"
+[[ -n $weights && -n $array && -n $merge ]] || die "submit.sh printed no job ids"
 
-say "waiting for jobs $array and $merge"
+say "waiting for jobs $weights, $array and $merge"
 for ((t = 0; ; t++)); do
     # squeue lists pending and running jobs (every array task); finished ones drop out.
-    [[ -z $(squeue -h -j "$array,$merge" -o %i 2>/dev/null) ]] && break
-    ((t < timeout)) || die "the jobs did not finish in $timeout s: squeue -j $array,$merge"
+    [[ -z $(squeue -h -j "$weights,$array,$merge" -o %i 2>/dev/null) ]] && break
+    ((t < timeout)) || die "the jobs did not finish in $timeout s: squeue -j $weights,$array,$merge"
     sleep 1
 done
 # The jobs' end states, one line per array task; a merge cancelled by a failed shard shows.
 states=$(scontrol -o show job "$array" | grep -o 'JobState=[A-Z_]*' | sort | uniq -c)
 merge_state=$(scontrol -o show job "$merge" | grep -oE '(JobState|ExitCode)=[^ ]*' | xargs)
+echo "weights: $(scontrol -o show job "$weights" | grep -oE '(JobState|ExitCode)=[^ ]*' | xargs)"
 echo "shards: $(xargs <<<"$states")"
 echo "merge:  $merge_state"
 if [[ $merge_state != "JobState=COMPLETED ExitCode=0:0" ]]; then
@@ -209,10 +211,12 @@ single_process_s = float(sys.argv[4]) - float(sys.argv[3])
 timing = ("wall_time_s", "droplets_per_s", "threads")
 
 print("times:")
+w = json.loads((out / "weights" / "weights.json").read_text())
+print(f"  weights: {w['wall_time_s']:.3f} s on {w['threads']} thread(s) (weights.json wall_time_s)")
 for i in range(shards):
     m = json.loads((out / "shards" / f"shard-{i}" / "shard.json").read_text())
     print(f"  shard {i}: {m['droplets_flown']} droplets in {m['wall_time_s']:.3f} s "
-          f"on {m['threads']} thread(s) (shard.json wall_time_s)")
+          f"on {m['threads']} thread(s) (shard.json wall_time_s), weights read: {m['weights_read']}")
 log = (out / "logs" / "merge.out").read_text()
 found = re.search(r"dropcast merge: ([0-9.]+) s wall", log)
 print(f"  merge:   {found.group(1) if found else '?'} s (the whole merge process)")
@@ -225,7 +229,9 @@ def files(d):
 
 merged_dir, single_dir = out / "merged", out / "single"
 names = files(merged_dir)
-problems = []
+problems = [f"shard {i} drew the droplets itself instead of reading the weights"
+            for i in range(shards)
+            if not json.loads((out / "shards" / f"shard-{i}" / "shard.json").read_text())["weights_read"]]
 for d, only in ((merged_dir, set(names) - set(files(single_dir))),
                 (single_dir, set(files(single_dir)) - set(names))):
     if only:
