@@ -231,7 +231,7 @@ fn row(
     let at = |k: usize| drift.map(|d| d[k]);
     let drift_error =
         |k: usize| drift.zip(reference.drift).map(|(d, r)| (d[k].0 - r[k].0).abs() / r[k].0);
-    let landing = landing_downwind(scene, books);
+    let downwind = landing_downwind(scene, books);
     StudyRow {
         study,
         integrator: scene.accuracy.integrator,
@@ -253,8 +253,8 @@ fn row(
         drift_20m_se: at(1).map(|d| d.1),
         drift_5m_error: drift_error(0),
         drift_20m_error: drift_error(1),
-        landing_downwind_mean_m: landing.map(|l| l.0),
-        landing_downwind_sd_m: landing.map(|l| l.1),
+        landing_downwind_mean_m: downwind.map(|l| l.0),
+        landing_downwind_sd_m: downwind.map(|l| l.1),
         steps_per_droplet: books.work.steps as f64 / droplets as f64,
         stopped: (books.work.stopped.droplets + books.work.diverged) as usize,
         diverged: books.work.diverged as usize,
@@ -576,4 +576,23 @@ pub fn evaporation_paths() -> Vec<EvaporationRow> {
         }
     }
     rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_integrator_study_measures_landing_errors_without_wind() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/flat-plate-500mm.toml");
+        let scene = crate::scene::read_scene(std::path::Path::new(path)).unwrap();
+        let rows = integrators(&scene, 20, 0.5, &|_| {});
+        let exponential: Vec<&StudyRow> =
+            rows.iter().filter(|r| r.integrator == Integrator::Exponential).collect();
+        assert!(!exponential.is_empty());
+        for r in exponential {
+            let mean = r.landing_error_mean_m.expect("a landing error without wind");
+            assert!(mean.is_finite() && mean < 1e-2, "{}: {mean}", r.setting);
+        }
+    }
 }
