@@ -68,11 +68,21 @@ impl Footprint {
             .map(|t| t.shape.vertex_count() * if t.shape.canopy().is_some() { 2 } else { 1 })
             .sum::<u64>()
             + model_vertices;
+        // The report's rows: a merged canopy lists every organ; an instanced one only those
+        // droplets reached, at most one a droplet when every droplet stays where it lands.
+        let listed: u64 = scene
+            .targets
+            .iter()
+            .filter_map(|t| t.shape.canopy().map(|c| (instanced(&t), c.organ_count() as u64)))
+            .map(|(instanced, organs)| match instanced && !scene.impacts.judged {
+                true => organs.min(scene.droplets as u64),
+                false => organs,
+            })
+            .sum();
         // What reached each organ, and what left it at impacts when they are judged; its
         // runoff's two accounts (in the merged book only, counted in every book here); its
-        // place in the world and its row in the report (once).
-        let per_organ_once =
-            size_of::<crate::geometry::PlacedOrgan>() + size_of::<crate::report::OrganRow>() + 48;
+        // place in the world (once).
+        let per_organ_once = size_of::<crate::geometry::PlacedOrgan>() + 48;
         let per_organ = size_of::<OrganBook>()
             + if scene.impacts.judged { size_of::<Rebounds>() } else { 0 }
             + if scene.impacts.runs_off() { 2 * size_of::<Volume>() } else { 0 };
@@ -150,7 +160,8 @@ impl Footprint {
                 Need {
                     what: "organs",
                     count: organs,
-                    bytes: organs * (books * per_organ as u64 + per_organ_once as u64),
+                    bytes: organs * (books * per_organ as u64 + per_organ_once as u64)
+                        + listed * size_of::<crate::report::OrganRow>() as u64,
                 },
                 Need { what: "instanced plants", count: plants, bytes: plants * PER_INSTANCE },
                 Need { what: "books", count: books, bytes: books * distributions },
@@ -209,4 +220,35 @@ impl Footprint {
 /// Bytes in gigabytes, for messages.
 pub fn gigabytes(bytes: u64) -> String {
     format!("{:.2} GB", bytes as f64 / 1e9)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Setting, read_scene_with};
+
+    #[test]
+    fn an_instanced_canopy_counts_report_rows_for_the_organs_droplets_can_reach() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/wheat-field-instanced.toml");
+        let organs = |droplets: u32, set: &[&str]| {
+            let droplets = format!("droplets={droplets}");
+            let settings: Vec<Setting> = set
+                .iter()
+                .chain([&droplets.as_str()])
+                .flat_map(|s| Setting::values(s).unwrap())
+                .collect();
+            let scene = read_scene_with(std::path::Path::new(path), &settings).unwrap();
+            let needs = Footprint::of_run(&scene, 1).needs;
+            needs.into_iter().find(|n| n.what == "organs").unwrap().bytes
+        };
+        let row = size_of::<crate::report::OrganRow>() as u64;
+        assert_eq!(organs(1003, &[]) - organs(3, &[]), 1000 * row);
+        // Judged, a droplet may bounce from organ to organ: every organ has its row.
+        let judged = [
+            "impacts.model=\"outcomes\"",
+            "impacts.surfaces=[{ organs = \"*\", wettability = \"difficult\" }]",
+        ];
+        assert_eq!(organs(1003, &judged), organs(3, &judged));
+        assert!(organs(3, &judged) >= organs(3, &[]) + (1_600_000 - 3) * row);
+    }
 }
