@@ -301,3 +301,38 @@ fn sweeps_are_reproducible_on_any_thread_count() {
         assert!(dir.path().join("one").join(name).is_file(), "{name}");
     }
 }
+
+#[test]
+fn a_drift_trial_in_shards_that_read_its_weights_is_the_single_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "reduction.toml", &scene_text("drift-reduction.toml"));
+    let out = |name: &str| dir.path().join(name);
+    let run = |args: &[&std::ffi::OsStr]| {
+        let o = dropcast().args(args).args(["--droplets", "2000"]).output().unwrap();
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    };
+    let (weights, single) = (out("weights"), out("single"));
+    run(&["weights".as_ref(), path.as_ref(), "--out".as_ref(), weights.as_ref()]);
+    // The boom's and its reference nozzle's sums: the reference is a run of its own.
+    let text = std::fs::read_to_string(weights.join("weights.json")).unwrap();
+    assert_eq!(text.matches("per_nozzle_m3").count(), 2, "{text}");
+    let shards: Vec<_> = (0..3).map(|i| out(&format!("shard-{i}"))).collect();
+    for (i, shard) in shards.iter().enumerate() {
+        let of = format!("{i}/3");
+        run(&[
+            "run".as_ref(),
+            path.as_ref(),
+            "--out".as_ref(),
+            shard.as_ref(),
+            "--shard".as_ref(),
+            of.as_ref(),
+            "--weights".as_ref(),
+            weights.as_ref(),
+        ]);
+    }
+    let merged = out("merged");
+    let o = dropcast().arg("merge").args(&shards).arg("--out").arg(&merged).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    run(&["run".as_ref(), path.as_ref(), "--out".as_ref(), single.as_ref()]);
+    common::same_outputs(&single, &merged, "a drift trial's shards with its weights");
+}
