@@ -615,8 +615,7 @@ fn weights(r: &RunArgs) -> Result<(), Failure> {
     let (scene, folder) = prepare_run(&path, r)?;
     let run = identify(path, r, &scene)?;
     let start = Instant::now();
-    let simulated = spray::SimulatedVolumes::of(&scene);
-    let reference = scene.with_reference_nozzle().map(|r| spray::SimulatedVolumes::of(&r));
+    let (simulated, reference) = draw_weights(&scene, scene.with_reference_nozzle().as_ref());
     let weights = RunWeights {
         written_by: RunWeights::writer(&build_fingerprint()?),
         run,
@@ -635,8 +634,23 @@ fn weights(r: &RunArgs) -> Result<(), Failure> {
     )
 }
 
-/// The weights in `dir`, if they are this run's, read as `scene`.
-fn read_weights(dir: &Path, run: &RunIdentity, scene: &Scene) -> Result<RunWeights, Failure> {
+/// The simulated volumes of a run and of its reference nozzle's run, if it has one: every
+/// droplet of both drawn.
+fn draw_weights(
+    scene: &Scene,
+    reference: Option<&Scene>,
+) -> (spray::SimulatedVolumes, Option<spray::SimulatedVolumes>) {
+    (spray::SimulatedVolumes::of(scene), reference.map(spray::SimulatedVolumes::of))
+}
+
+/// The weights in `dir`, if they are this run's, read as `scene` (with `reference`, its
+/// reference nozzle's run).
+fn read_weights(
+    dir: &Path,
+    run: &RunIdentity,
+    scene: &Scene,
+    reference: Option<&Scene>,
+) -> Result<RunWeights, Failure> {
     let weights = dropcast::output::read_weights(dir, &build_fingerprint()?)
         .map_err(|e| Failure::Input(e.to_string()))?;
     let file = dir.join(dropcast::output::WEIGHTS_FILE);
@@ -656,9 +670,8 @@ fn read_weights(dir: &Path, run: &RunIdentity, scene: &Scene) -> Result<RunWeigh
             differ.join(", ")
         )));
     }
-    let reference = scene.with_reference_nozzle();
     let fit = weights.simulated.fit(scene)
-        && match (&weights.reference, &reference) {
+        && match (&weights.reference, reference) {
             (Some(w), Some(r)) => w.fit(r),
             (None, None) => true,
             _ => false,
@@ -679,32 +692,30 @@ fn run_shard(r: &RunArgs, shard: spray::Shard, weights: Option<&Path>) -> Result
     let path = absolute(&r.scene)?;
     let (scene, folder) = prepare_run(&path, r)?;
     let run = identify(path, r, &scene)?;
-    let read = weights.map(|dir| read_weights(dir, &run, &scene)).transpose()?;
     let reference = scene.with_reference_nozzle();
+    let read =
+        weights.map(|dir| read_weights(dir, &run, &scene, reference.as_ref())).transpose()?;
+    let weights_read = read.is_some();
     let droplets_flown = shard.droplets(scene.droplets());
     let bar = progress_bar((1 + reference.is_some() as usize) * droplets_flown);
     let start = Instant::now();
-    let fly = |scene: &Scene, simulated: Option<&spray::SimulatedVolumes>| {
+    // Sums read were checked to fit both runs: a reference's are there when it is flown.
+    let (simulated, reference_simulated) = match read {
+        Some(w) => (w.simulated, w.reference),
+        None => draw_weights(&scene, reference.as_ref()),
+    };
+    let fly = |scene: &Scene, simulated: &spray::SimulatedVolumes| {
         let world = scene.world();
-        let drawn;
-        let simulated = match simulated {
-            Some(read) => read,
-            None => {
-                drawn = spray::SimulatedVolumes::of(scene);
-                &drawn
-            }
-        };
         spray::fly(scene, &world, shard, simulated, &|n| bar.inc(n as u64))
     };
-    let books = fly(&scene, read.as_ref().map(|w| &w.simulated));
-    let reference =
-        reference.as_ref().map(|r| fly(r, read.as_ref().and_then(|w| w.reference.as_ref())));
+    let books = fly(&scene, &simulated);
+    let reference = reference.as_ref().zip(reference_simulated.as_ref()).map(|(r, s)| fly(r, s));
     bar.finish_and_clear();
     let manifest = dropcast::output::ShardManifest {
         run,
         shard,
         droplets_flown,
-        weights_read: read.is_some(),
+        weights_read,
         wall_time_s: start.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
     };

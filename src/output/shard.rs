@@ -118,6 +118,15 @@ fn writer(build: &str) -> String {
     format!("{} build {build}", env!("CARGO_PKG_VERSION"))
 }
 
+/// Whether a file `written_by` that writer is the build `build`'s to read.
+fn same_writer(written_by: &str, build: &str) -> Result<(), String> {
+    let this = writer(build);
+    match written_by == this {
+        true => Ok(()),
+        false => Err(format!("was written by dropcast {written_by}, this is dropcast {this}")),
+    }
+}
+
 /// Reads back the manifest and books a shard wrote into `dir`, if the build `build` wrote
 /// them.
 pub fn read_shard(dir: &Path, build: &str) -> Result<(ShardManifest, ShardBooks), ShardError> {
@@ -130,12 +139,7 @@ pub fn read_shard(dir: &Path, build: &str) -> Result<(ShardManifest, ShardBooks)
     let Some(written_by) = head.strip_prefix(MAGIC).map(str::trim) else {
         return Err(format("is not a dropcast shard's books file".into()));
     };
-    if written_by != writer(build) {
-        return Err(format(format!(
-            "was written by dropcast {written_by}, this is dropcast {}",
-            writer(build)
-        )));
-    }
+    same_writer(written_by, build).map_err(format)?;
     let body = bytes.get(line + 1..).unwrap_or_default();
     postcard::from_bytes(body).map_err(|e| format(format!("is damaged: {e}")))
 }
@@ -158,13 +162,7 @@ pub fn read_weights(dir: &Path, build: &str) -> Result<RunWeights, ShardError> {
     let format = |message: String| ShardError::Format { path: path.clone(), message };
     let weights: RunWeights = serde_json::from_slice(&bytes)
         .map_err(|e| format(format!("is not a dropcast weights file: {e}")))?;
-    if weights.written_by != writer(build) {
-        return Err(format(format!(
-            "was written by dropcast {}, this is dropcast {}",
-            weights.written_by,
-            writer(build)
-        )));
-    }
+    same_writer(&weights.written_by, build).map_err(format)?;
     Ok(weights)
 }
 
