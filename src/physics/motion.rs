@@ -4,10 +4,11 @@
 //! Fine droplets make the system stiff (1/sp = 0.3 ms at 10 um against flights of minutes),
 //! so the step relaxes the velocity exactly toward its local terminal state u_air + su/sp
 //! with su and sp frozen over the step: every step, however long, is a convex blend of the
-//! old and the terminal velocity, so it cannot blow up. Freezing them at the start is first
-//! order; freezing them at a predicted midpoint is second order, and their difference is the
-//! error estimate that chooses the steps. Without an implicit term the frozen step is the
-//! exact ballistic one.
+//! old and the terminal velocity, so it cannot blow up. Freezing them at the start (x1) is
+//! first order; freezing them at a predicted midpoint (x2) is second order. Both positions
+//! still err by h^3 terms, x1 by -2 times what x2 errs: (x1 + 2 x2)/3 cancels that term,
+//! and |x2 - x1|/3, x2's own error, is the estimate that chooses the steps. Without an
+//! implicit term the frozen step is the exact ballistic one.
 
 use super::{Droplet, State, SuSp, Term, Wind};
 use crate::Vec3;
@@ -65,14 +66,17 @@ impl<F: Term, W: Wind> Motion<F, W> {
         f.su + (air - s.velocity) * f.sp
     }
 
-    /// The exponential step over `h` from time `t`. Finite for every finite state and h > 0.
+    /// The exponential step over `h` from time `t`: the second-order velocity and the
+    /// extrapolated position. Finite for every finite state and h > 0.
     #[inline]
     pub fn relax(&self, frozen: &Frozen<F::Frozen>, s: &State, t: f64, h: f64) -> Advance {
         let (f0, air0) = self.su_sp(frozen, s, t);
         let [half, first_order] = relax_half_and_whole::<F>(s, f0, air0, h);
         let (f_mid, air_mid) = self.su_sp(frozen, &half, t + 0.5 * h);
-        let state = relax::<F>(s, f_mid, air_mid, h);
-        Advance { state, error_m: (state.position - first_order.position).length() }
+        let mut state = relax::<F>(s, f_mid, air_mid, h);
+        let error = (state.position - first_order.position) * (1.0 / 3.0);
+        state.position -= error;
+        Advance { state, error_m: error.length() }
     }
 }
 
@@ -177,6 +181,23 @@ pub(crate) mod tests {
         let order = (e1 / e2).log2();
         // Velocity errors of the first-order step are O(h^2); position integrates them.
         assert!((2.8..3.2).contains(&order), "observed order {order}");
+    }
+
+    #[test]
+    fn the_kept_position_is_an_order_better_than_the_estimate() {
+        let m = still_air();
+        let d = droplet(300e-6, Vec3::ZERO, Vec3::new(0.0, 10.0, -10.0));
+        let frozen = m.freeze(&d, Vec3::ZERO);
+        // The reference: the same span in 4096 steps, whose errors are 16^-6 of one step's.
+        let error = |h: f64| {
+            let mut s = d.state;
+            for k in 0..4096 {
+                s = m.relax(&frozen, &s, k as f64 * h / 4096.0, h / 4096.0).state;
+            }
+            (m.relax(&frozen, &d.state, 0.0, h).state.position - s.position).length()
+        };
+        let order = (error(2e-3) / error(1e-3)).log2();
+        assert!((3.7..4.3).contains(&order), "observed order {order}");
     }
 
     #[test]

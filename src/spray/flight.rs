@@ -80,6 +80,10 @@ pub struct Flight<'c, 'a, F: Term, W, S> {
     noise: Option<Vec3>,
     steps: u32,
     rejected_steps: u32,
+    /// The last step tried and its error estimate, if it was accepted (an error of 0 if
+    /// not): the trend of the error, which the next step anticipates.
+    last_step_s: f64,
+    last_error_m: f64,
 }
 
 /// What one try of a step did.
@@ -227,6 +231,8 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
             noise: None,
             steps: 0,
             rejected_steps: 0,
+            last_step_s: 0.0,
+            last_error_m: 0.0,
         }
     }
 }
@@ -319,13 +325,16 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         };
         let advance = c.stepper.advance((c.motion, &frozen, &state, self.t), step);
         let growth = if S::ADAPTIVE {
-            step_growth(advance.error_m, c.accuracy.tolerance_m, S::ERROR_ORDER)
+            let growth = step_growth(advance.error_m, c.accuracy.tolerance_m, S::ERROR_ORDER);
+            let last = (self.last_step_s, self.last_error_m);
+            with_trend(growth, (step, advance.error_m), last, S::ERROR_ORDER)
         } else {
             1.0
         };
         if growth < 1.0 && step > SHORTEST_STEP_S {
             self.h = step * growth;
             self.rejected_steps += 1;
+            self.last_error_m = 0.0;
             return Step::Rejected;
         }
         // Near a moving target, no step may be longer than its path stays straight.
@@ -334,6 +343,7 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         if step > near {
             self.h = near;
             self.rejected_steps += 1;
+            self.last_error_m = 0.0;
             return Step::Rejected;
         }
         if S::CAN_DIVERGE && diverged(advance.state.velocity) {
@@ -342,6 +352,7 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
             return Step::Ended(self.end(Fate::Airborne, self.t, state.position, true, true));
         }
         self.steps += 1;
+        (self.last_step_s, self.last_error_m) = (step, advance.error_m);
         self.noise = None;
         let (t0, t1) = (self.t, self.t + step);
         let crossing = match c.accuracy.collision {
@@ -444,11 +455,13 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
     }
 }
 
+/// The most a step grows from one to the next.
+const MAX_GROWTH: f64 = 4.0;
+
 /// Factor for the next step from this step's error: below 1 rejects the step. The error
 /// estimate shrinks as h^order.
 #[inline]
 fn step_growth(error_m: f64, tolerance_m: f64, order: f64) -> f64 {
-    const MAX_GROWTH: f64 = 4.0;
     // Below this error the step would grow past the cap anyway: no power is needed (settled
     // droplets spend most of their steps here).
     if error_m <= tolerance_m * (0.9 / MAX_GROWTH).powi(order as i32) {
@@ -465,6 +478,31 @@ fn step_growth(error_m: f64, tolerance_m: f64, order: f64) -> f64 {
         // An explicit scheme overflowed on this step: shrink hard and retry.
         0.1
     }
+}
+
+/// The growth after an accepted step that followed another, with half the trend of the
+/// error between them (in the manner of Gustafsson's predictive control). As a droplet
+/// relaxes toward the air, its error per h^order falls step by step, and growth from the
+/// last error alone stays behind it: on the wheat canopy its steps erred by 0.3 to 0.4 of
+/// the tolerance. The whole trend took 7 % fewer steps still, but landed droplets farther
+/// off than before; half of it (its square root) keeps the mean landing error of the
+/// accuracy study at or below what it was. Never below the growth the last error allows,
+/// nor past the cap.
+#[inline]
+fn with_trend(
+    growth: f64,
+    (step_s, error_m): (f64, f64),
+    (last_step_s, last_error_m): (f64, f64),
+    order: f64,
+) -> f64 {
+    const MAX_TREND: f64 = 2.0;
+    if !(1.0..MAX_GROWTH).contains(&growth) || last_error_m <= 0.0 {
+        return growth;
+    }
+    let ratio = last_error_m / error_m;
+    let root = if order == 3.0 { rough_cbrt(ratio) } else { ratio.powf(1.0 / order) };
+    let trend = (step_s / last_step_s) * root;
+    (growth * trend.clamp(1.0, MAX_TREND).sqrt()).min(MAX_GROWTH)
 }
 
 /// The cube root of a positive finite x to 0.2 %: a guess from its exponent's bits, one
@@ -508,6 +546,20 @@ mod tests {
             let r = rough_cbrt(x);
             assert!((r / x.cbrt() - 1.0).abs() < 2e-3, "{x}: {r}");
         }
+    }
+
+    #[test]
+    fn the_trend_grows_steps_only_while_the_error_falls() {
+        let growth = 1.2;
+        // The error per h^3 halved from the last step to this one: the next step grows more.
+        let falling = with_trend(growth, (1e-3, 0.4e-4), (0.8e-3, 0.8e-4 * 0.512), 3.0);
+        assert!(falling > growth && falling <= growth * 2f64.sqrt(), "{falling}");
+        // A rising error, no accepted step before, a rejection or the cap: as it was.
+        assert_eq!(with_trend(growth, (1e-3, 0.8e-4), (1e-3, 0.4e-4), 3.0), growth);
+        assert_eq!(with_trend(growth, (1e-3, 0.4e-4), (1e-3, 0.0), 3.0), growth);
+        assert_eq!(with_trend(0.5, (1e-3, 2e-4), (1e-3, 0.8e-4), 3.0), 0.5);
+        assert_eq!(with_trend(MAX_GROWTH, (1e-3, 1e-9), (1e-3, 1e-4), 3.0), MAX_GROWTH);
+        assert_eq!(with_trend(3.9, (1e-3, 1e-6), (1e-3, 1e-4), 3.0), MAX_GROWTH);
     }
 
     fn accuracy(tolerance_m: f64, max_step_s: f64) -> Accuracy {
