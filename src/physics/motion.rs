@@ -5,9 +5,12 @@
 //! so the step relaxes the velocity exactly toward its local terminal state u_air + su/sp
 //! with su and sp frozen over the step: every step, however long, is a convex blend of the
 //! old and the terminal velocity, so it cannot blow up. Freezing them at the start (x1) is
-//! first order; freezing them at a predicted midpoint (x2) is second order. Both positions
-//! still err by h^3 terms, x1 by -2 times what x2 errs: (x1 + 2 x2)/3 cancels that term,
-//! and |x2 - x1|/3, x2's own error, is the estimate that chooses the steps. Without an
+//! first order; freezing them at a predicted midpoint (x2) is second order, and their
+//! distance is the error estimate that chooses the steps. Both positions still err by h^3
+//! terms, x1 by -2 times what x2 errs: the step keeps (x1 + 2 x2)/3, which cancels that
+//! term, and so errs well within its estimate. A step that draws noise (turbulence) keeps
+//! x2: its error is the gust's sampling, which the steps' bound on the gust sets, and the
+//! drift study's loosest tolerance landed droplets farther off with it. Without an
 //! implicit term the frozen step is the exact ballistic one.
 
 use super::{Droplet, State, SuSp, Term, Wind};
@@ -67,16 +70,18 @@ impl<F: Term, W: Wind> Motion<F, W> {
     }
 
     /// The exponential step over `h` from time `t`: the second-order velocity and the
-    /// extrapolated position. Finite for every finite state and h > 0.
+    /// extrapolated position (x2 for noisy terms). Finite for every finite state and h > 0.
     #[inline]
     pub fn relax(&self, frozen: &Frozen<F::Frozen>, s: &State, t: f64, h: f64) -> Advance {
         let (f0, air0) = self.su_sp(frozen, s, t);
         let [half, first_order] = relax_half_and_whole::<F>(s, f0, air0, h);
         let (f_mid, air_mid) = self.su_sp(frozen, &half, t + 0.5 * h);
         let mut state = relax::<F>(s, f_mid, air_mid, h);
-        let error = (state.position - first_order.position) * (1.0 / 3.0);
-        state.position -= error;
-        Advance { state, error_m: error.length() }
+        let apart = state.position - first_order.position;
+        if !F::STOCHASTIC {
+            state.position -= apart * (1.0 / 3.0);
+        }
+        Advance { state, error_m: apart.length() }
     }
 }
 
@@ -188,7 +193,7 @@ pub(crate) mod tests {
         let m = still_air();
         let d = droplet(300e-6, Vec3::ZERO, Vec3::new(0.0, 10.0, -10.0));
         let frozen = m.freeze(&d, Vec3::ZERO);
-        // The reference: the same span in 4096 steps, whose errors are 16^-6 of one step's.
+        // The reference: the same span in 4096 steps, whose errors sum to 4096^-3 of one step's.
         let error = |h: f64| {
             let mut s = d.state;
             for k in 0..4096 {

@@ -326,8 +326,13 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         let advance = c.stepper.advance((c.motion, &frozen, &state, self.t), step);
         let growth = if S::ADAPTIVE {
             let growth = step_growth(advance.error_m, c.accuracy.tolerance_m, S::ERROR_ORDER);
-            let last = (self.last_step_s, self.last_error_m);
-            with_trend(growth, (step, advance.error_m), last, S::ERROR_ORDER)
+            if F::STOCHASTIC {
+                // Each step draws new noise: the error has no trend to follow.
+                growth
+            } else {
+                let last = (self.last_step_s, self.last_error_m);
+                with_trend(growth, (step, advance.error_m), last, S::ERROR_ORDER)
+            }
         } else {
             1.0
         };
@@ -419,6 +424,8 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         self.droplet.state.velocity = velocity_m_s + contact.surface_velocity_m_s;
         self.frozen = self.course.motion.terms.freeze(&self.droplet);
         self.h = self.course.first_step_s(self.frozen, &self.droplet, self.t);
+        // A new flight: the error before the impact says nothing of the next.
+        self.last_error_m = 0.0;
     }
 
     /// A daughter holding the share `share` of the droplet's volume, at its contact, with
@@ -480,14 +487,12 @@ fn step_growth(error_m: f64, tolerance_m: f64, order: f64) -> f64 {
     }
 }
 
-/// The growth after an accepted step that followed another, with half the trend of the
-/// error between them (in the manner of Gustafsson's predictive control). As a droplet
-/// relaxes toward the air, its error per h^order falls step by step, and growth from the
-/// last error alone stays behind it: on the wheat canopy its steps erred by 0.3 to 0.4 of
-/// the tolerance. The whole trend took 7 % fewer steps still, but landed droplets farther
-/// off than before; half of it (its square root) keeps the mean landing error of the
-/// accuracy study at or below what it was. Never below the growth the last error allows,
-/// nor past the cap.
+/// The growth after an accepted step that followed another, with the trend of the error
+/// between them (Gustafsson's predictive control): as a droplet relaxes toward the air, its
+/// error per h^order falls step by step, and growth from the last error alone stays behind
+/// it (on the wheat canopy its steps erred by 0.3 to 0.4 of the tolerance). Never below the
+/// growth the last error allows, nor more than twice it, nor past the cap. Not for flights
+/// whose steps draw noise (turbulence), whose errors jump from step to step.
 #[inline]
 fn with_trend(
     growth: f64,
@@ -502,7 +507,7 @@ fn with_trend(
     let ratio = last_error_m / error_m;
     let root = if order == 3.0 { rough_cbrt(ratio) } else { ratio.powf(1.0 / order) };
     let trend = (step_s / last_step_s) * root;
-    (growth * trend.clamp(1.0, MAX_TREND).sqrt()).min(MAX_GROWTH)
+    (growth * trend.clamp(1.0, MAX_TREND)).min(MAX_GROWTH)
 }
 
 /// The cube root of a positive finite x to 0.2 %: a guess from its exponent's bits, one
@@ -553,7 +558,7 @@ mod tests {
         let growth = 1.2;
         // The error per h^3 halved from the last step to this one: the next step grows more.
         let falling = with_trend(growth, (1e-3, 0.4e-4), (0.8e-3, 0.8e-4 * 0.512), 3.0);
-        assert!(falling > growth && falling <= growth * 2f64.sqrt(), "{falling}");
+        assert!(falling > growth && falling <= growth * 2.0, "{falling}");
         // A rising error, no accepted step before, a rejection or the cap: as it was.
         assert_eq!(with_trend(growth, (1e-3, 0.8e-4), (1e-3, 0.4e-4), 3.0), growth);
         assert_eq!(with_trend(growth, (1e-3, 0.4e-4), (1e-3, 0.0), 3.0), growth);
@@ -699,8 +704,12 @@ mod tests {
         let untouched = start().rng;
         assert_eq!(plain_droplet.rng, untouched);
         assert_eq!(nothing_droplet.rng, untouched);
-        // A named random term does its work even at zero strength: it draws every step.
-        assert_eq!((kicked.fate, kicked.steps), (plain.fate, plain.steps));
+        // A named random term does its work even at zero strength: it draws every step. Its
+        // flight keeps the plain step, as every noisy flight does, and lands where the
+        // plain one does within the tolerance's order.
+        assert_eq!(kicked.fate, plain.fate);
+        let apart = (kicked.position - plain.position).length();
+        assert!(apart < 1e-5, "{apart} m apart");
         assert_ne!(kicked_droplet.rng, untouched);
         assert!(plain.fate == Fate::Ground && plain.steps > 5, "{plain:?}");
     }
