@@ -2,6 +2,7 @@
 //! nozzle, with diameter, speed and flight angle drawn from supporting points.
 
 mod diameter;
+mod nearest;
 mod parametric;
 
 pub use diameter::{DiameterSampler, Family, FamilyKind, Measure, Modes};
@@ -62,19 +63,18 @@ pub struct SupportingPoint {
     pub angle: DiameterTable,
 }
 
-/// A nozzle's supporting points, their positions also kept side by side: the search for a
-/// droplet's two nearest points reads 16 bytes per point instead of a point's cache line.
+/// A nozzle's supporting points, and what finds the two nearest a place.
 #[derive(Clone, Debug)]
 pub struct SupportingPoints {
     points: Vec<SupportingPoint>,
-    positions_m: Vec<[f64; 2]>,
+    nearest: nearest::NearestTwo,
 }
 
 impl FromIterator<SupportingPoint> for SupportingPoints {
     fn from_iter<I: IntoIterator<Item = SupportingPoint>>(points: I) -> Self {
         let points: Vec<SupportingPoint> = points.into_iter().collect();
-        let positions_m = points.iter().map(|p| p.position_m).collect();
-        Self { points, positions_m }
+        let nearest = nearest::NearestTwo::new(points.iter().map(|p| p.position_m).collect());
+        Self { points, nearest }
     }
 }
 
@@ -272,21 +272,7 @@ impl NozzleModel {
     /// weights; one point twice with weights summing to one when the model has one point.
     /// Points are ranked by squared distance, and only the two nearest pay for a root.
     fn nearest_two(&self, x: f64, y: f64) -> ((&SupportingPoint, f64), (&SupportingPoint, f64)) {
-        let squared = |p: &[f64; 2]| {
-            let (dx, dy) = (p[0] - x, p[1] - y);
-            dx * dx + dy * dy
-        };
-        let (mut i1, mut i2) = (0, 0);
-        let (mut s1, mut s2) = (f64::INFINITY, f64::INFINITY);
-        for (i, p) in self.points.positions_m.iter().enumerate() {
-            let s = squared(p);
-            if s < s1 {
-                (i2, s2) = (i1, s1);
-                (i1, s1) = (i, s);
-            } else if s < s2 {
-                (i2, s2) = (i, s);
-            }
-        }
+        let [(i1, s1), (i2, s2)] = self.points.nearest.find(x, y);
         let (p1, p2) = (&self.points[i1], &self.points[i2]);
         // Positions within a fan: no squares near overflow, so no need for hypot.
         let (l1, l2) = (s1.sqrt(), s2.sqrt());

@@ -31,6 +31,9 @@ struct Draws<'s> {
     counts: Vec<usize>,
     /// Each nozzle's quantiles drawn by volume, when the scene draws so.
     by_volume: Vec<VolumeQuantiles>,
+    /// The key the scene's seed expands to, which every droplet's stream shares: expanded
+    /// once, not once a droplet.
+    key: <ChaCha8Rng as SeedableRng>::Seed,
 }
 
 /// Droplets drawn at once while summing the simulated volumes: bounds that pass's memory.
@@ -139,7 +142,8 @@ impl<'s> Draws<'s> {
                 scene.nozzles.iter().map(|n| VolumeQuantiles::new(&n.model)).collect()
             }
         };
-        Self { scene, starts, counts, by_volume }
+        let key = ChaCha8Rng::seed_from_u64(scene.seed).get_seed();
+        Self { scene, starts, counts, by_volume, key }
     }
 
     /// How nozzle `n`'s diameters are drawn.
@@ -152,7 +156,7 @@ impl<'s> Draws<'s> {
     /// depend on how work is split.
     fn stream(&self, i: usize) -> (usize, f64, ChaCha8Rng) {
         let n = self.starts.partition_point(|&s| s <= i) - 1;
-        let mut rng = ChaCha8Rng::seed_from_u64(self.scene.seed);
+        let mut rng = ChaCha8Rng::from_seed(self.key);
         rng.set_stream(i as u64);
         // Creation times follow the flow: stratified uniform over the nozzle's spraying.
         let k = (i - self.starts[n]) as f64;
