@@ -85,18 +85,18 @@ impl Grid {
         let high = |k: usize| positions.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
         let extent = [high(0) - low(0), high(1) - low(1)];
         let count = |cell: f64| extent.map(|e| (e / cell + 2.0 * MARGIN_CELLS).ceil());
-        while count(cell_m)[0] * count(cell_m)[1] > MOST_CELLS {
+        while count(cell_m).iter().product::<f64>() > MOST_CELLS {
             cell_m *= 2.0;
         }
         let cells = count(cell_m).map(|c| c as usize);
         let origin_m = [0, 1].map(|k| low(k) - MARGIN_CELLS * cell_m);
+        let corner = |i: usize, k: usize| origin_m[k] + i as f64 * cell_m;
+        // Each cell grown by a hair: a place on an edge may be counted in either cell.
+        let hair = 1e-9 * cell_m;
         let mut starts = vec![0];
         let mut candidates = Vec::new();
         for iy in 0..cells[1] {
             for ix in 0..cells[0] {
-                // The cell, grown by a hair: a place on its edge may be placed in either.
-                let hair = 1e-9 * cell_m;
-                let corner = |i: usize, k: usize| origin_m[k] + i as f64 * cell_m;
                 let lo = [corner(ix, 0) - hair, corner(iy, 1) - hair];
                 let hi = [corner(ix + 1, 0) + hair, corner(iy + 1, 1) + hair];
                 candidates.extend(candidates_in(positions, lo, hi));
