@@ -1,9 +1,9 @@
 //! A droplet's state in flight: what moves (position, velocity) and what the terms change
 //! (the turbulent gust it sees, its diameter), with its own random stream.
 
+use super::Stream;
 use crate::Vec3;
 use rand::RngExt;
-use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 /// Position and velocity of a droplet, m and m/s: what the integrators advance.
@@ -26,12 +26,12 @@ pub struct Droplet {
     /// The droplet's own stream: the one its birth was drawn from, continued. The flight
     /// draws from it only on accepted steps, so results do not depend on rejected steps or
     /// on how droplets are shared among threads.
-    pub rng: ChaCha8Rng,
+    pub rng: Stream,
 }
 
 impl Droplet {
     /// A droplet as born: in smooth air until a term gives it a gust.
-    pub fn new(state: State, diameter_m: f64, nonvolatile_kg: f64, rng: ChaCha8Rng) -> Self {
+    pub fn new(state: State, diameter_m: f64, nonvolatile_kg: f64, rng: Stream) -> Self {
         Self { state, diameter_m, gust_m_s: Vec3::ZERO, nonvolatile_kg, rng }
     }
 

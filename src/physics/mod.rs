@@ -11,6 +11,7 @@ mod gravity;
 mod impact;
 mod integrators;
 mod motion;
+mod stream;
 mod terms;
 mod turbulence;
 mod wind;
@@ -24,6 +25,7 @@ pub use impact::{
 };
 pub use integrators::{DormandPrince, ExplicitEuler, Exponential, Integrator, Rk4, Stepper};
 pub use motion::{Advance, Frozen, Motion};
+pub use stream::Stream;
 pub use terms::{Stepped, SuSp, Term, Terms, WithTerms};
 pub use turbulence::{Statistics, Turbulence, TurbulenceField};
 pub use wind::{LogProfileWind, SurfaceLayer, UniformWind, VON_KARMAN, Wind, WindField};

@@ -149,7 +149,7 @@ pub(crate) mod tests {
             diameter_m,
             gust_m_s: Vec3::ZERO,
             nonvolatile_kg: 0.0,
-            rng: rand_chacha::ChaCha8Rng::seed_from_u64(1),
+            rng: crate::physics::Stream::seed_from_u64(1),
         }
     }
 

@@ -7,10 +7,9 @@
 use super::{Birth, Volume, sphere_volume_m3};
 use crate::geometry::{Track, World};
 use crate::nozzle::{Draw, Sampling, VolumeQuantiles};
-use crate::physics::{Droplet, State};
+use crate::physics::{Droplet, State, Stream};
 use crate::scene::Scene;
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::RngExt;
 use rayon::prelude::*;
 
 /// The nozzles' shares of a scene's droplets and the liquid volume they stand for.
@@ -33,7 +32,7 @@ struct Draws<'s> {
     by_volume: Vec<VolumeQuantiles>,
     /// The key the scene's seed expands to, which every droplet's stream shares: expanded
     /// once, not once a droplet.
-    key: <ChaCha8Rng as SeedableRng>::Seed,
+    key: [u32; 8],
 }
 
 /// Droplets drawn at once while summing the simulated volumes: bounds that pass's memory.
@@ -142,7 +141,7 @@ impl<'s> Draws<'s> {
                 scene.nozzles.iter().map(|n| VolumeQuantiles::new(&n.model)).collect()
             }
         };
-        let key = ChaCha8Rng::seed_from_u64(scene.seed).get_seed();
+        let key = Stream::key_of(scene.seed);
         Self { scene, starts, counts, by_volume, key }
     }
 
@@ -154,10 +153,9 @@ impl<'s> Draws<'s> {
     /// Droplet `i`'s nozzle, creation time, and its stream positioned after the time's draw.
     /// Droplet i uses its own random stream (the scene's seed, stream i), so births do not
     /// depend on how work is split.
-    fn stream(&self, i: usize) -> (usize, f64, ChaCha8Rng) {
+    fn stream(&self, i: usize) -> (usize, f64, Stream) {
         let n = self.starts.partition_point(|&s| s <= i) - 1;
-        let mut rng = ChaCha8Rng::from_seed(self.key);
-        rng.set_stream(i as u64);
+        let mut rng = Stream::new(self.key, i as u64);
         // Creation times follow the flow: stratified uniform over the nozzle's spraying.
         let k = (i - self.starts[n]) as f64;
         let [t0, t1] = self.scene.spray_windows_s[n];
@@ -173,7 +171,7 @@ struct Drawn {
     diameter_m: f64,
     /// How many droplets drawn by number it stands for.
     importance: f64,
-    rng: ChaCha8Rng,
+    rng: Stream,
 }
 
 /// Droplet counts per nozzle in proportion to flow rate (largest remainders), so that every

@@ -435,8 +435,7 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         d.diameter_m *= share.cbrt();
         d.nonvolatile_kg *= share;
         d.state.position = hit.position + hit.impact.contact.normal * LIFT_M;
-        d.rng.set_stream(stream);
-        d.rng.set_word_pos(0);
+        d.rng.restart(stream);
         d
     }
 

@@ -27,11 +27,10 @@ use crate::Vec3;
 use crate::geometry::{CurtainCrossing, World};
 use crate::physics::{
     DormandPrince, Droplet, ExplicitEuler, Exponential, Integrator, Motion, Rk4, State, Stepper,
-    Term, Terms, Wind, WindField, WithTerms,
+    Stream, Term, Terms, Wind, WindField, WithTerms,
 };
 use crate::scene::Scene;
 use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
@@ -221,8 +220,8 @@ pub fn fly_one(
     (birth, seed): (&Birth, u64),
     end_time_s: f64,
 ) -> Outcome {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(birth.index as u64);
+    let mut rng = Stream::seed_from_u64(seed);
+    rng.restart(birth.index as u64);
     let state = State { position: birth.position, velocity: birth.velocity };
     let droplet = Droplet::new(state, birth.diameter_m, birth.nonvolatile_kg, rng);
     struct One<'a> {
