@@ -175,3 +175,48 @@ fn a_million_rays_at_shared_edges_and_vertices_leak_none() {
     assert!(rays_a + rays_b >= 1_000_000, "{} rays", rays_a + rays_b);
     assert_eq!((leaks_a, leaks_b), (0, 0), "of {rays_a} and {rays_b} rays");
 }
+
+/// A droplet whose step ends a few micrometres above a leaf and whose next step is long (a
+/// settled droplet's, at `max_step_s`) must still meet the leaf. obvhs's node test starts
+/// every ray at 1e-4 of its length, so such a segment passed through: 100 of 100 did here
+/// from 1e-7 m to 4e-5 m above the leaf on steps of 0.3 m to 1 m, and one of the seed
+/// setup's 200 000 droplets reached the ground through its plate.
+#[test]
+fn long_segments_that_start_just_above_a_leaf_meet_it() {
+    let n = 24;
+    let leaf_v: Vec<Vec3> = (0..=n)
+        .flat_map(|j| (0..=n).map(move |i| (i as f64 / n as f64, j as f64 / n as f64)))
+        .map(|(x, y)| Vec3::new(0.1 * x, 0.1 * y, 0.3))
+        .collect();
+    let at = |i: u32, j: u32| j * (n + 1) + i;
+    let leaf_f: Vec<[u32; 3]> = (0..n)
+        .flat_map(|j| {
+            (0..n).flat_map(move |i| {
+                [
+                    [at(i, j), at(i + 1, j), at(i + 1, j + 1)],
+                    [at(i, j), at(i + 1, j + 1), at(i, j + 1)],
+                ]
+            })
+        })
+        .collect();
+    let leaf = targets(leaf_v, leaf_f);
+    let mut missed = Vec::new();
+    for above_m in [0.0, 1e-9, 1e-7, 1e-6, 5e-6, 2e-5, 4e-5, 1e-4, 1e-3] {
+        for length_m in [0.01, 0.1, 0.3, 0.5, 1.0, 3.0] {
+            for k in 0..100 {
+                let from =
+                    Vec3::new(0.013 + 7e-4 * k as f64, 0.05 + 3e-4 * k as f64, 0.3 + above_m);
+                let to = from + Vec3::new(1e-3, 0.0, -length_m);
+                if !matches!(leaf.first_crossing(from, to, 0.0, 1.0), Some(Crossing::Surface(_))) {
+                    missed.push((above_m, length_m, k));
+                }
+            }
+        }
+    }
+    assert!(
+        missed.is_empty(),
+        "{} missed, first {:?}",
+        missed.len(),
+        &missed[..missed.len().min(5)]
+    );
+}
