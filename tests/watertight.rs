@@ -81,6 +81,27 @@ fn targets(vertices: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> World {
     World::build(&[target], f64::NEG_INFINITY, domain)
 }
 
+/// A leaf 0.1 m square at z = 0.3 m of 2 x 24 x 24 triangles, curved by `bend_m` (0: flat).
+fn leaf(bend_m: f64) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let n = 24;
+    let v: Vec<Vec3> = (0..=n)
+        .flat_map(|j| (0..=n).map(move |i| (i as f64 / n as f64, j as f64 / n as f64)))
+        .map(|(x, y)| Vec3::new(0.1 * x, 0.1 * y, 0.3 + bend_m * (x * 3.0).sin() * y))
+        .collect();
+    let at = |i: u32, j: u32| j * (n + 1) + i;
+    let f: Vec<[u32; 3]> = (0..n)
+        .flat_map(|j| {
+            (0..n).flat_map(move |i| {
+                [
+                    [at(i, j), at(i + 1, j), at(i + 1, j + 1)],
+                    [at(i, j), at(i + 1, j + 1), at(i, j + 1)],
+                ]
+            })
+        })
+        .collect();
+    (v, f)
+}
+
 /// Points on every vertex and along every edge (at its middle and at random), each with the
 /// outward direction to come from.
 fn aimed_points(
@@ -147,22 +168,7 @@ fn a_million_rays_at_shared_edges_and_vertices_leak_none() {
     let (rays_a, leaks_a) = leaks(&sphere, &points, 7, &mut rng);
 
     // A leaf of 2 x 24 x 24 triangles, gently curved, hit from above.
-    let n = 24;
-    let leaf_v: Vec<Vec3> = (0..=n)
-        .flat_map(|j| (0..=n).map(move |i| (i as f64 / n as f64, j as f64 / n as f64)))
-        .map(|(x, y)| Vec3::new(0.1 * x, 0.1 * y, 0.3 + 0.01 * (x * 3.0).sin() * y))
-        .collect();
-    let at = |i: u32, j: u32| j * (n + 1) + i;
-    let leaf_f: Vec<[u32; 3]> = (0..n)
-        .flat_map(|j| {
-            (0..n).flat_map(move |i| {
-                [
-                    [at(i, j), at(i + 1, j), at(i + 1, j + 1)],
-                    [at(i, j), at(i + 1, j + 1), at(i, j + 1)],
-                ]
-            })
-        })
-        .collect();
+    let (leaf_v, leaf_f) = leaf(0.01);
     let leaf = targets(leaf_v.clone(), leaf_f.clone());
     // Only interior points: a ray at the leaf's outer rim may graze past it.
     let inside = |p: &Vec3| p.x > 1e-9 && p.x < 0.1 - 1e-9 && p.y > 1e-9 && p.y < 0.1 - 1e-9;
@@ -183,22 +189,7 @@ fn a_million_rays_at_shared_edges_and_vertices_leak_none() {
 /// setup's 200 000 droplets reached the ground through its plate.
 #[test]
 fn long_segments_that_start_just_above_a_leaf_meet_it() {
-    let n = 24;
-    let leaf_v: Vec<Vec3> = (0..=n)
-        .flat_map(|j| (0..=n).map(move |i| (i as f64 / n as f64, j as f64 / n as f64)))
-        .map(|(x, y)| Vec3::new(0.1 * x, 0.1 * y, 0.3))
-        .collect();
-    let at = |i: u32, j: u32| j * (n + 1) + i;
-    let leaf_f: Vec<[u32; 3]> = (0..n)
-        .flat_map(|j| {
-            (0..n).flat_map(move |i| {
-                [
-                    [at(i, j), at(i + 1, j), at(i + 1, j + 1)],
-                    [at(i, j), at(i + 1, j + 1), at(i, j + 1)],
-                ]
-            })
-        })
-        .collect();
+    let (leaf_v, leaf_f) = leaf(0.0);
     let leaf = targets(leaf_v, leaf_f);
     let mut missed = Vec::new();
     for above_m in [0.0, 1e-9, 1e-7, 1e-6, 5e-6, 2e-5, 4e-5, 1e-4, 1e-3] {
