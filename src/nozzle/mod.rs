@@ -353,7 +353,8 @@ impl VolumeQuantiles {
 #[derive(Clone, Debug)]
 pub struct Nozzle {
     pub name: String,
-    pub model: NozzleModel,
+    /// Shared by every nozzle of the same file: a fitted model's tables are megabytes.
+    pub model: std::sync::Arc<NozzleModel>,
     /// Orifice position, m.
     pub position: Vec3,
     /// Rotation from the nozzle frame into the world frame.

@@ -19,6 +19,7 @@ use crate::spray::{Accuracy, Collision};
 use parry3d_f64::math::Pose;
 use serde::Deserialize;
 use std::path::Path;
+use std::sync::Arc;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -486,8 +487,7 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
         }
         false => domain,
     };
-    // Every file the run reads, so that no output can replace one.
-    let mut inputs = vec![path.to_path_buf()];
+    let mut inputs = Inputs { files: vec![path.to_path_buf()], nozzle_models: Vec::new() };
     let mut targets: Vec<Target> = Vec::new();
     for (i, t) in file.targets.iter().enumerate() {
         let body = carrier(format!("targets[{i}].body"), &t.body)?;
@@ -503,7 +503,8 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
             Some(_) => anywhere(),
             None => target_domain,
         };
-        let shape = target_shape(&c, &format!("targets[{i}]."), t, shape_domain, &mut inputs)?;
+        let shape =
+            target_shape(&c, &format!("targets[{i}]."), t, shape_domain, &mut inputs.files)?;
         if let Some(pose) = frame {
             let placed = shape.bounds().transformed(&pose);
             if !domain.contains_box(&placed) {
@@ -604,6 +605,7 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
             "cannot be used with runoff (`[[impacts.surfaces]] max_retained_ul_per_cm2`): runoff needs each plant's own films, which an instanced canopy does not keep; set `instanced = false`",
         ));
     }
+    let mut inputs = inputs.files;
     inputs.sort();
     inputs.dedup();
     Ok(Scene {
@@ -693,7 +695,7 @@ fn boom_nozzles(
     field: &mut super::Field,
     at: (&Aabb, Pose),
     (ground_z_m, liquid): (Option<f64>, Liquid),
-    inputs: &mut Vec<std::path::PathBuf>,
+    inputs: &mut Inputs,
 ) -> Result<Vec<Nozzle>, SceneError> {
     let x_m = field.nozzle_x_m(0);
     let key = "field.boom.nozzle";
@@ -888,6 +890,26 @@ fn transverse(
     Ok(Some(transverse))
 }
 
+/// The files a scene reads, so that no output can replace one, and the nozzle models read
+/// from them so far.
+struct Inputs {
+    files: Vec<std::path::PathBuf>,
+    nozzle_models: Vec<(std::path::PathBuf, Arc<NozzleModel>)>,
+}
+
+impl Inputs {
+    /// The model in nozzle file `path`, read once however many nozzles use it.
+    fn nozzle_model(&mut self, path: &Path) -> Result<Arc<NozzleModel>, SceneError> {
+        if let Some((_, model)) = self.nozzle_models.iter().find(|(p, _)| p == path) {
+            return Ok(model.clone());
+        }
+        let model = Arc::new(read_nozzle_file(path)?);
+        self.files.push(path.to_path_buf());
+        self.nozzle_models.push((path.to_path_buf(), model.clone()));
+        Ok(model)
+    }
+}
+
 /// A nozzle, in the frame of the body that carries it (the world's for none); it is checked
 /// where that frame puts it at time zero.
 fn nozzle(
@@ -897,18 +919,15 @@ fn nozzle(
     (domain, frame): (&Aabb, Pose),
     ground_z_m: Option<f64>,
     liquid: Liquid,
-    inputs: &mut Vec<std::path::PathBuf>,
+    inputs: &mut Inputs,
 ) -> Result<Nozzle, SceneError> {
     let key = |s: &str| format!("{prefix}.{s}");
     let model = match (&n.file, &n.parametric) {
         (Some(file), None) => {
             let path = c.path.parent().unwrap_or(Path::new(".")).join(file);
-            let model =
-                read_nozzle_file(&path).map_err(|e| c.in_file(key("file"), "a nozzle file", e))?;
-            inputs.push(path);
-            model
+            inputs.nozzle_model(&path).map_err(|e| c.in_file(key("file"), "a nozzle file", e))?
         }
-        (None, Some(p)) => parametric(c, &key("parametric"), p, liquid)?,
+        (None, Some(p)) => Arc::new(parametric(c, &key("parametric"), p, liquid)?),
         _ => return Err(c.invalid(key("file"), "give exactly one of `file` and `parametric`")),
     };
     if let Some(p) = n.pressure_bar {
