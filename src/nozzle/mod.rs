@@ -12,6 +12,7 @@ use crate::Vec3;
 use parry3d_f64::glamx::DMat3;
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
+use std::sync::OnceLock;
 
 /// Mean and standard deviation of a normal quantity as a function of droplet diameter,
 /// tabulated at increasing diameters and interpolated linearly (held constant beyond).
@@ -190,6 +191,10 @@ pub struct NozzleModel {
     pub generation_depth_m: f64,
     pub footprint: Footprint,
     pub points: SupportingPoints,
+    /// The quantiles drawn by volume, made from `points` when a run first draws so
+    /// ([`NozzleModel::volume_quantiles`]). A model does not change once built: nozzles share
+    /// it behind an `Arc`.
+    pub by_volume: OnceLock<VolumeQuantiles>,
 }
 
 /// A droplet as born, in the nozzle frame.
@@ -244,6 +249,12 @@ impl NozzleModel {
         let (x, y, u, importance) = self.draw_place(rng, draw);
         let ((p1, w1), (p2, w2)) = self.nearest_two(x, y);
         (w1 * p1.diameter.quantile(u) + w2 * p2.diameter.quantile(u), importance)
+    }
+
+    /// The model's quantiles drawn by volume: made once, on first use, for every nozzle of
+    /// the model and both passes over a run's droplets (weighing them, then their births).
+    pub fn volume_quantiles(&self) -> &VolumeQuantiles {
+        self.by_volume.get_or_init(|| VolumeQuantiles::new(self))
     }
 
     /// Where in the generation plane, and at which diameter quantile (with its importance),
@@ -422,6 +433,7 @@ mod tests {
                 sigma_x0_m: 0.005,
             },
             points: points.into_iter().collect(),
+            by_volume: OnceLock::new(),
         }
     }
 

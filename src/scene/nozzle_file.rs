@@ -344,6 +344,7 @@ pub fn read_nozzle_file(path: &Path) -> Result<NozzleModel, SceneError> {
         generation_depth_m: depth,
         footprint,
         points,
+        by_volume: Default::default(),
     })
 }
 

@@ -29,7 +29,7 @@ struct Draws<'s> {
     starts: Vec<usize>,
     counts: Vec<usize>,
     /// Each nozzle's quantiles drawn by volume, when the scene draws so.
-    by_volume: Vec<VolumeQuantiles>,
+    by_volume: Vec<&'s VolumeQuantiles>,
     /// The key the scene's seed expands to, which every droplet's stream shares: expanded
     /// once, not once a droplet.
     key: [u32; 8],
@@ -137,9 +137,7 @@ impl<'s> Draws<'s> {
         let starts = counts.iter().scan(0, |s, &c| Some(std::mem::replace(s, *s + c))).collect();
         let by_volume = match scene.sampling {
             Sampling::Number => Vec::new(),
-            Sampling::Volume => {
-                scene.nozzles.iter().map(|n| VolumeQuantiles::new(&n.model)).collect()
-            }
+            Sampling::Volume => scene.nozzles.iter().map(|n| n.model.volume_quantiles()).collect(),
         };
         let key = Stream::key_of(scene.seed);
         Self { scene, starts, counts, by_volume, key }
@@ -147,7 +145,7 @@ impl<'s> Draws<'s> {
 
     /// How nozzle `n`'s diameters are drawn.
     fn draw(&self, n: usize) -> Draw<'_> {
-        self.by_volume.get(n).map_or(Draw::ByNumber, Draw::ByVolume)
+        self.by_volume.get(n).map_or(Draw::ByNumber, |&q| Draw::ByVolume(q))
     }
 
     /// Droplet `i`'s nozzle, creation time, and its stream positioned after the time's draw.
