@@ -7,6 +7,9 @@ use super::{Advance, Frozen, Motion, State, Term, Wind};
 /// The step's motion, frozen terms, start state and start time: what every scheme reads.
 type Start<'a, F, W> = (&'a Motion<F, W>, &'a Frozen<<F as Term>::Frozen>, &'a State, f64);
 
+/// One of two steps taken at once: its frozen terms, start state, start time and length.
+pub type Lane<'a, T> = (&'a Frozen<T>, &'a State, f64, f64);
+
 /// One step of a scheme. The flight loop is generic over it.
 pub trait Stepper: Copy + Sync {
     /// Whether steps adapt to the tolerance; fixed-step schemes take `max_step_s` always.
@@ -18,6 +21,23 @@ pub trait Stepper: Copy + Sync {
 
     /// Advances the start state by `h` seconds.
     fn advance<F: Term, W: Wind>(&self, start: Start<'_, F, W>, h: f64) -> Advance;
+
+    /// Advances two droplets at once, each by its own step, to the bit as
+    /// [`Stepper::advance`] advances each alone. A scheme whose step is a long chain of
+    /// dependent operations interleaves the two chains, so that the CPU works on one while
+    /// the other waits.
+    #[inline(always)]
+    fn advance_both<F: Term, W: Wind>(
+        &self,
+        motion: &Motion<F, W>,
+        (frozen_a, a, t_a, h_a): Lane<'_, F::Frozen>,
+        (frozen_b, b, t_b, h_b): Lane<'_, F::Frozen>,
+    ) -> [Advance; 2] {
+        [
+            self.advance((motion, frozen_a, a, t_a), h_a),
+            self.advance((motion, frozen_b, b, t_b), h_b),
+        ]
+    }
 }
 
 /// The motion's own scheme: exact relaxation toward the local terminal state.
@@ -32,6 +52,16 @@ impl Stepper for Exponential {
     #[inline]
     fn advance<F: Term, W: Wind>(&self, (m, frozen, s, t): Start<'_, F, W>, h: f64) -> Advance {
         m.relax(frozen, s, t, h)
+    }
+
+    #[inline(always)]
+    fn advance_both<F: Term, W: Wind>(
+        &self,
+        motion: &Motion<F, W>,
+        a: Lane<'_, F::Frozen>,
+        b: Lane<'_, F::Frozen>,
+    ) -> [Advance; 2] {
+        motion.relax_both(a, b)
     }
 }
 

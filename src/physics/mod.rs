@@ -23,7 +23,7 @@ pub use gravity::BodyForce;
 pub use impact::{
     ImpactGroups, Regime, SHATTER_RETAINED, SPLASH_K, WATER_SURFACE_TENSION_N_M, Wetting, regime,
 };
-pub use integrators::{DormandPrince, ExplicitEuler, Exponential, Integrator, Rk4, Stepper};
+pub use integrators::{DormandPrince, ExplicitEuler, Exponential, Integrator, Lane, Rk4, Stepper};
 pub use motion::{Advance, Frozen, Motion};
 pub use stream::Stream;
 pub use terms::{Stepped, SuSp, Term, Terms, WithTerms};

@@ -13,7 +13,7 @@
 //! drift study's loosest tolerance landed droplets farther off with it. Without an
 //! implicit term the frozen step is the exact ballistic one.
 
-use super::{Droplet, State, SuSp, Term, Wind};
+use super::{Droplet, Lane, State, SuSp, Term, Wind};
 use crate::Vec3;
 
 /// The result of one step: the new state and an estimate of its position error, m.
@@ -73,11 +73,52 @@ impl<F: Term, W: Wind> Motion<F, W> {
     /// extrapolated position (x2 for noisy terms). Finite for every finite state and h > 0.
     #[inline]
     pub fn relax(&self, frozen: &Frozen<F::Frozen>, s: &State, t: f64, h: f64) -> Advance {
+        let lane = (frozen, s, t, h);
+        let predicted = self.predict(lane);
+        let middle = self.middle(lane, &predicted);
+        self.extrapolate(lane, &predicted, middle)
+    }
+
+    /// [`Motion::relax`] of two droplets, stage by stage. Each stage waits on the one before
+    /// (the drag, an exponential, the drag again, another exponential), and two such chains
+    /// side by side keep the CPU busy while one waits. Each lane's arithmetic is the lone
+    /// step's, to the bit.
+    #[inline(always)]
+    pub fn relax_both(&self, a: Lane<'_, F::Frozen>, b: Lane<'_, F::Frozen>) -> [Advance; 2] {
+        let (predicted_a, predicted_b) = (self.predict(a), self.predict(b));
+        let (middle_a, middle_b) = (self.middle(a, &predicted_a), self.middle(b, &predicted_b));
+        [self.extrapolate(a, &predicted_a, middle_a), self.extrapolate(b, &predicted_b, middle_b)]
+    }
+
+    /// The first-order states at half the step (the predicted midpoint) and at its end, with
+    /// the terms frozen at its start.
+    #[inline(always)]
+    fn predict(&self, (frozen, s, t, h): Lane<'_, F::Frozen>) -> [State; 2] {
         let (f0, air0) = self.su_sp(frozen, s, t);
-        let [half, first_order] = relax_half_and_whole::<F>(s, f0, air0, h);
-        let (f_mid, air_mid) = self.su_sp(frozen, &half, t + 0.5 * h);
+        relax_half_and_whole::<F>(s, f0, air0, h)
+    }
+
+    /// The terms at the predicted midpoint.
+    #[inline(always)]
+    fn middle(
+        &self,
+        (frozen, _, t, h): Lane<'_, F::Frozen>,
+        predicted: &[State; 2],
+    ) -> (SuSp, Vec3) {
+        self.su_sp(frozen, &predicted[0], t + 0.5 * h)
+    }
+
+    /// The step with the terms frozen at the midpoint, extrapolated against the first-order
+    /// one, and their distance as the error estimate.
+    #[inline(always)]
+    fn extrapolate(
+        &self,
+        (_, s, _, h): Lane<'_, F::Frozen>,
+        predicted: &[State; 2],
+        (f_mid, air_mid): (SuSp, Vec3),
+    ) -> Advance {
         let mut state = relax::<F>(s, f_mid, air_mid, h);
-        let apart = state.position - first_order.position;
+        let apart = state.position - predicted[1].position;
         if !F::STOCHASTIC {
             state.position -= apart * (1.0 / 3.0);
         }

@@ -1015,6 +1015,19 @@ impl Books {
         }
     }
 
+    /// The droplets kept and the impacts sampled, in droplet order. A book holds them in the
+    /// order its droplets met their fates, and a flight loop flies several droplets at once.
+    /// Stable: one droplet's own stay in the order they happened.
+    pub fn in_droplet_order(mut self) -> Self {
+        if let Some(impacts) = &mut self.impacts {
+            impacts.samples.sort_by_key(|s| s.droplet);
+        }
+        if let Some(droplets) = &mut self.droplets {
+            droplets.sort_by_key(|(birth, _)| birth.index);
+        }
+        self
+    }
+
     /// Adds another book of the same layout; exact, so the order of merges does not matter.
     pub fn merge(mut self, other: Books) -> Self {
         self.emitted.merge(&other.emitted);

@@ -8,8 +8,8 @@ use super::{Birth, Fate, Outcome, Parcel, Volume};
 use crate::Vec3;
 use crate::geometry::{Contact, Crossing, CurtainCrossing, World};
 use crate::physics::{
-    Droplet, Frozen, Integrator, Motion, Regime, SHATTER_RETAINED, State, Stepped, Stepper, Term,
-    Wind,
+    Advance, Droplet, Frozen, Integrator, Lane, Motion, Regime, SHATTER_RETAINED, State, Stepped,
+    Stepper, Term, Wind,
 };
 
 /// How accurately flights are integrated.
@@ -86,6 +86,24 @@ pub struct Flight<'c, 'a, F: Term, W, S> {
     last_error_m: f64,
 }
 
+/// A step about to be tried: its length, what it holds fixed, and where it starts.
+#[derive(Clone, Copy)]
+struct Attempt<T> {
+    step_s: f64,
+    frozen: Frozen<T>,
+    start: State,
+    /// The air the terms that change the droplet see over the step (zero without them).
+    air: Vec3,
+}
+
+impl<T> Attempt<T> {
+    /// The attempt as a lane of the stepper's, from time `t`.
+    #[inline]
+    fn lane(&self, t: f64) -> Lane<'_, T> {
+        (&self.frozen, &self.start, t, self.step_s)
+    }
+}
+
 /// What one try of a step did.
 pub enum Step {
     Accepted {
@@ -103,113 +121,88 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
     pub fn fly(&self, birth: &Birth, droplet: Droplet) -> Outcome {
         struct Last(Option<Outcome>);
         impl Ledger for Last {
-            fn impact(&mut self, _: &Parcel, _: &Impact, _: &ImpactOutcome, _: Volume) {}
-            fn end(&mut self, _: &Parcel, outcome: &Outcome, crossings: &mut Vec<CurtainCrossing>) {
+            fn birth(&mut self, _: &Birth) {}
+            fn impact(&mut self, _: &Birth, _: &Parcel, _: &Impact, _: &ImpactOutcome, _: Volume) {}
+            fn end(
+                &mut self,
+                _: &Birth,
+                _: &Parcel,
+                outcome: &Outcome,
+                crossings: &mut Vec<CurtainCrossing>,
+            ) {
                 self.0 = Some(*outcome);
                 crossings.clear();
             }
         }
         let mut last = Last(None);
-        self.fly_parcels(birth, droplet, &mut last, &mut Vec::new());
+        self.fly_all(std::iter::once((*birth, droplet)), &mut last);
         last.0.expect("every flight ends")
     }
 
-    /// Flies one droplet and every parcel its impacts launch (a droplet bouncing on, the
-    /// daughters of a splash), telling `ledger` each impact and each parcel's fate, with
-    /// the world's curtains its path crossed in `crossings` (a buffer the caller keeps, so
-    /// that watching allocates nothing per droplet). One loop for every composition; without
-    /// curtains a step costs one predictable branch more.
-    pub fn fly_parcels(
-        &self,
-        birth: &Birth,
-        droplet: Droplet,
-        ledger: &mut dyn Ledger,
-        crossings: &mut Vec<CurtainCrossing>,
-    ) {
-        let mut parcel = Parcel::of(birth);
-        let mut flight = self.start(birth, droplet);
-        let mut launched = Vec::new();
-        let mut streams = 0;
-        loop {
-            let outcome = match self.fly_on(&mut flight, crossings) {
-                Step::Impacted(hit) => {
-                    parcel.impacts += 1;
-                    let mut outcome = hit.outcome;
-                    if parcel.impacts > MAX_IMPACTS {
-                        outcome.regime = Regime::Adheres;
-                    }
-                    match outcome.regime {
-                        Regime::Adheres => {
-                            ledger.impact(&parcel, &hit.impact, &outcome, Volume::default());
-                            flight.stays(&hit)
-                        }
-                        Regime::Bounces { rebound_m_s } => {
-                            ledger.impact(&parcel, &hit.impact, &outcome, parcel.dose);
-                            flight.leave(&hit, hit.impact.bounced_m_s(rebound_m_s));
-                            continue;
-                        }
-                        Regime::Shatters { daughters } => {
-                            let share = (1.0 - SHATTER_RETAINED) / daughters as f64;
-                            let (kept, doses) = parcel.split(SHATTER_RETAINED, daughters);
-                            let thrown = parcel.dose.saturating_sub(kept);
-                            ledger.impact(&parcel, &hit.impact, &outcome, thrown);
-                            for (k, dose) in (0..daughters).zip(doses) {
-                                // A droplet's stream is its number; its daughters' streams
-                                // add theirs, in the order they are launched, above 2^32.
-                                streams += 1;
-                                let stream = u64::from(birth.index) | (streams << 32);
-                                let mut daughter = flight.daughter(&hit, share, stream);
-                                daughter.state.velocity = hit.impact.daughter_m_s(k, daughters)
-                                    + hit.impact.contact.surface_velocity_m_s;
-                                launched.push((parcel.piece(dose, share), daughter, hit.time_s));
-                            }
-                            parcel = parcel.piece(kept, SHATTER_RETAINED);
-                            let mut outcome = flight.stays(&hit);
-                            outcome.diameter_m *= SHATTER_RETAINED.cbrt();
-                            outcome
-                        }
-                    }
-                }
-                Step::Ended(outcome) => outcome,
-                Step::Accepted { .. } | Step::Rejected => unreachable!("fly_on flies on"),
-            };
-            ledger.end(&parcel, &outcome, crossings);
-            let Some((next, droplet, t)) = launched.pop() else { return };
-            parcel = next;
-            flight = self.resume(droplet, t);
-        }
-    }
-
-    /// Steps a parcel until it meets a surface (`Step::Impacted`) or its fate
-    /// (`Step::Ended`), adding the curtains its path crosses to `crossings`. Not inlined
-    /// into the loop over parcels, so that the step and the integrator are inlined here:
-    /// the flat plate's run took 3 % more instructions otherwise.
+    /// Flies droplets, and every parcel their impacts launch (a droplet bouncing on, the
+    /// daughters of a splash), telling `ledger` each droplet's birth, each impact and each
+    /// parcel's fate with the curtains its path crossed.
+    ///
+    /// Two droplets fly at once, each in a lane, their steps' advances side by side: an
+    /// advance is a chain of dependent operations (the drag, an exponential, the drag again,
+    /// another exponential) whose latency, not its work, sets its time, and the CPU works on
+    /// one lane's while the other's waits (1.16 times as fast on the wheat canopy,
+    /// BENCHMARKS.md). A lane whose droplet has met its fate boards the next. So droplets end
+    /// in any order, each one's impacts and fates told in the order they happen, and each
+    /// droplet's arithmetic is what it is alone, to the bit. Not inlined into its caller, so
+    /// that the steps and the integrator are inlined here.
     #[inline(never)]
-    fn fly_on(
+    pub fn fly_all(
         &self,
-        flight: &mut Flight<'_, 'a, F, W, S>,
-        crossings: &mut Vec<CurtainCrossing>,
-    ) -> Step {
-        let curtains = self.world.curtains();
-        let watched = !curtains.is_empty();
-        loop {
-            let from = flight.droplet.state.position;
-            let step = flight.step();
-            let to = match &step {
-                Step::Accepted { .. } | Step::Rejected => {
-                    if watched && matches!(step, Step::Accepted { .. }) {
-                        curtains.cross(from, flight.droplet.state.position, crossings);
-                    }
-                    continue;
+        droplets: impl Iterator<Item = (Birth, Droplet)>,
+        ledger: &mut dyn Ledger,
+    ) {
+        let mut droplets = droplets;
+        let mut board = |ledger: &mut dyn Ledger| {
+            let (birth, droplet) = droplets.next()?;
+            ledger.birth(&birth);
+            Some(Spray::new(self, birth, droplet))
+        };
+        let mut crossings: [Vec<CurtainCrossing>; 2] = Default::default();
+        let [crossings_a, crossings_b] = &mut crossings;
+        let (mut a, mut b) = match (board(ledger), board(ledger)) {
+            (Some(a), Some(b)) => (a, b),
+            (alone, _) => {
+                if let Some(mut spray) = alone {
+                    spray.fly_alone(ledger, crossings_a);
                 }
-                Step::Ended(outcome) => outcome.position,
-                Step::Impacted(hit) => hit.position,
-            };
-            if watched {
-                // The last stretch, to where the parcel met the surface or its fate.
-                curtains.cross(from, to, crossings);
+                return;
             }
-            return step;
+        };
+        // Whether a lane's spray is over with no droplet left to board.
+        let (mut idle_a, mut idle_b) = (false, false);
+        while !(idle_a || idle_b) {
+            let (from_a, from_b) =
+                (a.flight.droplet.state.position, b.flight.droplet.state.position);
+            if a.flight.ended().is_some() || b.flight.ended().is_some() {
+                // Out of time or steps: each lane takes its step alone.
+                let step = a.flight.step();
+                a.follow(from_a, step, (ledger, crossings_a), (&mut board, &mut idle_a));
+                let step = b.flight.step();
+                b.follow(from_b, step, (ledger, crossings_b), (&mut board, &mut idle_b));
+                continue;
+            }
+            let (attempt_a, attempt_b) = (a.flight.attempt(), b.flight.attempt());
+            let [advance_a, advance_b] = self.stepper.advance_both(
+                self.motion,
+                attempt_a.lane(a.flight.t),
+                attempt_b.lane(b.flight.t),
+            );
+            let step = a.flight.conclude(attempt_a, advance_a);
+            a.follow(from_a, step, (ledger, crossings_a), (&mut board, &mut idle_a));
+            let step = b.flight.conclude(attempt_b, advance_b);
+            b.follow(from_b, step, (ledger, crossings_b), (&mut board, &mut idle_b));
+        }
+        // The droplets have run out: the lane still flying finishes alone.
+        match (idle_a, idle_b) {
+            (true, false) => b.fly_alone(ledger, crossings_b),
+            (false, true) => a.fly_alone(ledger, crossings_a),
+            _ => {}
         }
     }
 
@@ -266,14 +259,170 @@ const MAX_IMPACTS: u32 = 32;
 /// next segment (or its swept sphere, already one radius off) does not start on it.
 const LIFT_M: f64 = 1e-6;
 
-/// Who is told what a flight does.
+/// Who is told what a flight does, droplet by droplet.
 pub trait Ledger {
-    /// A parcel met a surface, with the outcome it will have; `thrown` is the dose that
-    /// leaves the surface (the whole parcel's when it bounces, its daughters' when it
-    /// shatters).
-    fn impact(&mut self, parcel: &Parcel, impact: &Impact, outcome: &ImpactOutcome, thrown: Volume);
-    /// A parcel met its fate; `crossings` holds the curtains it crossed, to be emptied.
-    fn end(&mut self, parcel: &Parcel, outcome: &Outcome, crossings: &mut Vec<CurtainCrossing>);
+    /// A droplet is about to fly.
+    fn birth(&mut self, birth: &Birth);
+    /// A parcel of the droplet born as `birth` met a surface, with the outcome it will have;
+    /// `thrown` is the dose that leaves the surface (the whole parcel's when it bounces, its
+    /// daughters' when it shatters).
+    fn impact(
+        &mut self,
+        birth: &Birth,
+        parcel: &Parcel,
+        impact: &Impact,
+        outcome: &ImpactOutcome,
+        thrown: Volume,
+    );
+    /// A parcel of the droplet born as `birth` met its fate; `crossings` holds the curtains
+    /// it crossed, to be emptied.
+    fn end(
+        &mut self,
+        birth: &Birth,
+        parcel: &Parcel,
+        outcome: &Outcome,
+        crossings: &mut Vec<CurtainCrossing>,
+    );
+}
+
+/// A droplet in flight with the parcels its impacts launched that have yet to fly: what a
+/// lane of the flight loop carries.
+struct Spray<'c, 'a, F: Term, W, S> {
+    birth: Birth,
+    /// The parcel in flight.
+    parcel: Parcel,
+    flight: Flight<'c, 'a, F, W, S>,
+    /// Daughters of splashes, with the time they were launched.
+    launched: Vec<(Parcel, Droplet, f64)>,
+    /// Daughters launched so far: their random streams' numbers.
+    streams: u64,
+}
+
+impl<'c, 'a, F: Term, W: Wind, S: Stepper> Spray<'c, 'a, F, W, S> {
+    fn new(course: &'c Course<'a, F, W, S>, birth: Birth, droplet: Droplet) -> Self {
+        let flight = course.start(&birth, droplet);
+        Self { parcel: Parcel::of(&birth), birth, flight, launched: Vec::new(), streams: 0 }
+    }
+
+    /// Follows a step of the lane's spray from `from`: carries it out, and when the spray is
+    /// over boards the next droplet, or leaves the lane idle if there is none.
+    #[inline(always)]
+    fn follow(
+        &mut self,
+        from: Vec3,
+        step: Step,
+        (ledger, crossings): (&mut dyn Ledger, &mut Vec<CurtainCrossing>),
+        (board, idle): (&mut impl FnMut(&mut dyn Ledger) -> Option<Self>, &mut bool),
+    ) {
+        if !self.carry_out(from, step, ledger, crossings) {
+            match board(ledger) {
+                Some(next) => *self = next,
+                None => *idle = true,
+            }
+        }
+    }
+
+    /// Flies the spray to the end, one step at a time.
+    fn fly_alone(&mut self, ledger: &mut dyn Ledger, crossings: &mut Vec<CurtainCrossing>) {
+        loop {
+            let from = self.flight.droplet.state.position;
+            let step = self.flight.step();
+            if !self.carry_out(from, step, ledger, crossings) {
+                return;
+            }
+        }
+    }
+
+    /// Carries out what a step of the parcel in flight did from `from`, adding the curtains
+    /// its path crossed to `crossings`: false once every parcel has met its fate. Without
+    /// curtains, a step flown on costs one predictable branch more.
+    #[inline(always)]
+    fn carry_out(
+        &mut self,
+        from: Vec3,
+        step: Step,
+        ledger: &mut dyn Ledger,
+        crossings: &mut Vec<CurtainCrossing>,
+    ) -> bool {
+        let curtains = self.flight.course.world.curtains();
+        let watched = !curtains.is_empty();
+        let to = match &step {
+            Step::Accepted { .. } => {
+                if watched {
+                    curtains.cross(from, self.flight.droplet.state.position, crossings);
+                }
+                return true;
+            }
+            Step::Rejected => return true,
+            Step::Ended(outcome) => outcome.position,
+            Step::Impacted(hit) => hit.position,
+        };
+        if watched {
+            // The last stretch, to where the parcel met the surface or its fate.
+            curtains.cross(from, to, crossings);
+        }
+        self.meet(step, ledger, crossings)
+    }
+
+    /// The parcel met a surface or its fate: the impact carried out, the fate told, and the
+    /// next parcel launched if there is one. False once there is none.
+    #[inline(never)]
+    fn meet(
+        &mut self,
+        step: Step,
+        ledger: &mut dyn Ledger,
+        crossings: &mut Vec<CurtainCrossing>,
+    ) -> bool {
+        let (birth, flight) = (&self.birth, &mut self.flight);
+        let outcome = match step {
+            Step::Impacted(hit) => {
+                let parcel = &mut self.parcel;
+                parcel.impacts += 1;
+                let mut outcome = hit.outcome;
+                if parcel.impacts > MAX_IMPACTS {
+                    outcome.regime = Regime::Adheres;
+                }
+                match outcome.regime {
+                    Regime::Adheres => {
+                        ledger.impact(birth, parcel, &hit.impact, &outcome, Volume::default());
+                        flight.stays(&hit)
+                    }
+                    Regime::Bounces { rebound_m_s } => {
+                        ledger.impact(birth, parcel, &hit.impact, &outcome, parcel.dose);
+                        flight.leave(&hit, hit.impact.bounced_m_s(rebound_m_s));
+                        return true;
+                    }
+                    Regime::Shatters { daughters } => {
+                        let share = (1.0 - SHATTER_RETAINED) / daughters as f64;
+                        let (kept, doses) = parcel.split(SHATTER_RETAINED, daughters);
+                        let thrown = parcel.dose.saturating_sub(kept);
+                        ledger.impact(birth, parcel, &hit.impact, &outcome, thrown);
+                        for (k, dose) in (0..daughters).zip(doses) {
+                            // A droplet's stream is its number; its daughters' streams add
+                            // theirs, in the order they are launched, above 2^32.
+                            self.streams += 1;
+                            let stream = u64::from(birth.index) | (self.streams << 32);
+                            let mut daughter = flight.daughter(&hit, share, stream);
+                            daughter.state.velocity = hit.impact.daughter_m_s(k, daughters)
+                                + hit.impact.contact.surface_velocity_m_s;
+                            self.launched.push((parcel.piece(dose, share), daughter, hit.time_s));
+                        }
+                        *parcel = parcel.piece(kept, SHATTER_RETAINED);
+                        let mut outcome = flight.stays(&hit);
+                        outcome.diameter_m *= SHATTER_RETAINED.cbrt();
+                        outcome
+                    }
+                }
+            }
+            Step::Ended(outcome) => outcome,
+            Step::Accepted { .. } | Step::Rejected => unreachable!("the flight flies on"),
+        };
+        ledger.end(birth, &self.parcel, &outcome, crossings);
+        let Some((next, droplet, t)) = self.launched.pop() else { return false };
+        self.parcel = next;
+        self.flight = self.flight.course.resume(droplet, t);
+        true
+    }
 }
 
 /// A droplet's meeting with a surface, as the flight found it.
@@ -292,16 +441,39 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
     /// Tries one step.
     #[inline]
     pub fn step(&mut self) -> Step {
+        if let Some(outcome) = self.ended() {
+            return Step::Ended(outcome);
+        }
+        let attempt = self.attempt();
+        let c = self.course;
+        let advance =
+            c.stepper.advance((c.motion, &attempt.frozen, &attempt.start, self.t), attempt.step_s);
+        self.conclude(attempt, advance)
+    }
+
+    /// The fate a droplet meets before it can try another step: it evaporated, or its time
+    /// or its steps ran out.
+    #[inline(always)]
+    fn ended(&self) -> Option<Outcome> {
         let c = self.course;
         let remaining = c.end_time_s - self.t;
         let position = self.droplet.state.position;
         if F::CHANGES && self.droplet.diameter_m == 0.0 {
-            return Step::Ended(self.end(Fate::Evaporated, self.t, position, false, false));
+            return Some(self.end(Fate::Evaporated, self.t, position, false, false));
         }
         if remaining <= 0.0 || self.steps >= c.accuracy.max_steps {
-            return Step::Ended(self.end(Fate::Airborne, self.t, position, remaining > 0.0, false));
+            return Some(self.end(Fate::Airborne, self.t, position, remaining > 0.0, false));
         }
-        let mut step = self.h.min(remaining);
+        None
+    }
+
+    /// The step to try next, and what it holds fixed, for a flight that has not [ended].
+    ///
+    /// [ended]: Flight::ended
+    #[inline(always)]
+    fn attempt(&mut self) -> Attempt<F::Frozen> {
+        let c = self.course;
+        let mut step = self.h.min(c.end_time_s - self.t);
         let noise = if F::STOCHASTIC {
             *self.noise.get_or_insert_with(|| self.droplet.standard_normals())
         } else {
@@ -323,7 +495,16 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         } else {
             Vec3::ZERO
         };
-        let advance = c.stepper.advance((c.motion, &frozen, &state, self.t), step);
+        Attempt { step_s: step, frozen, start: state, air }
+    }
+
+    /// What a step the stepper advanced leads to: rejected, accepted, or a contact or a fate
+    /// on the way.
+    #[inline(always)]
+    fn conclude(&mut self, attempt: Attempt<F::Frozen>, advance: Advance) -> Step {
+        let c = self.course;
+        let Attempt { step_s: step, frozen, start: state, air } = attempt;
+        let noise = frozen.noise;
         let growth = if S::ADAPTIVE {
             let growth = step_growth(advance.error_m, c.accuracy.tolerance_m, S::ERROR_ORDER);
             if F::STOCHASTIC {
@@ -660,6 +841,94 @@ mod tests {
             t += h;
             assert_eq!(replay.state, *state);
         }
+    }
+
+    /// Shatters the coarse, bounces the middling, keeps the fine.
+    struct BySize;
+
+    impl ImpactModel for BySize {
+        fn outcome(&self, impact: &Impact) -> ImpactOutcome {
+            let regime = match impact.diameter_m {
+                d if d > 300e-6 => Regime::Shatters { daughters: 3 },
+                d if d > 150e-6 => Regime::Bounces { rebound_m_s: 0.5 },
+                _ => Regime::Adheres,
+            };
+            ImpactOutcome { regime, weber: 0.0, ohnesorge: 0.0 }
+        }
+    }
+
+    /// Every impact and fate told, droplet by droplet, in the order told.
+    #[derive(Default)]
+    struct Told(Vec<(u32, String)>);
+
+    impl Ledger for Told {
+        fn birth(&mut self, birth: &Birth) {
+            self.0.push((birth.index, "born".into()));
+        }
+        fn impact(&mut self, b: &Birth, p: &Parcel, i: &Impact, o: &ImpactOutcome, v: Volume) {
+            self.0.push((b.index, format!("{p:?} {i:?} {o:?} {v:?}")));
+        }
+        fn end(&mut self, b: &Birth, p: &Parcel, o: &Outcome, _: &mut Vec<CurtainCrossing>) {
+            self.0.push((b.index, format!("{p:?} {o:?}")));
+        }
+    }
+
+    #[test]
+    fn droplets_flown_two_at_a_time_fly_as_each_does_alone() {
+        // A tilted plate that some droplets hit (to stay, bounce or shatter) and others miss,
+        // and an end time that stops the slowest in the air: the two lanes fall out of step.
+        let plate = Target {
+            name: "plate".into(),
+            shape: TargetShape::Plate {
+                center: Vec3::new(0.0, 0.0, 0.5),
+                size_m: [0.3, 0.3],
+                cell_m: 0.05,
+            },
+            placement: Placement::Fixed,
+        };
+        let domain = Aabb { min: Vec3::splat(-5.0), max: Vec3::splat(5.0) };
+        let world = World::build(&[plate], 0.0, domain);
+        let accuracy = accuracy(1e-5, 0.05);
+        let motion = still_air();
+        let course = Course {
+            motion: &motion,
+            stepper: Exponential,
+            world: &world,
+            accuracy: &accuracy,
+            impacts: &BySize,
+            end_time_s: 0.6,
+        };
+        let droplets: Vec<(Birth, Droplet)> = (0..40u32)
+            .map(|i| {
+                let d = 20e-6 + 15e-6 * i as f64;
+                let place = Vec3::new(0.01 * (i as f64 - 20.0), 0.003 * i as f64, 1.0);
+                let mut b = birth(place, Vec3::new(0.5, 0.0, -4.0), d);
+                b.index = i;
+                let mut droplet = droplet(d, b.position, b.velocity);
+                droplet.rng.restart(u64::from(i));
+                (b, droplet)
+            })
+            .collect();
+        let mut together = Told::default();
+        course.fly_all(droplets.iter().cloned(), &mut together);
+        let mut alone = Told::default();
+        for d in &droplets {
+            course.fly_all(std::iter::once(d.clone()), &mut alone);
+        }
+        // The same records for each droplet, in its own order; droplets interleaved.
+        let of = |told: &Told, i: u32| -> Vec<String> {
+            told.0.iter().filter(|(j, _)| *j == i).map(|(_, r)| r.clone()).collect()
+        };
+        for i in 0..40 {
+            assert_eq!(of(&together, i), of(&alone, i), "droplet {i}");
+        }
+        let kinds = |needle: &str| alone.0.iter().filter(|(_, r)| r.contains(needle)).count();
+        assert!(kinds("Shatters") > 0 && kinds("Bounces") > 0 && kinds("Airborne") > 0);
+        assert!(kinds("Deposited") > 0 && kinds("Ground") > 0);
+        let order: Vec<u32> = together.0.iter().map(|(i, _)| *i).collect();
+        let mut sorted = order.clone();
+        sorted.sort();
+        assert_ne!(order, sorted, "the lanes never fell out of step");
     }
 
     #[test]

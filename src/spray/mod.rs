@@ -312,33 +312,45 @@ impl Flights for FlyAll<'_> {
 
     fn fly<F: Term, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Books {
         let fly_block = |books: &mut Books, droplets: std::ops::Range<usize>| {
-            let mut crossings = Vec::new();
-            for i in droplets {
-                let (birth, droplet) = self.births.birth(i);
-                books.record_birth(&birth);
-                let mut ledger = Booking { books, world: self.world, birth: &birth };
-                course.fly_parcels(&birth, droplet, &mut ledger, &mut crossings);
-            }
+            let mut ledger = Booking { books, world: self.world };
+            course.fly_all(droplets.map(|i| self.births.birth(i)), &mut ledger);
         };
         let blocks: Vec<_> = self.shard.blocks(self.births.len()).collect();
         in_blocks(&self.scene.book_layout(self.world), &blocks, &fly_block, self.progress)
+            .in_droplet_order()
     }
 }
 
-/// A droplet's flight told to the books.
+/// Droplets' flights told to the books.
 struct Booking<'b> {
     books: &'b mut Books,
     world: &'b World,
-    birth: &'b Birth,
 }
 
 impl Ledger for Booking<'_> {
-    fn impact(&mut self, _: &Parcel, impact: &Impact, outcome: &ImpactOutcome, thrown: Volume) {
-        self.books.record_impact(self.birth, impact, outcome, thrown);
+    fn birth(&mut self, birth: &Birth) {
+        self.books.record_birth(birth);
     }
 
-    fn end(&mut self, parcel: &Parcel, outcome: &Outcome, crossings: &mut Vec<CurtainCrossing>) {
-        self.books.record_end(self.birth, parcel, outcome, self.world);
+    fn impact(
+        &mut self,
+        birth: &Birth,
+        _: &Parcel,
+        impact: &Impact,
+        outcome: &ImpactOutcome,
+        thrown: Volume,
+    ) {
+        self.books.record_impact(birth, impact, outcome, thrown);
+    }
+
+    fn end(
+        &mut self,
+        birth: &Birth,
+        parcel: &Parcel,
+        outcome: &Outcome,
+        crossings: &mut Vec<CurtainCrossing>,
+    ) {
+        self.books.record_end(birth, parcel, outcome, self.world);
         if !crossings.is_empty() {
             self.books.record_crossings(parcel.dose, crossings);
         }
