@@ -1,7 +1,9 @@
-//! One droplet's flight: adaptive steps of the motion, each step's segment cast against the
-//! world at the step's times, until the droplet meets its fate. Stages of a step: advance
-//! (the integrator), contact (the world), impact (the impact model, carried out by the
-//! flight: a droplet that bounces flies on, a splash's daughters fly after it).
+//! Droplets' flights: adaptive steps of the motion, each step's segment cast against the
+//! world at the step's times, until the droplet meets its fate. Stages of a step: attempt
+//! (the step's length and what it holds fixed), advance (the integrator), conclusion
+//! (error control, contact with the world), impact (the impact model, carried out by the
+//! flight: a droplet that bounces flies on, a splash's daughters fly after it). Two
+//! droplets fly at once, their advances side by side ([`Course::fly_all`]).
 
 use super::impact::{Impact, ImpactModel, ImpactOutcome};
 use super::{Birth, Fate, Outcome, Parcel, Volume};
