@@ -487,11 +487,11 @@ fn run(r: &RunArgs) -> Result<(), Failure> {
     let runs = 1 + reference.is_some() as usize;
     let bar = progress_bar(runs * scene.droplets());
     let start = Instant::now();
-    let world = scene.world();
+    let (world, simulated) = spray::world_and_weights(&scene);
     for w in motion_warnings(&scene, world.bodies()) {
         warn(&w);
     }
-    let books = spray::simulate(&scene, &world, &|n| bar.inc(n as u64));
+    let books = spray::simulate_weighed(&scene, &world, &simulated, &|n| bar.inc(n as u64));
     let timing = dropcast::report::Timing {
         wall_time_s: start.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
@@ -500,8 +500,8 @@ fn run(r: &RunArgs) -> Result<(), Failure> {
     drop((world, books));
     // The same field sprayed with the reference nozzle, for the drift reduction.
     if let Some(reference) = &reference {
-        let world = reference.world();
-        let books = spray::simulate(reference, &world, &|n| bar.inc(n as u64));
+        let (world, simulated) = spray::world_and_weights(reference);
+        let books = spray::simulate_weighed(reference, &world, &simulated, &|n| bar.inc(n as u64));
         if let Some(curve) = dropcast::report::drift_curve(reference, &books) {
             report.compare_with_reference(curve);
         }

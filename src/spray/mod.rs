@@ -132,8 +132,24 @@ const BLOCK: usize = 512;
 /// called with the number of droplets finished since its last call. The books depend only
 /// on the scene (and its seed), not on the thread count.
 pub fn simulate(scene: &Scene, world: &World, progress: &(dyn Fn(usize) + Sync)) -> Books {
-    let simulated = SimulatedVolumes::of(scene);
-    settle(scene, world, fly(scene, world, Shard::WHOLE, &simulated, progress))
+    simulate_weighed(scene, world, &SimulatedVolumes::of(scene), progress)
+}
+
+/// A scene's world, built while its droplets are weighed ([`SimulatedVolumes::of`]): the
+/// two need nothing of each other, so no thread waits for the build (on 2 threads it had
+/// been a serial 0.09 s of the wheat canopy's 2 s). For [`simulate_weighed`].
+pub fn world_and_weights(scene: &Scene) -> (World, SimulatedVolumes) {
+    rayon::join(|| scene.world(), || SimulatedVolumes::of(scene))
+}
+
+/// [`simulate`] with the run's simulated volumes already drawn.
+pub fn simulate_weighed(
+    scene: &Scene,
+    world: &World,
+    simulated: &SimulatedVolumes,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Books {
+    settle(scene, world, fly(scene, world, Shard::WHOLE, simulated, progress))
 }
 
 /// A deterministic slice of a run's droplets, for a run spread over processes or machines:
