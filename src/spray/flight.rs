@@ -759,19 +759,24 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_fast_droplet_does_not_tunnel_through_a_thin_plate_on_a_long_step() {
+    /// A square plate `side_m` wide, level at z = 0.5 m, over the ground, in a domain
+    /// `half_m` from the origin each way.
+    fn plate_world(side_m: f64, half_m: f64) -> World {
         let plate = Target {
             name: "plate".into(),
             shape: TargetShape::Plate {
                 center: Vec3::new(0.0, 0.0, 0.5),
-                size_m: [0.2, 0.2],
+                size_m: [side_m, side_m],
                 cell_m: 0.05,
             },
             placement: Placement::Fixed,
         };
-        let domain = Aabb { min: Vec3::splat(-100.0), max: Vec3::splat(100.0) };
-        let world = World::build(&[plate], 0.0, domain);
+        World::build(&[plate], 0.0, Aabb { min: Vec3::splat(-half_m), max: Vec3::splat(half_m) })
+    }
+
+    #[test]
+    fn a_fast_droplet_does_not_tunnel_through_a_thin_plate_on_a_long_step() {
+        let world = plate_world(0.2, 100.0);
         let b = birth(Vec3::new(0.01, 0.02, 1.0), Vec3::new(0.0, 0.0, -30.0), 2e-3);
         let accuracy = Accuracy { max_steps: 10, ..accuracy(1e-2, 1.0) };
         let motion = Motion { terms: (), wind: UniformWind(Vec3::ZERO) };
@@ -877,19 +882,9 @@ mod tests {
 
     #[test]
     fn droplets_flown_two_at_a_time_fly_as_each_does_alone() {
-        // A tilted plate that some droplets hit (to stay, bounce or shatter) and others miss,
-        // and an end time that stops the slowest in the air: the two lanes fall out of step.
-        let plate = Target {
-            name: "plate".into(),
-            shape: TargetShape::Plate {
-                center: Vec3::new(0.0, 0.0, 0.5),
-                size_m: [0.3, 0.3],
-                cell_m: 0.05,
-            },
-            placement: Placement::Fixed,
-        };
-        let domain = Aabb { min: Vec3::splat(-5.0), max: Vec3::splat(5.0) };
-        let world = World::build(&[plate], 0.0, domain);
+        // A plate that some droplets hit (to stay, bounce or shatter) and others miss, and
+        // an end time that stops the slowest in the air: the two lanes fall out of step.
+        let world = plate_world(0.3, 5.0);
         let accuracy = accuracy(1e-5, 0.05);
         let motion = still_air();
         let course = Course {
