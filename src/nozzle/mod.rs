@@ -194,7 +194,7 @@ pub struct NozzleModel {
     /// The quantiles drawn by volume, made from `points` when a run first draws so
     /// ([`NozzleModel::volume_quantiles`]). A model does not change once built: nozzles share
     /// it behind an `Arc`.
-    pub by_volume: OnceLock<VolumeQuantiles>,
+    pub(crate) by_volume: OnceLock<VolumeQuantiles>,
 }
 
 /// A droplet as born, in the nozzle frame.

@@ -727,9 +727,8 @@ impl ImpactBook {
     fn merge(&mut self, other: &ImpactBook) {
         self.targets.iter_mut().zip(&other.targets).for_each(|(a, b)| a.merge(b));
         self.organs.iter_mut().zip(&other.organs).for_each(|(a, b)| a.merge(b));
+        // Put in droplet order by `Books::merge`.
         self.samples.extend_from_slice(&other.samples);
-        // Stable: one droplet's impacts are in one book, in the order they happened.
-        self.samples.sort_by_key(|s| s.droplet);
     }
 }
 
@@ -1016,8 +1015,9 @@ impl Books {
     }
 
     /// The droplets kept and the impacts sampled, in droplet order. A book holds them in the
-    /// order its droplets met their fates, and a flight loop flies several droplets at once.
-    /// Stable: one droplet's own stay in the order they happened.
+    /// order its droplets met their fates, and a flight loop flies several droplets at once;
+    /// a merge appends another book's. Stable: one droplet's own (its impacts, its parcels)
+    /// are in one book, and stay in the order they happened.
     pub fn in_droplet_order(mut self) -> Self {
         if let Some(impacts) = &mut self.impacts {
             impacts.samples.sort_by_key(|s| s.droplet);
@@ -1074,9 +1074,8 @@ impl Books {
         self.work.diverged += other.work.diverged;
         if let (Some(a), Some(b)) = (&mut self.droplets, other.droplets) {
             a.extend(b);
-            a.sort_by_key(|(birth, _)| birth.index);
         }
-        self
+        self.in_droplet_order()
     }
 
     /// All deposits on targets together.
