@@ -148,7 +148,7 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
     /// Two droplets fly at once, each in a lane, their steps' advances side by side: an
     /// advance is a chain of dependent operations (the drag, an exponential, the drag again,
     /// another exponential) whose latency, not its work, sets its time, and the CPU works on
-    /// one lane's while the other's waits (1.16 times as fast on the wheat canopy,
+    /// one lane's while the other's waits (1.15 times as fast on the wheat canopy,
     /// BENCHMARKS.md). A lane whose droplet has met its fate boards the next. So droplets end
     /// in any order, each one's impacts and fates told in the order they happen, and each
     /// droplet's arithmetic is what it is alone, to the bit. Not inlined into its caller, so
