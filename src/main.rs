@@ -224,20 +224,8 @@ enum NozzleCommand {
 struct CalibrateArgs {
     /// The nozzle file whose supporting points were measured.
     file: PathBuf,
-    /// The fan's nominal angle (the "110" of a 110-03).
-    #[arg(long)]
-    fan_angle_deg: f64,
-    /// The air stream along the spray the points were measured in (0 in still air; the
-    /// shared VisiSize data were taken in 0.9).
-    #[arg(long)]
-    co_flow_m_s: f64,
-    /// The sheet's speed over Bernoulli's, from 0.1 to 1.
-    #[arg(long, default_value_t = 0.9)]
-    discharge_coefficient: f64,
-    /// Where the sheet breaks up, along it from the orifice; by default Dombrowski and
-    /// Johns's breakup distance from the flow, pressure and fan angle.
-    #[arg(long)]
-    breakup_distance_mm: Option<f64>,
+    #[command(flatten)]
+    sheet: SheetArgs,
     /// The calibrated nozzle file to write.
     #[arg(long)]
     out: PathBuf,
@@ -248,6 +236,26 @@ struct CalibrateArgs {
     /// spectra, by number for the speeds).
     #[arg(long, default_value_t = 300_000)]
     check_droplets: usize,
+}
+
+/// The sheet a measured model's droplets are born on, and the air it was measured in: what
+/// a calibration needs besides the measurements.
+#[derive(clap::Args)]
+struct SheetArgs {
+    /// The fan's nominal angle (the "110" of a 110-03).
+    #[arg(long, requires = "co_flow_m_s")]
+    fan_angle_deg: Option<f64>,
+    /// The air stream along the spray the points were measured in (0 in still air; the
+    /// shared VisiSize data were taken in 0.9).
+    #[arg(long, requires = "fan_angle_deg")]
+    co_flow_m_s: Option<f64>,
+    /// The sheet's speed over Bernoulli's, from 0.1 to 1 [default: 0.9].
+    #[arg(long, requires = "fan_angle_deg")]
+    discharge_coefficient: Option<f64>,
+    /// Where the sheet breaks up, along it from the orifice; by default Dombrowski and
+    /// Johns's breakup distance from the flow, pressure and fan angle.
+    #[arg(long, requires = "fan_angle_deg")]
+    breakup_distance_mm: Option<f64>,
 }
 
 #[derive(clap::Args)]
@@ -300,9 +308,14 @@ struct FitArgs {
     /// Folder for the fit report.
     #[arg(long)]
     report: PathBuf,
-    /// Droplets drawn from the fitted model to compare its spectrum with the measurements.
+    /// Droplets drawn from the fitted model to compare its spectrum with the measurements
+    /// (and, with a sheet, flown to its plane, each way).
     #[arg(long, default_value_t = 200_000)]
     check_droplets: usize,
+    /// With `--fan-angle-deg` and `--co-flow-m-s`, the fitted model is calibrated as by
+    /// `nozzle calibrate`: born where its sheet breaks up, its plane reproduced in the report.
+    #[command(flatten)]
+    sheet: SheetArgs,
 }
 
 #[derive(clap::Args)]
@@ -1519,6 +1532,7 @@ fn nozzle_fit(a: &FitArgs) -> Result<(), Failure> {
         if v.is_finite() && v > 0.0 { Ok(v) } else { Err(bad(flag, "must be a finite number > 0")) }
     };
     let depth_m = 1e-3 * positive("generation-plane-mm", a.generation_plane_mm)?;
+    let sheet = a.sheet.checked()?;
     let input = |e: dropcast::fit::MeasurementError| Failure::Input(e.to_string());
     let (points, range_m, source) = match (&a.visisize, &a.csv) {
         (Some(dir), _) => {
@@ -1569,55 +1583,60 @@ fn nozzle_fit(a: &FitArgs) -> Result<(), Failure> {
     let report = OutputFolder::claim(&a.report, &inputs)?;
     dropcast::output::claim_file(&a.out, &inputs)?;
     let fit = fit_nozzle(&points, &settings);
-    let comment = format!(
+    let fitted = format!(
         "Nozzle model `{}`, {}.\nEach point's diameter distribution is the family of lowest AIC among those within {} % of the measured DV10, DV50 and DV90; see the fit report.",
         a.name, settings.provenance, a.dv_tolerance_percent
     );
     // The model is renamed into place only after it reads back and its report is written,
     // so a failed fit leaves no model behind.
-    let mut sampled = None;
+    let mut said = String::new();
     dropcast::output::write_file(&a.out, &inputs, |staging| -> Result<(), Failure> {
-        dropcast::scene::write_nozzle_file(staging, &fit.file, &comment)
-            .map_err(|e| Failure::Output(format!("{}: cannot write: {e}", a.out.display())))?;
-        let model = dropcast::scene::read_nozzle_file(staging)
-            .map_err(|e| Failure::Output(format!("the fitted model does not read back: {e}")))?;
-        let spectrum = sample_model_spectrum(&model, a.check_droplets, 1);
-        dropcast::output::write_fit_report(report, &fit, &spectrum)?;
-        sampled = Some(spectrum);
+        write_model(staging, &a.out, &fit.file, &fitted)?;
+        let measured = read_back(staging, "fitted")?;
+        let spectrum = sample_model_spectrum(&measured, a.check_droplets, 1);
+        let worst = fit.points.iter().filter_map(|p| p.worst_dv_error()).reduce(f64::max);
+        let pooled = fit.pooled.dv(0.5);
+        said = format!(
+            "{} points fitted; worst DV10/DV50/DV90 difference from the instrument {}; pooled DV50 {:.1} um measured, {:.1} um sampled from the model ({:+.2} %)",
+            fit.points.len(),
+            worst.map_or("n/a (no instrument report)".to_string(), |w| format!(
+                "{:.2} %",
+                100.0 * w
+            )),
+            1e6 * pooled,
+            1e6 * spectrum.dv(0.5),
+            100.0 * (spectrum.dv(0.5) / pooled - 1.0),
+        );
+        let Some(sheet) = &sheet else {
+            return Ok(dropcast::output::write_fit_report(report, &fit, &spectrum, None)?);
+        };
+        let calibration = Calibration::of(&fit.file, &measured, sheet, &a.out)?;
+        let comment = format!("{fitted}\n{}", calibration.comment);
+        write_model(staging, &a.out, &calibration.written, &comment)?;
+        let plane = calibration.reproduce_plane(
+            &read_back(staging, "calibrated")?,
+            &measured,
+            a.check_droplets,
+        );
+        dropcast::output::write_fit_report(
+            report,
+            &fit,
+            &spectrum,
+            Some(&plane.report(&calibration)),
+        )?;
+        said = format!("{said}; {}", plane.summary(&calibration));
         Ok(())
     })?;
-    let sampled = sampled.expect("written with the model");
-    let worst = fit.points.iter().filter_map(|p| p.worst_dv_error()).reduce(f64::max);
-    let pooled = fit.pooled.dv(0.5);
-    say!(
-        "{} points fitted; worst DV10/DV50/DV90 difference from the instrument {}; pooled DV50 {:.1} um measured, {:.1} um sampled from the model ({:+.2} %); model in {}, report in {}",
-        fit.points.len(),
-        worst.map_or("n/a (no instrument report)".to_string(), |w| format!("{:.2} %", 100.0 * w)),
-        1e6 * pooled,
-        1e6 * sampled.dv(0.5),
-        100.0 * (sampled.dv(0.5) / pooled - 1.0),
-        a.out.display(),
-        a.report.display()
-    )
+    say!("{said}; model in {}, report in {}", a.out.display(), a.report.display())
 }
 
 fn nozzle_calibrate(a: &CalibrateArgs) -> Result<(), Failure> {
-    use dropcast::nozzle::{Breakup, BreakupSource, MeasuringAir, Origin};
-    use dropcast::output::{COUNTED, PlaneReport, within_tolerance, worst_dv_difference};
-    use dropcast::scene::{BirthFile, NearFieldFile};
-    let bad = |flag: &str, why: &str| Failure::Input(format!("--{flag} {why}"));
-    let within = |flag: &str, v: f64, lo: f64, hi: f64| {
-        if v.is_finite() && (lo..=hi).contains(&v) {
-            Ok(v)
-        } else {
-            Err(bad(flag, &format!("must lie within [{lo}, {hi}], got {v}")))
-        }
+    use dropcast::nozzle::Origin;
+    let Some(sheet) = a.sheet.checked()? else {
+        return Err(Failure::Input("needs --fan-angle-deg and --co-flow-m-s".into()));
     };
-    let fan_angle_rad = within("fan-angle-deg", a.fan_angle_deg, 1.0, 170.0)?.to_radians();
-    let co_flow_m_s = within("co-flow-m-s", a.co_flow_m_s, 0.0, 20.0)?;
-    let cd = within("discharge-coefficient", a.discharge_coefficient, 0.1, 1.0)?;
     if a.check_droplets == 0 {
-        return Err(bad("check-droplets", "must be at least 1"));
+        return Err(Failure::Input("--check-droplets must be at least 1".into()));
     }
     let inputs = vec![a.file.clone()];
     let report = OutputFolder::claim(&a.report, &inputs)?;
@@ -1625,91 +1644,209 @@ fn nozzle_calibrate(a: &CalibrateArgs) -> Result<(), Failure> {
     let (file, measured) = dropcast::scene::read_nozzle_file_as_written(&a.file)
         .map_err(|e| Failure::Input(e.to_string()))?;
     let measured = measured.born_at(Origin::Plane);
-    let (air, liquid) = (Air::default(), Liquid::default());
-    let sheet = Breakup::sheet_speed_m_s(measured.pressure_pa, cd, &liquid);
-    let (breakup, source) = match a.breakup_distance_mm {
-        Some(mm) => {
-            let depth_mm = 1e3 * measured.generation_depth_m;
-            let mm = within("breakup-distance-mm", mm, 1e-3, depth_mm)?;
-            (Breakup { distance_m: 1e-3 * mm, sheet_speed_m_s: sheet }, BreakupSource::Stated)
-        }
-        None => (
-            Breakup::dombrowski_johns(measured.flow_rate_m3_s, fan_angle_rad, sheet, &air, &liquid),
-            BreakupSource::DombrowskiJohns,
-        ),
-    };
-    if breakup.distance_m >= measured.generation_depth_m {
-        return Err(Failure::Input(format!(
-            "the sheet breaks {:.1} mm from the orifice, not above the plane {:.1} mm below it where {} was measured: give --breakup-distance-mm",
-            1e3 * breakup.distance_m,
-            1e3 * measured.generation_depth_m,
-            a.file.display()
-        )));
-    }
-    let measuring = MeasuringAir { air, liquid, co_flow_m_s };
-    let calibrated =
-        dropcast::nozzle::calibrate(&measured, breakup, (fan_angle_rad, cd, source), &measuring);
-    let near = &calibrated.near_field;
-    let mut written = file.clone();
-    written.near_field = Some(NearFieldFile::new(near));
-    for (p, b) in written.points.iter_mut().zip(&near.births) {
-        p.birth = Some(BirthFile::new(b));
-    }
-    let comment = format!(
-        "Nozzle model `{}`, its droplets born where the sheet breaks up ({:.1} mm from the orifice, {}), calibrated by `dropcast nozzle calibrate` (dropcast {}) from {} so that, flown in the {co_flow_m_s} m/s co-flow it was measured in with the air the fan entrains, they cross its measuring plane as measured; see the calibration report.",
-        file.nozzle.name,
-        1e3 * near.breakup.distance_m,
-        near.breakup_source.name(),
-        env!("CARGO_PKG_VERSION"),
-        a.file.display()
-    );
-    let plane = measured.generation_depth_m;
-    let mut summary = String::new();
+    let calibration = Calibration::of(&file, &measured, &sheet, &a.file)?;
+    let mut said = String::new();
     dropcast::output::write_file(&a.out, &inputs, |staging| -> Result<(), Failure> {
-        dropcast::scene::write_nozzle_file(staging, &written, &comment)
-            .map_err(|e| Failure::Output(format!("{}: cannot write: {e}", a.out.display())))?;
-        let model = dropcast::scene::read_nozzle_file(staging).map_err(|e| {
-            Failure::Output(format!("the calibrated model does not read back: {e}"))
-        })?;
-        let jet = Some(&calibrated.jet);
-        let reproduced =
-            dropcast::fit::measuring_plane(&model, jet, &measuring, a.check_droplets, 1);
-        let in_plane =
-            dropcast::fit::measuring_plane(&measured, None, &measuring, a.check_droplets, 1);
-        let points_within = (reproduced.iter().zip(&in_plane))
+        write_model(staging, &a.out, &calibration.written, &calibration.comment)?;
+        let plane = calibration.reproduce_plane(
+            &read_back(staging, "calibrated")?,
+            &measured,
+            a.check_droplets,
+        );
+        dropcast::output::write_plane_report(report, &plane.report(&calibration))?;
+        said = plane.summary(&calibration);
+        Ok(())
+    })?;
+    say!("{said}; model in {}, report in {}", a.out.display(), a.report.display())
+}
+
+fn write_model(
+    staging: &Path,
+    out: &Path,
+    file: &dropcast::scene::NozzleFile,
+    comment: &str,
+) -> Result<(), Failure> {
+    dropcast::scene::write_nozzle_file(staging, file, comment)
+        .map_err(|e| Failure::Output(format!("{}: cannot write: {e}", out.display())))
+}
+
+fn read_back(staging: &Path, what: &str) -> Result<dropcast::nozzle::NozzleModel, Failure> {
+    dropcast::scene::read_nozzle_file(staging)
+        .map_err(|e| Failure::Output(format!("the {what} model does not read back: {e}")))
+}
+
+/// A calibration's settings, checked.
+struct Sheet {
+    fan_angle_rad: f64,
+    co_flow_m_s: f64,
+    discharge_coefficient: f64,
+    breakup_distance_mm: Option<f64>,
+}
+
+fn within(flag: &str, v: f64, lo: f64, hi: f64) -> Result<f64, Failure> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(Failure::Input(format!("--{flag} must lie within [{lo}, {hi}], got {v}")))
+    }
+}
+
+impl SheetArgs {
+    /// The sheet, when its angle and the measuring air are given (clap requires both
+    /// together).
+    fn checked(&self) -> Result<Option<Sheet>, Failure> {
+        let (Some(fan_angle_deg), Some(co_flow_m_s)) = (self.fan_angle_deg, self.co_flow_m_s)
+        else {
+            return Ok(None);
+        };
+        Ok(Some(Sheet {
+            fan_angle_rad: within("fan-angle-deg", fan_angle_deg, 1.0, 170.0)?.to_radians(),
+            co_flow_m_s: within("co-flow-m-s", co_flow_m_s, 0.0, 20.0)?,
+            discharge_coefficient: within(
+                "discharge-coefficient",
+                self.discharge_coefficient.unwrap_or(0.9),
+                0.1,
+                1.0,
+            )?,
+            breakup_distance_mm: self.breakup_distance_mm,
+        }))
+    }
+}
+
+/// A measured model given births on its sheet: the file to write, with what produced it.
+struct Calibration {
+    written: dropcast::scene::NozzleFile,
+    calibrated: dropcast::nozzle::Calibrated,
+    measuring: dropcast::nozzle::MeasuringAir,
+    /// The measuring plane's depth below the orifice, m.
+    plane_m: f64,
+    comment: String,
+}
+
+/// The measuring plane as a calibrated model reproduces it, against the measured model born
+/// in it, flown with the same draws.
+struct Plane {
+    reproduced: Vec<dropcast::fit::PlanePoint>,
+    in_plane: Vec<dropcast::fit::PlanePoint>,
+}
+
+impl Calibration {
+    /// Calibrates `measured` (as written in `file`, read from `source`) in the air `sheet`
+    /// names.
+    fn of(
+        file: &dropcast::scene::NozzleFile,
+        measured: &dropcast::nozzle::NozzleModel,
+        sheet: &Sheet,
+        source: &Path,
+    ) -> Result<Self, Failure> {
+        use dropcast::nozzle::{Breakup, BreakupSource, MeasuringAir};
+        use dropcast::scene::{BirthFile, NearFieldFile};
+        let (air, liquid) = (Air::default(), Liquid::default());
+        let cd = sheet.discharge_coefficient;
+        let speed = Breakup::sheet_speed_m_s(measured.pressure_pa, cd, &liquid);
+        let depth_mm = 1e3 * measured.generation_depth_m;
+        let (breakup, breakup_source) = match sheet.breakup_distance_mm {
+            Some(mm) => {
+                let mm = within("breakup-distance-mm", mm, 1e-3, depth_mm)?;
+                (Breakup { distance_m: 1e-3 * mm, sheet_speed_m_s: speed }, BreakupSource::Stated)
+            }
+            None => (
+                Breakup::dombrowski_johns(
+                    measured.flow_rate_m3_s,
+                    sheet.fan_angle_rad,
+                    speed,
+                    &air,
+                    &liquid,
+                ),
+                BreakupSource::DombrowskiJohns,
+            ),
+        };
+        if breakup.distance_m >= measured.generation_depth_m {
+            return Err(Failure::Input(format!(
+                "the sheet breaks {:.1} mm from the orifice, not above the plane {depth_mm:.1} mm below it where {} was measured: give --breakup-distance-mm",
+                1e3 * breakup.distance_m,
+                source.display()
+            )));
+        }
+        let measuring = MeasuringAir { air, liquid, co_flow_m_s: sheet.co_flow_m_s };
+        let calibrated = dropcast::nozzle::calibrate(
+            measured,
+            breakup,
+            (sheet.fan_angle_rad, cd, breakup_source),
+            &measuring,
+        );
+        let near = &calibrated.near_field;
+        let mut written = file.clone();
+        written.near_field = Some(NearFieldFile::new(near));
+        for (p, b) in written.points.iter_mut().zip(&near.births) {
+            p.birth = Some(BirthFile::new(b));
+        }
+        let comment = format!(
+            "Its droplets are born where the sheet breaks up ({:.1} mm from the orifice, {}), calibrated (dropcast {}) from {} so that, flown in the {} m/s co-flow it was measured in with the air the fan entrains, they cross its measuring plane as measured; see the calibration report.",
+            1e3 * near.breakup.distance_m,
+            near.breakup_source.name(),
+            env!("CARGO_PKG_VERSION"),
+            source.display(),
+            sheet.co_flow_m_s,
+        );
+        let plane_m = measured.generation_depth_m;
+        Ok(Self { written, calibrated, measuring, plane_m, comment })
+    }
+
+    fn reproduce_plane(
+        &self,
+        model: &dropcast::nozzle::NozzleModel,
+        measured: &dropcast::nozzle::NozzleModel,
+        droplets: usize,
+    ) -> Plane {
+        use dropcast::fit::measuring_plane;
+        let jet = Some(&self.calibrated.jet);
+        Plane {
+            reproduced: measuring_plane(model, jet, &self.measuring, droplets, 1),
+            in_plane: measuring_plane(measured, None, &self.measuring, droplets, 1),
+        }
+    }
+
+    fn jet_momentum_n(&self) -> f64 {
+        self.calibrated.jet.momentum_flux_n(self.plane_m)
+    }
+}
+
+impl Plane {
+    fn report<'a>(&'a self, c: &'a Calibration) -> dropcast::output::PlaneReport<'a> {
+        dropcast::output::PlaneReport {
+            near_field: &c.calibrated.near_field,
+            jet_momentum_n: c.jet_momentum_n(),
+            iterations: c.calibrated.iterations,
+            reproduced: &self.reproduced,
+            in_plane: &self.in_plane,
+        }
+    }
+
+    fn summary(&self, c: &Calibration) -> String {
+        use dropcast::output::{COUNTED, within_tolerance, worst_dv_difference};
+        let points_within = (self.reproduced.iter().zip(&self.in_plane))
             .filter(|(p, q)| worst_dv_difference(p, q) <= 0.03)
             .count();
-        let counted: Vec<_> =
-            reproduced.iter().flat_map(|p| &p.classes).filter(|c| c.droplets >= COUNTED).collect();
+        let counted: Vec<_> = (self.reproduced.iter().flat_map(|p| &p.classes))
+            .filter(|c| c.droplets >= COUNTED)
+            .collect();
         let classes_within = counted
             .iter()
             .filter(|c| within_tolerance(c.diameter_m, c.measured_m_s, c.reproduced_m_s))
             .count();
-        dropcast::output::write_plane_report(
-            report,
-            &PlaneReport {
-                near_field: near,
-                jet_momentum_n: calibrated.jet.momentum_flux_n(plane),
-                iterations: calibrated.iterations,
-                reproduced: &reproduced,
-                in_plane: &in_plane,
-            },
-        )?;
-        summary = format!(
-            "sheet breaks up {:.1} mm from the orifice ({}) at {:.1} m/s; births and jet settled in {} iterations (jet {:.3} N at the plane); DV10/DV50/DV90 within 3 % of the measured model's at {points_within} of {} points; mean speeds within 5 % (10 % below 100 um) in {classes_within} of {} classes of at least {COUNTED} droplets; model in {}, report in {}",
+        let near = &c.calibrated.near_field;
+        format!(
+            "sheet breaks up {:.1} mm from the orifice ({}) at {:.1} m/s; births and jet settled in {} iterations (jet {:.3} N at the plane); DV10/DV50/DV90 within 3 % of the measured model's at {points_within} of {} points; mean speeds within 5 % (10 % below 100 um) in {classes_within} of {} classes of at least {COUNTED} droplets",
             1e3 * near.breakup.distance_m,
             near.breakup_source.name(),
             near.breakup.sheet_speed_m_s,
-            calibrated.iterations,
-            calibrated.jet.momentum_flux_n(plane),
-            reproduced.len(),
+            c.calibrated.iterations,
+            c.jet_momentum_n(),
+            self.reproduced.len(),
             counted.len(),
-            a.out.display(),
-            a.report.display()
-        );
-        Ok(())
-    })?;
-    say!("{summary}")
+        )
+    }
 }
 
 fn plant(a: &PlantArgs) -> Result<(), Failure> {

@@ -17,8 +17,16 @@ fn dropcast(args: &[&str]) -> Output {
 /// `dropcast nozzle fit --csv` with fixed nozzle settings, writing `m.toml` and the report
 /// `r/` into `dir`.
 fn fit_csv(input: &Path, dir: &Path, name: &str) -> Output {
-    let (model, report) = (dir.join("m.toml"), dir.join("r"));
-    dropcast(&[
+    fit_csv_with(input, (&dir.join("m.toml"), &dir.join("r")), name, &[])
+}
+
+fn fit_csv_with(
+    input: &Path,
+    (model, report): (&Path, &Path),
+    name: &str,
+    more: &[&str],
+) -> Output {
+    let mut args = vec![
         "nozzle",
         "fit",
         "--csv",
@@ -35,7 +43,19 @@ fn fit_csv(input: &Path, dir: &Path, name: &str) -> Output {
         model.to_str().unwrap(),
         "--report",
         report.to_str().unwrap(),
-    ])
+    ];
+    args.extend_from_slice(more);
+    dropcast(&args)
+}
+
+/// The nozzle file without what `nozzle fit` writes from the sheet.
+fn without_near_field(path: &Path) -> dropcast::scene::NozzleFile {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut file: dropcast::scene::NozzleFile = toml::from_str(&text).unwrap();
+    file.nozzle.provenance.clear();
+    file.near_field = None;
+    file.points.iter_mut().for_each(|p| p.birth = None);
+    file
 }
 
 fn csv_rows(path: &Path) -> Vec<csv::StringRecord> {
@@ -79,17 +99,11 @@ fn the_shared_measurements_fit_and_reproduce_the_committed_model() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 
     // Everything but the provenance (which names the data folder) and the near field
-    // (`dropcast nozzle calibrate` adds it to the fit) matches the asset.
-    let strip = |p: &Path| {
-        let text = std::fs::read_to_string(p).unwrap();
-        let mut file: dropcast::scene::NozzleFile = toml::from_str(&text).unwrap();
-        file.nozzle.provenance.clear();
-        file.near_field = None;
-        file.points.iter_mut().for_each(|p| p.birth = None);
-        file
-    };
+    // (the README's command adds it with `--fan-angle-deg 110 --co-flow-m-s 0.9`, 40 s in
+    // release: tests/near_field.rs checks the shipped one) matches the asset.
     assert!(
-        strip(&model) == strip(&manifest().join("assets/nozzles/11003-3bar-fitted.toml")),
+        without_near_field(&model)
+            == without_near_field(&manifest().join("assets/nozzles/11003-3bar-fitted.toml")),
         "the committed fitted model is out of date"
     );
 
@@ -221,6 +235,41 @@ fn a_known_model_survives_a_round_trip_through_a_plain_csv() {
     }
     // The model reads back and runs.
     assert!(dropcast::scene::read_nozzle_file(&model).is_ok());
+
+    // Given the sheet, the same fit is calibrated: born where Dombrowski and Johns put the
+    // breakup, with the plane's report and figures beside the fit's.
+    let (sheeted, plane) = (dir.path().join("sheet.toml"), dir.path().join("plane"));
+    let sheet = ["--fan-angle-deg", "110", "--co-flow-m-s", "0", "--check-droplets", "3000"];
+    let out = fit_csv_with(&input, (&sheeted, &plane), "round trip", &sheet);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(without_near_field(&sheeted) == without_near_field(&model));
+    let calibrated = dropcast::scene::read_nozzle_file(&sheeted).unwrap();
+    let dropcast::nozzle::Origin::Sheet(near) = &calibrated.origin else {
+        panic!("no near field in {}", sheeted.display())
+    };
+    let (air, liquid) = (dropcast::physics::Air::default(), dropcast::physics::Liquid::default());
+    let speed = dropcast::nozzle::Breakup::sheet_speed_m_s(calibrated.pressure_pa, 0.9, &liquid);
+    let expected = dropcast::nozzle::Breakup::dombrowski_johns(
+        calibrated.flow_rate_m3_s,
+        110f64.to_radians(),
+        speed,
+        &air,
+        &liquid,
+    );
+    assert!((near.breakup.distance_m - expected.distance_m).abs() < 1e-7, "{near:?}");
+    for file in [
+        "fit_points.csv",
+        "fit_report.json",
+        "dv_across_fan.svg",
+        "plane_points.csv",
+        "plane_classes.csv",
+        "near_field.json",
+        "plane_dv.svg",
+        "plane_speeds.svg",
+    ] {
+        assert!(plane.join(file).is_file(), "{file}");
+    }
+    assert_eq!(csv_rows(&plane.join("plane_points.csv")).len(), 3);
 }
 
 #[test]

@@ -124,7 +124,8 @@ pub fn calibrate(
     // through the class's sensitivity.
     for round in 0..REFINEMENTS {
         let drawn = model.born_at(Origin::Sheet(near_field(&solved)));
-        let plane = class_speeds(&drawn, Some(&jet), measuring, REFINING_DROPLETS, round as u64);
+        let droplets = (REFINING_DROPLETS_PER_POINT * solved.len() as f64).round() as usize;
+        let plane = class_speeds(&drawn, Some(&jet), measuring, droplets, round as u64);
         let [slowest, fastest] = SPEED_RANGE.map(|f| f * breakup.sheet_speed_m_s);
         for (rows, classes) in solved.iter_mut().zip(&plane) {
             for (birth, class) in rows.iter_mut().zip(classes) {
@@ -139,10 +140,11 @@ pub fn calibrate(
     Calibrated { near_field: near_field(&solved), jet, iterations, change }
 }
 
-/// Rounds of [`calibrate`]'s correction through the whole spray, the droplets each draws,
-/// and the fewest droplets a class needs to be corrected.
+/// Rounds of [`calibrate`]'s correction through the whole spray, the droplets each draws per
+/// supporting point (200 000 for the 33 points of the shared data), and the fewest droplets
+/// a class needs to be corrected.
 const REFINEMENTS: usize = 2;
-const REFINING_DROPLETS: usize = 200_000;
+const REFINING_DROPLETS_PER_POINT: f64 = 200_000.0 / 33.0;
 const REFINING_LEAST: usize = 50;
 
 /// The births of solved classes, as a near field's tables.

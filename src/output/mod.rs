@@ -56,13 +56,18 @@ pub fn write_run(folder: OutputFolder, report: &Report) -> Result<(), OutputErro
 }
 
 /// Writes the report of a nozzle fit; `model` is the spectrum drawn from the fitted model,
-/// for comparison with the pooled measurements.
+/// for comparison with the pooled measurements, and `plane` the calibration's, when the fit
+/// was calibrated.
 pub fn write_fit_report(
     folder: OutputFolder,
     fit: &NozzleFit,
     model: &Spectrum,
+    plane: Option<&PlaneReport>,
 ) -> Result<(), OutputError> {
-    folder.write(|staging| fit_report::write(staging, fit, model))
+    folder.write(|staging| {
+        fit_report::write(staging, fit, model)?;
+        plane.map_or(Ok(()), |plane| plane_report::write(staging, plane))
+    })
 }
 
 pub use plane_report::{COUNTED, PlaneReport, within_tolerance, worst_dv_difference};

@@ -1,11 +1,15 @@
 //! The calibration's report: the measuring plane as the births on the sheet reproduce it,
 //! point by point and class by class, against the measured model.
 
+use super::plots::legend;
 use super::{OutputError, fail, write_csv};
 use crate::fit::PlanePoint;
 use crate::nozzle::NearField;
+use plotters::prelude::*;
 use serde::Serialize;
 use std::path::Path;
+
+type PlotResult = Result<(), Box<dyn std::error::Error>>;
 
 /// What `nozzle calibrate` found, for its report.
 pub struct PlaneReport<'a> {
@@ -132,7 +136,98 @@ pub fn write(dir: &Path, r: &PlaneReport) -> Result<(), OutputError> {
     write_csv(&dir.join("plane_classes.csv"), &classes)?;
     let path = dir.join("near_field.json");
     let json = serde_json::to_string_pretty(&summary).map_err(|e| fail(&path, e))?;
-    std::fs::write(&path, json + "\n").map_err(|e| fail(&path, e))
+    std::fs::write(&path, json + "\n").map_err(|e| fail(&path, e))?;
+    let plot = |name: &str, draw: &dyn Fn(&Path) -> PlotResult| {
+        let path = dir.join(name);
+        draw(&path).map_err(|e| fail(&path, e))
+    };
+    plot("plane_dv.svg", &|p| dv_across_plane(p, &points))?;
+    plot("plane_speeds.svg", &|p| speeds(p, &counted))
+}
+
+/// DV10, DV50, DV90 along the fan: the measured model born in its plane against the births
+/// on the sheet flown to it.
+fn dv_across_plane(path: &Path, points: &[PointRow]) -> PlotResult {
+    let root = SVGBackend::new(path, (900, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (y0, y1) = (points[0].y_mm - 25.0, points[points.len() - 1].y_mm + 25.0);
+    let top =
+        (points.iter()).map(|p| p.in_plane_dv90_um.max(p.reproduced_dv90_um)).fold(0.0, f64::max)
+            * 1.15;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "DV10, DV50, DV90 at the measuring plane: measured model (dots), born on the sheet (lines)",
+            ("sans-serif", 18),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(y0..y1, 0.0..top)?;
+    chart.configure_mesh().x_desc("position along the fan, mm").y_desc("diameter, um").draw()?;
+    type Dv = fn(&PointRow) -> [f64; 2];
+    let series: [(&str, RGBColor, Dv); 3] = [
+        ("DV10", BLUE, |p| [p.in_plane_dv10_um, p.reproduced_dv10_um]),
+        ("DV50", RED, |p| [p.in_plane_dv50_um, p.reproduced_dv50_um]),
+        ("DV90", RGBColor(0, 140, 0), |p| [p.in_plane_dv90_um, p.reproduced_dv90_um]),
+    ];
+    for (label, color, dv) in series {
+        let line = points.iter().map(|p| (p.y_mm, dv(p)[1]));
+        chart
+            .draw_series(LineSeries::new(line, color.stroke_width(2)))?
+            .label(format!("{label} born on the sheet"))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+        let dots = points.iter().map(|p| Circle::new((p.y_mm, dv(p)[0]), 3, color.filled()));
+        chart.draw_series(dots)?;
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperMiddle)?;
+    root.present()?;
+    Ok(())
+}
+
+/// Every counted class's mean speed, reproduced against measured, with the tolerance band.
+fn speeds(path: &Path, classes: &[&ClassRow]) -> PlotResult {
+    let root = SVGBackend::new(path, (760, 700)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let top = (classes.iter())
+        .map(|c| c.measured_speed_m_s.max(c.reproduced_speed_m_s))
+        .fold(1.0, f64::max)
+        * 1.08;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Mean speed per class at the plane ({COUNTED} droplets or more)"),
+            ("sans-serif", 18),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..top, 0.0..top)?;
+    chart
+        .configure_mesh()
+        .x_desc("measured, m/s")
+        .y_desc("born on the sheet and flown, m/s")
+        .draw()?;
+    let grey = RGBColor(150, 150, 150);
+    for factor in [0.95, 1.0, 1.05] {
+        let style = if factor == 1.0 { BLACK.stroke_width(1) } else { grey.stroke_width(1) };
+        chart.draw_series(LineSeries::new([(0.0, 0.0), (top, factor * top)], style))?;
+    }
+    let within = |c: &&&ClassRow| {
+        within_tolerance(1e-6 * c.diameter_um, c.measured_speed_m_s, c.reproduced_speed_m_s)
+    };
+    for (label, color, inside) in
+        [("within 5 % (10 % below 100 um)", BLUE, true), ("outside", RED, false)]
+    {
+        let dots = (classes.iter()).filter(|c| within(c) == inside).map(|c| {
+            Circle::new((c.measured_speed_m_s, c.reproduced_speed_m_s), 3, color.filled())
+        });
+        chart
+            .draw_series(dots)?
+            .label(label)
+            .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+    root.present()?;
+    Ok(())
 }
 
 /// The largest relative difference of a point's DV10, DV50, DV90 from the in-plane births'.

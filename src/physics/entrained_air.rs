@@ -38,6 +38,9 @@ pub struct FanJet {
     strength: Vec<f64>,
     /// When the jet's front reaches each distance after the nozzle opens, s.
     front_s: Vec<f64>,
+    /// tan of the first and last angle: the fan's edges as slopes |y| / -z, so that a point
+    /// outside them is found without an arc tangent (a boom's 40 jets share one plane).
+    edge_slopes: [f64; 2],
 }
 
 impl FanJet {
@@ -56,8 +59,22 @@ impl FanJet {
         let momentum_n_per_rad: Vec<f64> = momentum.iter().flatten().map(|g| g.max(0.0)).collect();
         let c = 0.75 * JET_SPREAD / air_density_kg_m3;
         let strength: Vec<f64> = momentum_n_per_rad.iter().map(|g| (c * g).sqrt()).collect();
-        let mut jet =
-            Self { angles_rad, distances_m, momentum_n_per_rad, strength, front_s: Vec::new() };
+        let slope = |psi: f64| {
+            if psi.abs() < std::f64::consts::FRAC_PI_2 {
+                psi.tan()
+            } else {
+                psi.signum() * f64::INFINITY
+            }
+        };
+        let edge_slopes = [slope(angles_rad[0]), slope(angles_rad[angles_rad.len() - 1])];
+        let mut jet = Self {
+            angles_rad,
+            distances_m,
+            momentum_n_per_rad,
+            strength,
+            front_s: Vec::new(),
+            edge_slopes,
+        };
         // The front travels at the centre line's speed where the fan is strongest.
         let n = jet.distances_m.len();
         let fastest = |k: usize| {
@@ -117,7 +134,10 @@ impl FanJet {
             return Vec3::ZERO;
         }
         let across = JET_SPREAD * p.x / s;
-        if across.abs() >= ACROSS_REACH {
+        if across.abs() >= ACROSS_REACH
+            || p.y <= self.edge_slopes[0] * -p.z
+            || p.y >= self.edge_slopes[1] * -p.z
+        {
             return Vec3::ZERO;
         }
         let psi = p.y.atan2(-p.z);
