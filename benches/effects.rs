@@ -1,7 +1,8 @@
 //! What each of the air's effects costs when a scene names it: `cargo bench --bench
 //! effects`. divan prints droplets/s of whole runs of `scenes/drift-nozzle.toml` (one
 //! nozzle in a turbulent surface layer at 20 C and 50 %) with the effects it lists edited:
-//! gravity and drag alone, then with evaporation, turbulence, or both.
+//! gravity and drag alone, then with evaporation, turbulence, or both, and all four with
+//! the air the fan entrains.
 
 use dropcast::scene::read_scene;
 use dropcast::spray::simulate;
@@ -11,11 +12,12 @@ fn main() {
     divan::main();
 }
 
-const EFFECTS: [&str; 4] = [
+const EFFECTS: [&str; 5] = [
     "gravity, drag",
     "gravity, drag, evaporation",
     "gravity, drag, turbulence",
     "gravity, drag, turbulence, evaporation",
+    "gravity, drag, turbulence, evaporation, entrained_air",
 ];
 
 #[divan::bench(args = EFFECTS, sample_count = 5)]
