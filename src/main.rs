@@ -1610,7 +1610,7 @@ fn nozzle_fit(a: &FitArgs) -> Result<(), Failure> {
         let Some(sheet) = &sheet else {
             return Ok(dropcast::output::write_fit_report(report, &fit, &spectrum, None)?);
         };
-        let calibration = Calibration::of(&fit.file, &measured, sheet, &a.out)?;
+        let calibration = Calibration::of(&fit.file, &measured, sheet, &source)?;
         let comment = format!("{fitted}\n{}", calibration.comment);
         write_model(staging, &a.out, &calibration.written, &comment)?;
         let plane = calibration.reproduce_plane(
@@ -1644,7 +1644,7 @@ fn nozzle_calibrate(a: &CalibrateArgs) -> Result<(), Failure> {
     let (file, measured) = dropcast::scene::read_nozzle_file_as_written(&a.file)
         .map_err(|e| Failure::Input(e.to_string()))?;
     let measured = measured.born_at(Origin::Plane);
-    let calibration = Calibration::of(&file, &measured, &sheet, &a.file)?;
+    let calibration = Calibration::of(&file, &measured, &sheet, &a.file.display().to_string())?;
     let mut said = String::new();
     dropcast::output::write_file(&a.out, &inputs, |staging| -> Result<(), Failure> {
         write_model(staging, &a.out, &calibration.written, &calibration.comment)?;
@@ -1731,13 +1731,13 @@ struct Plane {
 }
 
 impl Calibration {
-    /// Calibrates `measured` (as written in `file`, read from `source`) in the air `sheet`
-    /// names.
+    /// Calibrates `measured` (as written in `file`, measured in `source`) in the air
+    /// `sheet` names.
     fn of(
         file: &dropcast::scene::NozzleFile,
         measured: &dropcast::nozzle::NozzleModel,
         sheet: &Sheet,
-        source: &Path,
+        source: &str,
     ) -> Result<Self, Failure> {
         use dropcast::nozzle::{Breakup, BreakupSource, MeasuringAir};
         use dropcast::scene::{BirthFile, NearFieldFile};
@@ -1763,9 +1763,8 @@ impl Calibration {
         };
         if breakup.distance_m >= measured.generation_depth_m {
             return Err(Failure::Input(format!(
-                "the sheet breaks {:.1} mm from the orifice, not above the plane {depth_mm:.1} mm below it where {} was measured: give --breakup-distance-mm",
+                "the sheet breaks {:.1} mm from the orifice, not above the plane {depth_mm:.1} mm below it where {source} was measured: give --breakup-distance-mm",
                 1e3 * breakup.distance_m,
-                source.display()
             )));
         }
         let measuring = MeasuringAir { air, liquid, co_flow_m_s: sheet.co_flow_m_s };
@@ -1786,7 +1785,7 @@ impl Calibration {
             1e3 * near.breakup.distance_m,
             near.breakup_source.name(),
             env!("CARGO_PKG_VERSION"),
-            source.display(),
+            source,
             sheet.co_flow_m_s,
         );
         let plane_m = measured.generation_depth_m;
