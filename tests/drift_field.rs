@@ -341,3 +341,22 @@ fn a_drift_trial_in_shards_that_read_its_weights_is_the_single_run() {
     run(&["run".as_ref(), path.as_ref(), "--out".as_ref(), single.as_ref()]);
     common::same_outputs(&single, &merged, "a drift trial's shards with its weights");
 }
+
+#[test]
+fn superposition_with_the_fans_jets_is_flagged() {
+    let dir = tempfile::tempdir().unwrap();
+    let check = |name: &str, text: &str| {
+        let path = write(dir.path(), name, text);
+        let o = dropcast().args(["check".as_ref(), path.as_os_str()]).output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let jets = scene_text("drift-boom.toml");
+    assert!(jets.contains("\"entrained_air\"]"));
+    let flagged = "superposition\" with entrained_air";
+    assert!(check("jets.toml", &jets).contains(flagged));
+    let direct = jets.replace("method = \"superposition\"", "method = \"direct\"");
+    assert!(!check("direct.toml", &direct).contains(flagged));
+    let calm = jets.replace(", \"entrained_air\"]", "]");
+    assert!(!check("calm.toml", &calm).contains(flagged));
+}

@@ -212,6 +212,11 @@ fn field_warnings(warnings: &mut Vec<String>, scene: &Scene, field: &super::Fiel
             "the wind at the boom blows {angle:.0} deg from +X, more than {LARGEST_WIND_ANGLE_DEG} deg off the normal to the field's edge: the drift curve is still read along +X"
         ));
     }
+    if field.method == super::FieldMethod::Superposition && scene.jets.is_some() {
+        warnings.push(
+            "field.method = \"superposition\" with entrained_air: the flown nozzle sprays in its own jet, not in its neighbours' too, so drift comes out higher than the whole boom's (README, \"Field drift trials\"); method = \"direct\" flies every nozzle in every jet".to_string(),
+        );
+    }
 }
 
 /// Warnings about the models of one canopy: sizes no crop has, a model lying on its side,
