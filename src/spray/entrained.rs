@@ -106,7 +106,7 @@ impl<'w> Jets<'w> {
                 let drift = back.transpose() * (relative - relative.dot(axis) * axis);
                 let here = j.into_nozzle * local;
                 // The air at `p` left the orifice tau(s*) ago, s* its distance along the jet
-                // before it was carried: two fixed-point steps from s, which overestimates it.
+                // before it was carried: two fixed-point steps, from s (an overestimate).
                 let first = here - drift * j.jet.front_time_s(s);
                 let travelled = j.jet.front_time_s(first.length());
                 if t < j.window_s[0] + travelled || t > j.window_s[1] + travelled {
