@@ -126,7 +126,7 @@ const MIN_PER_CLASS: usize = 12;
 pub fn fit_nozzle(points: &[MeasuredPoint], settings: &FitSettings) -> NozzleFit {
     let fits: Vec<PointFit> = points.par_iter().map(|p| fit_point(p, settings)).collect();
     let ys: Vec<f64> = fits.iter().map(|f| f.position_m[1]).collect();
-    let spacing = median_spacing(&ys);
+    let spacing = crate::nozzle::median_spacing_m(&ys).unwrap_or(0.0);
     let outermost = ys.iter().fold(0.0f64, |m, y| m.max(y.abs()));
     let y_max_m = settings.y_max_m.unwrap_or(outermost + spacing);
     let total_flux: f64 = fits.iter().map(|f| f.number_flux).sum();
@@ -172,12 +172,6 @@ pub fn fit_nozzle(points: &[MeasuredPoint], settings: &FitSettings) -> NozzleFit
         pooled,
         dv_tolerance: settings.dv_tolerance,
     }
-}
-
-fn median_spacing(ys: &[f64]) -> f64 {
-    let mut gaps: Vec<f64> = ys.windows(2).map(|w| w[1] - w[0]).filter(|g| *g > 0.0).collect();
-    gaps.sort_by(f64::total_cmp);
-    gaps.get(gaps.len() / 2).copied().unwrap_or(0.0)
 }
 
 /// Every droplet of every point weighted by the liquid volume it carries through the plane

@@ -284,10 +284,7 @@ pub fn crossings(
 /// points' median spacing (everything, for one point), m.
 pub fn point_reach_m(model: &NozzleModel) -> f64 {
     let ys: Vec<f64> = model.points.iter().map(|p| p.position_m[1]).collect();
-    let mut gaps: Vec<f64> =
-        ys.windows(2).map(|w| (w[1] - w[0]).abs()).filter(|g| *g > 0.0).collect();
-    gaps.sort_by(f64::total_cmp);
-    gaps.get(gaps.len() / 2).map_or(f64::INFINITY, |g| 0.5 * g)
+    super::median_spacing_m(&ys).map_or(f64::INFINITY, |g| 0.5 * g)
 }
 
 /// Per point, per class of its speed table, the mean speed of `droplets` drawn by number

@@ -21,6 +21,15 @@ use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use std::sync::OnceLock;
 
+/// The median distance between neighbouring supporting points along the fan, m (`ys` their
+/// positions in order); none for a single point.
+pub fn median_spacing_m(ys: &[f64]) -> Option<f64> {
+    let mut gaps: Vec<f64> =
+        ys.windows(2).map(|w| (w[1] - w[0]).abs()).filter(|g| *g > 0.0).collect();
+    gaps.sort_by(f64::total_cmp);
+    gaps.get(gaps.len() / 2).copied()
+}
+
 /// Mean and standard deviation of a normal quantity as a function of droplet diameter,
 /// tabulated at increasing diameters and interpolated linearly (held constant beyond).
 #[derive(Clone, Debug, PartialEq)]

@@ -232,37 +232,17 @@ fn cumulative_panels(path: &Path, points: &[PointFit], range: [f64; 2]) -> PlotR
 }
 
 fn dv_across_fan(path: &Path, points: &[PointFit]) -> PlotResult {
-    let root = SVGBackend::new(path, (900, 520)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let ys: Vec<f64> = points.iter().map(|p| 1e3 * p.position_m[1]).collect();
-    let (y0, y1) = (ys[0] - 25.0, ys[ys.len() - 1] + 25.0);
-    let top = points.iter().flat_map(|p| p.counted.best.dv_m).fold(0.0, f64::max) * 1.15e6;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "DV10, DV50, DV90 across the fan: instrument (dots) and fit (lines)",
-            ("sans-serif", 18),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(y0..y1, 0.0..top)?;
-    chart.configure_mesh().x_desc("position along the fan, mm").y_desc("diameter, um").draw()?;
-    for (k, (label, color)) in
-        [("DV10", BLUE), ("DV50", RED), ("DV90", RGBColor(0, 140, 0))].into_iter().enumerate()
-    {
-        let fit = points.iter().map(|p| (1e3 * p.position_m[1], 1e6 * p.counted.best.dv_m[k]));
-        chart
-            .draw_series(LineSeries::new(fit, color.stroke_width(2)))?
-            .label(format!("{label} fit"))
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
-        let inst = points
-            .iter()
-            .filter_map(|p| p.instrument_dv_m.map(|d| (1e3 * p.position_m[1], 1e6 * d[k])));
-        chart.draw_series(inst.map(|c| Circle::new(c, 3, color.filled())))?;
-    }
-    legend(&mut chart, SeriesLabelPosition::UpperMiddle)?;
-    root.present()?;
-    Ok(())
+    let um = |dv: [f64; 3]| dv.map(|d| 1e6 * d);
+    let y = |p: &PointFit| 1e3 * p.position_m[1];
+    let fit: Vec<_> = points.iter().map(|p| (y(p), um(p.counted.best.dv_m))).collect();
+    let inst: Vec<_> =
+        points.iter().filter_map(|p| p.instrument_dv_m.map(|d| (y(p), um(d)))).collect();
+    super::plots::dv_along_fan(
+        path,
+        "DV10, DV50, DV90 across the fan: instrument (dots) and fit (lines)",
+        ("fit", &fit),
+        &inst,
+    )
 }
 
 fn speed_vs_diameter(path: &Path, points: &[PointFit]) -> PlotResult {

@@ -148,40 +148,18 @@ pub fn write(dir: &Path, r: &PlaneReport) -> Result<(), OutputError> {
 /// DV10, DV50, DV90 along the fan: the measured model born in its plane against the births
 /// on the sheet flown to it.
 fn dv_across_plane(path: &Path, points: &[PointRow]) -> PlotResult {
-    let root = SVGBackend::new(path, (900, 520)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let (y0, y1) = (points[0].y_mm - 25.0, points[points.len() - 1].y_mm + 25.0);
-    let top =
-        (points.iter()).map(|p| p.in_plane_dv90_um.max(p.reproduced_dv90_um)).fold(0.0, f64::max)
-            * 1.15;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "DV10, DV50, DV90 at the measuring plane: measured model (dots), born on the sheet (lines)",
-            ("sans-serif", 18),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(y0..y1, 0.0..top)?;
-    chart.configure_mesh().x_desc("position along the fan, mm").y_desc("diameter, um").draw()?;
-    type Dv = fn(&PointRow) -> [f64; 2];
-    let series: [(&str, RGBColor, Dv); 3] = [
-        ("DV10", BLUE, |p| [p.in_plane_dv10_um, p.reproduced_dv10_um]),
-        ("DV50", RED, |p| [p.in_plane_dv50_um, p.reproduced_dv50_um]),
-        ("DV90", RGBColor(0, 140, 0), |p| [p.in_plane_dv90_um, p.reproduced_dv90_um]),
-    ];
-    for (label, color, dv) in series {
-        let line = points.iter().map(|p| (p.y_mm, dv(p)[1]));
-        chart
-            .draw_series(LineSeries::new(line, color.stroke_width(2)))?
-            .label(format!("{label} born on the sheet"))
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
-        let dots = points.iter().map(|p| Circle::new((p.y_mm, dv(p)[0]), 3, color.filled()));
-        chart.draw_series(dots)?;
-    }
-    legend(&mut chart, SeriesLabelPosition::UpperMiddle)?;
-    root.present()?;
-    Ok(())
+    let sheet: Vec<_> = (points.iter())
+        .map(|p| (p.y_mm, [p.reproduced_dv10_um, p.reproduced_dv50_um, p.reproduced_dv90_um]))
+        .collect();
+    let plane: Vec<_> = (points.iter())
+        .map(|p| (p.y_mm, [p.in_plane_dv10_um, p.in_plane_dv50_um, p.in_plane_dv90_um]))
+        .collect();
+    super::plots::dv_along_fan(
+        path,
+        "DV10, DV50, DV90 at the measuring plane: measured model (dots), born on the sheet (lines)",
+        ("born on the sheet", &sheet),
+        &plane,
+    )
 }
 
 /// Every counted class's mean speed, reproduced against measured, with the tolerance band.

@@ -33,6 +33,43 @@ where
 pub(super) const PALETTE: [RGBColor; 5] =
     [BLUE, RED, RGBColor(0, 140, 0), MAGENTA, RGBColor(200, 120, 0)];
 
+/// DV10, DV50 and DV90 along the fan, um, at positions in mm: `lines` (named by `line_name`)
+/// against `dots`, one colour per percentile.
+pub(super) fn dv_along_fan(
+    path: &Path,
+    caption: &str,
+    (line_name, lines): (&str, &[(f64, [f64; 3])]),
+    dots: &[(f64, [f64; 3])],
+) -> PlotResult {
+    let root = SVGBackend::new(path, (900, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (y0, y1) = (lines[0].0 - 25.0, lines[lines.len() - 1].0 + 25.0);
+    let top = lines.iter().flat_map(|(_, dv)| *dv).fold(0.0, f64::max) * 1.15;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(caption, ("sans-serif", 18))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(y0..y1, 0.0..top)?;
+    chart.configure_mesh().x_desc("position along the fan, mm").y_desc("diameter, um").draw()?;
+    for (k, (label, color)) in
+        [("DV10", BLUE), ("DV50", RED), ("DV90", RGBColor(0, 140, 0))].into_iter().enumerate()
+    {
+        chart
+            .draw_series(LineSeries::new(
+                lines.iter().map(|(y, dv)| (*y, dv[k])),
+                color.stroke_width(2),
+            ))?
+            .label(format!("{label} {line_name}"))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+        chart
+            .draw_series(dots.iter().map(|(y, dv)| Circle::new((*y, dv[k]), 3, color.filled())))?;
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperMiddle)?;
+    root.present()?;
+    Ok(())
+}
+
 /// Deposit per gutter across the fan, as the step line a patternator shows.
 pub fn transverse(path: &Path, profile: &TransverseProfile, scene: &str) -> PlotResult {
     let root = SVGBackend::new(path, (900, 520)).into_drawing_area();
