@@ -104,9 +104,7 @@ pub fn calibrate(
             .collect();
         let given = classes.momentum(model, breakup, measuring, air, &solved);
         let next = classes.jet(model, breakup, &given, measuring.air, jet.as_ref());
-        let plane = model.generation_depth_m;
-        let before = jet.as_ref().map_or(0.0, |j| j.momentum_flux_n(plane));
-        change = (next.momentum_flux_n(plane) - before).abs() / next.momentum_flux_n(plane);
+        change = moved_at_plane(model, &next, jet.as_ref());
         jet = Some(next);
     }
     let jet = jet.expect("at least one iteration");
@@ -203,15 +201,21 @@ pub fn induced_jet(
         let air_now = FanAir::new(co_flow_m_s, jet.as_ref());
         let given = classes.momentum(model, near.breakup, &measuring, air_now, &solved);
         let next = classes.jet(model, near.breakup, &given, air, jet.as_ref());
-        let plane = model.generation_depth_m;
-        let before = jet.as_ref().map_or(0.0, |j| j.momentum_flux_n(plane));
-        let change = (next.momentum_flux_n(plane) - before).abs() / next.momentum_flux_n(plane);
+        let change = moved_at_plane(model, &next, jet.as_ref());
         jet = Some(next);
         if change < CONVERGED {
             break;
         }
     }
     jet
+}
+
+/// How much an iteration moved the jet's momentum at the measuring plane, relative to the
+/// new jet's: the fixed point's measure of convergence.
+fn moved_at_plane(model: &NozzleModel, next: &FanJet, previous: Option<&FanJet>) -> f64 {
+    let plane = model.generation_depth_m;
+    let before = previous.map_or(0.0, |j| j.momentum_flux_n(plane));
+    (next.momentum_flux_n(plane) - before).abs() / next.momentum_flux_n(plane)
 }
 
 /// Where and how fast a droplet born in `start` (nozzle frame) crosses the plane `depth_m`
