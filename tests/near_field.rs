@@ -46,17 +46,17 @@ fn births_on_the_sheet_reproduce_the_measuring_plane() {
     let measured = dropcast::fit::measuring_plane(&in_plane, None, &tunnel, DRAWN, 1);
     for (p, q) in reproduced.iter().zip(&measured) {
         // DV50 and DV90 within 3 % (item 2) wherever at least 2000 droplets drawn by volume
-        // cross (|y| up to 250 mm here; `nozzle calibrate` draws 300 000 and holds it at
-        // every point), so that sampling is not the difference; DV10 is reported, not held: births
-        // on the sheet put up to 12 % fewer fines beside the fan's centre (`nozzle
-        // calibrate`'s plane_points.csv).
+        // cross (|y| up to 250 mm here), so that sampling is not the difference. DV10 within
+        // 6 %: item 2 asks 3 %, which 17 of these 18 points meet; at 254 mm it is 5 % fine,
+        // where the fines beside it that should land farther out cannot (README, "The near
+        // field").
         if q.droplets < 2000 {
             continue;
         }
-        for k in [1, 2] {
+        for (k, tolerance) in [(0, 0.06), (1, 0.03), (2, 0.03)] {
             let off = p.dv_m[k] / q.dv_m[k] - 1.0;
             assert!(
-                off.abs() <= 0.03,
+                off.abs() <= tolerance,
                 "y {} mm: DV{} {:+.1} %",
                 1e3 * p.position_m[1],
                 [10, 50, 90][k],

@@ -101,7 +101,13 @@ pub struct SpectrumFit {
     /// DV10, DV50, DV90 (m) of the weighted sample, computed as the instrument computes
     /// them where its size classes are known.
     pub sample_dv_m: [f64; 3],
+    /// Their standard errors as a sample of this size has them, m: the spread of the same
+    /// percentiles over [`RESAMPLES`] bootstrap resamples of the point's droplets.
+    pub sample_dv_se_m: [f64; 3],
 }
+
+/// Bootstrap resamples behind a sample's standard errors: enough for them to within 5 %.
+pub const RESAMPLES: usize = 400;
 
 /// The fitted model as a nozzle file, with the per-point details.
 pub struct NozzleFit {
@@ -251,14 +257,45 @@ fn fit_spectrum(
     let sample = WeightedSample { diameters_m: &diameters, weights: &weights, range_m };
     let candidates = fit_families(&sample);
     let measured = Spectrum::new(diameters.iter().copied().zip(weights.iter().copied()).collect());
-    let sample_dv_m = match &point.report {
-        Some(report) => binned_volume_percentiles(&diameters, &weights, &report.classes),
-        None => DV.map(|p| measured.dv(p)),
+    let percentiles = |diameters: &[f64], weights: &[f64]| match &point.report {
+        Some(report) => binned_volume_percentiles(diameters, weights, &report.classes),
+        None => {
+            let sample =
+                Spectrum::new(diameters.iter().copied().zip(weights.iter().copied()).collect());
+            DV.map(|p| sample.dv(p))
+        }
     };
+    let sample_dv_m = percentiles(&diameters, &weights);
+    let sample_dv_se_m = bootstrap_se(&diameters, &volume, percentiles);
     let best = choose_family(&candidates, sample_dv_m, settings.dv_tolerance)
         .expect("the log-normal fit always converges on a non-empty sample")
         .clone();
-    SpectrumFit { best, candidates, measured, sample_dv_m }
+    SpectrumFit { best, candidates, measured, sample_dv_m, sample_dv_se_m }
+}
+
+/// The standard errors of `percentiles` of droplets with `diameters` and `volumes`, by
+/// resampling the droplets with replacement (seeded: a fit is reproducible).
+fn bootstrap_se(
+    diameters: &[f64],
+    volumes: &[f64],
+    percentiles: impl Fn(&[f64], &[f64]) -> [f64; 3],
+) -> [f64; 3] {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(diameters.len() as u64);
+    let n = diameters.len();
+    let draws: Vec<[f64; 3]> = (0..RESAMPLES)
+        .map(|_| {
+            let picked: Vec<usize> = (0..n).map(|_| rng.random_range(0..n)).collect();
+            let total: f64 = picked.iter().map(|&i| volumes[i]).sum();
+            let d: Vec<f64> = picked.iter().map(|&i| diameters[i]).collect();
+            let w: Vec<f64> = picked.iter().map(|&i| volumes[i] / total).collect();
+            percentiles(&d, &w)
+        })
+        .collect();
+    std::array::from_fn(|k| {
+        let mean = draws.iter().map(|p| p[k]).sum::<f64>() / RESAMPLES as f64;
+        (draws.iter().map(|p| (p[k] - mean).powi(2)).sum::<f64>() / (RESAMPLES - 1) as f64).sqrt()
+    })
 }
 
 /// The criterion that picks a point's family: of the candidates whose DV10, DV50 and DV90
@@ -358,6 +395,28 @@ impl PointFit {
 mod tests {
     use super::*;
     use crate::nozzle::Family;
+
+    #[test]
+    fn bootstrap_errors_shrink_as_the_root_of_the_sample() {
+        // Droplets spread evenly over 100-300 um: the standard error of a percentile goes
+        // as 1/sqrt(n), so four times the droplets halve it; 400 resamples leave each
+        // error about 4 % uncertain, hence the band of 20 %.
+        let sample = |n: usize| -> Vec<f64> {
+            (0..n).map(|i| 100e-6 + 200e-6 * (i as f64 + 0.5) / n as f64).collect()
+        };
+        let se = |d: &[f64]| {
+            let v: Vec<f64> = d.iter().map(|d| d.powi(3)).collect();
+            bootstrap_se(d, &v, |d, w| {
+                let s = Spectrum::new(d.iter().copied().zip(w.iter().copied()).collect());
+                DV.map(|p| s.dv(p))
+            })
+        };
+        let (small, large) = (se(&sample(300)), se(&sample(1200)));
+        for k in 0..3 {
+            let ratio = small[k] / large[k];
+            assert!((1.6..2.4).contains(&ratio), "DV{}: {ratio}", [10, 50, 90][k]);
+        }
+    }
 
     #[test]
     fn binned_percentiles_interpolate_within_a_class() {

@@ -14,6 +14,11 @@
 //! class carry) makes a [`FanJet`], the droplets are solved again in it, until the jet's
 //! momentum at the plane changes by less than 0.5 %. Two-way in the mean: the droplets give
 //! the air what they lose, and lose less in the air they set moving.
+//!
+//! A representative droplet is one of many: its class's droplets are born faster and slower,
+//! and a slow fine is bent in by the air far more than a fast one is carried out. So the
+//! whole spray is then drawn and flown to the plane, and each class's birth speed and tilt
+//! are corrected by what its droplets still miss there, in speed and in place.
 
 use super::{Breakup, BreakupSource, DiameterTable};
 use super::{Draw, NearField, NozzleModel, Origin, SheetBirth};
@@ -84,6 +89,7 @@ pub fn calibrate(
                     sd_m_s: 0.0,
                     offset_rad: 0.0,
                     sensitivity: 1.0,
+                    lever_m: 0.0,
                 })
                 .collect()
         })
@@ -98,7 +104,7 @@ pub fn calibrate(
             .map(|j| {
                 classes.rows[j]
                     .iter()
-                    .map(|row| solve_row(model, breakup, measuring, air, j, row))
+                    .map(|row| solve_row(Course { model, breakup, measuring, air }, j, row))
                     .collect()
             })
             .collect();
@@ -117,20 +123,29 @@ pub fn calibrate(
         births: births(&classes, solved),
     };
     // What the representative droplets cannot see: the blend of two points' births, their
-    // spread in speed, the neighbours of a class. Each round draws the whole spray, flies it
-    // to the plane, and moves each class's birth speed by what its class still misses there,
-    // through the class's sensitivity.
+    // spread in speed (a slow fine is bent in by the co-flow far more than a fast one is
+    // carried out), the neighbours of a class. Each round draws the whole spray, flies it to
+    // the plane, and moves each class's birth speed by what its class still misses in speed
+    // there, and its tilt by how far the droplets drawn for its point land beside it.
     for round in 0..REFINEMENTS {
         let drawn = model.born_at(Origin::Sheet(near_field(&solved)));
         let droplets = (REFINING_DROPLETS_PER_POINT * solved.len() as f64).round() as usize;
-        let plane = class_speeds(&drawn, Some(&jet), measuring, droplets, round as u64);
+        let seed = round as u64;
+        let plane = class_speeds(&drawn, Some(&jet), measuring, droplets, seed);
+        let aimed = aim_misses(&drawn, &jet, measuring, droplets, seed + REFINEMENTS as u64);
         let [slowest, fastest] = SPEED_RANGE.map(|f| f * breakup.sheet_speed_m_s);
-        for (rows, classes) in solved.iter_mut().zip(&plane) {
-            for (birth, class) in rows.iter_mut().zip(classes) {
+        for (j, rows) in solved.iter_mut().enumerate() {
+            let [lo, hi] = offset_range(model, j);
+            for ((birth, class), aimed) in rows.iter_mut().zip(&plane[j]).zip(&aimed[j]) {
                 if class.droplets >= REFINING_LEAST {
                     let miss = class.measured_m_s - class.reproduced_m_s;
                     let moved = birth.speed_m_s + miss / birth.sensitivity.max(0.2);
                     birth.speed_m_s = moved.clamp(slowest, fastest);
+                }
+                if aimed.droplets >= REFINING_LEAST && birth.lever_m > LEAST_LEVER_M {
+                    let turn =
+                        (-aimed.outward_m / birth.lever_m).clamp(-LARGEST_TURN, LARGEST_TURN);
+                    birth.offset_rad = (birth.offset_rad + turn).clamp(lo, hi);
                 }
             }
         }
@@ -141,9 +156,59 @@ pub fn calibrate(
 /// Rounds of [`calibrate`]'s correction through the whole spray, the droplets each draws per
 /// supporting point (200 000 for the 33 points of the shared data), and the fewest droplets
 /// a class needs to be corrected.
-const REFINEMENTS: usize = 2;
+const REFINEMENTS: usize = 3;
 const REFINING_DROPLETS_PER_POINT: f64 = 200_000.0 / 33.0;
 const REFINING_LEAST: usize = 50;
+/// A round turns a class's birth ray by at most this, rad, and not at all where a turn
+/// hardly moves the crossing (less than this many metres per radian).
+const LARGEST_TURN: f64 = 0.1;
+const LEAST_LEVER_M: f64 = 1e-3;
+
+/// How far beside their point the droplets drawn for one class of it cross the plane.
+#[derive(Clone, Copy, Debug, Default)]
+struct AimMiss {
+    droplets: usize,
+    /// Mean distance outward (away from the fan's centre) from the place drawn for, m.
+    outward_m: f64,
+}
+
+/// Per point, per class of its speed table: where `droplets` drawn by number for the point
+/// (nearest it) and flown to the plane cross it, against where they were drawn for.
+fn aim_misses(
+    model: &NozzleModel,
+    jet: &FanJet,
+    measuring: &MeasuringAir,
+    droplets: usize,
+    seed: u64,
+) -> Vec<Vec<AimMiss>> {
+    let key = Stream::key_of(seed);
+    let depth = model.generation_depth_m;
+    let landed: Vec<(usize, f64, f64)> = (0..droplets)
+        .into_par_iter()
+        .filter_map(|i| {
+            let mut rng = Stream::new(key, i as u64);
+            let (x, y, _, _) = model.draw_place(&mut rng.clone(), Draw::ByNumber);
+            let (b, _) = model.sample_by(&mut rng, Draw::ByNumber);
+            let start = State { position: b.position, velocity: b.velocity };
+            let a = fly_to_plane(measuring, Some(jet), b.diameter_m, start, depth)?;
+            let outward = (a.position.y - y) * y.signum();
+            Some((model.nearest_two(x, y)[0].0, b.diameter_m, outward))
+        })
+        .collect();
+    let mut misses: Vec<Vec<AimMiss>> =
+        model.points.iter().map(|p| vec![AimMiss::default(); p.speed.rows().len()]).collect();
+    for (j, d, outward) in landed {
+        let rows = model.points[j].speed.rows();
+        let i = (0..rows.len()).find(|&i| d < class_edges(rows, i)[1]).unwrap_or(rows.len() - 1);
+        let m = &mut misses[j][i];
+        m.droplets += 1;
+        m.outward_m += outward;
+    }
+    for m in misses.iter_mut().flatten() {
+        m.outward_m /= m.droplets.max(1) as f64;
+    }
+    misses
+}
 
 /// The births of solved classes, as a near field's tables.
 fn births(classes: &Classes, solved: &[Vec<RowBirth>]) -> Vec<SheetBirth> {
@@ -192,6 +257,7 @@ pub fn induced_jet(
                     sd_m_s: 0.0,
                     offset_rad: b.ray_offset.at(r.diameter_m, 0.0),
                     sensitivity: 1.0,
+                    lever_m: 0.0,
                 })
                 .collect()
         })
@@ -376,6 +442,8 @@ struct RowBirth {
     offset_rad: f64,
     /// How much the arrival speed changes per unit of birth speed.
     sensitivity: f64,
+    /// How far outward the crossing moves per radian of tilt, m.
+    lever_m: f64,
 }
 
 /// Places drawn to share the flow among the points.
@@ -578,49 +646,80 @@ fn birth_state(
     State { position: direction * breakup.distance_m, velocity: direction * speed_m_s }
 }
 
+/// Where a droplet of `diameter_m` born toward `place` at `speed_m_s` on a ray tilted by
+/// `offset_rad` crosses the measuring plane.
+fn arrival(
+    course: Course,
+    place: [f64; 2],
+    diameter_m: f64,
+    (speed_m_s, offset_rad): (f64, f64),
+) -> Option<Arrival> {
+    let Course { model, breakup, measuring, air } = course;
+    let s = birth_state(model, breakup, place, speed_m_s, offset_rad);
+    fly(measuring, air, diameter_m, s, Until::Plane(model.generation_depth_m)).arrival
+}
+
+/// What a calibration flight from the sheet to the measuring plane flies through.
+#[derive(Clone, Copy)]
+struct Course<'a> {
+    model: &'a NozzleModel,
+    breakup: Breakup,
+    measuring: &'a MeasuringAir,
+    air: FanAir<'a>,
+}
+
+/// The tilt of the birth ray, off the straight ray through point `j`, that brings a droplet
+/// of `diameter_m` born at `speed_m_s` to the point.
+fn aim(course: Course, j: usize, diameter_m: f64, speed_m_s: f64) -> f64 {
+    let place = representative_place(course.model, j);
+    let target_r = place[0].hypot(place[1]);
+    let miss = |o: f64| {
+        arrival(course, place, diameter_m, (speed_m_s, o))
+            .map_or(f64::NAN, |a| a.position.x.hypot(a.position.y) - target_r)
+    };
+    let [lo, hi] = offset_range(course.model, j);
+    root(miss, lo, hi, AIM_TOLERANCE_M)
+}
+
+/// The tilts searched for point `j`'s births: from the fan's axis to 1.4 rad off it, rad.
+fn offset_range(model: &NozzleModel, j: usize) -> [f64; 2] {
+    let place = representative_place(model, j);
+    let geometric = (place[0].hypot(place[1]) / model.generation_depth_m).atan();
+    [-geometric, (1.4 - geometric).max(0.0)]
+}
+
 /// Solves one class's birth: for a birth speed, the tilt of the ray that brings the droplet
 /// to its point; the birth speed whose droplet, so aimed, arrives at the measured speed;
-/// then the spread.
-fn solve_row(
-    model: &NozzleModel,
-    breakup: Breakup,
-    measuring: &MeasuringAir,
-    air: FanAir,
-    j: usize,
-    class: &Class,
-) -> RowBirth {
-    let depth = model.generation_depth_m;
-    let place = representative_place(model, j);
-    let target_r = place[0].hypot(place[1]);
-    let arrive = |speed: f64, offset: f64| {
-        let s = birth_state(model, breakup, place, speed, offset);
-        fly(measuring, air, class.diameter_m, s, Until::Plane(depth)).arrival
-    };
+/// then the spread, and how far a change of tilt moves the arrival.
+fn solve_row(course: Course, j: usize, class: &Class) -> RowBirth {
+    let place = representative_place(course.model, j);
+    let d = class.diameter_m;
+    let arrive = |speed: f64, offset: f64| arrival(course, place, d, (speed, offset));
     let in_image = |a: &Arrival| a.velocity.y.hypot(a.velocity.z);
-    let geometric = (target_r / depth).atan();
-    let aim = |speed: f64| {
-        let miss = |o: f64| {
-            arrive(speed, o).map_or(f64::NAN, |a| a.position.x.hypot(a.position.y) - target_r)
-        };
-        root(miss, -geometric, (1.4 - geometric).max(0.0), AIM_TOLERANCE_M)
-    };
-    let sheet = breakup.sheet_speed_m_s;
+    let sheet = course.breakup.sheet_speed_m_s;
     let [slowest, fastest] = SPEED_RANGE.map(|f| f * sheet);
     let slow = |v: f64| {
-        let offset = aim(v);
+        let offset = aim(course, j, d, v);
         arrive(v, offset).map_or(f64::NAN, |a| in_image(&a) - class.speed_m_s)
     };
     let speed = root(slow, slowest, fastest, SPEED_TOLERANCE_M_S);
-    let offset = aim(speed);
+    let offset = aim(course, j, d, speed);
     // The measured spread carried back through the arrival's sensitivity to the birth speed
     // (where the air has erased the birth speed, no wider than a third of it).
-    let dv = 0.02 * speed;
-    let sensitivity = match (arrive(speed + dv, offset), arrive(speed, offset)) {
-        (Some(a), Some(b)) => (in_image(&a) - in_image(&b)) / dv,
+    let (dv, tilt) = (0.02 * speed, 0.01);
+    let (moved, tilted, here) =
+        (arrive(speed + dv, offset), arrive(speed, offset + tilt), arrive(speed, offset));
+    let sensitivity = match (moved, &here) {
+        (Some(a), Some(b)) => (in_image(&a) - in_image(b)) / dv,
+        _ => 0.0,
+    };
+    let radius = |a: &Arrival| a.position.x.hypot(a.position.y);
+    let lever_m = match (tilted, &here) {
+        (Some(a), Some(b)) => (radius(&a) - radius(b)) / tilt,
         _ => 0.0,
     };
     let sd_m_s = (class.sd_m_s / sensitivity.max(1e-3)).min(speed / 3.0);
-    RowBirth { speed_m_s: speed, sd_m_s, offset_rad: offset, sensitivity }
+    RowBirth { speed_m_s: speed, sd_m_s, offset_rad: offset, sensitivity, lever_m }
 }
 
 /// Where point `j`'s representative droplets cross the plane: at the point, one standard
