@@ -199,8 +199,7 @@ fn aim_misses(
         model.points.iter().map(|p| vec![AimMiss::default(); p.speed.rows().len()]).collect();
     for (j, d, outward) in landed {
         let rows = model.points[j].speed.rows();
-        let i = (0..rows.len()).find(|&i| d < class_edges(rows, i)[1]).unwrap_or(rows.len() - 1);
-        let m = &mut misses[j][i];
+        let m = &mut misses[j][class_of(rows, d)];
         m.droplets += 1;
         m.outward_m += outward;
     }
@@ -397,6 +396,11 @@ pub fn class_speeds(
         .collect()
 }
 
+/// The class of a speed table that diameter `d` falls in (see [`class_edges`]).
+fn class_of(rows: &[[f64; 3]], d: f64) -> usize {
+    (0..rows.len()).find(|&i| d < class_edges(rows, i)[1]).unwrap_or(rows.len() - 1)
+}
+
 /// A speed table's class `i` as diameters: between the geometric midpoints to its
 /// neighbours, the outer classes as wide on their open side.
 fn class_edges(rows: &[[f64; 3]], i: usize) -> [f64; 2] {
@@ -469,10 +473,7 @@ impl Classes {
                 let mut v = vec![0.0; rows.len()];
                 for k in 0..QUANTILES {
                     let d = p.diameter.quantile((k as f64 + 0.5) / QUANTILES as f64);
-                    let i = (0..rows.len())
-                        .find(|&i| d < class_edges(rows, i)[1])
-                        .unwrap_or(rows.len() - 1);
-                    v[i] += d * d * d;
+                    v[class_of(rows, d)] += d * d * d;
                 }
                 v
             })
