@@ -12,8 +12,8 @@ use crate::Vec3;
 use crate::report::{DropletRow, FilmRow, GroundCell};
 use crate::scene::Scene;
 use crate::spray::{
-    Birth, Books, OrganBook, Outcome, Rebounds, SpectrumClass, Tally, TriangleDeposit, Volume,
-    VolumeSquared,
+    Birth, BookLayout, Books, OrganBook, Outcome, Rebounds, SpectrumClass, Tally, TriangleDeposit,
+    Volume, VolumeSquared,
 };
 use std::mem::size_of;
 
@@ -109,7 +109,7 @@ impl Footprint {
         // The books' distributions alone: a layout without triangles, organs, ground map,
         // field or deposition over time, whose sizes follow from the layout without
         // allocating them (an estimate must never take what it estimates).
-        let layout = scene.book_layout_sized(0, 0);
+        let layout = BookLayout::sized(scene, 0, 0);
         let bare = crate::spray::BookLayout {
             ground_map: None,
             drift: None,

@@ -9,11 +9,12 @@ use dropcast::output::{ClaimError, OutputError, OutputFolder, RunIdentity, RunWe
 use dropcast::physics::{
     Air, DragLaw, Effects, Liquid, STANDARD_GRAVITY_M_S2, Terms, WindField, terminal_velocity,
 };
+use dropcast::scene::Accuracy;
 use dropcast::scene::{
     LARGEST_DIAMETER_UM, MAX_COORDINATE_M, MAX_WIND_SPEED_M_S, Scene, Setting, motion_warnings,
     nozzle_leaving_domain, read_scene_with, survey,
 };
-use dropcast::spray::{self, Accuracy, Birth, Fate, Volume};
+use dropcast::spray::{self, Birth, Fate, Volume};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -1417,7 +1418,7 @@ fn trace(a: &TraceArgs) -> Result<(), Failure> {
         max_step_s,
         max_steps: a.max_steps,
         integrator: dropcast::physics::Integrator::Exponential,
-        collision: dropcast::spray::Collision::Ray,
+        collision: dropcast::scene::Collision::Ray,
     };
     let wind = Vec3::new(wind, 0.0, 0.0);
     let outcome = spray::fly_one(&terms, wind, &world, &accuracy, (&birth, 0), end_time_s);

@@ -15,10 +15,8 @@ use crate::physics::{
     wet_bulb_depression_k,
 };
 use crate::report::{TransverseProfile, organ_volumes_ul};
-use crate::scene::Scene;
-use crate::spray::{
-    Accuracy, Birth, Books, Collision, Fate, Volume, fly_one, simulate, sphere_volume_m3,
-};
+use crate::scene::{Accuracy, Collision, Scene};
+use crate::spray::{Birth, Books, Fate, Volume, fly_one, simulate, sphere_volume_m3};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;

@@ -5,7 +5,8 @@ use dropcast::geometry::{
     Aabb, Canopy, Crossing, ModelOrgan, Placement, PlantModel, Target, TargetShape, World,
 };
 use dropcast::physics::{Air, Effects, Liquid, STANDARD_GRAVITY_M_S2, Terms};
-use dropcast::spray::{Accuracy, Birth, Fate, Outcome, Volume};
+use dropcast::scene::Accuracy;
+use dropcast::spray::{Birth, Fate, Outcome, Volume};
 use std::sync::Arc;
 
 const LOOSEST: Accuracy = Accuracy {
@@ -13,7 +14,7 @@ const LOOSEST: Accuracy = Accuracy {
     max_step_s: Accuracy::LONGEST_STEP_S,
     max_steps: 10_000_000,
     integrator: dropcast::physics::Integrator::Exponential,
-    collision: dropcast::spray::Collision::Ray,
+    collision: dropcast::scene::Collision::Ray,
 };
 
 /// Flies a droplet under drag (and gravity if asked) in a uniform wind at the loosest accuracy.

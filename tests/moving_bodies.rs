@@ -5,7 +5,8 @@
 use dropcast::Vec3;
 use dropcast::geometry::{Aabb, Placement, Target, TargetShape, Track, World};
 use dropcast::physics::{Air, Effects, Integrator, Liquid, Terms};
-use dropcast::spray::{Accuracy, Birth, Collision, Fate, Volume, fly_one};
+use dropcast::scene::{Accuracy, Collision};
+use dropcast::spray::{Birth, Fate, Volume, fly_one};
 use parry3d_f64::math::Pose;
 
 /// A plate at rest, or carried along `track` (m/s) for a minute.

@@ -11,7 +11,8 @@ use dropcast::physics::{
     Air, Effects, Integrator, Liquid, SurfaceLayer, Terms, VON_KARMAN, WindField,
 };
 use dropcast::scene::read_scene;
-use dropcast::spray::{Accuracy, Birth, Collision, Fate, Volume, fly_one, simulate};
+use dropcast::scene::{Accuracy, Collision};
+use dropcast::spray::{Birth, Fate, Volume, fly_one, simulate};
 
 fn layer() -> SurfaceLayer {
     SurfaceLayer {

@@ -2,6 +2,8 @@
 //! grey and by colour-blind readers), by linear interpolation between eleven of its stops,
 //! on a linear or a logarithmic scale, and a grey for no deposit.
 
+use crate::scene::ScaleKind;
+
 const STOPS: [[u8; 3]; 11] = [
     [68, 1, 84],
     [72, 36, 117],
@@ -41,16 +43,6 @@ const LINEAR_TOP_PERCENTILE: f64 = 95.0;
 /// show more decades legibly, and at least one, so that equal values still make a scale and
 /// the bar holds a power of ten.
 const LOG_BOTTOM: (f64, f64) = (1e-3, 0.1);
-
-/// How values map onto the colour map.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ScaleKind {
-    /// Equal colour steps for equal differences, from zero up.
-    Linear,
-    /// Equal colour steps for equal ratios: shows light deposits beside heavy ones.
-    Log,
-}
 
 /// The colour scale of a deposit map, written into leaves.json.
 #[derive(Clone, Copy, Debug, serde::Serialize)]

@@ -15,7 +15,6 @@ mod sweep_report;
 mod top_view;
 mod vtu;
 
-pub use colour::ScaleKind;
 pub use folder::{ClaimError, MARKER, OutputFolder, claim_file, write_file};
 pub use shard::{
     BOOKS_FILE, RunIdentity, RunWeights, ShardBooks, ShardError, ShardManifest, WEIGHTS_FILE,

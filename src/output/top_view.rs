@@ -4,8 +4,9 @@
 //! here and embedded as a PNG (plotters' own bitmap element writes a non-standard
 //! `data:png` URI).
 
-use super::colour::{Scale, ScaleKind, viridis};
+use super::colour::{Scale, viridis};
 use crate::Vec3;
+use crate::scene::ScaleKind;
 use base64::Engine;
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};

@@ -33,7 +33,7 @@ pub use transverse::{Gutter, TransverseProfile};
 pub use wind::WindRow;
 
 use crate::geometry::World;
-use crate::scene::Scene;
+use crate::scene::{GENERATION, Scene};
 use crate::spray::{ArrivalBook, Books, Tally};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -194,7 +194,7 @@ pub struct Report {
     /// files nor a canopy's views need them.
     pub films: Vec<Film>,
     /// How the top view of a canopy's deposit maps values to colours.
-    pub top_view_scale: crate::output::ScaleKind,
+    pub top_view_scale: crate::scene::ScaleKind,
     /// Every droplet's birth and fate, when the scene asks for droplets.csv.
     pub droplets: Option<Vec<DropletRow>>,
     /// The ground's deposit, when the scene collects it.
@@ -227,8 +227,6 @@ impl Report {
         self.summary.drift.as_ref()?.reduction.as_ref()
     }
 }
-
-pub const GENERATION: &str = "generation";
 
 /// Equivalent film thickness (um) and deposit (uL/cm2) of `volume_m3` spread over `area_m2`.
 pub fn film(volume_m3: f64, area_m2: f64) -> (f64, f64) {

@@ -3,6 +3,7 @@
 //! Only this module knows the scene and nozzle file formats; everything downstream works on
 //! [`Scene`], whose values are already checked (finite, in range, inside the domain).
 
+mod accuracy;
 mod air_file;
 mod bodies_file;
 mod canopy_file;
@@ -16,6 +17,7 @@ mod scene_file;
 mod settings;
 mod survey;
 
+pub use accuracy::{Accuracy, Collision};
 pub use air_file::MAX_WIND_SPEED_M_S;
 pub use error::{MAX_COORDINATE_M, SceneError};
 pub use impacts_file::{Impacts, Surface};
@@ -26,7 +28,7 @@ pub use nozzle_file::{
 };
 pub use obj_file::{ObjOptions, UpAxis, read_obj};
 pub use plant_table::{default_tables, read_plant_table};
-pub use scene_file::read_scene;
+pub use scene_file::{GENERATION, ScaleKind, read_scene};
 pub use settings::Setting;
 pub use survey::{CanopySurvey, Survey, motion_warnings, nozzle_leaving_domain, survey};
 
@@ -35,11 +37,7 @@ use crate::bodies::Motion;
 use crate::geometry::Curtains;
 use crate::geometry::{Aabb, Placement, Target, Track, World};
 use crate::nozzle::Nozzle;
-use crate::output::ScaleKind;
 use crate::physics::{Air, Effects, Evaporation, Liquid, Terms, Turbulence, WindField};
-use crate::spray::{
-    Accuracy, BookLayout, DepositionLayout, DriftLayout, FilmCapacity, SurfaceImpacts,
-};
 use parry3d_f64::math::Pose;
 use std::ops::RangeInclusive;
 use std::path::PathBuf;
@@ -407,40 +405,6 @@ impl Scene {
         self.nozzles.iter().map(|n| n.model.largest_diameter_m()).fold(0.0, f64::max)
     }
 
-    /// What the run's books hold, in this scene's world.
-    pub fn book_layout(&self, world: &World) -> BookLayout {
-        self.book_layout_sized(world.film_count(), world.organs().len())
-    }
-
-    /// The books' layout for a world of `triangles` film books in `organs` organs.
-    pub(crate) fn book_layout_sized(&self, triangles: usize, organs: usize) -> BookLayout {
-        BookLayout {
-            targets: self.targets.len(),
-            triangles,
-            organs,
-            largest_diameter_m: self.largest_diameter_m(),
-            end_time_s: self.end_time_s,
-            transverse: self.transverse.clone(),
-            spread_factor: self.spread_factor,
-            keep_droplets: self.keep_droplets,
-            deposition: self.deposition.as_ref().map(|d| DepositionLayout {
-                interval_s: d.interval_s,
-                intervals: (self.end_time_s / d.interval_s).ceil() as usize,
-                regions: d.regions.iter().map(|r| [r.min_m, r.max_m]).collect(),
-            }),
-            ground_map: self.ground_map.clone(),
-            drift: self.field.as_ref().map(|f| DriftLayout {
-                x0_m: self.domain.min.x,
-                bin_m: Field::LINE_BIN_M,
-                bins: (self.domain.size().x / Field::LINE_BIN_M).ceil() as usize,
-                masts: f.masts_m.len(),
-                bands: f.mast_bands as usize,
-            }),
-            impacts: self.impacts.judged,
-            droplets: self.droplets,
-        }
-    }
-
     pub fn impacts(&self) -> &Impacts {
         &self.impacts
     }
@@ -448,41 +412,10 @@ impl Scene {
     /// The surface of every organ of `world`, and of every target (its own name's, for a
     /// target without organs); `None` where none matches, which reading the scene refuses
     /// when impacts are judged.
-    fn surfaces_in(&self, world: &World) -> (Vec<Option<usize>>, Vec<Option<usize>>) {
+    pub(crate) fn surfaces_in(&self, world: &World) -> (Vec<Option<usize>>, Vec<Option<usize>>) {
         let organs = world.organs().iter().map(|o| self.impacts.surface_of(&o.organ.name));
         let targets = self.targets.iter().map(|t| self.impacts.surface_of(&t.name));
         (organs.collect(), targets.collect())
-    }
-
-    /// The impact model the scene asks for, when it judges impacts.
-    pub fn impact_model(&self, world: &World) -> Option<SurfaceImpacts> {
-        if !self.impacts.judged {
-            return None;
-        }
-        let (organs, targets) = self.surfaces_in(world);
-        // A target with organs never asks for its own surface.
-        let index = |s: Option<usize>| s.unwrap_or(0) as u32;
-        let wetting: Vec<_> = self.impacts.surfaces.iter().map(|s| s.wetting).collect();
-        Some(SurfaceImpacts::new(
-            self.liquid,
-            &wetting,
-            targets.into_iter().map(index).collect(),
-            organs.into_iter().map(index).collect(),
-        ))
-    }
-
-    /// How much film each surface holds, when one holds only so much.
-    pub fn film_capacity(&self, world: &World) -> Option<FilmCapacity> {
-        if !self.impacts.runs_off() {
-            return None;
-        }
-        let (organs, targets) = self.surfaces_in(world);
-        let capacity =
-            |s: Option<usize>| s.map_or(f64::INFINITY, |s| self.impacts.surfaces[s].capacity_m);
-        Some(FilmCapacity {
-            organs_m: organs.into_iter().map(capacity).collect(),
-            targets_m: targets.into_iter().map(capacity).collect(),
-        })
     }
 
     pub fn name(&self) -> &str {

@@ -9,13 +9,12 @@ use super::error::{Bounds, Check, MAX_COORDINATE_M, SetBy, either, exactly, metr
 use super::field_file::{self, FieldFile};
 use super::impacts_file::{self, ImpactsFile};
 use super::nozzle_file::{check_held, diameter_range, l_min_to_m3_s, read_nozzle_file, read_text};
+use super::{Accuracy, Collision};
 use super::{Deposition, GroundMap, GroundRegion, Scene, SceneError, Transverse};
 use crate::Vec3;
 use crate::geometry::{Aabb, Placement, Target, TargetShape};
 use crate::nozzle::{FamilyKind, Measure, Nozzle, NozzleModel, Origin, Parametric};
-use crate::output::ScaleKind;
 use crate::physics::{Air, Effects, Integrator, Liquid};
-use crate::spray::{Accuracy, Collision};
 use parry3d_f64::math::Pose;
 use serde::Deserialize;
 use std::path::Path;
@@ -252,6 +251,20 @@ where
 {
     exactly(d).map(Some)
 }
+
+/// How deposit values map onto the colour map of the top view (`[outputs]
+/// top_view_scale`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScaleKind {
+    /// Equal colour steps for equal differences, from zero up.
+    Linear,
+    /// Equal colour steps for equal ratios: shows light deposits beside heavy ones.
+    Log,
+}
+
+/// The name of the spectrum of the droplets as born, which no target may take.
+pub const GENERATION: &str = "generation";
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -845,7 +858,7 @@ pub(super) fn target_name(name: &str) -> Result<(), String> {
             "`{name}` cannot name output files: use 1 to 64 letters, digits, `-`, `_` or `.`, not starting with `.`"
         ));
     }
-    if name == crate::report::GENERATION {
+    if name == GENERATION {
         return Err(format!("`{name}` is reserved for the generation plane's spectrum"));
     }
     Ok(())

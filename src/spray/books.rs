@@ -10,7 +10,7 @@
 use super::{Birth, Fate, Impact, ImpactOutcome, Outcome, Parcel, sphere_volume_m3};
 use crate::geometry::{CurtainCrossing, NO_ORGAN, World};
 use crate::physics::Regime;
-use crate::scene::{GroundMap, Transverse};
+use crate::scene::{Field, GroundMap, Scene, Transverse};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::marker::PhantomData;
 use std::ops::{Add, AddAssign};
@@ -775,6 +775,43 @@ pub struct BookLayout {
     pub impacts: bool,
     /// Droplets the run flies.
     pub droplets: usize,
+}
+
+impl BookLayout {
+    /// What the books of a run of `scene` hold, in its world.
+    pub fn of(scene: &Scene, world: &World) -> Self {
+        Self::sized(scene, world.film_count(), world.organs().len())
+    }
+
+    /// The books' layout for `scene` in a world of `triangles` film books in `organs`
+    /// organs.
+    pub(crate) fn sized(scene: &Scene, triangles: usize, organs: usize) -> Self {
+        Self {
+            targets: scene.targets.len(),
+            triangles,
+            organs,
+            largest_diameter_m: scene.largest_diameter_m(),
+            end_time_s: scene.end_time_s,
+            transverse: scene.transverse.clone(),
+            spread_factor: scene.spread_factor,
+            keep_droplets: scene.keep_droplets,
+            deposition: scene.deposition.as_ref().map(|d| DepositionLayout {
+                interval_s: d.interval_s,
+                intervals: (scene.end_time_s / d.interval_s).ceil() as usize,
+                regions: d.regions.iter().map(|r| [r.min_m, r.max_m]).collect(),
+            }),
+            ground_map: scene.ground_map.clone(),
+            drift: scene.field.as_ref().map(|f| DriftLayout {
+                x0_m: scene.domain.min.x,
+                bin_m: Field::LINE_BIN_M,
+                bins: (scene.domain.size().x / Field::LINE_BIN_M).ceil() as usize,
+                masts: f.masts_m.len(),
+                bands: f.mast_bands as usize,
+            }),
+            impacts: scene.impacts.judged,
+            droplets: scene.droplets,
+        }
+    }
 }
 
 /// The liquid as the droplets met their fates, and what evaporated on the way. The other

@@ -10,43 +10,10 @@ use super::{Birth, Fate, Outcome, Parcel, Volume};
 use crate::Vec3;
 use crate::geometry::{Contact, Crossing, CurtainCrossing, World};
 use crate::physics::{
-    Advance, Droplet, Frozen, Integrator, Lane, Motion, Regime, SHATTER_RETAINED, State, Stepped,
-    Stepper, Term, Wind,
+    Advance, Droplet, Frozen, Lane, Motion, Regime, SHATTER_RETAINED, State, Stepped, Stepper,
+    Term, Wind,
 };
-
-/// How accurately flights are integrated.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Accuracy {
-    /// Position error allowed per step, m.
-    pub tolerance_m: f64,
-    /// Longest step, s: bounds the chord a step's segment cuts from the curved path.
-    pub max_step_s: f64,
-    /// Steps after which a droplet is stopped and booked as airborne (counted as stopped).
-    pub max_steps: u32,
-    /// The scheme; fixed-step ones (Euler, RK4) take steps of `max_step_s`.
-    pub integrator: Integrator,
-    pub collision: Collision,
-}
-
-/// How a droplet meets surfaces: by its centre's path (a ray per step), or by its sphere
-/// swept along it, which touches a surface up to one radius earlier.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Collision {
-    Ray,
-    Sphere,
-}
-
-impl Accuracy {
-    /// The loosest tolerance and longest step a scene may ask for.
-    pub const LOOSEST_TOLERANCE_M: f64 = 1e-2;
-    pub const TIGHTEST_TOLERANCE_M: f64 = 1e-12;
-    pub const LONGEST_STEP_S: f64 = 1.0;
-    /// The shortest longest step: shorter ones buy no accuracy the tolerance does not.
-    pub const SHORTEST_MAX_STEP_S: f64 = 1e-6;
-    /// Steps before a droplet is stopped, unless a scene says otherwise.
-    pub const DEFAULT_MAX_STEPS: u32 = 1_000_000;
-}
+use crate::scene::{Accuracy, Collision};
 
 /// A droplet faster than this has left physics behind: only a diverging scheme gets there.
 const DIVERGED_SPEED_M_S: f64 = 1e3;
@@ -710,7 +677,7 @@ mod tests {
     use super::*;
     use crate::geometry::{Aabb, Placement, Target, TargetShape};
     use crate::physics::testing::{droplet, still_air};
-    use crate::physics::{DormandPrince, Exponential, State, SuSp, UniformWind};
+    use crate::physics::{DormandPrince, Exponential, Integrator, State, SuSp, UniformWind};
     use crate::spray::{EverythingStays, Volume};
 
     fn birth(position: Vec3, velocity: Vec3, diameter_m: f64) -> Birth {

@@ -7,8 +7,9 @@
 //! with the wettability of the surface it met.
 
 use crate::Vec3;
-use crate::geometry::{Contact, NO_ORGAN};
+use crate::geometry::{Contact, NO_ORGAN, World};
 use crate::physics::{ImpactGroups, Liquid, Regime, Wetting, regime};
+use crate::scene::Scene;
 
 /// A droplet meeting a surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -92,6 +93,23 @@ pub struct SurfaceImpacts {
 }
 
 impl SurfaceImpacts {
+    /// The impact model `scene` asks for in `world`, when it judges impacts.
+    pub fn of(scene: &Scene, world: &World) -> Option<Self> {
+        if !scene.impacts.judged {
+            return None;
+        }
+        let (organs, targets) = scene.surfaces_in(world);
+        // A target with organs never asks for its own surface.
+        let index = |s: Option<usize>| s.unwrap_or(0) as u32;
+        let wetting: Vec<_> = scene.impacts.surfaces.iter().map(|s| s.wetting).collect();
+        Some(Self::new(
+            scene.liquid,
+            &wetting,
+            targets.into_iter().map(index).collect(),
+            organs.into_iter().map(index).collect(),
+        ))
+    }
+
     /// `target_surface` and `organ_surface` index into `wetting`, one for every target and
     /// every organ of the world.
     pub fn new(

@@ -20,7 +20,7 @@ pub use books::{
     OrganBook, Rebounds, RegimeKind, RunoffBook, SpectrumBook, SpectrumClass, StainArea, Tally,
     TransverseBook, TriangleDeposit, Unit, Volume, VolumeSquared, Work,
 };
-pub use flight::{Accuracy, Collision, Course, Flight, Hit, Ledger, Step};
+pub use flight::{Course, Flight, Hit, Ledger, Step};
 pub use impact::{EverythingStays, Impact, ImpactModel, ImpactOutcome, SurfaceImpacts};
 pub use runoff::FilmCapacity;
 
@@ -30,7 +30,7 @@ use crate::physics::{
     DormandPrince, Droplet, ExplicitEuler, Exponential, Integrator, Motion, Rk4, State, Stepper,
     Stream, Term, Terms, Wind, WindField, WithTerms,
 };
-use crate::scene::Scene;
+use crate::scene::{Accuracy, Scene};
 use rand::SeedableRng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -225,7 +225,7 @@ pub fn fly(
     let births = Births::new(scene, world, simulated);
     let all = FlyAll { scene, world, births: &births, shard, progress };
     let accuracy = &scene.accuracy;
-    let surfaces = scene.impact_model(world);
+    let surfaces = SurfaceImpacts::of(scene, world);
     let impacts: &dyn ImpactModel = match &surfaces {
         Some(model) => model,
         None => &EverythingStays,
@@ -239,7 +239,7 @@ pub fn fly(
 /// What happens once every droplet has landed, on the books of all of them: films beyond
 /// what a surface holds run off.
 pub fn settle(scene: &Scene, world: &World, mut books: Books) -> Books {
-    if let Some(holding) = scene.film_capacity(world) {
+    if let Some(holding) = FilmCapacity::of(scene, world) {
         runoff::run_off(&mut books, world, &holding, scene.end_time_s);
     }
     books
@@ -360,7 +360,7 @@ impl Flights for FlyAll<'_> {
             course.fly_all(droplets.map(|i| self.births.birth(i)), &mut ledger);
         };
         let blocks: Vec<_> = self.shard.blocks(self.births.len()).collect();
-        in_blocks(&self.scene.book_layout(self.world), &blocks, &fly_block, self.progress)
+        in_blocks(&BookLayout::of(self.scene, self.world), &blocks, &fly_block, self.progress)
             .in_droplet_order()
     }
 }

@@ -7,6 +7,7 @@
 use super::books::{Books, RunoffBook, Volume};
 use crate::Vec3;
 use crate::geometry::{Crossing, NO_ORGAN, World};
+use crate::scene::Scene;
 use std::ops::Range;
 
 /// The most film each surface holds, m (volume over one side's area): per organ, and per
@@ -15,6 +16,22 @@ use std::ops::Range;
 pub struct FilmCapacity {
     pub organs_m: Vec<f64>,
     pub targets_m: Vec<f64>,
+}
+
+impl FilmCapacity {
+    /// How much film each surface of `scene` holds in `world`, when one holds only so much.
+    pub fn of(scene: &Scene, world: &World) -> Option<Self> {
+        if !scene.impacts.runs_off() {
+            return None;
+        }
+        let (organs, targets) = scene.surfaces_in(world);
+        let capacity =
+            |s: Option<usize>| s.map_or(f64::INFINITY, |s| scene.impacts.surfaces[s].capacity_m);
+        Some(Self {
+            organs_m: organs.into_iter().map(capacity).collect(),
+            targets_m: targets.into_iter().map(capacity).collect(),
+        })
+    }
 }
 
 /// A surface that runs off as one: an organ, or a target without organs.

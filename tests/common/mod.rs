@@ -5,7 +5,8 @@
 use dropcast::Vec3;
 use dropcast::geometry::{Aabb, World};
 use dropcast::physics::Integrator;
-use dropcast::spray::{Accuracy, Birth, Collision, Volume};
+use dropcast::scene::{Accuracy, Collision};
+use dropcast::spray::{Birth, Volume};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};

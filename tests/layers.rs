@@ -1,0 +1,127 @@
+//! The library's modules form layers, and imports point down them (ARCHITECTURE.md,
+//! "Layers"). Read from the `crate::` paths of every source file but the command line's.
+//!
+//! The redesign into one-way layers is under way: the back edges that remain are listed
+//! here, and the test fails both on a new one and on a listed one that has gone (strike it
+//! from the list), so the list only shrinks.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+/// Each top-level module and its layer: a module may use modules of lower layers only (of
+/// its own layer neither, so that no two can use each other).
+const LAYERS: &[(&str, u8)] = &[
+    // Foundations: reading files, shapes and the physics of one droplet.
+    ("input", 0),
+    ("geometry", 0),
+    ("physics", 0),
+    // Models built on them: nozzles, plants, moving bodies.
+    ("nozzle", 1),
+    ("crops", 1),
+    ("bodies", 1),
+    // The scene: its description and, for now, building the world from it.
+    ("scene", 2),
+    // Flight and books.
+    ("spray", 3),
+    // Figures users read off the books.
+    ("report", 4),
+    // Tools over runs: nozzle fitting, studies, memory budgets, and sweeps over them.
+    ("fit", 5),
+    ("study", 5),
+    ("budget", 5),
+    ("sweep", 6),
+    // Files.
+    ("output", 7),
+];
+
+/// Imports that still point up, as (from, to): issue 33 removes them.
+const KNOWN_BACK_EDGES: &[(&str, &str)] = &[("nozzle", "report")];
+
+/// Every `crate::<module>` a file names, outside comments.
+fn named_modules(text: &str) -> BTreeSet<String> {
+    let mut found = BTreeSet::new();
+    for line in text.lines() {
+        let code = line.split("//").next().unwrap_or("");
+        let mut rest = code;
+        while let Some(at) = rest.find("crate::") {
+            rest = &rest[at + "crate::".len()..];
+            let name: String =
+                rest.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
+            if rest[name.len()..].starts_with("::") || rest[name.len()..].starts_with(['{', ';']) {
+                found.insert(name);
+            }
+        }
+    }
+    found
+}
+
+fn sources(dir: &Path, into: &mut Vec<std::path::PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            sources(&path, into);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            into.push(path);
+        }
+    }
+}
+
+/// (from, to) -> a file that makes the edge, for every module-to-module import.
+fn edges() -> BTreeMap<(String, String), String> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    sources(&src, &mut files);
+    let mut edges = BTreeMap::new();
+    for file in files {
+        let relative = file.strip_prefix(&src).unwrap();
+        let first = relative.components().next().unwrap().as_os_str().to_string_lossy();
+        let from = first.trim_end_matches(".rs").to_string();
+        if from == "main" || from == "lib" {
+            continue;
+        }
+        for to in named_modules(&std::fs::read_to_string(&file).unwrap()) {
+            if to != from {
+                edges.entry((from.clone(), to)).or_insert(relative.display().to_string());
+            }
+        }
+    }
+    edges
+}
+
+#[test]
+fn imports_point_down_the_layers() {
+    let layer: BTreeMap<&str, u8> = LAYERS.iter().copied().collect();
+    let lib = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/src/lib.rs")).unwrap();
+    let declared: BTreeSet<&str> =
+        lib.lines().filter_map(|l| l.trim().strip_prefix("pub mod ")?.strip_suffix(';')).collect();
+    let placed: BTreeSet<&str> = layer.keys().copied().collect();
+    assert_eq!(declared, placed, "every module of lib.rs has a layer, and only those");
+    let mut back = BTreeSet::new();
+    for ((from, to), file) in &edges() {
+        let Some(&below) = layer.get(to.as_str()) else {
+            continue; // an item of lib.rs itself, such as Vec3
+        };
+        if below >= layer[from.as_str()] {
+            back.insert((from.clone(), to.clone()));
+            assert!(
+                KNOWN_BACK_EDGES.contains(&(from.as_str(), to.as_str())),
+                "{file} imports crate::{to}: {from} (layer {}) may not use {to} (layer {below})",
+                layer[from.as_str()]
+            );
+        }
+    }
+    for (from, to) in KNOWN_BACK_EDGES {
+        assert!(
+            back.contains(&(from.to_string(), to.to_string())),
+            "{from} no longer uses {to}: strike it from KNOWN_BACK_EDGES"
+        );
+    }
+}
+
+#[test]
+fn the_reader_finds_grouped_and_inline_paths() {
+    let text = "use crate::geometry::{World, Aabb};\nlet x = crate::physics::Air::default(); // crate::report\nuse crate::Vec3;";
+    let found = named_modules(text);
+    let want: BTreeSet<String> = ["geometry", "physics", "Vec3"].map(String::from).into();
+    assert_eq!(found, want);
+}
