@@ -10,13 +10,14 @@
 
 use crate::Vec3;
 use crate::geometry::{Aabb, World};
+use crate::physics::sphere_volume_m3;
 use crate::physics::{
     Air, Effects, Evaporation, Integrator, Liquid, Terms, Turbulence, TurbulenceField, WindField,
     wet_bulb_depression_k,
 };
 use crate::report::{TransverseProfile, organ_volumes_ul};
 use crate::scene::{Accuracy, Collision, Scene};
-use crate::spray::{Birth, Books, Fate, Volume, fly_one, simulate, sphere_volume_m3};
+use crate::spray::{Birth, Books, Fate, Volume, fly_one, simulate};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;

@@ -1,9 +1,6 @@
 //! The library's modules form layers, and imports point down them (ARCHITECTURE.md,
-//! "Layers"). Read from the `crate::` paths of every source file but the command line's.
-//!
-//! The redesign into one-way layers is under way: the back edges that remain are listed
-//! here, and the test fails both on a new one and on a listed one that has gone (strike it
-//! from the list), so the list only shrinks.
+//! "Layers"). Read from the `crate::` paths of every source file but the command line's,
+//! tests inside the modules included.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -33,9 +30,6 @@ const LAYERS: &[(&str, u8)] = &[
     // Files.
     ("output", 7),
 ];
-
-/// Imports that still point up, as (from, to): issue 33 removes them.
-const KNOWN_BACK_EDGES: &[(&str, &str)] = &[("nozzle", "report")];
 
 /// Every `crate::<module>` a file names, outside comments.
 fn named_modules(text: &str) -> BTreeSet<String> {
@@ -96,24 +90,16 @@ fn imports_point_down_the_layers() {
         lib.lines().filter_map(|l| l.trim().strip_prefix("pub mod ")?.strip_suffix(';')).collect();
     let placed: BTreeSet<&str> = layer.keys().copied().collect();
     assert_eq!(declared, placed, "every module of lib.rs has a layer, and only those");
-    let mut back = BTreeSet::new();
-    for ((from, to), file) in &edges() {
+    let edges = edges();
+    assert!(edges.len() > 30, "only {} imports between modules found", edges.len());
+    for ((from, to), file) in &edges {
         let Some(&below) = layer.get(to.as_str()) else {
             continue; // an item of lib.rs itself, such as Vec3
         };
-        if below >= layer[from.as_str()] {
-            back.insert((from.clone(), to.clone()));
-            assert!(
-                KNOWN_BACK_EDGES.contains(&(from.as_str(), to.as_str())),
-                "{file} imports crate::{to}: {from} (layer {}) may not use {to} (layer {below})",
-                layer[from.as_str()]
-            );
-        }
-    }
-    for (from, to) in KNOWN_BACK_EDGES {
         assert!(
-            back.contains(&(from.to_string(), to.to_string())),
-            "{from} no longer uses {to}: strike it from KNOWN_BACK_EDGES"
+            below < layer[from.as_str()],
+            "{file} imports crate::{to}: {from} (layer {}) may not use {to} (layer {below})",
+            layer[from.as_str()]
         );
     }
 }

@@ -17,8 +17,8 @@ pub use plain_csv::read_plain_csv;
 pub use plane::{PlanePoint, measuring_plane};
 pub use visisize::{InstrumentReport, Layout, read_visisize_dir};
 
+use crate::nozzle::Spectrum;
 use crate::nozzle::{Measure, NozzleModel};
-use crate::report::Spectrum;
 use crate::scene::{
     AngleFile, DiameterFile, FootprintFile, Header, NozzleFile, PointFile, SpeedFile,
 };

@@ -1,12 +1,12 @@
 //! The measuring plane as a calibrated model reproduces it: births on the sheet drawn and
 //! flown to the plane, and what crosses it near each supporting point against the point.
 
+use crate::nozzle::Spectrum;
 use crate::nozzle::{
     ClassSpeed, Draw, MeasuringAir, NozzleModel, VolumeQuantiles, class_speeds, crossings,
     point_reach_m,
 };
 use crate::physics::FanJet;
-use crate::report::Spectrum;
 
 /// What crosses the measuring plane near one supporting point.
 #[derive(Clone, Debug)]

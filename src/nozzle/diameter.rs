@@ -231,7 +231,7 @@ impl DiameterSampler {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::report::Spectrum;
+    use crate::nozzle::Spectrum;
 
     #[test]
     fn the_guided_search_finds_what_a_search_of_the_whole_grid_finds() {

@@ -6,6 +6,7 @@ mod diameter;
 mod near_field;
 mod nearest;
 mod parametric;
+mod spectrum;
 
 pub use calibration::{
     Calibrated, ClassSpeed, Crossing, JET_REACH_M, MeasuringAir, calibrate, class_speeds,
@@ -14,6 +15,7 @@ pub use calibration::{
 pub use diameter::{DiameterSampler, Family, FamilyKind, Measure, Modes};
 pub use near_field::{Breakup, BreakupSource, NearField, SheetBirth};
 pub use parametric::Parametric;
+pub use spectrum::Spectrum;
 
 use crate::Vec3;
 use parry3d_f64::glamx::DMat3;
@@ -476,8 +478,8 @@ impl Nozzle {
 
 #[cfg(test)]
 mod tests {
+    use super::Spectrum;
     use super::*;
-    use crate::report::Spectrum;
     use rand::SeedableRng;
 
     fn point(y: f64, dv50: f64) -> SupportingPoint {

@@ -3,7 +3,7 @@
 use super::plots::legend;
 use super::{OutputError, fail, write_csv};
 use crate::fit::{DV, NozzleFit, PointFit, SpectrumFit, volume_percentiles};
-use crate::report::Spectrum;
+use crate::nozzle::Spectrum;
 use plotters::prelude::*;
 use serde::Serialize;
 use std::path::Path;

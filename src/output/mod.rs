@@ -23,7 +23,8 @@ pub use shard::{
 
 use crate::fit::NozzleFit;
 use crate::geometry::PlantModel;
-use crate::report::{Film, FilmTables, Report, Spectrum};
+use crate::nozzle::Spectrum;
+use crate::report::{Film, FilmTables, Report};
 use serde::Serialize;
 use std::fs::File;
 use std::io::{BufWriter, Write};

@@ -1,9 +1,9 @@
 //! Figures of a run, drawn as SVG with plotters.
 
+use crate::nozzle::Spectrum;
 use crate::physics::LogProfileWind;
 use crate::report::{
-    BASIC_DRIFT_FIELD_CROPS, DepositionRow, DriftRow, RegimeMap, Spectrum, TransverseProfile,
-    WindRow,
+    BASIC_DRIFT_FIELD_CROPS, DepositionRow, DriftRow, RegimeMap, TransverseProfile, WindRow,
 };
 use crate::spray::RegimeKind;
 use plotters::prelude::*;

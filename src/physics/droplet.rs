@@ -41,3 +41,8 @@ impl Droplet {
         Vec3::new(draw(), draw(), draw())
     }
 }
+
+/// The volume of a sphere of `diameter_m`, m3.
+pub fn sphere_volume_m3(diameter_m: f64) -> f64 {
+    std::f64::consts::PI / 6.0 * diameter_m.powi(3)
+}

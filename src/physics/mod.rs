@@ -18,7 +18,7 @@ mod turbulence;
 mod wind;
 
 pub use drag::{Drag, DragLaw, terminal_velocity};
-pub use droplet::{Droplet, State};
+pub use droplet::{Droplet, State, sphere_volume_m3};
 pub use entrained_air::{FanJet, JET_SPREAD};
 pub use evaporation::{EVAPORATION_RATE_M2_PER_S_K, Evaporation, wet_bulb_depression_k};
 pub use gravity::BodyForce;

@@ -10,7 +10,6 @@ mod films;
 mod ground;
 mod impacts;
 mod leaves;
-mod spectrum;
 mod transverse;
 mod wind;
 
@@ -28,13 +27,13 @@ pub use impacts::{BounceLine, ImpactFigures, RegimeMap, TargetImpacts};
 pub use leaves::{
     CanopyFigures, OrganRow, Organs, PlantFigures, RankRow, organ_volumes_ul, organs,
 };
-pub use spectrum::Spectrum;
 pub use transverse::{Gutter, TransverseProfile};
 pub use wind::WindRow;
 
 use crate::geometry::World;
+use crate::nozzle::Spectrum;
 use crate::scene::{GENERATION, Scene};
-use crate::spray::{ArrivalBook, Books, Tally};
+use crate::spray::{ArrivalBook, Books, SpectrumBook, Tally};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -265,8 +264,8 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         }),
     };
 
-    let mut spectra = vec![(GENERATION.to_string(), Spectrum::of_classes(&books.generation))];
-    spectra.extend(names.iter().cloned().zip(books.deposited.iter().map(Spectrum::of_classes)));
+    let mut spectra = vec![(GENERATION.to_string(), books.generation.spectrum())];
+    spectra.extend(names.iter().cloned().zip(books.deposited.iter().map(SpectrumBook::spectrum)));
     let arrival = names
         .iter()
         .zip(&books.arrival)

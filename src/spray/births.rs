@@ -4,9 +4,10 @@
 //! droplet's birth time, its fan turned with the body, and the droplet inherits the
 //! nozzle's velocity.
 
-use super::{Birth, Volume, sphere_volume_m3};
+use super::{Birth, Volume};
 use crate::geometry::{Track, World};
 use crate::nozzle::{Draw, Sampling, VolumeQuantiles};
+use crate::physics::sphere_volume_m3;
 use crate::physics::{Droplet, State, Stream};
 use crate::scene::Scene;
 use rand::RngExt;

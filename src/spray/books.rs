@@ -7,9 +7,11 @@
 //! times, positions across a patternator) are histograms of such volumes, fine enough that
 //! their quantiles differ from the droplets' own by less than a bin.
 
-use super::{Birth, Fate, Impact, ImpactOutcome, Outcome, Parcel, sphere_volume_m3};
+use super::{Birth, Fate, Impact, ImpactOutcome, Outcome, Parcel};
 use crate::geometry::{CurtainCrossing, NO_ORGAN, World};
+use crate::nozzle::Spectrum;
 use crate::physics::Regime;
+use crate::physics::sphere_volume_m3;
 use crate::scene::{Field, GroundMap, Scene, Transverse};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::marker::PhantomData;
@@ -354,6 +356,15 @@ impl SpectrumBook {
     fn new(largest_diameter_m: f64) -> Self {
         let classes = (largest_diameter_m / Self::CLASS_M).floor() as usize + 1;
         Self { classes: vec![SpectrumClass::default(); classes] }
+    }
+
+    /// The spectrum of the classes that hold droplets, each at its centre.
+    pub fn spectrum(&self) -> Spectrum {
+        let held = (self.classes.iter().enumerate()).filter(|(_, c)| c.simulated > 0);
+        let classes =
+            held.map(|(i, c)| ((i as f64 + 0.5) * Self::CLASS_M, c.volume.m3(), c.real.si()));
+        let simulated = self.classes.iter().map(|c| c.simulated as usize).sum();
+        Spectrum::of_classes(classes, simulated)
     }
 
     #[inline]

@@ -28,7 +28,7 @@ use crate::Vec3;
 use crate::geometry::{CurtainCrossing, World};
 use crate::physics::{
     DormandPrince, Droplet, ExplicitEuler, Exponential, Integrator, Motion, Rk4, State, Stepper,
-    Stream, Term, Terms, Wind, WindField, WithTerms,
+    Stream, Term, Terms, Wind, WindField, WithTerms, sphere_volume_m3,
 };
 use crate::scene::{Accuracy, Scene};
 use rand::SeedableRng;
@@ -422,8 +422,4 @@ fn in_blocks(
     });
     let books = pool.into_inner().expect("no flight panics");
     books.into_iter().reduce(Books::merge).unwrap_or_else(|| Books::new(layout))
-}
-
-pub fn sphere_volume_m3(diameter_m: f64) -> f64 {
-    std::f64::consts::PI / 6.0 * diameter_m.powi(3)
 }

@@ -1,6 +1,7 @@
-//! Droplet spectra: volume percentiles and histograms of a set of droplets.
+//! Droplet spectra: volume percentiles and histograms of a set of droplets, as a nozzle
+//! sprays them, a fit measures them, or a run's books count them.
 
-use crate::spray::{SpectrumBook, sphere_volume_m3};
+use crate::physics::sphere_volume_m3;
 
 /// Droplets, or classes of them, sorted by diameter.
 #[derive(Clone, Debug, Default)]
@@ -41,29 +42,18 @@ impl Spectrum {
         Self { simulated: droplets.len(), droplets, total_m3 }
     }
 
-    /// From a run's diameter classes, each standing at its centre as one droplet would.
-    pub fn of_classes(book: &SpectrumBook) -> Self {
-        let w = SpectrumBook::CLASS_M;
+    /// From diameter classes as (centre m, volume m3, real droplets), ascending, each
+    /// standing at its centre as one droplet would, and the `simulated` droplets behind them.
+    pub fn of_classes(classes: impl Iterator<Item = (f64, f64, f64)>, simulated: usize) -> Self {
         let mut prev = f64::NAN;
-        let droplets: Vec<Entry> = book
-            .classes
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| c.simulated > 0)
-            .map(|(i, c)| {
-                let d = (i as f64 + 0.5) * w;
+        let droplets: Vec<Entry> = classes
+            .map(|(d, volume_m3, real_droplets)| {
                 let from = if prev.is_nan() { d } else { prev };
                 prev = d;
-                Entry {
-                    diameter_m: d,
-                    spread_m: (from, d),
-                    volume_m3: c.volume.m3(),
-                    real_droplets: c.real.si(),
-                }
+                Entry { diameter_m: d, spread_m: (from, d), volume_m3, real_droplets }
             })
             .collect();
         let total_m3 = droplets.iter().map(|d| d.volume_m3).sum();
-        let simulated = book.classes.iter().map(|c| c.simulated as usize).sum();
         Self { droplets, total_m3, simulated }
     }
 
