@@ -2014,14 +2014,16 @@ fn study(a: &StudyArgs) -> Result<(), Failure> {
             r.stopped
         );
     };
+    let refused = |e: dropcast::scene::SceneChange| Failure::Input(e.to_string());
     let mut rows = if scene.turbulence().is_some() {
-        tolerances(&scene, a.stochastic_droplets, &show)
+        tolerances(&scene, a.stochastic_droplets, &show).map_err(refused)?
     } else {
-        let mut rows = integrators(&scene, a.droplets, a.end_time_s, &show);
-        rows.extend(collisions(&scene, a.collision_droplets, &show));
+        let mut rows = integrators(&scene, a.droplets, a.end_time_s, &show).map_err(refused)?;
+        rows.extend(collisions(&scene, a.collision_droplets, &show).map_err(refused)?);
         rows
     };
-    let counts = droplet_counts(&scene, &a.counts, a.repeats, a.reference_droplets, &show);
+    let counts = droplet_counts(&scene, &a.counts, a.repeats, a.reference_droplets, &show)
+        .map_err(refused)?;
     let laws: Vec<_> = [
         count_law(&counts, "transverse_l1", |r| r.transverse_l1),
         count_law(&counts, "leaf_error", |r| r.leaf_error),

@@ -16,7 +16,7 @@ use crate::physics::{
     wet_bulb_depression_k,
 };
 use crate::report::{TransverseProfile, organ_volumes_ul};
-use crate::scene::{Accuracy, Collision, Scene};
+use crate::scene::{Accuracy, Collision, Scene, SceneChange};
 use crate::spray::{Birth, Books, Fate, Volume, fly_one, simulate};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -81,16 +81,19 @@ pub const INTEGRATOR_SETTINGS: [(Integrator, f64); 16] = [
 /// Tolerance of the reference integration, m.
 pub const REFERENCE_TOLERANCE_M: f64 = 1e-10;
 
-fn with(scene: &Scene, integrator: Integrator, setting: f64, droplets: usize, seed: u64) -> Scene {
-    let mut s = scene.clone();
-    s.droplets = droplets;
-    s.seed = seed;
-    s.accuracy.integrator = integrator;
+fn with(
+    scene: &Scene,
+    integrator: Integrator,
+    setting: f64,
+    droplets: usize,
+    seed: u64,
+) -> Result<Scene, SceneChange> {
+    let mut accuracy = Accuracy { integrator, ..*scene.accuracy() };
     match integrator {
-        Integrator::Exponential | Integrator::Dopri5 => s.accuracy.tolerance_m = setting,
-        Integrator::Euler | Integrator::Rk4 => s.accuracy.max_step_s = setting,
+        Integrator::Exponential | Integrator::Dopri5 => accuracy.tolerance_m = setting,
+        Integrator::Euler | Integrator::Rk4 => accuracy.max_step_s = setting,
     }
-    s
+    scene.clone().with_droplets(droplets)?.with_seed(seed).with_accuracy(accuracy)
 }
 
 fn timed(scene: &Scene, world: &World) -> (Books, f64) {
@@ -267,13 +270,14 @@ pub fn integrators(
     droplets: usize,
     end_time_s: f64,
     report: &dyn Fn(&StudyRow),
-) -> Vec<StudyRow> {
+) -> Result<Vec<StudyRow>, SceneChange> {
     let world = scene.world();
-    let mut base = scene.clone().keeping_droplets();
-    base.end_time_s = end_time_s.min(scene.end_time_s).max(scene.spray_time_s);
-    base.accuracy.max_steps = u32::MAX;
+    let end_time_s = end_time_s.min(scene.end_time_s).max(scene.spray_time_s);
+    let unbounded = Accuracy { max_steps: u32::MAX, ..*scene.accuracy() };
+    let base =
+        scene.clone().keeping_droplets().with_end_time_s(end_time_s)?.with_accuracy(unbounded)?;
     let reference_scene =
-        with(&base, Integrator::Dopri5, REFERENCE_TOLERANCE_M, droplets, scene.seed);
+        with(&base, Integrator::Dopri5, REFERENCE_TOLERANCE_M, droplets, scene.seed)?;
     let (reference_books, reference_time) = timed(&reference_scene, &world);
     let reference = Reference::new(&reference_scene, &world, reference_books);
     let mut rows = vec![row(
@@ -286,12 +290,12 @@ pub fn integrators(
     )];
     report(&rows[0]);
     for &(integrator, setting) in &INTEGRATOR_SETTINGS {
-        let s = with(&base, integrator, setting, droplets, scene.seed);
+        let s = with(&base, integrator, setting, droplets, scene.seed)?;
         let (books, time) = timed(&s, &world);
         rows.push(row("integrator", &s, setting, &books, time, &reference));
         report(rows.last().expect("just pushed"));
     }
-    rows
+    Ok(rows)
 }
 
 /// Tolerances of the stochastic study, loosest first; the last is its reference.
@@ -301,27 +305,29 @@ pub const STOCHASTIC_TOLERANCES_M: [f64; 5] = [1e-2, 3e-3, 1e-3, 3e-4, 1e-4];
 /// [`STOCHASTIC_TOLERANCES_M`]. A droplet's path depends on its steps, so landings are
 /// compared as statistics (where the ground droplets land downwind, the drift at 5 m and
 /// 20 m, each with its standard error), not droplet by droplet.
-pub fn tolerances(scene: &Scene, droplets: usize, report: &dyn Fn(&StudyRow)) -> Vec<StudyRow> {
+pub fn tolerances(
+    scene: &Scene,
+    droplets: usize,
+    report: &dyn Fn(&StudyRow),
+) -> Result<Vec<StudyRow>, SceneChange> {
     let world = scene.world();
     let base = scene.clone().keeping_droplets();
     let tightest = STOCHASTIC_TOLERANCES_M[STOCHASTIC_TOLERANCES_M.len() - 1];
-    let reference_scene = with(&base, Integrator::Exponential, tightest, droplets, scene.seed);
+    let reference_scene = with(&base, Integrator::Exponential, tightest, droplets, scene.seed)?;
     let (reference_books, reference_time) = timed(&reference_scene, &world);
     let reference = Reference::new(&reference_scene, &world, reference_books);
-    let mut rows: Vec<StudyRow> = STOCHASTIC_TOLERANCES_M[..STOCHASTIC_TOLERANCES_M.len() - 1]
-        .iter()
-        .map(|&tolerance| {
-            let s = with(&base, Integrator::Exponential, tolerance, droplets, scene.seed);
-            let (books, time) = timed(&s, &world);
-            statistics(row("tolerance", &s, tolerance, &books, time, &reference))
-        })
-        .inspect(report)
-        .collect();
+    let mut rows = Vec::new();
+    for &tolerance in &STOCHASTIC_TOLERANCES_M[..STOCHASTIC_TOLERANCES_M.len() - 1] {
+        let s = with(&base, Integrator::Exponential, tolerance, droplets, scene.seed)?;
+        let (books, time) = timed(&s, &world);
+        rows.push(statistics(row("tolerance", &s, tolerance, &books, time, &reference)));
+        report(&rows[rows.len() - 1]);
+    }
     let books = &reference.books;
     let last = row("tolerance", &reference_scene, tightest, books, reference_time, &reference);
     rows.push(statistics(last));
     report(&rows[rows.len() - 1]);
-    rows
+    Ok(rows)
 }
 
 /// A row without its pathwise errors, which against a random reference mean nothing.
@@ -332,22 +338,25 @@ fn statistics(r: StudyRow) -> StudyRow {
 /// Casts of the droplet's sphere against rays on the same `droplets` droplets: the time of
 /// each, and how far the ray's deposits are from the sphere's (the `setting` is 1 for
 /// spheres, 0 for rays).
-pub fn collisions(scene: &Scene, droplets: usize, report: &dyn Fn(&StudyRow)) -> Vec<StudyRow> {
+pub fn collisions(
+    scene: &Scene,
+    droplets: usize,
+    report: &dyn Fn(&StudyRow),
+) -> Result<Vec<StudyRow>, SceneChange> {
     let world = scene.world();
-    let mut sphere = scene.clone().keeping_droplets();
-    sphere.droplets = droplets;
-    sphere.accuracy.collision = Collision::Sphere;
+    let cast = |collision| Accuracy { collision, ..*scene.accuracy() };
+    let sphere = scene.clone().keeping_droplets().with_droplets(droplets)?;
+    let sphere = sphere.with_accuracy(cast(Collision::Sphere))?;
     let (sphere_books, sphere_time) = timed(&sphere, &world);
     let reference = Reference::new(&sphere, &world, sphere_books);
-    let mut ray = sphere.clone();
-    ray.accuracy.collision = Collision::Ray;
+    let ray = sphere.clone().with_accuracy(cast(Collision::Ray))?;
     let (ray_books, ray_time) = timed(&ray, &world);
     let rows = vec![
         row("collision", &sphere, 1.0, &reference.books, sphere_time, &reference),
         row("collision", &ray, 0.0, &ray_books, ray_time, &reference),
     ];
     rows.iter().for_each(report);
-    rows
+    Ok(rows)
 }
 
 /// The statistical error of the transverse distribution and of per-leaf deposits against
@@ -358,23 +367,23 @@ pub fn droplet_counts(
     repeats: usize,
     reference_droplets: usize,
     report: &dyn Fn(&StudyRow),
-) -> Vec<StudyRow> {
+) -> Result<Vec<StudyRow>, SceneChange> {
     let integrator = scene.accuracy.integrator;
     let setting = scene.accuracy.tolerance_m;
     let world = scene.world();
-    let reference_scene =
-        with(scene, integrator, setting, reference_droplets, scene.seed.wrapping_add(1_000_000));
+    let reference_seed = scene.seed.wrapping_add(1_000_000);
+    let reference_scene = with(scene, integrator, setting, reference_droplets, reference_seed)?;
     let (reference_books, _) = timed(&reference_scene, &world);
     let reference = Reference::new(&reference_scene, &world, reference_books);
     let mut rows = Vec::new();
     for &n in counts {
-        let runs: Vec<StudyRow> = (0..repeats as u64)
+        let runs = (0..repeats as u64)
             .map(|k| {
-                let s = with(scene, integrator, setting, n, scene.seed.wrapping_add(k));
+                let s = with(scene, integrator, setting, n, scene.seed.wrapping_add(k))?;
                 let (books, time) = timed(&s, &world);
-                row("droplets", &s, n as f64, &books, time, &reference)
+                Ok(row("droplets", &s, n as f64, &books, time, &reference))
             })
-            .collect();
+            .collect::<Result<Vec<StudyRow>, SceneChange>>()?;
         let mean = |f: &dyn Fn(&StudyRow) -> Option<f64>| {
             let v: Vec<f64> = runs.iter().filter_map(f).collect();
             (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
@@ -388,7 +397,7 @@ pub fn droplet_counts(
         report(&r);
         rows.push(r);
     }
-    rows
+    Ok(rows)
 }
 
 /// Least-squares slope and intercept of ln(error) against ln(N), and the droplets needed
@@ -585,7 +594,7 @@ mod tests {
     fn the_integrator_study_measures_landing_errors_without_wind() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/flat-plate-500mm.toml");
         let scene = crate::scene::read_scene(std::path::Path::new(path)).unwrap();
-        let rows = integrators(&scene, 20, 0.5, &|_| {});
+        let rows = integrators(&scene, 20, 0.5, &|_| {}).unwrap();
         let exponential: Vec<&StudyRow> =
             rows.iter().filter(|r| r.integrator == Integrator::Exponential).collect();
         assert!(!exponential.is_empty());

@@ -564,3 +564,32 @@ fn an_instanced_canopy_on_a_body_is_refused() {
     });
     assert!(err.contains("targets[1].instanced") && err.contains("body"), "{err}");
 }
+
+#[test]
+fn a_scene_changed_through_the_library_keeps_the_files_ranges() {
+    // The study changes scenes for its runs; a library caller may too. Valid by
+    // construction means the same ranges as the file: a tolerance, step limit or end
+    // time the file would refuse is refused by name.
+    use dropcast::scene::{Accuracy, read_scene};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, base_scene()).unwrap();
+    let scene = read_scene(&path).unwrap();
+    let accuracy = *scene.accuracy();
+    let refused = |a: Accuracy| scene.clone().with_accuracy(a).unwrap_err().to_string();
+    assert!(refused(Accuracy { tolerance_m: 1.0, ..accuracy }).contains("accuracy.tolerance_m"));
+    assert!(refused(Accuracy { max_step_s: 0.0, ..accuracy }).contains("accuracy.max_step_s"));
+    assert!(refused(Accuracy { max_steps: 0, ..accuracy }).contains("accuracy.max_steps"));
+    let tight = Accuracy { tolerance_m: Accuracy::TIGHTEST_TOLERANCE_M, ..accuracy };
+    assert_eq!(scene.clone().with_accuracy(tight).unwrap().accuracy(), &tight);
+    let early = scene.spray_time_s() * 0.5;
+    let late = scene.end_time_s() * 2.0;
+    for t in [early, late, f64::NAN] {
+        let e = scene.clone().with_end_time_s(t).unwrap_err().to_string();
+        assert!(e.starts_with("end_time_s must lie in"), "{t}: {e}");
+    }
+    assert_eq!(
+        scene.clone().with_end_time_s(scene.spray_time_s()).unwrap().end_time_s(),
+        scene.spray_time_s()
+    );
+}

@@ -216,6 +216,13 @@ pub enum SceneChange {
     /// one droplet per nozzle.
     #[error("must lie in [{}, {}] (at least one droplet per nozzle of `{scene}`), got {got}", allowed.start(), allowed.end())]
     Droplets { scene: String, allowed: RangeInclusive<usize>, got: usize },
+    /// An accuracy a scene file could not ask for: keep it within the file's ranges
+    /// (`[accuracy]` in the README).
+    #[error("accuracy.{key} must lie in [{}, {}], got {got}", allowed.start(), allowed.end())]
+    Accuracy { key: &'static str, allowed: RangeInclusive<f64>, got: f64 },
+    /// A run may end sooner than its scene, but not before the spraying stops.
+    #[error("end_time_s must lie in [{}, {}] (from the end of spraying to the scene's end), got {got}", allowed.start(), allowed.end())]
+    EndTime { allowed: RangeInclusive<f64>, got: f64 },
 }
 
 /// The ground's deposit map: square cells from the domain's lower corner over its extent
@@ -303,6 +310,41 @@ impl Scene {
     pub fn with_seed(mut self, seed: u64) -> Self {
         self.seed = seed;
         self
+    }
+
+    /// The same scene integrated at `accuracy`, within the ranges a scene file may ask for.
+    pub fn with_accuracy(mut self, accuracy: Accuracy) -> Result<Self, SceneChange> {
+        let ranges = [
+            (
+                "tolerance_m",
+                accuracy.tolerance_m,
+                Accuracy::TIGHTEST_TOLERANCE_M..=Accuracy::LOOSEST_TOLERANCE_M,
+            ),
+            (
+                "max_step_s",
+                accuracy.max_step_s,
+                Accuracy::SHORTEST_MAX_STEP_S..=Accuracy::LONGEST_STEP_S,
+            ),
+            ("max_steps", f64::from(accuracy.max_steps), 1.0..=f64::from(u32::MAX)),
+        ];
+        for (key, got, allowed) in ranges {
+            if !allowed.contains(&got) {
+                return Err(SceneChange::Accuracy { key, allowed, got });
+            }
+        }
+        self.accuracy = accuracy;
+        Ok(self)
+    }
+
+    /// The same scene ending at `end_time_s`: no later than it does, and not before its
+    /// spraying stops.
+    pub fn with_end_time_s(mut self, end_time_s: f64) -> Result<Self, SceneChange> {
+        let allowed = self.spray_time_s..=self.end_time_s;
+        if !allowed.contains(&end_time_s) {
+            return Err(SceneChange::EndTime { allowed, got: end_time_s });
+        }
+        self.end_time_s = end_time_s;
+        Ok(self)
     }
 
     /// The same scene keeping every droplet's birth and outcome in its books.
