@@ -16,6 +16,7 @@
 //!   (`dropcast plant`);
 //! - [`fit`]: nozzle models fitted from droplet measurements (`dropcast nozzle fit`);
 //! - [`report`]: the figures users read off a run (fates, spectra, transverse distribution);
+//! - [`run`]: a scene flown and reported, with its reference nozzle's drift where it names one;
 //! - [`study`]: what accuracy costs (`dropcast study accuracy`);
 //! - [`output`]: writers for the report and the film meshes;
 //! - [`input`]: reading the files a user names, bounded;
@@ -31,6 +32,7 @@ pub mod nozzle;
 pub mod output;
 pub mod physics;
 pub mod report;
+pub mod run;
 pub mod scene;
 pub mod spray;
 pub mod study;

@@ -663,27 +663,9 @@ fn progress_bar(droplets: usize) -> ProgressBar {
 
 fn run(r: &RunArgs) -> Result<(), Failure> {
     let Prepared { scene, tracks, folder } = prepare_run(&r.scene, r, &[])?;
-    let reference = scene.with_reference_nozzle();
-    let runs = 1 + reference.is_some() as usize;
+    let runs = 1 + scene.with_reference_nozzle().is_some() as usize;
     let bar = progress_bar(runs * scene.droplets());
-    let start = Instant::now();
-    let (world, simulated) = spray::world_and_weights(&scene, tracks);
-    let books = spray::simulate_weighed(&scene, &world, &simulated, &|n| bar.inc(n as u64));
-    let timing = dropcast::report::Timing {
-        wall_time_s: start.elapsed().as_secs_f64(),
-        threads: rayon::current_num_threads(),
-    };
-    let mut report = dropcast::report::report(&scene, &world, &books, timing);
-    drop((world, books));
-    // The same field sprayed with the reference nozzle, for the drift reduction.
-    if let Some(reference) = &reference {
-        let tracks = reference.motion().tracks(reference.end_time_s());
-        let (world, simulated) = spray::world_and_weights(reference, tracks);
-        let books = spray::simulate_weighed(reference, &world, &simulated, &|n| bar.inc(n as u64));
-        if let Some(curve) = dropcast::report::drift_curve(reference, &books) {
-            report.compare_with_reference(curve);
-        }
-    }
+    let report = dropcast::run::run(&scene, tracks, &|n| bar.inc(n as u64));
     bar.finish_and_clear();
     dropcast::output::write_run(folder, &report)?;
     finished(&scene, &report, &r.out)

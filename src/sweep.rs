@@ -6,6 +6,7 @@
 
 use crate::budget::Footprint;
 use crate::report::{DriftCurve, DriftReduction, drift_curve, drift_reduction};
+use crate::run::reference_drift;
 use crate::scene::{Scene, SceneError, Setting, read_scene_with};
 use crate::spray::simulate;
 use rayon::prelude::*;
@@ -164,12 +165,8 @@ pub fn run(
                 mean_steps_per_droplet: books.work.steps as f64 / books.emitted.droplets as f64,
             };
             let drift = drift_curve(&scene, &books);
-            let reduction = scene.with_reference_nozzle().and_then(|reference| {
-                let world = reference.world();
-                let books = simulate(&reference, &world, progress);
-                let reference = drift_curve(&reference, &books)?;
-                Some(drift_reduction(drift.as_ref()?, &reference))
-            });
+            let reduction = reference_drift(&scene, progress)
+                .and_then(|reference| Some(drift_reduction(drift.as_ref()?, &reference)));
             Ok(SweepCase { settings: settings.clone(), figures, drift, reduction })
         })
         .collect()

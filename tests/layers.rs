@@ -26,6 +26,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("fit", 5),
     ("study", 5),
     ("budget", 5),
+    ("run", 5),
     ("sweep", 6),
     // Files.
     ("output", 7),
