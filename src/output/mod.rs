@@ -127,22 +127,69 @@ pub fn write_side_view(path: &Path, model: &PlantModel, title: &str) -> Result<(
     })
 }
 
+/// Writes one kind of a run's outputs into the staging folder, or nothing when the report
+/// has none of it.
+type RunWriter = fn(&Path, &Report) -> Result<(), OutputError>;
+
+/// Every kind of output a run writes, in the order written: a new kind is a writer here
+/// (its rows or figure made in `report/`, from the books).
+const RUN_OUTPUTS: &[RunWriter] = &[
+    write_summary,
+    |dir, r| {
+        r.regimes.as_ref().map_or(Ok(()), |map| {
+            let path = dir.join("impacts.svg");
+            plots::impact_regimes(&path, map, &r.summary.scene).map_err(|e| fail(&path, e))
+        })
+    },
+    |dir, r| {
+        r.transverse.as_ref().map_or(Ok(()), |profile| {
+            write_csv(&dir.join("transverse.csv"), &profile.gutters)?;
+            let path = dir.join("transverse.svg");
+            plots::transverse(&path, profile, &r.summary.scene).map_err(|e| fail(&path, e))
+        })
+    },
+    write_spectra,
+    |dir, r| {
+        (r.films.iter().filter_map(|f| Some((f, f.tables.as_ref()?))))
+            .try_for_each(|(f, t)| write_film(dir, f, t))
+    },
+    |dir, r| if r.organs.is_empty() { Ok(()) } else { write_canopy(dir, r) },
+    |dir, r| r.droplets.as_ref().map_or(Ok(()), |d| write_csv(&dir.join("droplets.csv"), d)),
+    |dir, r| r.ground.as_ref().map_or(Ok(()), |g| write_ground(dir, r, g)),
+    |dir, r| match r.bodies.is_empty() {
+        true => Ok(()),
+        false => write_csv(&dir.join("bodies.csv"), &r.bodies),
+    },
+    |dir, r| r.drift.as_ref().map_or(Ok(()), |d| write_drift(dir, r, d)),
+    |dir, r| {
+        r.deposition.as_ref().map_or(Ok(()), |rows| {
+            write_csv(&dir.join("deposition.csv"), rows)?;
+            let path = dir.join("deposition.svg");
+            plots::deposition(&path, rows, &r.summary.scene).map_err(|e| fail(&path, e))
+        })
+    },
+    |dir, r| {
+        r.wind.as_ref().map_or(Ok(()), |(wind, rows)| {
+            write_csv(&dir.join("wind.csv"), rows)?;
+            let path = dir.join("wind.svg");
+            plots::wind(&path, wind, rows, &r.summary.scene).map_err(|e| fail(&path, e))
+        })
+    },
+];
+
 fn write_all(dir: &Path, report: &Report) -> Result<(), OutputError> {
+    RUN_OUTPUTS.iter().try_for_each(|write| write(dir, report))
+}
+
+fn write_summary(dir: &Path, report: &Report) -> Result<(), OutputError> {
     let path = dir.join("summary.json");
     let mut json = serde_json::to_string_pretty(&report.summary).map_err(|e| fail(&path, e))?;
     json.push('\n');
-    std::fs::write(&path, json).map_err(|e| fail(&path, e))?;
+    std::fs::write(&path, json).map_err(|e| fail(&path, e))
+}
 
-    if let Some(map) = &report.regimes {
-        let path = dir.join("impacts.svg");
-        plots::impact_regimes(&path, map, &report.summary.scene).map_err(|e| fail(&path, e))?;
-    }
-    if let Some(profile) = &report.transverse {
-        write_csv(&dir.join("transverse.csv"), &profile.gutters)?;
-        let path = dir.join("transverse.svg");
-        plots::transverse(&path, profile, &report.summary.scene).map_err(|e| fail(&path, e))?;
-    }
-
+/// spectrum.csv and spectrum.svg: the generation spectrum and every target's, binned alike.
+fn write_spectra(dir: &Path, report: &Report) -> Result<(), OutputError> {
     let largest = report
         .spectra
         .iter()
@@ -152,39 +199,7 @@ fn write_all(dir: &Path, report: &Report) -> Result<(), OutputError> {
     let bins = ((largest / SPECTRUM_BIN_M).floor() as usize + 1).max(1);
     write_csv(&dir.join("spectrum.csv"), &spectrum_rows(report, bins))?;
     let path = dir.join("spectrum.svg");
-    plots::spectra(&path, &report.spectra, SPECTRUM_BIN_M, bins).map_err(|e| fail(&path, e))?;
-
-    for film in &report.films {
-        if let Some(tables) = &film.tables {
-            write_film(dir, film, tables)?;
-        }
-    }
-    if !report.organs.is_empty() {
-        write_canopy(dir, report)?;
-    }
-    if let Some(droplets) = &report.droplets {
-        write_csv(&dir.join("droplets.csv"), droplets)?;
-    }
-    if let Some(ground) = &report.ground {
-        write_ground(dir, report, ground)?;
-    }
-    if !report.bodies.is_empty() {
-        write_csv(&dir.join("bodies.csv"), &report.bodies)?;
-    }
-    if let Some(drift) = &report.drift {
-        write_drift(dir, report, drift)?;
-    }
-    if let Some(rows) = &report.deposition {
-        write_csv(&dir.join("deposition.csv"), rows)?;
-        let path = dir.join("deposition.svg");
-        plots::deposition(&path, rows, &report.summary.scene).map_err(|e| fail(&path, e))?;
-    }
-    if let Some((wind, rows)) = &report.wind {
-        write_csv(&dir.join("wind.csv"), rows)?;
-        let path = dir.join("wind.svg");
-        plots::wind(&path, wind, rows, &report.summary.scene).map_err(|e| fail(&path, e))?;
-    }
-    Ok(())
+    plots::spectra(&path, &report.spectra, SPECTRUM_BIN_M, bins).map_err(|e| fail(&path, e))
 }
 
 /// drift.csv and drift.svg, airborne.csv for masts, drift_reference.csv and
