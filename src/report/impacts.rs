@@ -2,9 +2,8 @@
 //! the map of the regimes with a run's impacts on it.
 
 use crate::geometry::World;
-use crate::physics::{ImpactGroups, SPLASH_K};
 use crate::scene::Scene;
-use crate::spray::{Books, ImpactSample, Volume};
+use crate::spray::{Books, ImpactSample, Volume, impact_model};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -102,52 +101,23 @@ pub fn figures(scene: &Scene, world: &World, books: &Books) -> Option<ImpactFigu
 /// Ohnesorge numbers the map's lines span: water droplets of 5 um to 5 mm lie within.
 const OH_RANGE: (f64, f64) = (1e-3, 1.0);
 
-pub fn regime_map(scene: &Scene, books: &Books) -> Option<RegimeMap> {
+/// The regimes of the impact model `scene` asks for in `world`, with the run's impacts.
+pub fn regime_map(scene: &Scene, world: &World, books: &Books) -> Option<RegimeMap> {
     let samples = books.impacts.as_ref()?.samples.clone();
     let ohs: Vec<f64> =
         (0..=60).map(|i| OH_RANGE.0 * (OH_RANGE.1 / OH_RANGE.0).powf(i as f64 / 60.0)).collect();
-    // K = Oh Re^1.25 with Re = We^0.5 / Oh: We = (K Oh^0.25)^1.6.
-    let splash = ohs.iter().map(|&oh| ((SPLASH_K * oh.powf(0.25)).powf(1.6), oh)).collect();
-    let sigma = scene.liquid.surface_tension_n_m;
-    let mut angles: Vec<(f64, String)> = Vec::new();
-    for s in &scene.impacts().surfaces {
-        let theta = s.wetting.contact_angle_rad(sigma).to_degrees();
-        match angles.iter_mut().find(|(a, _)| (*a - theta).abs() < 0.05) {
-            Some((_, names)) => names.push_str(&format!(", {}", s.pattern)),
-            None => angles.push((theta, s.pattern.clone())),
-        }
-    }
-    let bounce = angles
-        .into_iter()
-        .map(|(theta, surfaces)| BounceLine {
-            contact_angle_deg: theta,
-            surfaces,
-            points: ohs.iter().filter_map(|&oh| Some((bounce_weber(oh, theta)?, oh))).collect(),
+    let lines = impact_model(scene, world).regime_lines(&ohs)?;
+    let patterns = |surfaces: &[usize]| {
+        let names: Vec<&str> =
+            surfaces.iter().map(|&i| scene.impacts().surfaces[i].pattern.as_str()).collect();
+        names.join(", ")
+    };
+    let bounce = (lines.bounce.into_iter())
+        .map(|c| BounceLine {
+            contact_angle_deg: c.contact_angle_deg,
+            surfaces: patterns(&c.surfaces),
+            points: c.points,
         })
         .collect();
-    Some(RegimeMap { samples, splash, bounce })
-}
-
-/// The smallest Weber number at which a droplet of Ohnesorge number `oh` bounces at
-/// contact angle `theta_deg`, between 0.1 and the splashing threshold; `None` when none.
-fn bounce_weber(oh: f64, theta_deg: f64) -> Option<f64> {
-    let theta = theta_deg.to_radians();
-    let energy = |we: f64| {
-        let groups = ImpactGroups { weber: we, reynolds: we.sqrt() / oh, ohnesorge: oh };
-        groups.rebound_energy(theta)
-    };
-    let top = (SPLASH_K * oh.powf(0.25)).powf(1.6);
-    let steps = 400;
-    let at = |i: usize| 0.1 * (top / 0.1).powf(i as f64 / steps as f64);
-    let first = (0..=steps).find(|&i| energy(at(i)) > 0.0)?;
-    if first == 0 {
-        return Some(at(0));
-    }
-    // Bisect between the last We that stays and the first that bounces.
-    let (mut lo, mut hi) = (at(first - 1), at(first));
-    for _ in 0..40 {
-        let mid = (lo * hi).sqrt();
-        if energy(mid) > 0.0 { hi = mid } else { lo = mid }
-    }
-    Some(hi)
+    Some(RegimeMap { samples, splash: lines.splash, bounce })
 }

@@ -340,7 +340,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         drift,
         deposition: deposition.map(|d| d.rows),
         reference_drift: None,
-        regimes: impacts::regime_map(scene, books),
+        regimes: impacts::regime_map(scene, world, books),
     }
 }
 

@@ -8,7 +8,7 @@
 
 use crate::Vec3;
 use crate::geometry::{Contact, NO_ORGAN, World};
-use crate::physics::{ImpactGroups, Liquid, Regime, Wetting, regime};
+use crate::physics::{ImpactGroups, Liquid, Regime, SPLASH_K, Wetting, regime};
 use crate::scene::Scene;
 
 /// A droplet meeting a surface.
@@ -68,6 +68,39 @@ pub struct ImpactOutcome {
 /// Judges each impact. Called once per impact, outside the step loop.
 pub trait ImpactModel: Sync {
     fn outcome(&self, impact: &Impact) -> ImpactOutcome;
+
+    /// Where its regimes part in the plane of the Weber and Ohnesorge numbers, at the
+    /// Ohnesorge numbers `ohs`, for the regime figure; `None` for a model without regimes.
+    fn regime_lines(&self, _ohs: &[f64]) -> Option<RegimeLines> {
+        None
+    }
+}
+
+/// The lines between an impact model's regimes, as (We, Oh) points.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RegimeLines {
+    /// Above it droplets shatter.
+    pub splash: Vec<(f64, f64)>,
+    /// Per distinct contact angle, the smallest We at which droplets bounce.
+    pub bounce: Vec<BounceCurve>,
+}
+
+/// Where droplets start to bounce on the surfaces of one contact angle.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BounceCurve {
+    pub contact_angle_deg: f64,
+    /// The surfaces with that angle, as indices into the scene's `[impacts]` surfaces.
+    pub surfaces: Vec<usize>,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// The impact model `scene` asks for in `world`: the surfaces' regimes when it judges
+/// impacts, the seed's model (everything stays) when not.
+pub fn impact_model(scene: &Scene, world: &World) -> Box<dyn ImpactModel> {
+    match SurfaceImpacts::of(scene, world) {
+        Some(model) => Box::new(model),
+        None => Box::new(EverythingStays),
+    }
 }
 
 /// The seed's model: every droplet that touches stays.
@@ -135,6 +168,27 @@ impl SurfaceImpacts {
 }
 
 impl ImpactModel for SurfaceImpacts {
+    fn regime_lines(&self, ohs: &[f64]) -> Option<RegimeLines> {
+        // K = Oh Re^1.25 with Re = We^0.5 / Oh: We = (K Oh^0.25)^1.6.
+        let splash = ohs.iter().map(|&oh| ((SPLASH_K * oh.powf(0.25)).powf(1.6), oh)).collect();
+        let mut angles: Vec<(f64, Vec<usize>)> = Vec::new();
+        for (i, theta) in self.angles_rad.iter().map(|a| a.to_degrees()).enumerate() {
+            match angles.iter_mut().find(|(a, _)| (*a - theta).abs() < 0.05) {
+                Some((_, surfaces)) => surfaces.push(i),
+                None => angles.push((theta, vec![i])),
+            }
+        }
+        let bounce = angles
+            .into_iter()
+            .map(|(theta, surfaces)| BounceCurve {
+                contact_angle_deg: theta,
+                surfaces,
+                points: ohs.iter().filter_map(|&oh| Some((bounce_weber(oh, theta)?, oh))).collect(),
+            })
+            .collect();
+        Some(RegimeLines { splash, bounce })
+    }
+
     fn outcome(&self, impact: &Impact) -> ImpactOutcome {
         let d = impact.diameter_m;
         let groups = ImpactGroups::new(&self.liquid, impact.normal_speed_m_s().max(0.0), d);
@@ -145,4 +199,28 @@ impl ImpactModel for SurfaceImpacts {
             ohnesorge: groups.ohnesorge,
         }
     }
+}
+
+/// The smallest Weber number at which a droplet of Ohnesorge number `oh` bounces at
+/// contact angle `theta_deg`, between 0.1 and the splashing threshold; `None` when none.
+fn bounce_weber(oh: f64, theta_deg: f64) -> Option<f64> {
+    let theta = theta_deg.to_radians();
+    let energy = |we: f64| {
+        let groups = ImpactGroups { weber: we, reynolds: we.sqrt() / oh, ohnesorge: oh };
+        groups.rebound_energy(theta)
+    };
+    let top = (SPLASH_K * oh.powf(0.25)).powf(1.6);
+    let steps = 400;
+    let at = |i: usize| 0.1 * (top / 0.1).powf(i as f64 / steps as f64);
+    let first = (0..=steps).find(|&i| energy(at(i)) > 0.0)?;
+    if first == 0 {
+        return Some(at(0));
+    }
+    // Bisect between the last We that stays and the first that bounces.
+    let (mut lo, mut hi) = (at(first - 1), at(first));
+    for _ in 0..40 {
+        let mid = (lo * hi).sqrt();
+        if energy(mid) > 0.0 { hi = mid } else { lo = mid }
+    }
+    Some(hi)
 }

@@ -21,7 +21,10 @@ pub use books::{
     TransverseBook, TriangleDeposit, Unit, Volume, VolumeSquared, Work,
 };
 pub use flight::{Course, Flight, Hit, Ledger, Step};
-pub use impact::{EverythingStays, Impact, ImpactModel, ImpactOutcome, SurfaceImpacts};
+pub use impact::{
+    BounceCurve, EverythingStays, Impact, ImpactModel, ImpactOutcome, RegimeLines, SurfaceImpacts,
+    impact_model,
+};
 pub use runoff::FilmCapacity;
 
 use crate::Vec3;
@@ -225,11 +228,8 @@ pub fn fly(
     let births = Births::new(scene, world, simulated);
     let all = FlyAll { scene, world, births: &births, shard, progress };
     let accuracy = &scene.accuracy;
-    let surfaces = SurfaceImpacts::of(scene, world);
-    let impacts: &dyn ImpactModel = match &surfaces {
-        Some(model) => model,
-        None => &EverythingStays,
-    };
+    let model = impact_model(scene, world);
+    let impacts: &dyn ImpactModel = model.as_ref();
     let jets = entrained::Jets::of(scene, world);
     let compose =
         Compose { wind: scene.wind, jets: jets.as_ref(), world, accuracy, impacts, job: all };
