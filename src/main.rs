@@ -663,7 +663,7 @@ fn progress_bar(droplets: usize) -> ProgressBar {
 
 fn run(r: &RunArgs) -> Result<(), Failure> {
     let Prepared { scene, tracks, folder } = prepare_run(&r.scene, r, &[])?;
-    let runs = 1 + scene.with_reference_nozzle().is_some() as usize;
+    let runs = 1 + scene.has_reference_nozzle() as usize;
     let bar = progress_bar(runs * scene.droplets());
     let report = dropcast::run::run(&scene, tracks, &|n| bar.inc(n as u64));
     bar.finish_and_clear();

@@ -120,7 +120,7 @@ pub fn check(
     let mut checked = Checked { inputs: Vec::new(), droplets: 0, footprint: Footprint::NONE };
     for settings in cases {
         let scene = scene(path, settings, droplets)?;
-        let runs = 1 + scene.with_reference_nozzle().is_some() as usize;
+        let runs = 1 + scene.has_reference_nozzle() as usize;
         checked.droplets += runs * scene.droplets();
         // A case holds its world and books while its reference nozzle flies.
         let footprint = Footprint::together(vec![Footprint::of_run(&scene, threads); runs]);

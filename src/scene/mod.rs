@@ -403,6 +403,11 @@ impl Scene {
         self.field.as_ref()
     }
 
+    /// Whether the scene's field names a reference nozzle: a run then flies it too.
+    pub fn has_reference_nozzle(&self) -> bool {
+        self.field.as_ref().is_some_and(|f| f.reference_nozzle.is_some())
+    }
+
     /// The same field sprayed with its reference nozzle, for drift reduction: every nozzle of
     /// the boom takes the reference's model, angles and flow.
     pub fn with_reference_nozzle(&self) -> Option<Scene> {
