@@ -31,3 +31,29 @@ for scene in scenes/*.toml; do
         echo "exit $?"
     [ -d "$work/$name" ] && digest_folder "$work/$name"
 done
+# The commands beyond run: a traced droplet (and a refused one), a plant, a run in shards
+# merged, a nozzle calibrated.
+echo "== trace"
+"$dropcast" trace --diameter-um 100 --height-m 0.5 | sha256sum
+"$dropcast" trace --diameter-um 30 --height-m 2 --wind-m-s 3 --velocity-m-s 0,0,-10 | sha256sum
+"$dropcast" trace --diameter-um 100 --height-m 0.5 --max-steps 3 2>&1 | sha256sum || true
+echo "== plant"
+"$dropcast" plant --crop wheat --bbch 39 --out "$work/plant.obj" --side-view "$work/side.svg" | sed "s|$work|WORK|g" |
+    sha256sum
+sha256sum < "$work/plant.obj"
+sha256sum < "$work/side.svg"
+echo "== shards"
+plate=scenes/flat-plate-500mm.toml
+"$dropcast" weights "$plate" --droplets "$droplets" --out "$work/weights" >/dev/null
+for i in 0 1; do
+    "$dropcast" run "$plate" --droplets "$droplets" --shard "$i/2" --weights "$work/weights" \
+        --out "$work/shard-$i" >/dev/null
+done
+"$dropcast" merge "$work/shard-0" "$work/shard-1" --out "$work/merged" >/dev/null
+digest_folder "$work/merged"
+echo "== nozzle calibrate"
+"$dropcast" nozzle calibrate assets/nozzles/11003-3bar-fitted.toml --fan-angle-deg 110 \
+    --co-flow-m-s 0.9 --check-droplets 20000 --out "$work/calibrated.toml" \
+    --report "$work/calibration" | sed "s|$work|WORK|g" | sha256sum
+sha256sum < "$work/calibrated.toml"
+digest_folder "$work/calibration"

@@ -230,6 +230,38 @@ impl Footprint {
     }
 }
 
+/// The memory a run may use: `limit_gb` where the user gives it, else what this process may
+/// still take ([`memory_available`]); `None` where none is known.
+pub fn memory_limit(limit_gb: Option<f64>) -> Result<Option<u64>, crate::error::Error> {
+    match limit_gb {
+        Some(gb) if !(gb.is_finite() && gb > 0.0) => Err(crate::error::Error::Input(format!(
+            "--memory-limit-gb must be a finite number > 0, got {gb}"
+        ))),
+        Some(gb) => Ok(Some((gb * 1e9) as u64)),
+        None => Ok(memory_available(rayon::current_num_threads())),
+    }
+}
+
+impl Footprint {
+    /// Refuses a footprint beyond `limit` (none known: any fits); `scene` names the scene in
+    /// the message.
+    pub fn fits(
+        &self,
+        scene: &std::path::Path,
+        limit: Option<u64>,
+    ) -> Result<(), crate::error::Error> {
+        match limit {
+            Some(limit) => self.check(limit).map_err(|e| {
+                crate::error::Error::Input(format!(
+                    "{}: {e}, or give --memory-limit-gb if the machine has more",
+                    scene.display()
+                ))
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
 /// What shrinks a need the most.
 fn remedy(what: &str) -> &'static str {
     match what {

@@ -24,7 +24,9 @@
 
 pub mod bodies;
 pub mod budget;
+pub mod check;
 pub mod crops;
+pub mod error;
 pub mod fit;
 pub mod geometry;
 pub mod input;
@@ -34,9 +36,11 @@ pub mod physics;
 pub mod report;
 pub mod run;
 pub mod scene;
+pub mod shards;
 pub mod spray;
 pub mod study;
 pub mod sweep;
+pub mod trace;
 
 /// The crate's vector type: parry 0.31 is built on glam, so we use its `DVec3` throughout.
 pub use parry3d_f64::glamx::DVec3 as Vec3;

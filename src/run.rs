@@ -2,11 +2,77 @@
 //! drift trial that names a reference nozzle, the same field sprayed with that nozzle for
 //! the drift reduction.
 
+use crate::budget::Footprint;
+use crate::error::Error;
 use crate::geometry::Track;
 use crate::report::{DriftCurve, Report, Timing, drift_curve, report};
-use crate::scene::Scene;
+use crate::scene::{
+    Scene, Setting, motion_warnings, nozzle_leaving_domain, read_scene_with, survey,
+};
 use crate::spray::{simulate_weighed, world_and_weights};
+use std::path::Path;
 use std::time::Instant;
+
+/// What a run changes of its scene file: `--set KEY=VALUE` settings, `--droplets`, `--seed`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunSettings {
+    /// `KEY=VALUE`, the value in TOML (`impacts.model=stays`).
+    pub settings: Vec<String>,
+    pub droplets: Option<usize>,
+    pub seed: Option<u64>,
+}
+
+/// The scene at `path` with `run`'s settings applied, each checked as the file's own key
+/// would be.
+pub fn load(path: &Path, run: &RunSettings) -> Result<Scene, Error> {
+    let mut set = Vec::new();
+    for text in &run.settings {
+        match Setting::values(text).map_err(|e| Error::Input(format!("--set {e}")))?[..] {
+            [ref one] => set.push(one.clone()),
+            _ => return Err(Error::Input(format!("--set `{text}`: run takes one value"))),
+        }
+    }
+    let mut scene = read_scene_with(path, &set).map_err(|e| Error::Input(e.to_string()))?;
+    if let Some(n) = run.droplets {
+        scene = scene.with_droplets(n).map_err(|e| Error::Input(format!("--droplets {e}")))?;
+    }
+    if let Some(s) = run.seed {
+        scene = scene.with_seed(s);
+    }
+    Ok(scene)
+}
+
+/// A run ready to fly: its scene and its bodies' tracks.
+pub struct Prepared {
+    pub scene: Scene,
+    pub tracks: Vec<(String, Track)>,
+}
+
+/// The scene at `path` with `run`'s settings, refused beyond the memory `limit` (bytes) or
+/// when its bodies carry a nozzle out of the domain, its bodies moved; `warn` is told what a
+/// user should know before it flies.
+pub fn prepare(
+    path: &Path,
+    run: &RunSettings,
+    limit: Option<u64>,
+    warn: &dyn Fn(&str),
+) -> Result<Prepared, Error> {
+    let scene = load(path, run)?;
+    Footprint::of_run(&scene, rayon::current_num_threads()).fits(path, limit)?;
+    for w in survey(&scene).warnings {
+        warn(&w);
+    }
+    // The bodies move before anything is written: a nozzle carried out of the domain is
+    // refused first.
+    let tracks = scene.motion().tracks(scene.end_time_s());
+    if let Some(e) = nozzle_leaving_domain(&scene, &tracks) {
+        return Err(Error::Input(format!("{}: {e}", path.display())));
+    }
+    for w in motion_warnings(&scene, &tracks) {
+        warn(&w);
+    }
+    Ok(Prepared { scene, tracks })
+}
 
 /// Flies `scene`, whose bodies' `tracks` are recorded (`scene.motion().tracks`), and
 /// reports it, with the drift reduction against its reference nozzle where it has one.

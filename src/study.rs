@@ -9,6 +9,8 @@
 //! the count.
 
 use crate::Vec3;
+use crate::budget::Footprint;
+use crate::error::Error;
 use crate::geometry::{Aabb, World};
 use crate::physics::sphere_volume_m3;
 use crate::physics::{
@@ -263,6 +265,112 @@ fn row(
     }
 }
 
+/// A row as the study tells it while it runs: the setting, its time and its errors.
+impl std::fmt::Display for StudyRow {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let or_dash = |e: Option<f64>, shown: fn(f64) -> String| e.map_or("-".into(), shown);
+        write!(
+            f,
+            "{:<10} {:<11?} {:>9.1e}  {:>8.3} s  landing error {:>9}  transverse L1 {:>8}  leaves {:>8}  drift 5 m {:>9}  20 m {:>9}  stopped {}",
+            self.study,
+            self.integrator,
+            self.setting,
+            self.wall_time_s,
+            or_dash(self.landing_error_mean_m, |e| format!("{e:.2e}")),
+            or_dash(self.transverse_l1, |e| format!("{e:.4}")),
+            or_dash(self.leaf_error, |e| format!("{e:.4}")),
+            or_dash(self.drift_5m_percent_per_m, |e| format!("{e:.4}")),
+            or_dash(self.drift_20m_percent_per_m, |e| format!("{e:.4}")),
+            self.stopped
+        )
+    }
+}
+
+/// The settings of `dropcast study accuracy`; each field is a flag of it
+/// (`collision_droplets` is `--collision-droplets`).
+#[derive(Clone, Debug)]
+pub struct AccuracyStudy {
+    /// Droplets of the integrator study (every setting flies the same ones).
+    pub droplets: usize,
+    /// Flight time of the integrator study.
+    pub end_time_s: f64,
+    /// Droplets of the ray-against-sphere comparison.
+    pub collision_droplets: usize,
+    /// Droplet counts of the statistical study, each at `repeats` seeds against
+    /// `reference_droplets`.
+    pub counts: Vec<usize>,
+    pub repeats: usize,
+    pub reference_droplets: usize,
+    /// Droplets of each tolerance run of a turbulent scene (which replaces the integrator
+    /// and collision studies).
+    pub stochastic_droplets: usize,
+}
+
+impl AccuracyStudy {
+    /// The memory the study of `scene` needs, refusing a setting the scene cannot run.
+    pub fn footprint(&self, scene: &Scene) -> Result<Footprint, Error> {
+        if self.repeats == 0 {
+            return Err(Error::Input("--repeats must be at least 1".into()));
+        }
+        let flags = [
+            ("--droplets", self.droplets),
+            ("--collision-droplets", self.collision_droplets),
+            ("--reference-droplets", self.reference_droplets),
+            ("--stochastic-droplets", self.stochastic_droplets),
+        ];
+        for (flag, n) in flags.into_iter().chain(self.counts.iter().map(|&n| ("--counts", n))) {
+            scene.clone().with_droplets(n).map_err(|e| Error::Input(format!("{flag} {e}")))?;
+        }
+        if !(self.end_time_s.is_finite() && self.end_time_s > 0.0) {
+            return Err(Error::Input("--end-time-s must be a finite number > 0".into()));
+        }
+        // The statistical study holds its reference beside each run it compares; the
+        // integrator and collision studies keep every droplet to compare landings.
+        let threads = rayon::current_num_threads();
+        let largest = (self.counts.iter().copied())
+            .chain([self.droplets, self.collision_droplets, self.stochastic_droplets])
+            .max()
+            .unwrap_or(1);
+        let with = |n: usize| {
+            let s = scene.clone().with_droplets(n).expect("checked above");
+            Footprint::of_run(&s.keeping_droplets(), threads)
+        };
+        Ok(Footprint::together([with(self.reference_droplets), with(largest)]))
+    }
+
+    /// Runs the study of `scene`, telling `show` of every row as it is done: its rows and
+    /// the count laws fitted to them.
+    pub fn run(
+        &self,
+        scene: &Scene,
+        show: &dyn Fn(&StudyRow),
+    ) -> Result<(Vec<StudyRow>, Vec<CountLaw>), Error> {
+        let refused = |e: SceneChange| Error::Input(e.to_string());
+        let mut rows = if scene.turbulence().is_some() {
+            tolerances(scene, self.stochastic_droplets, show).map_err(refused)?
+        } else {
+            let mut rows =
+                integrators(scene, self.droplets, self.end_time_s, show).map_err(refused)?;
+            rows.extend(collisions(scene, self.collision_droplets, show).map_err(refused)?);
+            rows
+        };
+        let counts =
+            droplet_counts(scene, &self.counts, self.repeats, self.reference_droplets, show)
+                .map_err(refused)?;
+        let laws: Vec<_> = [
+            count_law(&counts, "transverse_l1", |r| r.transverse_l1),
+            count_law(&counts, "leaf_error", |r| r.leaf_error),
+            count_law(&counts, "drift_5m_error", |r| r.drift_5m_error),
+            count_law(&counts, "drift_20m_error", |r| r.drift_20m_error),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        rows.extend(counts);
+        Ok((rows, laws))
+    }
+}
+
 /// Every integrator at several settings on `droplets` droplets of the scene, flown for at
 /// most `end_time_s` (fine droplets take minutes; the fixed-step schemes would take hours).
 pub fn integrators(
@@ -451,6 +559,21 @@ pub struct TaylorRow {
     pub variance_se_m2: f64,
     /// Taylor's law for an exponential autocorrelation, 2 sigma^2 T [t - T (1 - e^-t/T)].
     pub taylor_m2: f64,
+}
+
+/// A row as the study tells it while it runs: the variance against Taylor's law.
+impl std::fmt::Display for TaylorRow {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "t {:>8.4} s  variance {:.4e} m2 (+- {:.1e})  Taylor {:.4e} m2  ({:+.1} %)",
+            self.time_s,
+            self.variance_m2,
+            self.variance_se_m2,
+            self.taylor_m2,
+            100.0 * (self.variance_m2 / self.taylor_m2 - 1.0)
+        )
+    }
 }
 
 /// Standard deviation and Lagrangian time scale of the air study's homogeneous turbulence.

@@ -19,6 +19,20 @@ pub struct Factor {
     pub values: Vec<Setting>,
 }
 
+/// The factors `--set KEY=V1,V2,...` names, each key once.
+pub fn factors(texts: &[String]) -> Result<Vec<Factor>, String> {
+    let mut factors: Vec<Factor> = Vec::new();
+    for text in texts {
+        let values = Setting::values(text).map_err(|e| format!("--set {e}"))?;
+        let key = values[0].key.clone();
+        if factors.iter().any(|f| f.key == key) {
+            return Err(format!("--set names `{key}` twice"));
+        }
+        factors.push(Factor { key, values });
+    }
+    Ok(factors)
+}
+
 /// One run of a sweep: what it set, and what came out.
 #[derive(Clone, Debug)]
 pub struct SweepCase {

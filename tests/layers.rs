@@ -9,6 +9,7 @@ use std::path::Path;
 /// its own layer neither, so that no two can use each other).
 const LAYERS: &[(&str, u8)] = &[
     // Foundations: reading files, shapes and the physics of one droplet.
+    ("error", 0),
     ("input", 0),
     ("geometry", 0),
     ("physics", 0),
@@ -22,14 +23,20 @@ const LAYERS: &[(&str, u8)] = &[
     ("spray", 3),
     // Figures users read off the books.
     ("report", 4),
-    // Tools over runs: nozzle fitting, studies, memory budgets, and sweeps over them.
-    ("fit", 5),
-    ("study", 5),
+    // The memory a run will need.
     ("budget", 5),
-    ("run", 5),
-    ("sweep", 6),
+    // Flows over scenes: a run, a check, a traced droplet, nozzle fitting, studies; and
+    // sweeps over runs.
+    ("run", 6),
+    ("check", 6),
+    ("trace", 6),
+    ("fit", 6),
+    ("study", 6),
+    ("sweep", 7),
     // Files.
-    ("output", 7),
+    ("output", 8),
+    // Runs split into shards, whose books are files.
+    ("shards", 9),
 ];
 
 /// Every `crate::<module>` a file names, outside comments.
@@ -71,7 +78,7 @@ fn edges() -> BTreeMap<(String, String), String> {
         let relative = file.strip_prefix(&src).unwrap();
         let first = relative.components().next().unwrap().as_os_str().to_string_lossy();
         let from = first.trim_end_matches(".rs").to_string();
-        if from == "main" || from == "lib" {
+        if from == "bin" || from == "lib" {
             continue;
         }
         for to in named_modules(&std::fs::read_to_string(&file).unwrap()) {

@@ -71,9 +71,7 @@ fn births_on_the_sheet_reproduce_the_measuring_plane() {
         reproduced.iter().flat_map(|p| &p.classes).filter(|c| c.droplets >= 200).collect();
     let within = counted
         .iter()
-        .filter(|c| {
-            dropcast::output::within_tolerance(c.diameter_m, c.measured_m_s, c.reproduced_m_s)
-        })
+        .filter(|c| dropcast::fit::within_tolerance(c.diameter_m, c.measured_m_s, c.reproduced_m_s))
         .count();
     assert!(counted.len() > 100, "{} classes counted", counted.len());
     assert!(within as f64 >= 0.9 * counted.len() as f64, "{within} of {} classes", counted.len());

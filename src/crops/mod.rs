@@ -77,6 +77,29 @@ pub struct Plant {
     pub leaves: Vec<LeafFigures>,
 }
 
+impl Plant {
+    /// The table `dropcast plant` prints: per leaf of the main stem (of a rosette, per leaf)
+    /// its blade, where it starts and how far its midrib reaches out; a header first.
+    pub fn leaf_table(&self) -> Vec<String> {
+        let rosette = self.leaves.first().is_some_and(|l| !l.organ.starts_with("main."));
+        let base = if rosette { "blade_base_height_cm" } else { "collar_height_cm" };
+        let header = format!(
+            "{:<24} {:>15} {:>20} {:>19}",
+            "leaf", "blade_length_cm", base, "midrib_extent_ratio"
+        );
+        let rows = self.leaves.iter().map(|l| {
+            format!(
+                "{:<24} {:>15.1} {:>20.1} {:>19.2}",
+                l.organ,
+                100.0 * l.blade_length_m,
+                100.0 * l.base_height_m,
+                l.midrib_extent
+            )
+        });
+        std::iter::once(header).chain(rows).collect()
+    }
+}
+
 /// One leaf as built, measured on its geometry.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LeafFigures {

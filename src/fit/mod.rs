@@ -9,12 +9,14 @@ mod error;
 mod families;
 mod plain_csv;
 mod plane;
+mod sheet;
 mod visisize;
 
 pub use error::MeasurementError;
 pub use families::{DV, FamilyFit, WeightedSample, fit_families, volume_percentiles};
 pub use plain_csv::read_plain_csv;
-pub use plane::{PlanePoint, measuring_plane};
+pub use plane::{COUNTED, PlanePoint, measuring_plane, within_tolerance, worst_dv_difference};
+pub use sheet::{ReproducedPlane, SheetCalibration, SheetSettings};
 pub use visisize::{InstrumentReport, Layout, read_visisize_dir};
 
 use crate::nozzle::Spectrum;
@@ -68,6 +70,71 @@ pub struct FitSettings {
     /// How close a family's DV10/DV50/DV90 must come to the sample's, relative, for the
     /// family to be chosen by its AIC (see [`choose_family`]).
     pub dv_tolerance: f64,
+}
+
+/// Where a nozzle's measurements are (`dropcast nozzle fit`'s flags).
+#[derive(Clone, Debug)]
+pub enum Measurements {
+    /// A folder of VisiSize particle files, placed along the fan by `layout`.
+    VisiSize { dir: PathBuf, layout: VisiSizeLayout },
+    /// A plain CSV `x_mm,y_mm,diameter_um,speed_m_s,angle_deg[,weight]`.
+    Csv(PathBuf),
+}
+
+/// How VisiSize files are placed: by a name pattern with `{pos}` in units of `unit_mm`, or
+/// by a manifest; `angle_sign` makes the instrument's angle positive away from the centre.
+#[derive(Clone, Debug)]
+pub enum VisiSizeLayout {
+    Pattern { pattern: String, unit_mm: f64, angle_sign: f64 },
+    Manifest { path: PathBuf, angle_sign: f64 },
+}
+
+impl Measurements {
+    /// The measured points, the instrument's diameter range (m), and where they were read.
+    pub fn read(&self) -> Result<(Vec<MeasuredPoint>, [f64; 2], String), crate::error::Error> {
+        use crate::error::Error::Input;
+        let refused = |e: MeasurementError| Input(e.to_string());
+        match self {
+            Measurements::VisiSize { dir, layout } => {
+                let sign = |s: f64| match s {
+                    1.0 | -1.0 => Ok(s),
+                    _ => Err(Input("--angle-sign must be 1 or -1".into())),
+                };
+                let (VisiSizeLayout::Pattern { angle_sign, .. }
+                | VisiSizeLayout::Manifest { angle_sign, .. }) = layout;
+                let angle_sign = sign(*angle_sign)?;
+                let layout = match layout {
+                    VisiSizeLayout::Pattern { pattern, unit_mm, .. } => {
+                        if !(unit_mm.is_finite() && *unit_mm > 0.0) {
+                            return Err(Input("--pos-unit-mm must be a finite number > 0".into()));
+                        }
+                        Layout::from_pattern(pattern, 1e-3 * unit_mm, angle_sign)
+                            .map_err(|e| Input(format!("--pattern {e}")))?
+                    }
+                    VisiSizeLayout::Manifest { path, .. } => {
+                        Layout::from_manifest(path, angle_sign).map_err(refused)?
+                    }
+                };
+                let (points, range) = read_visisize_dir(dir, &layout).map_err(refused)?;
+                Ok((points, range, dir.display().to_string()))
+            }
+            Measurements::Csv(csv) => {
+                let (points, range) = read_plain_csv(csv).map_err(refused)?;
+                Ok((points, range, csv.display().to_string()))
+            }
+        }
+    }
+
+    /// The files read, which an output must not replace.
+    pub fn inputs(&self) -> Vec<PathBuf> {
+        match self {
+            Measurements::VisiSize { dir, layout: VisiSizeLayout::Manifest { path, .. } } => {
+                vec![dir.clone(), path.clone()]
+            }
+            Measurements::VisiSize { dir, .. } => vec![dir.clone()],
+            Measurements::Csv(csv) => vec![csv.clone()],
+        }
+    }
 }
 
 /// A fitted supporting point with what the report shows about it.

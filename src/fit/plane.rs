@@ -54,3 +54,18 @@ pub fn measuring_plane(
         })
         .collect()
 }
+
+/// Classes with fewer reproduced droplets are listed but not counted: their mean is noise.
+pub const COUNTED: usize = 200;
+
+/// Whether a class's reproduced speed is within the calibration's tolerance: 5 %, 10 % below
+/// 100 um.
+pub fn within_tolerance(diameter_m: f64, measured: f64, reproduced: f64) -> bool {
+    let tolerance = if diameter_m < 100e-6 { 0.10 } else { 0.05 };
+    (reproduced / measured - 1.0).abs() <= tolerance
+}
+
+/// The largest relative difference of a point's DV10, DV50, DV90 from the in-plane births'.
+pub fn worst_dv_difference(p: &PlanePoint, in_plane: &PlanePoint) -> f64 {
+    (0..3).map(|k| (p.dv_m[k] / in_plane.dv_m[k] - 1.0).abs()).fold(0.0, f64::max)
+}

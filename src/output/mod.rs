@@ -45,6 +45,24 @@ pub enum OutputError {
     Claim(#[from] ClaimError),
 }
 
+/// A path refused before anything is written is bad input; a failure to write is not.
+impl From<ClaimError> for crate::error::Error {
+    fn from(e: ClaimError) -> Self {
+        match e {
+            ClaimError::Io { .. } => Self::Output(e.to_string()),
+            _ => Self::Input(e.to_string()),
+        }
+    }
+}
+
+/// Once a flow has worked, any failure to put its outputs in place is an output error, also
+/// a folder that changed under it (the claim is made again before the swap).
+impl From<OutputError> for crate::error::Error {
+    fn from(e: OutputError) -> Self {
+        Self::Output(e.to_string())
+    }
+}
+
 pub(crate) fn fail(path: &Path, e: impl std::fmt::Display) -> OutputError {
     OutputError::Write { path: path.into(), message: e.to_string() }
 }
@@ -70,7 +88,7 @@ pub fn write_fit_report(
     })
 }
 
-pub use plane_report::{COUNTED, PlaneReport, within_tolerance, worst_dv_difference};
+pub use plane_report::PlaneReport;
 
 /// Writes the report of a near field's calibration.
 pub fn write_plane_report(folder: OutputFolder, report: &PlaneReport) -> Result<(), OutputError> {

@@ -3,13 +3,28 @@
 
 use super::plots::legend;
 use super::{OutputError, fail, write_csv};
-use crate::fit::PlanePoint;
+use crate::fit::{
+    COUNTED, PlanePoint, ReproducedPlane, SheetCalibration, within_tolerance, worst_dv_difference,
+};
 use crate::nozzle::NearField;
 use plotters::prelude::*;
 use serde::Serialize;
 use std::path::Path;
 
 type PlotResult = Result<(), Box<dyn std::error::Error>>;
+
+impl<'a> PlaneReport<'a> {
+    /// The report of a calibration from `sheet` and the plane it reproduced.
+    pub fn of(sheet: &'a SheetCalibration, plane: &'a ReproducedPlane) -> Self {
+        Self {
+            near_field: &sheet.calibrated.near_field,
+            jet_momentum_n: sheet.jet_momentum_n(),
+            iterations: sheet.calibrated.iterations,
+            reproduced: &plane.reproduced,
+            in_plane: &plane.in_plane,
+        }
+    }
+}
 
 /// What `nozzle calibrate` found, for its report.
 pub struct PlaneReport<'a> {
@@ -63,16 +78,6 @@ struct Summary<'a> {
     /// Classes of at least [`COUNTED`] droplets within 5 % (10 % below 100 um).
     classes_within_tolerance: usize,
     classes_counted: usize,
-}
-
-/// Classes with fewer reproduced droplets are listed but not counted: their mean is noise.
-pub const COUNTED: usize = 200;
-
-/// Whether a class's reproduced speed is within the tolerance of item 2: 5 %, 10 % below
-/// 100 um.
-pub fn within_tolerance(diameter_m: f64, measured: f64, reproduced: f64) -> bool {
-    let tolerance = if diameter_m < 100e-6 { 0.10 } else { 0.05 };
-    (reproduced / measured - 1.0).abs() <= tolerance
 }
 
 pub fn write(dir: &Path, r: &PlaneReport) -> Result<(), OutputError> {
@@ -206,9 +211,4 @@ fn speeds(path: &Path, classes: &[&ClassRow]) -> PlotResult {
     legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present()?;
     Ok(())
-}
-
-/// The largest relative difference of a point's DV10, DV50, DV90 from the in-plane births'.
-pub fn worst_dv_difference(p: &PlanePoint, in_plane: &PlanePoint) -> f64 {
-    (0..3).map(|k| (p.dv_m[k] / in_plane.dv_m[k] - 1.0).abs()).fold(0.0, f64::max)
 }

@@ -212,7 +212,34 @@ pub struct Report {
     pub regimes: Option<RegimeMap>,
 }
 
+/// Below this many simulated droplets an organ's deposit is warned of as noisy: with n
+/// droplets of similar doses its relative error is about 1 / sqrt(n).
+const FEW_DROPLETS: u64 = 10;
+
 impl Report {
+    /// What a user should know of a finished run of a scene that stops droplets after
+    /// `max_steps`: droplets stopped early, organs reached by too few droplets.
+    pub fn warnings(&self, max_steps: u32) -> Vec<String> {
+        let mut warnings = Vec::new();
+        let n = &self.summary.numerics;
+        if n.droplets_stopped_at_step_limit > 0 {
+            warnings.push(format!(
+                "{} droplets ({:.3} % of the emitted volume) were still flying after accuracy.max_steps = {max_steps} steps: they were stopped and booked as airborne where they were; raise max_steps or lower end_time_s",
+                n.droplets_stopped_at_step_limit,
+                100.0 * n.fraction_stopped_at_step_limit,
+            ));
+        }
+        let reached = self.organs.iter().filter(|o| o.simulated_droplets > 0);
+        let few = reached.clone().filter(|o| o.simulated_droplets < FEW_DROPLETS).count();
+        if few > 0 {
+            warnings.push(format!(
+                "{few} of the {} organs reached rest on fewer than {FEW_DROPLETS} simulated droplets: their volume_ul_se in leaves.csv is a third of their volume or more; run more droplets for them",
+                reached.count()
+            ));
+        }
+        warnings
+    }
+
     /// Adds the drift of the same field sprayed with its reference nozzle, and the drift
     /// reduction of the scene's nozzle against it.
     pub fn compare_with_reference(&mut self, reference: DriftCurve) {

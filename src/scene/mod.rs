@@ -27,7 +27,7 @@ pub use nozzle_file::{
     write_nozzle_file,
 };
 pub use obj_file::{ObjOptions, UpAxis, read_obj};
-pub use plant_table::{default_tables, read_plant_table};
+pub use plant_table::{PlantSource, default_tables, read_plant_table};
 pub use scene_file::{GENERATION, ScaleKind, read_scene};
 pub use settings::Setting;
 pub use survey::{CanopySurvey, Survey, motion_warnings, nozzle_leaving_domain, survey};

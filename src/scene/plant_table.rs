@@ -125,6 +125,37 @@ pub fn default_tables(crop: Crop) -> Vec<(u32, Architecture)> {
     }
 }
 
+/// Where a plant's architecture comes from (`dropcast plant`).
+#[derive(Clone, Copy, Debug)]
+pub enum PlantSource<'a> {
+    /// A user's leaf table and, for a cereal, its shoots table.
+    Tables { leaves: &'a Path, shoots: Option<&'a Path> },
+    /// A crop's default tables at a growth stage.
+    Crop { crop: Crop, bbch: u32 },
+}
+
+impl PlantSource<'_> {
+    /// The architecture, and what it is for a title ("table leaves.csv and shoots.csv",
+    /// "Wheat at BBCH 39").
+    pub fn architecture(&self) -> Result<(Architecture, String), crate::error::Error> {
+        let input = crate::error::Error::Input;
+        match *self {
+            PlantSource::Tables { leaves, shoots } => {
+                let arch = read_plant_table(leaves, shoots).map_err(|e| input(e.to_string()))?;
+                let name =
+                    |p: &Path| p.file_name().unwrap_or_default().to_string_lossy().into_owned();
+                let shoots = shoots.map_or(String::new(), |s| format!(" and {}", name(s)));
+                Ok((arch, format!("table {}{shoots}", name(leaves))))
+            }
+            PlantSource::Crop { crop, bbch } => {
+                let arch =
+                    crate::crops::at_stage(crop, &default_tables(crop), bbch).map_err(input)?;
+                Ok((arch, format!("{crop:?} at BBCH {bbch}")))
+            }
+        }
+    }
+}
+
 /// Reads a plant's architecture from its leaf table and, for a cereal, its shoots table.
 pub fn read_plant_table(leaves: &Path, shoots: Option<&Path>) -> Result<Architecture, SceneError> {
     let leaf_text = read(leaves)?;

@@ -255,27 +255,55 @@ pub fn fly_one(
     (birth, seed): (&Birth, u64),
     end_time_s: f64,
 ) -> Outcome {
+    terms.compose(one_flight(wind.into(), world, accuracy, (birth, seed), end_time_s))
+}
+
+/// As [`fly_one`], with terms the caller composed: a [`Term`] the library does not have (a
+/// force of one's own, `(scene_terms, MyForce)`) flies through the same loop as a scene's
+/// (tests/seams.rs flies a lift of half of gravity).
+pub fn fly_one_with<F: Term>(
+    terms: F,
+    wind: impl Into<WindField>,
+    world: &World,
+    accuracy: &Accuracy,
+    (birth, seed): (&Birth, u64),
+    end_time_s: f64,
+) -> Outcome {
+    one_flight(wind.into(), world, accuracy, (birth, seed), end_time_s).with(terms)
+}
+
+/// The flight of the droplet of `birth`, with stream `birth.index` of `seed`, ready for its
+/// terms.
+fn one_flight<'a>(
+    wind: WindField,
+    world: &'a World,
+    accuracy: &'a Accuracy,
+    (birth, seed): (&'a Birth, u64),
+    end_time_s: f64,
+) -> Compose<'a, One<'a>> {
     let mut rng = Stream::seed_from_u64(seed);
     rng.restart(birth.index as u64);
     let state = State { position: birth.position, velocity: birth.velocity };
     let droplet = Droplet::new(state, birth.diameter_m, birth.nonvolatile_kg, rng);
-    struct One<'a> {
-        birth: &'a Birth,
-        droplet: Droplet,
-        end_time_s: f64,
-    }
-    impl Flights for One<'_> {
-        type Output = Outcome;
-        fn end_time_s(&self) -> f64 {
-            self.end_time_s
-        }
-        fn fly<F: Term, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Outcome {
-            course.fly(self.birth, self.droplet)
-        }
-    }
-    let wind = wind.into();
     let job = One { birth, droplet, end_time_s };
-    terms.compose(Compose { wind, jets: None, world, accuracy, impacts: &EverythingStays, job })
+    Compose { wind, jets: None, world, accuracy, impacts: &EverythingStays, job }
+}
+
+/// One droplet's flight, as [`fly_one`] flies it.
+struct One<'a> {
+    birth: &'a Birth,
+    droplet: Droplet,
+    end_time_s: f64,
+}
+
+impl Flights for One<'_> {
+    type Output = Outcome;
+    fn end_time_s(&self) -> f64 {
+        self.end_time_s
+    }
+    fn fly<F: Term, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Outcome {
+        course.fly(self.birth, self.droplet)
+    }
 }
 
 /// What to do once the flight loop is composed: fly one droplet, or a whole run.
