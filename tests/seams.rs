@@ -68,17 +68,15 @@ fn a_force_of_ones_own_lifts_a_ballistic_droplet() {
 
 #[test]
 fn a_force_of_ones_own_drives_a_droplet_against_drag() {
-    // A sideways force on a falling 20 um droplet (Re well below 1, so Stokes' drag holds
-    // to about 0.5 %): it drifts at a tau, where tau is its relaxation time, d^2 rho / 18 mu.
+    // A sideways force a on a falling 20 um droplet (Re well below 1, so Stokes' drag holds
+    // to about 0.5 %): with its relaxation time tau it drifts at a tau and falls at g tau.
     let (air, liquid) = (Air::default(), Liquid::default());
     let d = 20e-6;
-    let tau = d * d * liquid.density_kg_m3 / (18.0 * air.viscosity_pa_s);
     let push = ConstantForce { acceleration_m_s2: Vec3::new(1.0, 0.0, 0.0) };
     let terms = ((((), BodyForce::GRAVITY), Drag { air, liquid }), push);
     let out = flown(terms, d, 0.05);
     assert_eq!(out.fate, Fate::Ground);
-    // Once it has relaxed (after a few tau, a few ms) it drifts at a tau and falls at g tau:
-    // the landing lies a tau / (g tau) = 1 / g of the height downwind, less the start.
+    // Relaxed within a few tau (a few ms), it lands a / g of the height downwind.
     let expected_m = 0.05 / STANDARD_GRAVITY_M_S2;
     let drift_m = out.position.x;
     assert!((drift_m / expected_m - 1.0).abs() < 0.02, "drift {drift_m} m, Stokes {expected_m} m");
