@@ -74,7 +74,7 @@ impl Footprint {
             .targets
             .iter()
             .filter_map(|t| t.shape.canopy().map(|c| (instanced(&t), c.organ_count() as u64)))
-            .map(|(instanced, organs)| match instanced && !scene.impacts.judged {
+            .map(|(instanced, organs)| match instanced && !scene.impacts.judged() {
                 true => organs.min(scene.droplets as u64),
                 false => organs,
             })
@@ -84,7 +84,7 @@ impl Footprint {
         // place in the world (once).
         let per_organ_once = size_of::<crate::geometry::PlacedOrgan>() + 48;
         let per_organ = size_of::<OrganBook>()
-            + if scene.impacts.judged { size_of::<Rebounds>() } else { 0 }
+            + if scene.impacts.judged() { size_of::<Rebounds>() } else { 0 }
             + if scene.impacts.runs_off() { 2 * size_of::<Volume>() } else { 0 };
         // Kept droplets, the copy a merge makes of them, and their rows in the report.
         let per_droplet = 2 * size_of::<(Birth, Outcome)>() + size_of::<DropletRow>() + 16;

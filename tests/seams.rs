@@ -81,3 +81,51 @@ fn a_force_of_ones_own_drives_a_droplet_against_drag() {
     let drift_m = out.position.x;
     assert!((drift_m / expected_m - 1.0).abs() < 0.02, "drift {drift_m} m, Stokes {expected_m} m");
 }
+
+/// The flat plate with these settings, flown with `droplets` droplets.
+fn plate(settings: &[&str], droplets: usize) -> Result<dropcast::report::Report, String> {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/flat-plate-500mm.toml");
+    let run = dropcast::run::RunSettings {
+        settings: settings.iter().map(|s| s.to_string()).collect(),
+        droplets: Some(droplets),
+        seed: None,
+    };
+    let scene = dropcast::run::load(&path, &run).map_err(|e| e.to_string())?;
+    let tracks = scene.motion().tracks(scene.end_time_s());
+    Ok(dropcast::run::run(&scene, tracks, &|_| {}))
+}
+
+/// The share of the emitted dose that bounced off the plate.
+fn bounced(report: &dropcast::report::Report) -> f64 {
+    let impacts = report.summary.impacts.as_ref().expect("judged impacts are reported");
+    impacts.targets.values().map(|t| t.bounced_fraction).sum()
+}
+
+#[test]
+fn an_impact_model_of_a_threshold_is_chosen_by_the_scene() {
+    let model = r#"impacts.model="sticks_below_speed""#;
+    let n = 4000;
+    // Far above any droplet's speed everything stays, as in the seed's model, to the bit.
+    let stays = plate(&[], n).unwrap();
+    let sticks = plate(&[model, "impacts.stick_below_m_s=1000"], n).unwrap();
+    assert_eq!(bounced(&sticks), 0.0);
+    let deposited = |r: &dropcast::report::Report| r.summary.fates.deposited.all.fraction;
+    assert_eq!(deposited(&sticks), deposited(&stays));
+    // Below every droplet's speed every droplet bounces off the plate at least once.
+    let bounces = plate(&[model, "impacts.stick_below_m_s=0.001"], n).unwrap();
+    assert!(bounced(&bounces) > 0.99, "{}", bounced(&bounces));
+    // Between, the fast ones bounce: the share lies between and falls as the bar rises.
+    let [low, high] = ["1", "4"]
+        .map(|v| bounced(&plate(&[model, &format!("impacts.stick_below_m_s={v}")], n).unwrap()));
+    assert!(0.0 < high && high < low && low < 1.0, "bounced {low} at 1 m/s, {high} at 4 m/s");
+}
+
+#[test]
+fn a_threshold_model_without_its_speed_is_refused_by_key() {
+    let refused = |settings: &[&str]| plate(settings, 100).err().expect("refused");
+    let e = refused(&[r#"impacts.model="sticks_below_speed""#]);
+    assert!(e.contains("impacts.model") && e.contains("impacts.stick_below_m_s"), "{e}");
+    let e = refused(&["impacts.stick_below_m_s=2"]);
+    assert!(e.contains("impacts.stick_below_m_s") && e.contains("sticks_below_speed"), "{e}");
+}

@@ -90,7 +90,7 @@ pub fn figures(scene: &Scene, world: &World, books: &Books) -> Option<ImpactFigu
         })
         .collect();
     Some(ImpactFigures {
-        judged: scene.impacts().judged,
+        judged: scene.impacts().judged(),
         daughters: books.daughters.droplets,
         daughters_fraction: share(books.daughters.volume),
         runoff_to_ground_fraction: books.runoff.as_ref().map_or(0.0, |b| share(b.ground)),

@@ -4,6 +4,8 @@
 //! ```toml
 //! [impacts]
 //! model = "outcomes"                 # adhere, bounce or shatter; "stays" (the default) keeps all
+//! # or model = "sticks_below_speed" with stick_below_m_s = 2: a droplet meeting a surface
+//! # slower than that (along its normal) stays, a faster one bounces off at half its speed
 //!
 //! [[impacts.surfaces]]               # the first entry whose pattern matches applies
 //! organs = "*.leaf1"                 # the organ's name (a plate's: its target's); * is any run
@@ -23,6 +25,7 @@ use serde::Deserialize;
 pub(super) struct ImpactsFile {
     #[serde(default)]
     model: ModelKey,
+    stick_below_m_s: Option<f64>,
     #[serde(default)]
     surfaces: Vec<SurfaceEntry>,
 }
@@ -33,6 +36,7 @@ enum ModelKey {
     #[default]
     Stays,
     Outcomes,
+    SticksBelowSpeed,
 }
 
 #[derive(Deserialize)]
@@ -83,12 +87,28 @@ pub struct Surface {
 /// What happens at impacts.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Impacts {
-    /// Impacts are judged (adhere, bounce, shatter); otherwise everything stays.
-    pub judged: bool,
+    pub model: ImpactChoice,
     pub surfaces: Vec<Surface>,
 }
 
+/// The impact model a scene names (`impacts.model`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum ImpactChoice {
+    /// Every droplet that touches stays (the seed's model).
+    #[default]
+    Stays,
+    /// Adhere, bounce or shatter by the regimes, with each surface's wetting.
+    Outcomes,
+    /// Stays below this speed along the surface's normal, m/s; bounces above it.
+    SticksBelow { speed_m_s: f64 },
+}
+
 impl Impacts {
+    /// Whether impacts are judged (may bounce or shatter); otherwise everything stays.
+    pub fn judged(&self) -> bool {
+        self.model != ImpactChoice::Stays
+    }
+
     /// The first surface whose pattern matches `name`.
     pub fn surface_of(&self, name: &str) -> Option<usize> {
         self.surfaces.iter().position(|s| glob(&s.pattern, name))
@@ -146,8 +166,25 @@ pub(super) fn impacts(
             capacity_m,
         });
     }
-    let impacts = Impacts { judged: file.model == ModelKey::Outcomes, surfaces };
-    if impacts.judged {
+    let model = match (file.model, file.stick_below_m_s) {
+        (ModelKey::SticksBelowSpeed, Some(v)) => {
+            ImpactChoice::SticksBelow { speed_m_s: c.positive("impacts.stick_below_m_s", v)? }
+        }
+        (ModelKey::SticksBelowSpeed, None) => {
+            return Err(c.invalid("impacts.model", "\"sticks_below_speed\" needs impacts.stick_below_m_s, the speed below which droplets stay"));
+        }
+        (_, Some(_)) => {
+            return Err(c.invalid(
+                "impacts.stick_below_m_s",
+                "is read only with model = \"sticks_below_speed\"",
+            ));
+        }
+        (ModelKey::Stays, None) => ImpactChoice::Stays,
+        (ModelKey::Outcomes, None) => ImpactChoice::Outcomes,
+    };
+    let impacts = Impacts { model, surfaces };
+    // The regimes need every surface's wetting.
+    if model == ImpactChoice::Outcomes {
         for t in targets {
             let names: Vec<&str> = match t.shape.canopy() {
                 Some(canopy) => canopy

@@ -20,7 +20,7 @@ mod survey;
 pub use accuracy::{Accuracy, Collision};
 pub use air_file::MAX_WIND_SPEED_M_S;
 pub use error::{MAX_COORDINATE_M, SceneError};
-pub use impacts_file::{Impacts, Surface};
+pub use impacts_file::{ImpactChoice, Impacts, Surface};
 pub use nozzle_file::{
     AngleFile, BirthFile, DiameterFile, FootprintFile, Header, LARGEST_DIAMETER_UM, MeasureFile,
     NearFieldFile, NozzleFile, PointFile, SpeedFile, read_nozzle_file, read_nozzle_file_as_written,

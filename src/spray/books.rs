@@ -819,7 +819,7 @@ impl BookLayout {
                 masts: f.masts_m.len(),
                 bands: f.mast_bands as usize,
             }),
-            impacts: scene.impacts.judged,
+            impacts: scene.impacts.judged(),
             droplets: scene.droplets,
         }
     }

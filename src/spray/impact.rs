@@ -2,14 +2,15 @@
 //! contact; an impact model judges it (adhere, bounce, shatter); the flight carries the
 //! outcome out, launching what bounces or splashes off, and the books record it.
 //!
-//! Two models: [`EverythingStays`], the seed's (every droplet that touches stays), and
+//! Three models: [`EverythingStays`], the seed's (every droplet that touches stays),
 //! [`SurfaceImpacts`], which judges each impact by the regimes of [`crate::physics::regime`]
-//! with the wettability of the surface it met.
+//! with the wettability of the surface it met, and [`SticksBelowSpeed`], a threshold on the
+//! speed of impact. A model is one [`ImpactModel`]; [`impact_model`] chooses it.
 
 use crate::Vec3;
 use crate::geometry::{Contact, NO_ORGAN, World};
 use crate::physics::{ImpactGroups, Liquid, Regime, SPLASH_K, Wetting, regime};
-use crate::scene::Scene;
+use crate::scene::{ImpactChoice, Scene};
 
 /// A droplet meeting a surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -97,9 +98,37 @@ pub struct BounceCurve {
 /// The impact model `scene` asks for in `world`: the surfaces' regimes when it judges
 /// impacts, the seed's model (everything stays) when not.
 pub fn impact_model(scene: &Scene, world: &World) -> Box<dyn ImpactModel> {
-    match SurfaceImpacts::of(scene, world) {
-        Some(model) => Box::new(model),
-        None => Box::new(EverythingStays),
+    match scene.impacts.model {
+        ImpactChoice::SticksBelow { speed_m_s } => Box::new(SticksBelowSpeed { speed_m_s }),
+        ImpactChoice::Stays | ImpactChoice::Outcomes => match SurfaceImpacts::of(scene, world) {
+            Some(model) => Box::new(model),
+            None => Box::new(EverythingStays),
+        },
+    }
+}
+
+/// A threshold model: a droplet meeting a surface slower than `speed_m_s` along its normal
+/// stays; a faster one bounces off, keeping [`SticksBelowSpeed::RESTITUTION`] of that
+/// speed. The groups are not computed (zero).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SticksBelowSpeed {
+    pub speed_m_s: f64,
+}
+
+impl SticksBelowSpeed {
+    /// The share of its normal speed a bouncing droplet leaves with.
+    pub const RESTITUTION: f64 = 0.5;
+}
+
+impl ImpactModel for SticksBelowSpeed {
+    fn outcome(&self, impact: &Impact) -> ImpactOutcome {
+        let speed = impact.normal_speed_m_s();
+        let regime = if speed < self.speed_m_s {
+            Regime::Adheres
+        } else {
+            Regime::Bounces { rebound_m_s: Self::RESTITUTION * speed }
+        };
+        ImpactOutcome { regime, weber: 0.0, ohnesorge: 0.0 }
     }
 }
 
@@ -128,7 +157,7 @@ pub struct SurfaceImpacts {
 impl SurfaceImpacts {
     /// The impact model `scene` asks for in `world`, when it judges impacts.
     pub fn of(scene: &Scene, world: &World) -> Option<Self> {
-        if !scene.impacts.judged {
+        if scene.impacts.model != ImpactChoice::Outcomes {
             return None;
         }
         let (organs, targets) = scene.surfaces_in(world);

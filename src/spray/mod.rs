@@ -22,8 +22,8 @@ pub use books::{
 };
 pub use flight::{Course, Flight, Hit, Ledger, Step};
 pub use impact::{
-    BounceCurve, EverythingStays, Impact, ImpactModel, ImpactOutcome, RegimeLines, SurfaceImpacts,
-    impact_model,
+    BounceCurve, EverythingStays, Impact, ImpactModel, ImpactOutcome, RegimeLines,
+    SticksBelowSpeed, SurfaceImpacts, impact_model,
 };
 pub use runoff::FilmCapacity;
 
