@@ -129,3 +129,47 @@ fn a_threshold_model_without_its_speed_is_refused_by_key() {
     let e = refused(&["impacts.stick_below_m_s=2"]);
     assert!(e.contains("impacts.stick_below_m_s") && e.contains("sticks_below_speed"), "{e}");
 }
+
+#[test]
+fn an_output_of_ones_own_is_written_when_the_scene_asks_for_it() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/wheat-canopy.toml");
+    let written = |settings: &[&str]| {
+        let run = dropcast::run::RunSettings {
+            settings: settings.iter().map(|s| s.to_string()).collect(),
+            droplets: Some(3000),
+            seed: None,
+        };
+        let scene = dropcast::run::load(&path, &run).unwrap();
+        let report = dropcast::run::run(&scene, scene.motion().tracks(scene.end_time_s()), &|_| {});
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let folder = dropcast::output::OutputFolder::claim(&out, scene.inputs()).unwrap();
+        dropcast::output::write_run(folder, &report).unwrap();
+        (dir, out)
+    };
+    let (_kept, plain) = written(&[]);
+    assert!(!plain.join("leaves.jsonl").exists(), "written without being asked for");
+    let (_kept, asked) = written(&["outputs.leaves_jsonl=true"]);
+    // One object per row of leaves.csv, its columns as keys, the same values.
+    let mut csv = csv::Reader::from_path(asked.join("leaves.csv")).unwrap();
+    let header = csv.headers().unwrap().clone();
+    let lines = std::fs::read_to_string(asked.join("leaves.jsonl")).unwrap();
+    let mut rows = 0;
+    for (record, line) in csv.records().zip(lines.lines()) {
+        let object: serde_json::Map<String, serde_json::Value> =
+            serde_json::from_str(line).unwrap();
+        assert_eq!(object.len(), header.len());
+        for (key, text) in header.iter().zip(record.unwrap().iter()) {
+            let value = &object[key];
+            let same = match value {
+                serde_json::Value::String(s) => s == text,
+                // A value the organ has not (no deposit to split): empty in the CSV.
+                serde_json::Value::Null => text.is_empty(),
+                v => v.as_f64().unwrap() == text.parse::<f64>().unwrap(),
+            };
+            assert!(same, "{key}: {value} in leaves.jsonl, {text} in leaves.csv");
+        }
+        rows += 1;
+    }
+    assert!(rows > 0 && rows == lines.lines().count(), "{rows} rows");
+}

@@ -172,6 +172,10 @@ const RUN_OUTPUTS: &[RunWriter] = &[
             .try_for_each(|(f, t)| write_film(dir, f, t))
     },
     |dir, r| if r.organs.is_empty() { Ok(()) } else { write_canopy(dir, r) },
+    |dir, r| match r.optional_outputs.leaves_jsonl {
+        true => write_json_lines(&dir.join("leaves.jsonl"), &r.organs),
+        false => Ok(()),
+    },
     |dir, r| r.droplets.as_ref().map_or(Ok(()), |d| write_csv(&dir.join("droplets.csv"), d)),
     |dir, r| r.ground.as_ref().map_or(Ok(()), |g| write_ground(dir, r, g)),
     |dir, r| match r.bodies.is_empty() {
@@ -194,6 +198,16 @@ const RUN_OUTPUTS: &[RunWriter] = &[
         })
     },
 ];
+
+/// One JSON object per row, one per line.
+fn write_json_lines<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), OutputError> {
+    write_buffered(path, |w| {
+        rows.iter().try_for_each(|row| {
+            serde_json::to_writer(&mut *w, row).map_err(std::io::Error::other)?;
+            w.write_all(b"\n")
+        })
+    })
+}
 
 fn write_all(dir: &Path, report: &Report) -> Result<(), OutputError> {
     RUN_OUTPUTS.iter().try_for_each(|write| write(dir, report))

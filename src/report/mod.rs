@@ -194,6 +194,8 @@ pub struct Report {
     pub films: Vec<Film>,
     /// How the top view of a canopy's deposit maps values to colours.
     pub top_view_scale: crate::scene::ScaleKind,
+    /// The outputs the scene asked for beyond the usual.
+    pub optional_outputs: crate::scene::OptionalOutputs,
     /// Every droplet's birth and fate, when the scene asks for droplets.csv.
     pub droplets: Option<Vec<DropletRow>>,
     /// The ground's deposit, when the scene collects it.
@@ -360,6 +362,7 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         organs,
         films: films::films(world, books, scene.write_films),
         top_view_scale: scene.top_view_scale,
+        optional_outputs: scene.optional_outputs,
         droplets: books.droplets.as_ref().map(|d| droplets::rows(world, d)),
         ground,
         bodies: bodies::rows(world),

@@ -28,7 +28,7 @@ pub use nozzle_file::{
 };
 pub use obj_file::{ObjOptions, UpAxis, read_obj};
 pub use plant_table::{PlantSource, default_tables, read_plant_table};
-pub use scene_file::{GENERATION, ScaleKind, read_scene};
+pub use scene_file::{GENERATION, OptionalOutputs, ScaleKind, read_scene};
 pub use settings::Setting;
 pub use survey::{CanopySurvey, Survey, motion_warnings, nozzle_leaving_domain, survey};
 
@@ -95,6 +95,7 @@ pub struct Scene {
     pub(crate) keep_droplets: bool,
     /// Whether film_<target>.csv, .vtu and .ply (every triangle's film) are written.
     pub(crate) write_films: bool,
+    pub(crate) optional_outputs: OptionalOutputs,
     /// Deposition over time, when the scene asks for it.
     pub(crate) deposition: Option<Deposition>,
     /// The grid that collects the ground's deposit, if the scene asks for one.

@@ -280,6 +280,9 @@ struct OutputsFile {
     /// Write film_<target>.csv, .vtu and .ply: every triangle's film.
     #[serde(default = "default_films")]
     films: bool,
+    /// Write leaves.jsonl: leaves.csv as JSON lines.
+    #[serde(default)]
+    leaves_jsonl: bool,
     /// Write deposition.csv/svg: each region's deposition rate over time, in intervals of
     /// this length.
     deposition_interval_s: Option<f64>,
@@ -306,10 +309,20 @@ impl Default for OutputsFile {
             top_view_scale: default_top_view_scale(),
             droplets: false,
             films: default_films(),
+            leaves_jsonl: false,
             deposition_interval_s: None,
             regions: Vec::new(),
         }
     }
+}
+
+/// The outputs a scene adds to a run's only when it asks for them (`[outputs]`): a new one
+/// is a key in `OutputsFile`, a field here, and its writer in `output::RUN_OUTPUTS`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct OptionalOutputs {
+    /// leaves.jsonl: one JSON object per organ, leaves.csv's columns as its keys, for tools
+    /// that read records rather than tables.
+    pub leaves_jsonl: bool,
 }
 
 fn default_films() -> bool {
@@ -665,6 +678,7 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
         top_view_scale: file.outputs.top_view_scale,
         sampling: file.accuracy.sampling,
         keep_droplets: file.outputs.droplets,
+        optional_outputs: OptionalOutputs { leaves_jsonl: file.outputs.leaves_jsonl },
         write_films: file.outputs.films,
         deposition,
         ground_map,
