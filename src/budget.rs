@@ -20,9 +20,58 @@ use std::mem::size_of;
 /// One line of the estimate: what, how many, and the bytes they take.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Need {
-    pub what: &'static str,
+    pub what: Held,
     pub count: u64,
     pub bytes: u64,
+}
+
+/// What a run holds, line by line of the estimate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Held {
+    KeptDroplets,
+    BodyPoses,
+    Triangles,
+    Vertices,
+    Organs,
+    InstancedPlants,
+    Books,
+    GroundCells,
+}
+
+impl Held {
+    /// Its name in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Held::KeptDroplets => "kept droplets",
+            Held::BodyPoses => "body poses",
+            Held::Triangles => "triangles",
+            Held::Vertices => "vertices",
+            Held::Organs => "organs",
+            Held::InstancedPlants => "instanced plants",
+            Held::Books => "books",
+            Held::GroundCells => "ground cells",
+        }
+    }
+
+    /// What shrinks it the most.
+    fn remedy(self) -> &'static str {
+        match self {
+            Held::KeptDroplets => "use fewer droplets, or set outputs.droplets = false",
+            Held::BodyPoses => "use a longer dynamics.step_ms or a shorter end_time_s",
+            Held::Triangles | Held::Vertices => {
+                "use fewer or larger triangles (coarser cells, simpler models)"
+            }
+            Held::Organs | Held::InstancedPlants => "use fewer plants",
+            Held::Books => "use fewer threads (RAYON_NUM_THREADS) or coarser outputs",
+            Held::GroundCells => "use a larger ground.cell_mm",
+        }
+    }
+}
+
+impl std::fmt::Display for Held {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// The memory a run needs, line by line.
@@ -149,33 +198,33 @@ impl Footprint {
         let per_pose = 2 * size_of::<parry3d_f64::math::Pose>();
         Self {
             needs: vec![
-                Need { what: "kept droplets", count: kept, bytes: kept * per_droplet as u64 },
+                Need { what: Held::KeptDroplets, count: kept, bytes: kept * per_droplet as u64 },
                 Need {
-                    what: "body poses",
+                    what: Held::BodyPoses,
                     count: poses,
                     bytes: poses * per_pose as u64
                         + pose_rows * size_of::<crate::report::PoseRow>() as u64,
                 },
                 Need {
-                    what: "triangles",
+                    what: Held::Triangles,
                     count: triangles,
                     bytes: triangles * (per_triangle as u64 + BVH_BYTES_PER_TRIANGLE),
                 },
                 Need {
-                    what: "vertices",
+                    what: Held::Vertices,
                     count: vertices,
                     bytes: vertices * size_of::<Vec3>() as u64,
                 },
                 Need {
-                    what: "organs",
+                    what: Held::Organs,
                     count: organs,
                     bytes: organs * (books * per_organ as u64 + per_organ_once as u64)
                         + listed * size_of::<crate::report::OrganRow>() as u64,
                 },
-                Need { what: "instanced plants", count: plants, bytes: plants * PER_INSTANCE },
-                Need { what: "books", count: books, bytes: books * distributions },
+                Need { what: Held::InstancedPlants, count: plants, bytes: plants * PER_INSTANCE },
+                Need { what: Held::Books, count: books, bytes: books * distributions },
                 Need {
-                    what: "ground cells",
+                    what: Held::GroundCells,
                     count: ground_cells,
                     bytes: ground_cells
                         * (books * size_of::<(Tally, VolumeSquared)>() as u64 + per_cell as u64),
@@ -220,7 +269,7 @@ impl Footprint {
             .filter(|n| n.count > 0)
             .map(|n| format!("{} {} ({})", n.count, n.what, gigabytes(n.bytes)))
             .collect();
-        let largest = self.needs.iter().max_by_key(|n| n.bytes).map_or("", |n| remedy(n.what));
+        let largest = self.needs.iter().max_by_key(|n| n.bytes).map_or("", |n| n.what.remedy());
         Err(format!(
             "the run would need about {} of memory ({}), more than the {} it may use; {largest}",
             gigabytes(total),
@@ -259,19 +308,6 @@ impl Footprint {
             }),
             None => Ok(()),
         }
-    }
-}
-
-/// What shrinks a need the most.
-fn remedy(what: &str) -> &'static str {
-    match what {
-        "kept droplets" => "use fewer droplets, or set outputs.droplets = false",
-        "body poses" => "use a longer dynamics.step_ms or a shorter end_time_s",
-        "triangles" | "vertices" => "use fewer or larger triangles (coarser cells, simpler models)",
-        "organs" | "instanced plants" => "use fewer plants",
-        "books" => "use fewer threads (RAYON_NUM_THREADS) or coarser outputs",
-        "ground cells" => "use a larger ground.cell_mm",
-        _ => "make the scene smaller",
     }
 }
 
@@ -367,7 +403,7 @@ mod tests {
                 .collect();
             let scene = read_scene_with(std::path::Path::new(path), &settings).unwrap();
             let needs = Footprint::of_run(&scene, 1).needs;
-            needs.into_iter().find(|n| n.what == "organs").unwrap().bytes
+            needs.into_iter().find(|n| n.what == Held::Organs).unwrap().bytes
         };
         let row = size_of::<crate::report::OrganRow>() as u64;
         assert_eq!(organs(1003, &[]) - organs(3, &[]), 1000 * row);

@@ -87,6 +87,32 @@ pub fn fly_shard(
 /// The books of every shard of one run, in `dirs`, added up, settled and reported as the
 /// whole run's, and the report written into `out` (claimed only once every shard is read
 /// and the run fits the memory `limit`, bytes). Returns the run's scene and report.
+///
+/// ```
+/// use dropcast::{output, run, shards, spray::Shard};
+/// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/flat-plate-500mm.toml");
+/// let path = std::path::absolute(path)?;
+/// let settings = run::RunSettings { droplets: Some(2000), ..Default::default() };
+/// let dir = tempfile::tempdir()?;
+/// let mut folders = Vec::new();
+/// for i in 0..2 {
+///     let run::Prepared { scene, tracks } = run::prepare(&path, &settings, None, &|_| {})?;
+///     let id = shards::identify(path.clone(), &settings, &scene)?;
+///     let shard = Shard::new(i, 2).expect("shard 0 or 1 of 2");
+///     let (manifest, books) = shards::fly_shard(&scene, tracks, id, shard, None, &|_| {})?;
+///     let out = dir.path().join(format!("shard-{i}"));
+///     let folder = output::OutputFolder::claim(&out, scene.inputs())?;
+///     output::write_shard(folder, &shards::build_fingerprint()?, &manifest, &books)?;
+///     folders.push(out);
+/// }
+/// let (_, merged) = shards::merge(&folders, &dir.path().join("merged"), None)?;
+/// // The same to the bit as the whole run flown at once.
+/// let scene = run::load(&path, &settings)?;
+/// let whole = run::run(&scene, scene.motion().tracks(scene.end_time_s()), &|_| {});
+/// let deposited = |r: &dropcast::report::Report| r.summary.fates.deposited.all.volume_m3;
+/// assert_eq!(deposited(&merged), deposited(&whole));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn merge(dirs: &[PathBuf], out: &Path, limit: Option<u64>) -> Result<(Scene, Report), Error> {
     let build = build_fingerprint()?;
     let read = |dir: &PathBuf| read_shard(dir, &build).map_err(|e| Error::Input(e.to_string()));

@@ -192,6 +192,27 @@ impl Field {
     }
 }
 
+/// Reads and validates a scene given as TOML text, whose relative paths (nozzle files, OBJ
+/// models) start from the folder `base`; errors name it as `<scene text>` in that folder.
+/// The scene's inputs are then only the files it names.
+///
+/// ```
+/// let base = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes"));
+/// let text = std::fs::read_to_string(base.join("flat-plate-500mm.toml"))?;
+/// let scene = dropcast::scene::read_scene_str(&text.replace("droplets = 20000", "droplets = 5000"), base)?;
+/// assert_eq!(scene.droplets(), 5000);
+/// // A key out of range is refused by name and line.
+/// let e = dropcast::scene::read_scene_str(&text.replace("seed = ", "seed = -"), base).unwrap_err();
+/// assert!(e.to_string().contains("<scene text>"), "{e}");
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn read_scene_str(text: &str, base: &std::path::Path) -> Result<Scene, SceneError> {
+    let path = base.join("<scene text>");
+    let mut scene = scene_file::read_scene_text(&path, text)?;
+    scene.inputs.retain(|p| *p != path);
+    Ok(scene)
+}
+
 /// Reads a scene file with some of its keys set to other values (a sweep's case). Errors
 /// point at lines of the file as the settings rewrote it.
 pub fn read_scene_with(path: &std::path::Path, settings: &[Setting]) -> Result<Scene, SceneError> {

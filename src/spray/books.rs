@@ -1078,49 +1078,78 @@ impl Books {
 
     /// Adds another book of the same layout; exact, so the order of merges does not matter.
     pub fn merge(mut self, other: Books) -> Self {
-        self.emitted.merge(&other.emitted);
-        self.ground.merge(&other.ground);
-        self.left_domain.merge(&other.left_domain);
-        self.airborne.merge(&other.airborne);
-        self.evaporated.merge(&other.evaporated);
-        self.liquid.merge(&other.liquid);
-        self.targets.iter_mut().zip(&other.targets).for_each(|(a, b)| a.merge(b));
-        for (a, b) in self.triangles.iter_mut().zip(&other.triangles) {
+        // Every field named, none skipped by `..`: a new account does not compile until it
+        // says how it merges. Runoff happens once, after the merge; the spread factor is
+        // the scene's.
+        let Books {
+            emitted,
+            ground,
+            left_domain,
+            airborne,
+            evaporated,
+            liquid,
+            targets,
+            triangles,
+            organs,
+            generation,
+            deposited,
+            arrival,
+            transverse,
+            ground_map,
+            drift,
+            deposition,
+            daughters,
+            impacts,
+            runoff: _,
+            work,
+            droplets,
+            spread_factor: _,
+        } = other;
+        self.emitted.merge(&emitted);
+        self.ground.merge(&ground);
+        self.left_domain.merge(&left_domain);
+        self.airborne.merge(&airborne);
+        self.evaporated.merge(&evaporated);
+        self.liquid.merge(&liquid);
+        self.targets.iter_mut().zip(&targets).for_each(|(a, b)| a.merge(b));
+        for (a, b) in self.triangles.iter_mut().zip(&triangles) {
             a.front.merge(&b.front);
             a.back.merge(&b.back);
         }
-        for (a, b) in self.organs.iter_mut().zip(&other.organs) {
-            a.real += b.real;
-            a.stains += b.stains;
-            a.simulated += b.simulated;
-            a.squares += b.squares;
-            a.upper += b.upper;
-            a.lower += b.lower;
+        for (a, b) in self.organs.iter_mut().zip(&organs) {
+            let OrganBook { real, stains, simulated, squares, upper, lower } = *b;
+            a.real += real;
+            a.stains += stains;
+            a.simulated += simulated;
+            a.squares += squares;
+            a.upper += upper;
+            a.lower += lower;
         }
-        self.generation.merge(&other.generation);
-        self.deposited.iter_mut().zip(&other.deposited).for_each(|(a, b)| a.merge(b));
-        self.arrival.iter_mut().zip(&other.arrival).for_each(|(a, b)| a.merge(b));
-        if let (Some(a), Some(b)) = (&mut self.transverse, &other.transverse) {
+        self.generation.merge(&generation);
+        self.deposited.iter_mut().zip(&deposited).for_each(|(a, b)| a.merge(b));
+        self.arrival.iter_mut().zip(&arrival).for_each(|(a, b)| a.merge(b));
+        if let (Some(a), Some(b)) = (&mut self.transverse, &transverse) {
             a.merge(b);
         }
-        if let (Some(a), Some(b)) = (&mut self.ground_map, &other.ground_map) {
+        if let (Some(a), Some(b)) = (&mut self.ground_map, &ground_map) {
             a.merge(b);
         }
-        if let (Some(a), Some(b)) = (&mut self.drift, &other.drift) {
+        if let (Some(a), Some(b)) = (&mut self.drift, &drift) {
             a.merge(b);
         }
-        if let (Some(a), Some(b)) = (&mut self.deposition, &other.deposition) {
+        if let (Some(a), Some(b)) = (&mut self.deposition, &deposition) {
             a.merge(b);
         }
-        self.daughters.merge(&other.daughters);
-        if let (Some(a), Some(b)) = (&mut self.impacts, &other.impacts) {
+        self.daughters.merge(&daughters);
+        if let (Some(a), Some(b)) = (&mut self.impacts, &impacts) {
             a.merge(b);
         }
-        self.work.steps += other.work.steps;
-        self.work.rejected_steps += other.work.rejected_steps;
-        self.work.stopped.merge(&other.work.stopped);
-        self.work.diverged += other.work.diverged;
-        if let (Some(a), Some(b)) = (&mut self.droplets, other.droplets) {
+        let Work { steps, rejected_steps, stopped, diverged } = work;
+        self.work.steps += steps;
+        self.work.rejected_steps += rejected_steps;
+        self.work.stopped.merge(&stopped);
+        self.work.diverged += diverged;
+        if let (Some(a), Some(b)) = (&mut self.droplets, droplets) {
             a.extend(b);
         }
         self.in_droplet_order()
