@@ -76,7 +76,7 @@ fn canopy_of(path: &Path) -> Surface {
 }
 
 fn build(scene: &Scene) -> World {
-    scene.world()
+    dropcast::build::world(scene)
 }
 
 /// Reading the scene (and its model), placing the plants, merging and building the BVH.
@@ -162,7 +162,7 @@ fn cast_per_plant_bvhs(bencher: divan::Bencher) {
 fn cast_world(bencher: divan::Bencher, kind: &str) {
     let f = fixture();
     let scene = read_scene(if kind == "merged" { &f.rows } else { &f.instanced }).unwrap();
-    let world = scene.world();
+    let world = dropcast::build::world(&scene);
     let rays = rays(RAYS);
     let hits = || {
         rays.iter()

@@ -35,7 +35,7 @@ fn drift_nozzle_5k(bencher: divan::Bencher, effects: &str) {
     let path = dir.path().join("drift.toml");
     std::fs::write(&path, text).expect("a scratch scene");
     let scene = read_scene(&path).expect("a valid scene").with_droplets(5000).expect("droplets");
-    let world = scene.world();
+    let world = dropcast::build::world(&scene);
     bencher
         .counter(divan::counter::ItemsCount::new(scene.droplets()))
         .bench(|| simulate(&scene, &world, &|_| ()));

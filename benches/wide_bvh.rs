@@ -37,7 +37,7 @@ fn fixture() -> &'static Fixture {
         let dir = tempfile::tempdir().unwrap();
         let scene = common::rows_scene(dir.path());
         let scene = read_scene(&scene).unwrap();
-        let world = scene.world();
+        let world = dropcast::build::world(&scene);
         let triangles: Vec<[Vec3; 3]> =
             (0..world.triangle_count() as u32).map(|t| world.triangle(t)).collect();
         // Loosened as dropcast loosens a mesh's boxes for parry's BVH.

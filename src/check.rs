@@ -5,6 +5,7 @@
 use crate::Vec3;
 use crate::bodies::{BodyKind, roll_pitch_yaw};
 use crate::budget::{Footprint, gigabytes};
+use crate::build;
 use crate::nozzle::Origin;
 use crate::physics::{EVAPORATION_RATE_M2_PER_S_K, WindField, wet_bulb_depression_k};
 use crate::scene::{FieldMethod, Scene, motion_warnings, nozzle_leaving_domain, survey};
@@ -61,7 +62,7 @@ pub fn check(scene: &Scene, path: &Path, limit: Option<u64>) -> Check {
     let mut lines = Vec::new();
     let mut warnings = Vec::new();
     let mut say = |line: String| lines.push(line);
-    let effects = scene.terms().names();
+    let effects = build::terms(scene).names();
     say(format!(
         "  {} droplets, seed {}, spray {} s, end {} s",
         scene.droplets(),

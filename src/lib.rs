@@ -24,6 +24,7 @@
 
 pub mod bodies;
 pub mod budget;
+pub mod build;
 pub mod check;
 pub mod crops;
 pub mod error;

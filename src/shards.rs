@@ -2,6 +2,7 @@
 //! run's weights drawn once, each shard's droplets flown into books of their own, and the
 //! books of all shards settled and reported as the whole run's, the same to the bit.
 
+use crate::build;
 use crate::error::Error;
 use crate::geometry::{Track, World};
 use crate::output::{
@@ -70,9 +71,9 @@ pub fn fly_shard(
     let flown = |scene: &Scene, world: World, simulated: &SimulatedVolumes| {
         fly(scene, &world, shard, simulated, progress)
     };
-    let books = flown(scene, scene.world_from(tracks), &simulated);
-    let reference =
-        (reference.as_ref().zip(reference_simulated.as_ref())).map(|(r, s)| flown(r, r.world(), s));
+    let books = flown(scene, build::world_from(scene, tracks), &simulated);
+    let reference = (reference.as_ref().zip(reference_simulated.as_ref()))
+        .map(|(r, s)| flown(r, build::world(r), s));
     let manifest = ShardManifest {
         run,
         shard,
@@ -165,13 +166,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path, limit: Option<u64>) -> Result<(Scene,
     crate::budget::Footprint::of_run(&scene, 1).fits(&run.scene, limit)?;
     let inputs: Vec<PathBuf> = scene.inputs().iter().chain(dirs).cloned().collect();
     let folder = OutputFolder::claim(out, &inputs)?;
-    let world = scene.world();
+    let world = build::world(&scene);
     let books = settle(&scene, &world, merged.books);
     // The shards' flight times added up: what the run cost, wherever it ran.
     let mut report = report(&scene, &world, &books, Timing { wall_time_s, threads });
     drop((world, books));
     if let (Some(reference), Some(books)) = (scene.with_reference_nozzle(), merged.reference) {
-        let world = reference.world();
+        let world = build::world(&reference);
         let books = settle(&reference, &world, books);
         if let Some(curve) = drift_curve(&reference, &books) {
             report.compare_with_reference(curve);

@@ -10,6 +10,7 @@
 
 use crate::Vec3;
 use crate::budget::Footprint;
+use crate::build;
 use crate::error::Error;
 use crate::geometry::{Aabb, World};
 use crate::physics::sphere_volume_m3;
@@ -379,7 +380,7 @@ pub fn integrators(
     end_time_s: f64,
     report: &dyn Fn(&StudyRow),
 ) -> Result<Vec<StudyRow>, SceneChange> {
-    let world = scene.world();
+    let world = build::world(scene);
     let end_time_s = end_time_s.min(scene.end_time_s).max(scene.spray_time_s);
     let unbounded = Accuracy { max_steps: u32::MAX, ..*scene.accuracy() };
     let base =
@@ -418,7 +419,7 @@ pub fn tolerances(
     droplets: usize,
     report: &dyn Fn(&StudyRow),
 ) -> Result<Vec<StudyRow>, SceneChange> {
-    let world = scene.world();
+    let world = build::world(scene);
     let base = scene.clone().keeping_droplets();
     let tightest = STOCHASTIC_TOLERANCES_M[STOCHASTIC_TOLERANCES_M.len() - 1];
     let reference_scene = with(&base, Integrator::Exponential, tightest, droplets, scene.seed)?;
@@ -451,7 +452,7 @@ pub fn collisions(
     droplets: usize,
     report: &dyn Fn(&StudyRow),
 ) -> Result<Vec<StudyRow>, SceneChange> {
-    let world = scene.world();
+    let world = build::world(scene);
     let cast = |collision| Accuracy { collision, ..*scene.accuracy() };
     let sphere = scene.clone().keeping_droplets().with_droplets(droplets)?;
     let sphere = sphere.with_accuracy(cast(Collision::Sphere))?;
@@ -478,7 +479,7 @@ pub fn droplet_counts(
 ) -> Result<Vec<StudyRow>, SceneChange> {
     let integrator = scene.accuracy.integrator;
     let setting = scene.accuracy.tolerance_m;
-    let world = scene.world();
+    let world = build::world(scene);
     let reference_seed = scene.seed.wrapping_add(1_000_000);
     let reference_scene = with(scene, integrator, setting, reference_droplets, reference_seed)?;
     let (reference_books, _) = timed(&reference_scene, &world);

@@ -5,6 +5,7 @@
 //! on its scene and seed only), so a sweep gives the same table on any thread count.
 
 use crate::budget::Footprint;
+use crate::build;
 use crate::report::{DriftCurve, DriftReduction, drift_curve, drift_reduction};
 use crate::run::reference_drift;
 use crate::scene::{Scene, SceneError, Setting, read_scene_with};
@@ -166,7 +167,7 @@ pub fn run(
         .par_iter()
         .map(|settings| {
             let scene = scene(path, settings, droplets)?;
-            let world = scene.world();
+            let world = build::world(&scene);
             let books = simulate(&scene, &world, progress);
             let emitted = books.emitted.volume;
             let percent = |v: crate::spray::Volume| 100.0 * v.ratio(emitted);

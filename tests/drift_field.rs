@@ -28,7 +28,7 @@ fn small_field(dir: &Path, name: &str, edit: impl Fn(String) -> String) -> Scene
 }
 
 fn fly(scene: &Scene) -> (Books, DriftCurve) {
-    let world = scene.world();
+    let world = dropcast::build::world(scene);
     let books = simulate(scene, &world, &|_| {});
     let curve = drift_curve(scene, &books).expect("a field scene has a drift curve");
     (books, curve)
@@ -91,7 +91,7 @@ fn a_strip_sprayed_in_passes_drifts_as_one_boom_and_each_pass_sprays_in_its_turn
     let (one, two) = (direct("one.toml", "4.0"), direct("two.toml", "2.0").keeping_droplets());
     assert_eq!((one.field().unwrap().passes, two.field().unwrap().passes), (1, 2));
     let (_, a) = fly(&one);
-    let world = two.world();
+    let world = dropcast::build::world(&two);
     let books = simulate(&two, &world, &|_| {});
     let b = drift_curve(&two, &books).unwrap();
     // The air is steady: two passes deposit what one boom as wide as the strip does.
@@ -129,7 +129,7 @@ fn the_books_balance_with_the_collectors() {
             .replace("mast_top_m = 5.0", "mast_top_m = 50.0")
     })
     .keeping_droplets();
-    let world = scene.world();
+    let world = dropcast::build::world(&scene);
     let books = simulate(&scene, &world, &|_| {});
     let drift = books.drift.as_ref().unwrap();
     assert_eq!(books.mass_balance_rel_error(), 0.0);

@@ -91,7 +91,7 @@ fn books_balance_exactly_with_evaporation_on_any_thread_count() {
     let dir = tempfile::tempdir().unwrap();
     for residue in [true, false] {
         let scene = small_drift(dir.path(), residue);
-        let world = scene.world();
+        let world = dropcast::build::world(&scene);
         let one = on_threads(1, || simulate(&scene, &world, &|_| {}));
         let two = on_threads(2, || simulate(&scene, &world, &|_| {}));
         assert!(one == two, "residue {residue}: the books differ between 1 and 2 threads");

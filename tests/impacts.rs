@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 /// The books of [`scene_file`]'s scene.
 fn scene(dir: &Path, model: &str, surface: &str, sigma_n_m: f64, spray_time_s: f64) -> Books {
     let scene = read_scene(&scene_file(dir, model, surface, sigma_n_m, spray_time_s)).unwrap();
-    let world = scene.world();
+    let world = dropcast::build::world(&scene);
     simulate(&scene, &world, &|_| {})
 }
 
@@ -166,7 +166,7 @@ fn shards_merged_are_the_single_run_to_the_bit() {
     let path = scene_file(dir.path(), "outcomes", surface, 0.072, 2.0);
     // The books: bounces, splashes and runoff (which runs once, on all the shards' books).
     let scene = read_scene(&path).unwrap();
-    let world = scene.world();
+    let world = dropcast::build::world(&scene);
     let whole = simulate(&scene, &world, &|_| {});
     let simulated = SimulatedVolumes::of(&scene);
     for n in [2, 7] {

@@ -17,26 +17,28 @@ const LAYERS: &[(&str, u8)] = &[
     ("nozzle", 1),
     ("crops", 1),
     ("bodies", 1),
-    // The scene: its description and, for now, building the world from it.
+    // The scene: its description, read and validated.
     ("scene", 2),
+    // What a run builds from the description: the world, the terms.
+    ("build", 3),
     // Flight and books.
-    ("spray", 3),
+    ("spray", 4),
     // Figures users read off the books.
-    ("report", 4),
+    ("report", 5),
     // The memory a run will need.
-    ("budget", 5),
+    ("budget", 6),
     // Flows over scenes: a run, a check, a traced droplet, nozzle fitting, studies; and
     // sweeps over runs.
-    ("run", 6),
-    ("check", 6),
-    ("trace", 6),
-    ("fit", 6),
-    ("study", 6),
-    ("sweep", 7),
+    ("run", 7),
+    ("check", 7),
+    ("trace", 7),
+    ("fit", 7),
+    ("study", 7),
+    ("sweep", 8),
     // Files.
-    ("output", 8),
+    ("output", 9),
     // Runs split into shards, whose books are files.
-    ("shards", 9),
+    ("shards", 10),
 ];
 
 /// Every `crate::<module>` a file names, outside comments.

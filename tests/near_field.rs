@@ -139,7 +139,7 @@ fn with_entrained_air_the_books_balance_and_threads_do_not_matter() {
         )
         .replace("droplets = 20000", "droplets = 3000");
     let scene = read_scene(&write(dir.path(), "plate.toml", &text)).unwrap();
-    let world = scene.world();
+    let world = dropcast::build::world(&scene);
     let one = on_threads(1, || simulate(&scene, &world, &|_| ()));
     let two = on_threads(2, || simulate(&scene, &world, &|_| ()));
     assert_eq!(one, two);

@@ -70,7 +70,7 @@ proptest! {
         std::fs::write(&path, scene_text(droplets, seed, wind, plate_z, plate_size, nozzle_z, 10f64.powf(tolerance_exp), integrator)).unwrap();
         // Keep every droplet, to check each one's outcome on both thread counts.
         let scene = read_scene(&path).unwrap().keeping_droplets();
-        let world = scene.world();
+        let world = dropcast::build::world(&scene);
         let one = on_threads(1, || simulate(&scene, &world, &|_| ()));
         let two = on_threads(2, || simulate(&scene, &world, &|_| ()));
         let b = &one;

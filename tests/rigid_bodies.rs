@@ -17,7 +17,7 @@ fn scene(dir: &Path, text: &str) -> Scene {
 }
 
 fn run(scene: &Scene) -> Books {
-    simulate(scene, &scene.world(), &|_| ())
+    simulate(scene, &dropcast::build::world(scene), &|_| ())
 }
 
 fn balance(b: &Books) {
@@ -33,7 +33,7 @@ fn balance(b: &Books) {
 
 /// Liquid volume and simulated droplets per organ, keyed by plant and organ.
 fn organs(scene: &Scene, books: &Books) -> BTreeMap<String, (f64, u64)> {
-    let world = scene.world();
+    let world = dropcast::build::world(scene);
     let r = report(scene, &world, books, Timing { wall_time_s: 1.0, threads: 1 });
     r.organs
         .iter()
@@ -258,7 +258,7 @@ position_m = [0.0, 5.75, 0.0]
 
 fn boom_track(path: &str) -> Vec<(f64, [f64; 3], [f64; 3])> {
     let scene = read_scene(Path::new(path)).unwrap();
-    let world = scene.world();
+    let world = dropcast::build::world(&scene);
     let (_, track) = world.bodies().iter().find(|(n, _)| n == "boom").unwrap();
     track.samples().map(|(t, p)| (t, p.translation.to_array(), roll_pitch_yaw(p))).collect()
 }
@@ -328,7 +328,7 @@ fn a_roll_that_takes_a_generation_plane_under_the_ground_is_warned_of() {
         .replace("../assets/nozzles/11003-3bar-fitted.toml", &nozzle.display().to_string());
     let warnings = |text: &str| {
         let s = scene(dir.path(), text);
-        dropcast::scene::motion_warnings(&s, s.world().bodies())
+        dropcast::scene::motion_warnings(&s, dropcast::build::world(&s).bodies())
     };
     // The sheet breaks up 31 mm below the orifices: at 1.5 degrees the outer births stay
     // 0.32 m above the ground; at 5.3 degrees the outer nozzles' arms (5.75 m) dip 0.53 m

@@ -34,10 +34,9 @@ pub use survey::{CanopySurvey, Survey, motion_warnings, nozzle_leaving_domain, s
 
 use crate::Vec3;
 use crate::bodies::Motion;
-use crate::geometry::Curtains;
-use crate::geometry::{Aabb, Placement, Target, Track, World};
+use crate::geometry::{Aabb, Placement, Target};
 use crate::nozzle::Nozzle;
-use crate::physics::{Air, Effects, Evaporation, Liquid, Terms, Turbulence, WindField};
+use crate::physics::{Air, Effects, Evaporation, Liquid, Turbulence, WindField};
 use parry3d_f64::math::Pose;
 use std::ops::RangeInclusive;
 use std::path::PathBuf;
@@ -375,29 +374,6 @@ impl Scene {
         self
     }
 
-    /// Builds the scene's world: the bodies moved over the run (rapier steps the dynamic
-    /// ones), the targets' meshes and BVHs, the ground and the domain. The largest structure
-    /// of a run: check [`crate::budget::Footprint`] first.
-    pub fn world(&self) -> World {
-        self.world_from(self.motion.tracks(self.end_time_s))
-    }
-
-    /// [`Scene::world`] with the bodies' tracks already recorded (`motion().tracks`), as a
-    /// command that checked them before it claimed its outputs has them.
-    pub fn world_from(&self, tracks: Vec<(String, Track)>) -> World {
-        let world = World::with_bodies(&self.targets, tracks, self.ground_z_m(), self.domain);
-        let world = if self.periodic_sides { world.with_periodic_sides() } else { world };
-        match &self.field {
-            Some(f) if !f.masts_m.is_empty() => world.with_curtains(Curtains::new(
-                f.curtain_planes(),
-                self.ground_z_m(),
-                f.mast_band_m,
-                f.mast_bands,
-            )),
-            _ => world,
-        }
-    }
-
     /// Where the frame of whatever carries a nozzle or target is at time zero: the body's
     /// pose, or the world's own frame for none.
     pub fn start_pose(&self, body: Option<u32>) -> Pose {
@@ -447,15 +423,6 @@ impl Scene {
         Some(scene)
     }
 
-    /// The terms the scene's effects name.
-    pub fn terms(&self) -> Terms {
-        Terms {
-            turbulence: self.turbulence,
-            evaporation: self.evaporation,
-            ..Terms::of(self.effects, self.air, self.liquid)
-        }
-    }
-
     pub fn turbulence(&self) -> Option<&Turbulence> {
         self.turbulence.as_ref()
     }
@@ -478,15 +445,6 @@ impl Scene {
         &self.impacts
     }
 
-    /// The surface of every organ of `world`, and of every target (its own name's, for a
-    /// target without organs); `None` where none matches, which reading the scene refuses
-    /// when impacts are judged.
-    pub(crate) fn surfaces_in(&self, world: &World) -> (Vec<Option<usize>>, Vec<Option<usize>>) {
-        let organs = world.organs().iter().map(|o| self.impacts.surface_of(&o.organ.name));
-        let targets = self.targets.iter().map(|t| self.impacts.surface_of(&t.name));
-        (organs.collect(), targets.collect())
-    }
-
     pub fn name(&self) -> &str {
         &self.name
     }
@@ -501,6 +459,9 @@ impl Scene {
     }
     pub fn end_time_s(&self) -> f64 {
         self.end_time_s
+    }
+    pub fn liquid(&self) -> Liquid {
+        self.liquid
     }
     pub fn air(&self) -> Air {
         self.air

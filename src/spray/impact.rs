@@ -8,6 +8,7 @@
 //! speed of impact. A model is one [`ImpactModel`]; [`impact_model`] chooses it.
 
 use crate::Vec3;
+use crate::build;
 use crate::geometry::{Contact, NO_ORGAN, World};
 use crate::physics::{ImpactGroups, Liquid, Regime, SPLASH_K, Wetting, regime};
 use crate::scene::{ImpactChoice, Scene};
@@ -160,7 +161,7 @@ impl SurfaceImpacts {
         if scene.impacts.model != ImpactChoice::Outcomes {
             return None;
         }
-        let (organs, targets) = scene.surfaces_in(world);
+        let (organs, targets) = build::surfaces(scene, world);
         // A target with organs never asks for its own surface.
         let index = |s: Option<usize>| s.unwrap_or(0) as u32;
         let wetting: Vec<_> = scene.impacts.surfaces.iter().map(|s| s.wetting).collect();

@@ -28,6 +28,7 @@ pub use impact::{
 pub use runoff::FilmCapacity;
 
 use crate::Vec3;
+use crate::build;
 use crate::geometry::{CurtainCrossing, World};
 use crate::physics::{
     DormandPrince, Droplet, ExplicitEuler, Exponential, Integrator, Motion, Rk4, State, Stepper,
@@ -145,7 +146,7 @@ pub struct Outcome {
 /// Droplets flown between two progress reports.
 const BLOCK: usize = 512;
 
-/// Runs a scene in its world (built once by the caller, [`Scene::world`]). `progress` is
+/// Runs a scene in its world (built once by the caller, [`build::world`]). `progress` is
 /// called with the number of droplets finished since its last call. The books depend only
 /// on the scene (and its seed), not on the thread count.
 pub fn simulate(scene: &Scene, world: &World, progress: &(dyn Fn(usize) + Sync)) -> Books {
@@ -159,7 +160,7 @@ pub fn world_and_weights(
     scene: &Scene,
     tracks: Vec<(String, crate::geometry::Track)>,
 ) -> (World, SimulatedVolumes) {
-    rayon::join(|| scene.world_from(tracks), || SimulatedVolumes::of(scene))
+    rayon::join(|| build::world_from(scene, tracks), || SimulatedVolumes::of(scene))
 }
 
 /// [`simulate`] with the run's simulated volumes already drawn.
@@ -233,7 +234,7 @@ pub fn fly(
     let jets = entrained::Jets::of(scene, world);
     let compose =
         Compose { wind: scene.wind, jets: jets.as_ref(), world, accuracy, impacts, job: all };
-    scene.terms().compose(compose)
+    build::terms(scene).compose(compose)
 }
 
 /// What happens once every droplet has landed, on the books of all of them: films beyond

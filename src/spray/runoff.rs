@@ -6,6 +6,7 @@
 
 use super::books::{Books, RunoffBook, Volume};
 use crate::Vec3;
+use crate::build;
 use crate::geometry::{Crossing, NO_ORGAN, World};
 use crate::scene::Scene;
 use std::ops::Range;
@@ -24,7 +25,7 @@ impl FilmCapacity {
         if !scene.impacts.runs_off() {
             return None;
         }
-        let (organs, targets) = scene.surfaces_in(world);
+        let (organs, targets) = build::surfaces(scene, world);
         let capacity =
             |s: Option<usize>| s.map_or(f64::INFINITY, |s| scene.impacts.surfaces[s].capacity_m);
         Some(Self {
