@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Digests of every output of every shipped scene, to compare two builds byte for byte
-# (a refactoring must leave them unchanged). Timing fields are left out of summary.json.
+# Digests of every output of every shipped scene, and of trace, plant, a run in shards and
+# a nozzle calibration, to compare two builds byte for byte (a refactoring must leave them
+# unchanged). Timing fields are left out of summary.json, temporary paths out of what the
+# commands print.
 #
 #   scripts/outputs-digest.sh target/release/dropcast DROPLETS > before.txt
 #   ... change, rebuild ...
@@ -38,8 +40,8 @@ echo "== trace"
 "$dropcast" trace --diameter-um 30 --height-m 2 --wind-m-s 3 --velocity-m-s 0,0,-10 | sha256sum
 "$dropcast" trace --diameter-um 100 --height-m 0.5 --max-steps 3 2>&1 | sha256sum || true
 echo "== plant"
-"$dropcast" plant --crop wheat --bbch 39 --out "$work/plant.obj" --side-view "$work/side.svg" | sed "s|$work|WORK|g" |
-    sha256sum
+"$dropcast" plant --crop wheat --bbch 39 --out "$work/plant.obj" --side-view "$work/side.svg" |
+    sed "s|$work|WORK|g" | sha256sum
 sha256sum < "$work/plant.obj"
 sha256sum < "$work/side.svg"
 echo "== shards"
