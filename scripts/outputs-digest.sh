@@ -39,6 +39,7 @@ echo "== trace"
 "$dropcast" trace --diameter-um 100 --height-m 0.5 | sha256sum
 "$dropcast" trace --diameter-um 30 --height-m 2 --wind-m-s 3 --velocity-m-s 0,0,-10 | sha256sum
 "$dropcast" trace --diameter-um 100 --height-m 0.5 --max-steps 3 2>&1 | sha256sum || true
+"$dropcast" trace --diameter-um 0.5 --height-m 30 --max-step-s 1e-4 2>&1 | sha256sum || true
 echo "== plant"
 "$dropcast" plant --crop wheat --bbch 39 --out "$work/plant.obj" --side-view "$work/side.svg" |
     sed "s|$work|WORK|g" | sha256sum

@@ -4,9 +4,7 @@
 use clap::{Parser, Subcommand};
 use dropcast::Vec3;
 use dropcast::fit::{Measurements, SheetSettings, VisiSizeLayout};
-use dropcast::physics::{Air, Liquid};
 use dropcast::run::RunSettings;
-use dropcast::scene::Accuracy;
 use dropcast::spray;
 use dropcast::study::AccuracyStudy;
 use dropcast::trace::TraceSettings;
@@ -310,6 +308,10 @@ pub struct FitArgs {
     pub sheet: SheetArgs,
 }
 
+/// The library's defaults for a trace, which the flags show.
+static TRACE: std::sync::LazyLock<TraceSettings> =
+    std::sync::LazyLock::new(|| TraceSettings::new(f64::NAN, f64::NAN));
+
 #[derive(clap::Args)]
 pub struct TraceArgs {
     /// From 0.1 to 10 000 um (a nozzle's diameter range reaches 10 000).
@@ -322,29 +324,29 @@ pub struct TraceArgs {
     #[arg(long, value_parser = parse_vector, allow_hyphen_values = true)]
     pub velocity_m_s: Option<Vec3>,
     /// Horizontal wind along +X, at most 100 m/s either way.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = TRACE.wind_m_s, allow_hyphen_values = true)]
     pub wind_m_s: f64,
     /// From 0.01 to 100.
-    #[arg(long, default_value_t = Air::default().density_kg_m3)]
+    #[arg(long, default_value_t = TRACE.air_density_kg_m3)]
     pub air_density_kg_m3: f64,
     /// From 1e-6 to 1e-3.
-    #[arg(long, default_value_t = Air::default().viscosity_pa_s)]
+    #[arg(long, default_value_t = TRACE.air_viscosity_pa_s)]
     pub air_viscosity_pa_s: f64,
     /// From 100 to 20 000.
-    #[arg(long, default_value_t = Liquid::default().density_kg_m3)]
+    #[arg(long, default_value_t = TRACE.liquid_density_kg_m3)]
     pub liquid_density_kg_m3: f64,
     /// Position error allowed per step (1e-12 to 0.01).
-    #[arg(long, default_value_t = 1e-4)]
+    #[arg(long, default_value_t = TRACE.tolerance_m)]
     pub tolerance_m: f64,
     /// Longest step (1e-6 to 1).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = TRACE.max_step_s)]
     pub max_step_s: f64,
     /// The flight stops here if the droplet has not landed; it is then reported airborne.
-    #[arg(long, default_value_t = 3600.0)]
+    #[arg(long, default_value_t = TRACE.end_time_s)]
     pub end_time_s: f64,
     /// Steps after which the flight stops, airborne; a flight that needs more is refused
     /// before it starts.
-    #[arg(long, default_value_t = Accuracy::DEFAULT_MAX_STEPS)]
+    #[arg(long, default_value_t = TRACE.max_steps)]
     pub max_steps: u32,
 }
 
