@@ -48,7 +48,7 @@ pub struct TraceSettings {
 
 impl TraceSettings {
     /// A droplet of `diameter_um` released at rest `height_m` above the ground, in still
-    /// standard air, with the command line's defaults for the rest.
+    /// standard air, with the defaults `dropcast trace` shows for the rest.
     pub fn new(diameter_um: f64, height_m: f64) -> Self {
         Self {
             diameter_um,
