@@ -82,18 +82,26 @@ fn a_force_of_ones_own_drives_a_droplet_against_drag() {
     assert!((drift_m / expected_m - 1.0).abs() < 0.02, "drift {drift_m} m, Stokes {expected_m} m");
 }
 
-/// The flat plate with these settings, flown with `droplets` droplets.
-fn plate(settings: &[&str], droplets: usize) -> Result<dropcast::report::Report, String> {
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/flat-plate-500mm.toml");
+/// The shipped scene `name` with these settings, flown with `droplets` droplets.
+fn flown_scene(
+    name: &str,
+    settings: &[&str],
+    droplets: usize,
+) -> Result<(dropcast::scene::Scene, dropcast::report::Report), String> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name);
     let run = dropcast::run::RunSettings {
         settings: settings.iter().map(|s| s.to_string()).collect(),
         droplets: Some(droplets),
         seed: None,
     };
     let scene = dropcast::run::load(&path, &run).map_err(|e| e.to_string())?;
-    let tracks = scene.motion().tracks(scene.end_time_s());
-    Ok(dropcast::run::run(&scene, tracks, &|_| {}))
+    let report = dropcast::run::run(&scene, scene.motion().tracks(scene.end_time_s()), &|_| {});
+    Ok((scene, report))
+}
+
+/// The flat plate with these settings, flown with `droplets` droplets.
+fn plate(settings: &[&str], droplets: usize) -> Result<dropcast::report::Report, String> {
+    flown_scene("flat-plate-500mm.toml", settings, droplets).map(|(_, report)| report)
 }
 
 /// The share of the emitted dose that bounced off the plate.
@@ -132,15 +140,8 @@ fn a_threshold_model_without_its_speed_is_refused_by_key() {
 
 #[test]
 fn an_output_of_ones_own_is_written_when_the_scene_asks_for_it() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/wheat-canopy.toml");
     let written = |settings: &[&str]| {
-        let run = dropcast::run::RunSettings {
-            settings: settings.iter().map(|s| s.to_string()).collect(),
-            droplets: Some(3000),
-            seed: None,
-        };
-        let scene = dropcast::run::load(&path, &run).unwrap();
-        let report = dropcast::run::run(&scene, scene.motion().tracks(scene.end_time_s()), &|_| {});
+        let (scene, report) = flown_scene("wheat-canopy.toml", settings, 3000).unwrap();
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("out");
         let folder = dropcast::output::OutputFolder::claim(&out, scene.inputs()).unwrap();

@@ -96,15 +96,12 @@ pub struct BounceCurve {
     pub points: Vec<(f64, f64)>,
 }
 
-/// The impact model `scene` asks for in `world`: the surfaces' regimes when it judges
-/// impacts, the seed's model (everything stays) when not.
+/// The impact model `scene` names (`impacts.model`), for its surfaces in `world`.
 pub fn impact_model(scene: &Scene, world: &World) -> Box<dyn ImpactModel> {
     match scene.impacts.model {
+        ImpactChoice::Stays => Box::new(EverythingStays),
+        ImpactChoice::Outcomes => Box::new(SurfaceImpacts::of(scene, world)),
         ImpactChoice::SticksBelow { speed_m_s } => Box::new(SticksBelowSpeed { speed_m_s }),
-        ImpactChoice::Stays | ImpactChoice::Outcomes => match SurfaceImpacts::of(scene, world) {
-            Some(model) => Box::new(model),
-            None => Box::new(EverythingStays),
-        },
     }
 }
 
@@ -156,21 +153,18 @@ pub struct SurfaceImpacts {
 }
 
 impl SurfaceImpacts {
-    /// The impact model `scene` asks for in `world`, when it judges impacts.
-    pub fn of(scene: &Scene, world: &World) -> Option<Self> {
-        if scene.impacts.model != ImpactChoice::Outcomes {
-            return None;
-        }
+    /// The regimes on the surfaces `scene` gives every organ and target of `world`.
+    pub fn of(scene: &Scene, world: &World) -> Self {
         let (organs, targets) = build::surfaces(scene, world);
         // A target with organs never asks for its own surface.
         let index = |s: Option<usize>| s.unwrap_or(0) as u32;
         let wetting: Vec<_> = scene.impacts.surfaces.iter().map(|s| s.wetting).collect();
-        Some(Self::new(
+        Self::new(
             scene.liquid,
             &wetting,
             targets.into_iter().map(index).collect(),
             organs.into_iter().map(index).collect(),
-        ))
+        )
     }
 
     /// `target_surface` and `organ_surface` index into `wetting`, one for every target and
