@@ -38,5 +38,5 @@ fn drift_nozzle_5k(bencher: divan::Bencher, effects: &str) {
     let world = dropcast::build::world(&scene);
     bencher
         .counter(divan::counter::ItemsCount::new(scene.droplets()))
-        .bench(|| simulate(&scene, &world, &|_| ()));
+        .bench(|| simulate(&scene, &world, &()));
 }

@@ -19,7 +19,7 @@ fn bench_scene(bencher: divan::Bencher, file: &str, droplets: Option<usize>) {
     // A whole run: the world is built, then the droplets flown.
     bencher
         .counter(divan::counter::ItemsCount::new(scene.droplets()))
-        .bench(|| simulate(&scene, &dropcast::build::world(&scene), &|_| ()));
+        .bench(|| simulate(&scene, &dropcast::build::world(&scene), &()));
 }
 
 #[divan::bench(sample_count = 10)]

@@ -14,7 +14,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let (path, droplets) = (args.next().ok_or(usage)?, args.next().ok_or(usage)?);
     let scene = dropcast::scene::read_scene(Path::new(&path))?.with_droplets(droplets.parse()?)?;
     let tracks = scene.motion().tracks(scene.end_time_s());
-    let report = dropcast::run::run(&scene, tracks, &|_| {});
+    let report = dropcast::run::run(&scene, tracks, &())?;
     let mut leaves = csv::Writer::from_writer(std::io::stdout().lock());
     for row in &report.organs {
         leaves.serialize(row)?;

@@ -34,6 +34,7 @@ pub mod input;
 pub mod nozzle;
 pub mod output;
 pub mod physics;
+pub mod provenance;
 pub mod report;
 pub mod run;
 pub mod scene;

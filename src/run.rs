@@ -3,20 +3,22 @@
 //! the drift reduction.
 
 use crate::budget::Footprint;
-use crate::error::Error;
+use crate::error::{Error, Stopped};
 use crate::geometry::Track;
 use crate::report::{DriftCurve, Report, Timing, drift_curve, report};
 use crate::scene::{
     Scene, Setting, motion_warnings, nozzle_leaving_domain, read_scene_with, survey,
 };
-use crate::spray::{simulate_weighed, world_and_weights};
+use crate::spray::{Watch, simulate_weighed, world_and_weights};
 use std::path::Path;
 use std::time::Instant;
 
 /// What a run changes of its scene file: `--set KEY=VALUE` settings, `--droplets`, `--seed`.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// summary.json records them as `run_settings`.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct RunSettings {
     /// `KEY=VALUE`, the value in TOML (`impacts.model=stays`).
+    #[serde(rename = "set")]
     pub settings: Vec<String>,
     pub droplets: Option<usize>,
     pub seed: Option<u64>,
@@ -57,7 +59,17 @@ pub fn prepare(
     limit: Option<u64>,
     warn: &dyn Fn(&str),
 ) -> Result<Prepared, Error> {
-    let scene = load(path, run)?;
+    ready(load(path, run)?, path, limit, warn)
+}
+
+/// As [`prepare`], for a scene already read (from `path`, which messages name: a file, or
+/// `<scene text>` in the folder of a text's files).
+pub fn ready(
+    scene: Scene,
+    path: &Path,
+    limit: Option<u64>,
+    warn: &dyn Fn(&str),
+) -> Result<Prepared, Error> {
     Footprint::of_run(&scene, rayon::current_num_threads()).fits(path, limit)?;
     for w in survey(&scene).warnings {
         warn(&w);
@@ -76,14 +88,15 @@ pub fn prepare(
 
 /// Flies `scene`, whose bodies' `tracks` are recorded (`scene.motion().tracks`), and
 /// reports it, with the drift reduction against its reference nozzle where it has one.
-/// `progress` is told of every block of droplets flown, the reference's too. The report's
-/// timing is the scene's own flight, world built and droplets weighed included.
+/// `watch` is told of every block of droplets flown, the reference's too, and may stop the
+/// run. The report's timing is the scene's own flight, world built and droplets weighed
+/// included.
 ///
 /// ```
 /// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/flat-plate-500mm.toml");
 /// let scene = dropcast::scene::read_scene(std::path::Path::new(path))?.with_droplets(2000)?;
 /// let tracks = scene.motion().tracks(scene.end_time_s());
-/// let report = dropcast::run::run(&scene, tracks, &|_| {});
+/// let report = dropcast::run::run(&scene, tracks, &())?;
 /// // Every droplet of the plate's fan lands on the plate.
 /// let deposited = report.summary.fates.deposited.all.fraction;
 /// assert!(deposited > 0.99, "{deposited}");
@@ -92,11 +105,17 @@ pub fn prepare(
 pub fn run(
     scene: &Scene,
     tracks: Vec<(String, Track)>,
-    progress: &(dyn Fn(usize) + Sync),
-) -> Report {
+    watch: &dyn Watch,
+) -> Result<Report, Stopped> {
     let start = Instant::now();
-    let (world, simulated) = world_and_weights(scene, tracks);
-    let books = simulate_weighed(scene, &world, &simulated, progress);
+    let (world, simulated) = world_and_weights(scene, tracks, watch);
+    if watch.stopped() {
+        return Err(Stopped);
+    }
+    let books = simulate_weighed(scene, &world, &simulated, watch);
+    if watch.stopped() {
+        return Err(Stopped);
+    }
     let timing = Timing {
         wall_time_s: start.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
@@ -104,18 +123,24 @@ pub fn run(
     let mut report = report(scene, &world, &books, timing);
     // The reference flies in a world of its own: this one's goes first.
     drop((world, books));
-    if let Some(curve) = reference_drift(scene, progress) {
+    if let Some(curve) = reference_drift(scene, watch)? {
         report.compare_with_reference(curve);
     }
-    report
+    Ok(report)
 }
 
 /// The drift curve of `scene`'s field sprayed with its reference nozzle, flown as
 /// [`run`] flies a scene; `None` without one.
-pub fn reference_drift(scene: &Scene, progress: &(dyn Fn(usize) + Sync)) -> Option<DriftCurve> {
-    let reference = scene.with_reference_nozzle()?;
+pub fn reference_drift(scene: &Scene, watch: &dyn Watch) -> Result<Option<DriftCurve>, Stopped> {
+    let Some(reference) = scene.with_reference_nozzle() else { return Ok(None) };
     let tracks = reference.motion().tracks(reference.end_time_s());
-    let (world, simulated) = world_and_weights(&reference, tracks);
-    let books = simulate_weighed(&reference, &world, &simulated, progress);
-    drift_curve(&reference, &books)
+    let (world, simulated) = world_and_weights(&reference, tracks, watch);
+    if watch.stopped() {
+        return Err(Stopped);
+    }
+    let books = simulate_weighed(&reference, &world, &simulated, watch);
+    match watch.stopped() {
+        true => Err(Stopped),
+        false => Ok(drift_curve(&reference, &books)),
+    }
 }

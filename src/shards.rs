@@ -57,7 +57,7 @@ pub fn fly_shard(
     run: RunIdentity,
     shard: Shard,
     weights: Option<&Path>,
-    progress: &(dyn Fn(usize) + Sync),
+    watch: &dyn crate::spray::Watch,
 ) -> Result<(ShardManifest, ShardBooks), Error> {
     let reference = scene.with_reference_nozzle();
     let read = weights.map(|dir| read_weights(dir, &run, scene, reference.as_ref())).transpose()?;
@@ -69,11 +69,14 @@ pub fn fly_shard(
         None => draw_weights(scene, reference.as_ref()),
     };
     let flown = |scene: &Scene, world: World, simulated: &SimulatedVolumes| {
-        fly(scene, &world, shard, simulated, progress)
+        fly(scene, &world, shard, simulated, watch)
     };
     let books = flown(scene, build::world_from(scene, tracks), &simulated);
     let reference = (reference.as_ref().zip(reference_simulated.as_ref()))
         .map(|(r, s)| flown(r, build::world(r), s));
+    if watch.stopped() {
+        return Err(crate::error::Stopped.into());
+    }
     let manifest = ShardManifest {
         run,
         shard,
@@ -97,24 +100,29 @@ pub fn fly_shard(
 /// let dir = tempfile::tempdir()?;
 /// let mut folders = Vec::new();
 /// for i in 0..2 {
-///     let run::Prepared { scene, tracks } = run::prepare(&path, &settings, None, &|_| {})?;
+///     let run::Prepared { scene, tracks } = run::prepare(&path, &settings, None, &())?;
 ///     let id = shards::identify(path.clone(), &settings, &scene)?;
 ///     let shard = Shard::new(i, 2).expect("shard 0 or 1 of 2");
-///     let (manifest, books) = shards::fly_shard(&scene, tracks, id, shard, None, &|_| {})?;
+///     let (manifest, books) = shards::fly_shard(&scene, tracks, id, shard, None, &())?;
 ///     let out = dir.path().join(format!("shard-{i}"));
 ///     let folder = output::OutputFolder::claim(&out, scene.inputs())?;
 ///     output::write_shard(folder, &shards::build_fingerprint()?, &manifest, &books)?;
 ///     folders.push(out);
 /// }
-/// let (_, merged) = shards::merge(&folders, &dir.path().join("merged"), None)?;
+/// let (_, merged) = shards::merge(&folders, &dir.path().join("merged"), None, "merge".into())?;
 /// // The same to the bit as the whole run flown at once.
 /// let scene = run::load(&path, &settings)?;
-/// let whole = run::run(&scene, scene.motion().tracks(scene.end_time_s()), &|_| {});
+/// let whole = run::run(&scene, scene.motion().tracks(scene.end_time_s()), &())?;
 /// let deposited = |r: &dropcast::report::Report| r.summary.fates.deposited.all.volume_m3;
 /// assert_eq!(deposited(&merged), deposited(&whole));
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
-pub fn merge(dirs: &[PathBuf], out: &Path, limit: Option<u64>) -> Result<(Scene, Report), Error> {
+pub fn merge(
+    dirs: &[PathBuf],
+    out: &Path,
+    limit: Option<u64>,
+    invocation: String,
+) -> Result<(Scene, Report), Error> {
     let build = build_fingerprint()?;
     let read = |dir: &PathBuf| read_shard(dir, &build).map_err(|e| Error::Input(e.to_string()));
     let mut shards = dirs.iter().map(|dir| read(dir).map(|shard| (dir, shard)));
@@ -178,7 +186,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path, limit: Option<u64>) -> Result<(Scene,
             report.compare_with_reference(curve);
         }
     }
-    write_run(folder, &report)?;
+    let program = crate::provenance::this_program()?;
+    let provenance = crate::provenance::Provenance::of(&scene, &settings, invocation, &program)?;
+    write_run(folder, &report, &provenance)?;
     Ok((scene, report))
 }
 
@@ -242,9 +252,7 @@ fn inputs_fingerprint(scene: &Scene) -> Result<String, Error> {
 /// A hash of this program's own file: shards' books are read back only by the build that
 /// wrote them, since their layout follows the code.
 pub fn build_fingerprint() -> Result<String, Error> {
-    let exe = std::env::current_exe()
-        .map_err(|e| Error::Input(format!("cannot find this program's file: {e}")))?;
-    fingerprint(&[exe], false)
+    fingerprint(&[crate::provenance::this_program()?], false)
 }
 
 /// XXH3 (64 bits) over the files' bytes, with their paths when `with_paths`. The build's

@@ -101,7 +101,7 @@ fn with(
 
 fn timed(scene: &Scene, world: &World) -> (Books, f64) {
     let start = Instant::now();
-    let books = simulate(scene, world, &|_| ());
+    let books = simulate(scene, world, &());
     (books, start.elapsed().as_secs_f64())
 }
 

@@ -66,6 +66,9 @@ pub enum SweepError {
     /// A case asks for fewer droplets than its scene has nozzles.
     #[error("the case {settings}: droplets {source}")]
     Droplets { settings: String, source: crate::scene::SceneChange },
+    /// The sweep's watch stopped it: no case is reported.
+    #[error(transparent)]
+    Stopped(#[from] crate::error::Stopped),
     /// More cases than one sweep runs: sweep fewer values, or split the sweep over several
     /// commands (one per value of a factor, say).
     #[error(
@@ -155,20 +158,23 @@ pub fn check(
 }
 
 /// Flies every case, in parallel, with its reference nozzle too when its field has one;
-/// each case's scene is read again when it flies, as [`check`] read it. `progress` hears of
-/// every droplet that lands.
+/// each case's scene is read again when it flies, as [`check`] read it. `watch` hears of
+/// every droplet that lands, and may stop the sweep.
 pub fn run(
     path: &Path,
     cases: &[Vec<Setting>],
     droplets: Option<usize>,
-    progress: &(dyn Fn(usize) + Sync),
+    watch: &dyn crate::spray::Watch,
 ) -> Result<Vec<SweepCase>, SweepError> {
     cases
         .par_iter()
         .map(|settings| {
             let scene = scene(path, settings, droplets)?;
             let world = build::world(&scene);
-            let books = simulate(&scene, &world, progress);
+            let books = simulate(&scene, &world, watch);
+            if watch.stopped() {
+                return Err(crate::error::Stopped.into());
+            }
             let emitted = books.emitted.volume;
             let percent = |v: crate::spray::Volume| 100.0 * v.ratio(emitted);
             let figures = CaseFigures {
@@ -180,7 +186,7 @@ pub fn run(
                 mean_steps_per_droplet: books.work.steps as f64 / books.emitted.droplets as f64,
             };
             let drift = drift_curve(&scene, &books);
-            let reduction = reference_drift(&scene, progress)
+            let reduction = reference_drift(&scene, watch)?
                 .and_then(|reference| Some(drift_reduction(drift.as_ref()?, &reference)));
             Ok(SweepCase { settings: settings.clone(), figures, drift, reduction })
         })

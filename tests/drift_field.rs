@@ -29,7 +29,7 @@ fn small_field(dir: &Path, name: &str, edit: impl Fn(String) -> String) -> Scene
 
 fn fly(scene: &Scene) -> (Books, DriftCurve) {
     let world = dropcast::build::world(scene);
-    let books = simulate(scene, &world, &|_| {});
+    let books = simulate(scene, &world, &());
     let curve = drift_curve(scene, &books).expect("a field scene has a drift curve");
     (books, curve)
 }
@@ -92,7 +92,7 @@ fn a_strip_sprayed_in_passes_drifts_as_one_boom_and_each_pass_sprays_in_its_turn
     assert_eq!((one.field().unwrap().passes, two.field().unwrap().passes), (1, 2));
     let (_, a) = fly(&one);
     let world = dropcast::build::world(&two);
-    let books = simulate(&two, &world, &|_| {});
+    let books = simulate(&two, &world, &());
     let b = drift_curve(&two, &books).unwrap();
     // The air is steady: two passes deposit what one boom as wide as the strip does.
     for (x, y) in a.rows.iter().zip(&b.rows) {
@@ -130,7 +130,7 @@ fn the_books_balance_with_the_collectors() {
     })
     .keeping_droplets();
     let world = dropcast::build::world(&scene);
-    let books = simulate(&scene, &world, &|_| {});
+    let books = simulate(&scene, &world, &());
     let drift = books.drift.as_ref().unwrap();
     assert_eq!(books.mass_balance_rel_error(), 0.0);
     // The ground line holds every droplet that reached the ground, to the unit.

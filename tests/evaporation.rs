@@ -92,8 +92,8 @@ fn books_balance_exactly_with_evaporation_on_any_thread_count() {
     for residue in [true, false] {
         let scene = small_drift(dir.path(), residue);
         let world = dropcast::build::world(&scene);
-        let one = on_threads(1, || simulate(&scene, &world, &|_| {}));
-        let two = on_threads(2, || simulate(&scene, &world, &|_| {}));
+        let one = on_threads(1, || simulate(&scene, &world, &()));
+        let two = on_threads(2, || simulate(&scene, &world, &()));
         assert!(one == two, "residue {residue}: the books differ between 1 and 2 threads");
         // Exact to the unit, for the dose and for the liquid with its vapour.
         assert_eq!(one.mass_balance_rel_error(), 0.0);

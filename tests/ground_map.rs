@@ -94,7 +94,7 @@ fn a_cells_standard_error_is_the_spread_between_two_seeds() {
     let cells = |seed: u64| {
         let s = scene.clone().with_seed(seed);
         let world = dropcast::build::world(&s);
-        let books = dropcast::spray::simulate(&s, &world, &|_| ());
+        let books = dropcast::spray::simulate(&s, &world, &());
         let r = report(&s, &world, &books, Timing { wall_time_s: 1.0, threads: 1 });
         r.ground.unwrap().cells
     };

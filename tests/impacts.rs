@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 fn scene(dir: &Path, model: &str, surface: &str, sigma_n_m: f64, spray_time_s: f64) -> Books {
     let scene = read_scene(&scene_file(dir, model, surface, sigma_n_m, spray_time_s)).unwrap();
     let world = dropcast::build::world(&scene);
-    simulate(&scene, &world, &|_| {})
+    simulate(&scene, &world, &())
 }
 
 /// An upper leaf tilted 40 degrees under the fitted 110-03 at 0.8 m, and a flat lower leaf
@@ -167,10 +167,10 @@ fn shards_merged_are_the_single_run_to_the_bit() {
     // The books: bounces, splashes and runoff (which runs once, on all the shards' books).
     let scene = read_scene(&path).unwrap();
     let world = dropcast::build::world(&scene);
-    let whole = simulate(&scene, &world, &|_| {});
+    let whole = simulate(&scene, &world, &());
     let simulated = SimulatedVolumes::of(&scene);
     for n in [2, 7] {
-        let shard = |i| fly(&scene, &world, Shard::new(i, n).unwrap(), &simulated, &|_| {});
+        let shard = |i| fly(&scene, &world, Shard::new(i, n).unwrap(), &simulated, &());
         let merged = (0..n).map(shard).reduce(Books::merge).unwrap();
         assert!(settle(&scene, &world, merged) == whole, "{n} shards' books differ");
     }

@@ -35,6 +35,8 @@ const LAYERS: &[(&str, u8)] = &[
     ("fit", 7),
     ("study", 7),
     ("sweep", 8),
+    // What produced a run, recorded beside its outputs.
+    ("provenance", 8),
     // Files.
     ("output", 9),
     // Runs split into shards, whose books are files.

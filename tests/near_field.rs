@@ -140,8 +140,8 @@ fn with_entrained_air_the_books_balance_and_threads_do_not_matter() {
         .replace("droplets = 20000", "droplets = 3000");
     let scene = read_scene(&write(dir.path(), "plate.toml", &text)).unwrap();
     let world = dropcast::build::world(&scene);
-    let one = on_threads(1, || simulate(&scene, &world, &|_| ()));
-    let two = on_threads(2, || simulate(&scene, &world, &|_| ()));
+    let one = on_threads(1, || simulate(&scene, &world, &()));
+    let two = on_threads(2, || simulate(&scene, &world, &()));
     assert_eq!(one, two);
     let fates = one.deposited_total().volume
         + one.ground.volume

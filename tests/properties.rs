@@ -71,8 +71,8 @@ proptest! {
         // Keep every droplet, to check each one's outcome on both thread counts.
         let scene = read_scene(&path).unwrap().keeping_droplets();
         let world = dropcast::build::world(&scene);
-        let one = on_threads(1, || simulate(&scene, &world, &|_| ()));
-        let two = on_threads(2, || simulate(&scene, &world, &|_| ()));
+        let one = on_threads(1, || simulate(&scene, &world, &()));
+        let two = on_threads(2, || simulate(&scene, &world, &()));
         let b = &one;
         prop_assert_eq!(b.emitted.droplets, droplets as u64);
         let fates = b.deposited_total().volume + b.ground.volume + b.left_domain.volume + b.airborne.volume;

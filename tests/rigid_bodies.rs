@@ -17,7 +17,7 @@ fn scene(dir: &Path, text: &str) -> Scene {
 }
 
 fn run(scene: &Scene) -> Books {
-    simulate(scene, &dropcast::build::world(scene), &|_| ())
+    simulate(scene, &dropcast::build::world(scene), &())
 }
 
 fn balance(b: &Books) {

@@ -95,7 +95,8 @@ fn flown_scene(
         seed: None,
     };
     let scene = dropcast::run::load(&path, &run).map_err(|e| e.to_string())?;
-    let report = dropcast::run::run(&scene, scene.motion().tracks(scene.end_time_s()), &|_| {});
+    let report =
+        dropcast::run::run(&scene, scene.motion().tracks(scene.end_time_s()), &()).unwrap();
     Ok((scene, report))
 }
 
@@ -145,7 +146,12 @@ fn an_output_of_ones_own_is_written_when_the_scene_asks_for_it() {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("out");
         let folder = dropcast::output::OutputFolder::claim(&out, scene.inputs()).unwrap();
-        dropcast::output::write_run(folder, &report).unwrap();
+        let settings = dropcast::run::RunSettings::default();
+        let program = dropcast::provenance::this_program().unwrap();
+        let provenance =
+            dropcast::provenance::Provenance::of(&scene, &settings, "a test".into(), &program)
+                .unwrap();
+        dropcast::output::write_run(folder, &report, &provenance).unwrap();
         (dir, out)
     };
     let (_kept, plain) = written(&[]);

@@ -225,7 +225,7 @@ fn a_nozzles_drift_deposit_downwind_is_the_same_at_two_tolerances() {
             .replace("droplets = 100000", "droplets = 4000")
             .replace("tolerance_m = 1e-3", &format!("tolerance_m = {tolerance}"));
         let scene = read_scene(&write(dir.path(), "drift.toml", &text)).unwrap();
-        let books = simulate(&scene, &dropcast::build::world(&scene), &|_| {});
+        let books = simulate(&scene, &dropcast::build::world(&scene), &());
         let ground = books.ground_map.as_ref().unwrap();
         let (mut volume, mut squares) = (0.0, 0.0);
         for (i, (cell, square)) in ground.cells.iter().zip(&ground.squares).enumerate() {

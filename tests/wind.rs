@@ -94,8 +94,8 @@ fn a_canopys_height_comes_from_its_targets_and_threads_do_not_matter() {
     let top = scene.targets()[0].shape.canopy().unwrap().bounds().max.z;
     assert!((w.layer().canopy_height_m - top).abs() < 1e-12 && (top - 0.195).abs() < 1e-3);
     let world = dropcast::build::world(&scene);
-    let one = on_threads(1, || simulate(&scene, &world, &|_| ()));
-    let two = on_threads(2, || simulate(&scene, &world, &|_| ()));
+    let one = on_threads(1, || simulate(&scene, &world, &()));
+    let two = on_threads(2, || simulate(&scene, &world, &()));
     assert_eq!(one, two);
     let b = &one;
     let fates =

@@ -130,7 +130,7 @@ impl Family {
 }
 
 /// The family names a parametric nozzle can be fitted with.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FamilyKind {
     LogNormal,

@@ -369,7 +369,7 @@ impl NozzleModel {
 
 /// How a nozzle's droplet diameters are drawn: by number, as the spray makes them, or by
 /// volume (`[accuracy] sampling`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Sampling {
     #[default]

@@ -24,6 +24,7 @@ pub use shard::{
 use crate::fit::NozzleFit;
 use crate::geometry::PlantModel;
 use crate::nozzle::Spectrum;
+use crate::provenance::Provenance;
 use crate::report::{Film, FilmTables, Report};
 use serde::Serialize;
 use std::fs::File;
@@ -68,9 +69,57 @@ pub(crate) fn fail(path: &Path, e: impl std::fmt::Display) -> OutputError {
 }
 
 /// Writes every output of a run's report into its claimed folder, replacing a previous
-/// output.
-pub fn write_run(folder: OutputFolder, report: &Report) -> Result<(), OutputError> {
-    folder.write(|staging| write_all(staging, report))
+/// output, with what produced it: provenance.json and the resolved scene.
+pub fn write_run(
+    folder: OutputFolder,
+    report: &Report,
+    provenance: &Provenance,
+) -> Result<(), OutputError> {
+    folder.write(|staging| {
+        write_all(staging, report, provenance)?;
+        let path = staging.join(crate::provenance::RESOLVED_SCENE);
+        std::fs::write(&path, resolved_scene(report, provenance)).map_err(|e| fail(&path, e))?;
+        let path = staging.join("provenance.json");
+        let json = serde_json::to_string_pretty(provenance).map_err(|e| fail(&path, e))?;
+        std::fs::write(&path, json + "\n").map_err(|e| fail(&path, e))
+    })
+}
+
+/// The resolved scene's file: a comment that says what it is, then the scene.
+fn resolved_scene(report: &Report, provenance: &Provenance) -> String {
+    format!(
+        "# The scene `{}` as run by `{}`: every default filled in, every setting applied,\n# files named by absolute path. `dropcast run` this file to run it again.\n{}",
+        report.summary.scene,
+        provenance.invocation.replace(['\n', '\r'], " "),
+        provenance.resolved_scene
+    )
+}
+
+/// summary.json: the report's summary and the settings the run changed of its scene.
+pub fn summary_json(report: &Report, provenance: &Provenance) -> String {
+    #[derive(Serialize)]
+    struct SummaryFile<'a> {
+        #[serde(flatten)]
+        summary: &'a crate::report::Summary,
+        run_settings: &'a crate::run::RunSettings,
+    }
+    let file = SummaryFile { summary: &report.summary, run_settings: &provenance.run_settings };
+    serde_json::to_string_pretty(&file).expect("a summary is plain JSON") + "\n"
+}
+
+/// A plant model as OBJ text, `comment` its first lines.
+pub fn plant_obj(model: &PlantModel, comment: &str) -> String {
+    let mut bytes = Vec::new();
+    obj::write(&mut bytes, model, comment).expect("OBJ text writes into memory");
+    String::from_utf8(bytes).expect("OBJ text is UTF-8")
+}
+
+/// A sweep's sweep.csv and sweep_drift.csv, as bytes.
+pub fn sweep_tables(
+    factors: &[crate::sweep::Factor],
+    cases: &[crate::sweep::SweepCase],
+) -> (Vec<u8>, Vec<u8>) {
+    sweep_report::tables(factors, cases)
 }
 
 /// Writes the report of a nozzle fit; `model` is the spectrum drawn from the fitted model,
@@ -147,57 +196,144 @@ pub fn write_side_view(path: &Path, model: &PlantModel, title: &str) -> Result<(
 
 /// Writes one kind of a run's outputs into the staging folder, or nothing when the report
 /// has none of it.
-type RunWriter = fn(&Path, &Report) -> Result<(), OutputError>;
+type RunWriter = fn(&Path, &Report, &Provenance) -> Result<(), OutputError>;
 
-/// Every kind of output a run writes, in the order written: a new kind is a writer here
-/// (its rows or figure made in `report/`, from the books).
+/// Every kind of output a run writes, in the order written: its tables (a new one is a row
+/// of [`tables`]), then the files that are not tables. A new kind is a writer here (its
+/// rows or figure made in `report/`, from the books).
 const RUN_OUTPUTS: &[RunWriter] = &[
-    write_summary,
-    |dir, r| {
+    |dir, r, provenance| {
+        let path = dir.join("summary.json");
+        std::fs::write(&path, summary_json(r, provenance)).map_err(|e| fail(&path, e))
+    },
+    |dir, r, _| tables(r).iter().try_for_each(|table| table.write_into(dir)),
+    |dir, r, _| {
         r.regimes.as_ref().map_or(Ok(()), |map| {
             let path = dir.join("impacts.svg");
             plots::impact_regimes(&path, map, &r.summary.scene).map_err(|e| fail(&path, e))
         })
     },
-    |dir, r| {
+    |dir, r, _| {
         r.transverse.as_ref().map_or(Ok(()), |profile| {
-            write_csv(&dir.join("transverse.csv"), &profile.gutters)?;
             let path = dir.join("transverse.svg");
             plots::transverse(&path, profile, &r.summary.scene).map_err(|e| fail(&path, e))
         })
     },
-    write_spectra,
-    |dir, r| {
+    |dir, r, _| {
+        let path = dir.join("spectrum.svg");
+        plots::spectra(&path, &r.spectra, SPECTRUM_BIN_M, spectrum_bins(r))
+            .map_err(|e| fail(&path, e))
+    },
+    |dir, r, _| {
         (r.films.iter().filter_map(|f| Some((f, f.tables.as_ref()?))))
             .try_for_each(|(f, t)| write_film(dir, f, t))
     },
-    |dir, r| if r.organs.is_empty() { Ok(()) } else { write_canopy(dir, r) },
-    |dir, r| match r.optional_outputs.leaves_jsonl {
+    |dir, r, _| if r.organs.is_empty() { Ok(()) } else { write_canopy(dir, r) },
+    |dir, r, _| match r.optional_outputs.leaves_jsonl {
         true => write_json_lines(&dir.join("leaves.jsonl"), &r.organs),
         false => Ok(()),
     },
-    |dir, r| r.droplets.as_ref().map_or(Ok(()), |d| write_csv(&dir.join("droplets.csv"), d)),
-    |dir, r| r.ground.as_ref().map_or(Ok(()), |g| write_ground(dir, r, g)),
-    |dir, r| match r.bodies.is_empty() {
-        true => Ok(()),
-        false => write_csv(&dir.join("bodies.csv"), &r.bodies),
-    },
-    |dir, r| r.drift.as_ref().map_or(Ok(()), |d| write_drift(dir, r, d)),
-    |dir, r| {
+    |dir, r, _| r.ground.as_ref().map_or(Ok(()), |g| write_ground(dir, r, g)),
+    |dir, r, _| r.drift.as_ref().map_or(Ok(()), |d| write_drift(dir, r, d)),
+    |dir, r, _| {
         r.deposition.as_ref().map_or(Ok(()), |rows| {
-            write_csv(&dir.join("deposition.csv"), rows)?;
             let path = dir.join("deposition.svg");
             plots::deposition(&path, rows, &r.summary.scene).map_err(|e| fail(&path, e))
         })
     },
-    |dir, r| {
+    |dir, r, _| {
         r.wind.as_ref().map_or(Ok(()), |(wind, rows)| {
-            write_csv(&dir.join("wind.csv"), rows)?;
             let path = dir.join("wind.svg");
             plots::wind(&path, wind, rows, &r.summary.scene).map_err(|e| fail(&path, e))
         })
     },
 ];
+
+/// One of a run's tables, as the CSV file named after it has it (`leaves` is leaves.csv),
+/// for a caller that wants it without the file (a notebook's data frame).
+pub struct Table<'a> {
+    pub name: String,
+    rows: Box<RowWriter<'a>>,
+}
+
+/// Writes a table's CSV into a writer.
+type RowWriter<'a> = dyn Fn(&mut dyn Write) -> csv::Result<()> + 'a;
+
+impl<'a> Table<'a> {
+    fn of<T: Serialize>(name: impl Into<String>, rows: &'a [T]) -> Self {
+        Self { name: name.into(), rows: Box::new(move |out| csv_rows(out, rows)) }
+    }
+
+    fn owned<T: Serialize + 'a>(name: impl Into<String>, rows: Vec<T>) -> Self {
+        Self { name: name.into(), rows: Box::new(move |out| csv_rows(out, &rows)) }
+    }
+
+    /// The table's CSV file, to the byte.
+    pub fn csv(&self) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        (self.rows)(&mut bytes).expect("rows of plain fields serialise into memory");
+        bytes
+    }
+
+    fn write_into(&self, dir: &Path) -> Result<(), OutputError> {
+        let path = dir.join(format!("{}.csv", self.name));
+        write_buffered(&path, |w| (self.rows)(w).map_err(std::io::Error::other))
+    }
+}
+
+fn csv_rows<T: Serialize>(out: &mut dyn Write, rows: &[T]) -> csv::Result<()> {
+    let mut w = csv::Writer::from_writer(out);
+    rows.iter().try_for_each(|row| w.serialize(row))?;
+    Ok(w.flush()?)
+}
+
+/// Every table a run's report has, in the order its files are written.
+pub fn tables(report: &Report) -> Vec<Table<'_>> {
+    let r = report;
+    let mut tables = Vec::new();
+    if let Some(profile) = &r.transverse {
+        tables.push(Table::of("transverse", &profile.gutters));
+    }
+    tables.push(Table::owned("spectrum", spectrum_rows(r, spectrum_bins(r))));
+    for film in &r.films {
+        if let Some(t) = &film.tables {
+            tables.push(Table::of(format!("film_{}", film.target), &t.rows));
+        }
+    }
+    if !r.organs.is_empty() {
+        tables.push(Table::of("leaves", &r.organs));
+        tables.push(Table::of("ranks", &r.ranks));
+    }
+    if let Some(droplets) = &r.droplets {
+        tables.push(Table::of("droplets", droplets));
+    }
+    if let Some(ground) = &r.ground {
+        tables.push(Table::of("ground", &ground.cells));
+    }
+    if !r.bodies.is_empty() {
+        tables.push(Table::of("bodies", &r.bodies));
+    }
+    if let Some(drift) = &r.drift {
+        tables.push(Table::of("drift", &drift.rows));
+        if !drift.airborne.is_empty() {
+            tables.push(Table::of("airborne", &drift.airborne));
+        }
+        if let Some(reference) = &r.reference_drift {
+            tables.push(Table::of("drift_reference", &reference.rows));
+        }
+        if let Some(reduction) = r.drift_reduction() {
+            let rows: Vec<_> = reduction.at.iter().chain(&reduction.summed).cloned().collect();
+            tables.push(Table::owned("drift_reduction", rows));
+        }
+    }
+    if let Some(rows) = &r.deposition {
+        tables.push(Table::of("deposition", rows));
+    }
+    if let Some((_, rows)) = &r.wind {
+        tables.push(Table::of("wind", rows));
+    }
+    tables
+}
 
 /// One JSON object per row, one per line.
 fn write_json_lines<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), OutputError> {
@@ -209,49 +345,28 @@ fn write_json_lines<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), OutputE
     })
 }
 
-fn write_all(dir: &Path, report: &Report) -> Result<(), OutputError> {
-    RUN_OUTPUTS.iter().try_for_each(|write| write(dir, report))
+fn write_all(dir: &Path, report: &Report, provenance: &Provenance) -> Result<(), OutputError> {
+    RUN_OUTPUTS.iter().try_for_each(|write| write(dir, report, provenance))
 }
 
-fn write_summary(dir: &Path, report: &Report) -> Result<(), OutputError> {
-    let path = dir.join("summary.json");
-    let mut json = serde_json::to_string_pretty(&report.summary).map_err(|e| fail(&path, e))?;
-    json.push('\n');
-    std::fs::write(&path, json).map_err(|e| fail(&path, e))
-}
-
-/// spectrum.csv and spectrum.svg: the generation spectrum and every target's, binned alike.
-fn write_spectra(dir: &Path, report: &Report) -> Result<(), OutputError> {
+/// How many classes of [`SPECTRUM_BIN_M`] spectrum.csv and spectrum.svg have: up to the
+/// largest droplet of any plane.
+fn spectrum_bins(report: &Report) -> usize {
     let largest = report
         .spectra
         .iter()
         .map(|(_, s)| s.max_diameter())
         .filter(|d| d.is_finite())
         .fold(0.0, f64::max);
-    let bins = ((largest / SPECTRUM_BIN_M).floor() as usize + 1).max(1);
-    write_csv(&dir.join("spectrum.csv"), &spectrum_rows(report, bins))?;
-    let path = dir.join("spectrum.svg");
-    plots::spectra(&path, &report.spectra, SPECTRUM_BIN_M, bins).map_err(|e| fail(&path, e))
+    ((largest / SPECTRUM_BIN_M).floor() as usize + 1).max(1)
 }
 
-/// drift.csv and drift.svg, airborne.csv for masts, drift_reference.csv and
-/// drift_reduction.csv when the field has a reference nozzle.
+/// drift.svg: the drift curve, with the reference nozzle's when the field has one.
 fn write_drift(
     dir: &Path,
     report: &Report,
     drift: &crate::report::DriftCurve,
 ) -> Result<(), OutputError> {
-    write_csv(&dir.join("drift.csv"), &drift.rows)?;
-    if !drift.airborne.is_empty() {
-        write_csv(&dir.join("airborne.csv"), &drift.airborne)?;
-    }
-    if let Some(reference) = &report.reference_drift {
-        write_csv(&dir.join("drift_reference.csv"), &reference.rows)?;
-    }
-    if let Some(reduction) = report.drift_reduction() {
-        let rows: Vec<_> = reduction.at.iter().chain(&reduction.summed).cloned().collect();
-        write_csv(&dir.join("drift_reduction.csv"), &rows)?;
-    }
     let path = dir.join("drift.svg");
     let method = match drift.method {
         crate::scene::FieldMethod::Superposition => "superposed",
@@ -265,13 +380,12 @@ fn write_drift(
     plots::drift(&path, &curves, &title).map_err(|e| fail(&path, e))
 }
 
-/// ground.csv and ground_top.svg: the ground's deposit map.
+/// ground_top.svg: the ground's deposit map.
 fn write_ground(
     dir: &Path,
     report: &Report,
     ground: &crate::report::GroundDeposit,
 ) -> Result<(), OutputError> {
-    write_csv(&dir.join("ground.csv"), &ground.cells)?;
     // Two triangles per cell, each with its cell's deposit.
     let deposit: Vec<f64> = ground.cells.iter().flat_map(|c| [c.deposit_ul_per_cm2; 2]).collect();
     let scale = colour::Scale::of(&deposit, "deposit_ul_per_cm2", report.top_view_scale);
@@ -282,11 +396,8 @@ fn write_ground(
         .map_err(|e| fail(&path, e))
 }
 
-/// leaves.csv and leaves.json, a PLY per canopy coloured by deposit (with film files), and
-/// the top view.
+/// leaves.json, a PLY per canopy coloured by deposit (with film files), and the top view.
 fn write_canopy(dir: &Path, report: &Report) -> Result<(), OutputError> {
-    write_csv(&dir.join("leaves.csv"), &report.organs)?;
-    write_csv(&dir.join("ranks.csv"), &report.ranks)?;
     let canopies = || report.films.iter().filter(|f| f.canopy);
     let canopy: Vec<f64> = canopies().flat_map(|f| f.deposit_ul_per_cm2.iter().copied()).collect();
     let scale = colour::Scale::of(&canopy, "deposit_ul_per_cm2", report.top_view_scale);
@@ -344,11 +455,10 @@ fn spectrum_rows(report: &Report, bins: usize) -> Vec<SpectrumRow<'_>> {
     rows
 }
 
-/// film_<target>.csv and film_<target>.vtu: per-triangle film of one target.
+/// film_<target>.vtu: per-triangle film of one target.
 fn write_film(dir: &Path, film: &Film, tables: &FilmTables) -> Result<(), OutputError> {
     let name = &film.target;
     let rows = &tables.rows;
-    write_csv(&dir.join(format!("film_{name}.csv")), rows)?;
     let film_um: Vec<f64> = rows.iter().map(|r| r.film_um).collect();
     let droplets: Vec<u64> = rows.iter().map(|r| r.droplets).collect();
     let fields = [

@@ -12,11 +12,12 @@ use std::path::Path;
 const DRIFT_AT_M: [f64; 2] = [5.0, 20.0];
 
 pub fn write(dir: &Path, factors: &[Factor], cases: &[SweepCase]) -> Result<(), OutputError> {
+    let (table, drift) = tables(factors, cases);
     let path = dir.join("sweep.csv");
-    table(&path, factors, cases).map_err(|e| fail(&path, e))?;
+    std::fs::write(&path, table).map_err(|e| fail(&path, e))?;
     if cases.iter().any(|c| c.drift.is_some()) {
         let path = dir.join("sweep_drift.csv");
-        drift_table(&path, cases).map_err(|e| fail(&path, e))?;
+        std::fs::write(&path, drift).map_err(|e| fail(&path, e))?;
         let curves: Vec<(String, &[crate::report::DriftRow])> = cases
             .iter()
             .filter_map(|c| {
@@ -54,8 +55,21 @@ fn drift_at(case: &SweepCase, d: f64) -> Option<[f64; 3]> {
     Some([row.deposit_percent_of_dose, row.ci_low, row.ci_high])
 }
 
-fn table(path: &Path, factors: &[Factor], cases: &[SweepCase]) -> Result<(), csv::Error> {
-    let mut w = csv::Writer::from_path(path)?;
+/// sweep.csv and sweep_drift.csv (only a header when no case has a drift curve), as bytes.
+pub fn tables(factors: &[Factor], cases: &[SweepCase]) -> (Vec<u8>, Vec<u8>) {
+    let mut table = csv::Writer::from_writer(Vec::new());
+    let mut drift = csv::Writer::from_writer(Vec::new());
+    cases_table(&mut table, factors, cases).expect("a table serialises into memory");
+    drift_table(&mut drift, cases).expect("a table serialises into memory");
+    let bytes = |w: csv::Writer<Vec<u8>>| w.into_inner().expect("a table flushes into memory");
+    (bytes(table), bytes(drift))
+}
+
+fn cases_table(
+    w: &mut csv::Writer<Vec<u8>>,
+    factors: &[Factor],
+    cases: &[SweepCase],
+) -> Result<(), csv::Error> {
     let mut header: Vec<String> = vec!["case".into()];
     header.extend(factors.iter().map(|f| f.key.clone()));
     for d in DRIFT_AT_M {
@@ -115,8 +129,7 @@ fn table(path: &Path, factors: &[Factor], cases: &[SweepCase]) -> Result<(), csv
     Ok(())
 }
 
-fn drift_table(path: &Path, cases: &[SweepCase]) -> Result<(), csv::Error> {
-    let mut w = csv::Writer::from_path(path)?;
+fn drift_table(w: &mut csv::Writer<Vec<u8>>, cases: &[SweepCase]) -> Result<(), csv::Error> {
     w.write_record(["case", "distance_m", "deposit_percent_of_dose", "ci_low", "ci_high"])?;
     for (i, c) in cases.iter().enumerate() {
         for r in c.drift.iter().flat_map(|d| &d.rows) {

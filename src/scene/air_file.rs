@@ -11,9 +11,9 @@ use crate::physics::{
     Air, Effects, Evaporation, Liquid, STANDARD_GRAVITY_M_S2, SurfaceLayer, Turbulence,
     TurbulenceField, UniformWind, WindField, wet_bulb_depression_k,
 };
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub(super) struct AirFile {
     pub density_kg_m3: f64,
@@ -28,7 +28,7 @@ pub(super) struct AirFile {
 }
 
 /// Homogeneous turbulence, for a uniform wind.
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct TurbulenceFile {
     #[serde(deserialize_with = "super::error::exactly")]
@@ -51,7 +51,7 @@ impl Default for AirFile {
     }
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct WindFile {
     profile: Profile,
@@ -70,7 +70,7 @@ pub(super) struct WindFile {
     canopy_attenuation: Option<f64>,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 enum Profile {
     Uniform,

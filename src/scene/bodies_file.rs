@@ -12,9 +12,9 @@ use crate::bodies::{
 };
 use parry3d_f64::glamx::{DQuat, EulerRot};
 use parry3d_f64::math::Pose;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct BodyEntry {
     name: String,
@@ -59,7 +59,7 @@ impl BodyEntry {
     }
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 enum KindName {
     Fixed,
@@ -67,7 +67,7 @@ enum KindName {
     Dynamic,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct SwayEntry {
     mode: ModeName,
@@ -78,7 +78,7 @@ struct SwayEntry {
     phase_deg: f64,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 enum ModeName {
     Roll,
@@ -87,14 +87,14 @@ enum ModeName {
     Heave,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct RideEntry {
     wheelbase_m: f64,
     track_m: f64,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct BoxEntry {
     #[serde(default, deserialize_with = "super::scene_file::some_exactly")]
@@ -103,7 +103,7 @@ struct BoxEntry {
     size_m: [f64; 3],
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct HingeEntry {
     parent: String,
@@ -115,7 +115,7 @@ struct HingeEntry {
     damping_n_m_s_per_rad: f64,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct TerrainEntry {
     #[serde(deserialize_with = "exactly")]
@@ -127,7 +127,7 @@ pub(super) struct TerrainEntry {
     bumps: Vec<BumpEntry>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct BumpEntry {
     #[serde(deserialize_with = "exactly")]
@@ -137,7 +137,7 @@ struct BumpEntry {
     height_m: f64,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct DynamicsEntry {
     step_ms: f64,

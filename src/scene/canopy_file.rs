@@ -46,7 +46,7 @@ use super::obj_file::{ObjOptions, UpAxis, read_obj};
 use crate::Vec3;
 use crate::geometry::{Aabb, Canopy, PlacedPlant};
 use rand::{RngExt, SeedableRng};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
@@ -69,7 +69,7 @@ fn default_scale() -> f64 {
     1.0
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct PlantEntry {
     name: Option<String>,
@@ -88,7 +88,7 @@ pub(super) struct PlantEntry {
     scale: f64,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RowEntry {
     model: Option<String>,

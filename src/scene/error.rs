@@ -40,6 +40,31 @@ pub enum SceneError {
     },
 }
 
+/// Where an error is: the file, and the line and the key where the error knows them. For a
+/// file a scene names, the scene's line and key that name it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Place<'a> {
+    pub file: &'a Path,
+    pub line: Option<usize>,
+    pub key: Option<&'a str>,
+}
+
+impl SceneError {
+    /// Where the error is, for a front end that shows it apart from the message (a Python
+    /// exception's `file`, `line` and `key`).
+    pub fn place(&self) -> Place<'_> {
+        let (file, line, key) = match self {
+            SceneError::Io { path, .. } => (path, None, None),
+            SceneError::Syntax { path, line, .. } | SceneError::Line { path, line, .. } => {
+                (path, Some(*line), None)
+            }
+            SceneError::Invalid { path, line, key, .. } => (path, *line, Some(key.as_str())),
+            SceneError::InFile { scene, line, key, .. } => (scene, *line, Some(key.as_str())),
+        };
+        Place { file, line, key }
+    }
+}
+
 fn located(path: &Path, line: Option<usize>) -> String {
     match line {
         Some(line) => format!("{}:{line}", path.display()),

@@ -8,9 +8,9 @@ use super::scene_file::NozzleEntry;
 use super::{Field, FieldMethod, SceneError};
 use crate::Vec3;
 use crate::geometry::Aabb;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct FieldFile {
     /// The treated strip's depth along the wind, upwind of the edge at x = 0.
@@ -32,7 +32,7 @@ pub(super) struct FieldFile {
     mast_top_m: f64,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct BoomFile {
     pub(super) nozzle_spacing_m: f64,

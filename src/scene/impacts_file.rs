@@ -18,9 +18,9 @@ use super::SceneError;
 use super::error::Check;
 use crate::geometry::Target;
 use crate::physics::Wetting;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
-#[derive(Deserialize, Default)]
+#[derive(Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields)]
 pub(super) struct ImpactsFile {
     #[serde(default)]
@@ -30,7 +30,7 @@ pub(super) struct ImpactsFile {
     surfaces: Vec<SurfaceEntry>,
 }
 
-#[derive(Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 enum ModelKey {
     #[default]
@@ -39,7 +39,7 @@ enum ModelKey {
     SticksBelowSpeed,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct SurfaceEntry {
     organs: String,
@@ -50,7 +50,7 @@ struct SurfaceEntry {
 }
 
 /// Classes of leaf surfaces, each with water's static contact angle (degrees) we give it.
-#[derive(Clone, Copy, Deserialize)]
+#[derive(Clone, Copy, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 enum Wettability {
     /// Most broad leaves without heavy wax (bean, cotton, sugar beet): 60 degrees.

@@ -19,7 +19,7 @@ mod survey;
 
 pub use accuracy::{Accuracy, Collision};
 pub use air_file::MAX_WIND_SPEED_M_S;
-pub use error::{MAX_COORDINATE_M, SceneError};
+pub use error::{MAX_COORDINATE_M, Place, SceneError};
 pub use impacts_file::{ImpactChoice, Impacts, Surface};
 pub use nozzle_file::{
     AngleFile, BirthFile, DiameterFile, FootprintFile, Header, LARGEST_DIAMETER_UM, MeasureFile,
@@ -103,6 +103,9 @@ pub struct Scene {
     pub(crate) field: Option<Field>,
     /// Every file the scene was read from: the scene file, nozzle files and OBJ models.
     pub(crate) inputs: Vec<PathBuf>,
+    /// The scene file as read, settings applied and every default filled in, its name given
+    /// and its files' paths absolute ([`Scene::resolved_toml`]).
+    pub(crate) resolved: toml::Table,
 }
 
 /// A drift trial (ISO 22866). A boom of nozzles `nozzle_spacing_m` apart sprays a strip
@@ -218,8 +221,21 @@ pub fn read_scene_with(path: &std::path::Path, settings: &[Setting]) -> Result<S
     if settings.is_empty() {
         return read_scene(path);
     }
-    let text = settings::apply(path, settings)?;
+    let text = settings::apply(path, &nozzle_file::read_text(path)?, settings)?;
     scene_file::read_scene_text(path, &text)
+}
+
+/// [`read_scene_str`] with some keys set to other values, as [`read_scene_with`] sets them.
+pub fn read_scene_str_with(
+    text: &str,
+    base: &std::path::Path,
+    settings: &[Setting],
+) -> Result<Scene, SceneError> {
+    let path = base.join("<scene text>");
+    let text = settings::apply(&path, text, settings)?;
+    let mut scene = scene_file::read_scene_text(&path, &text)?;
+    scene.inputs.retain(|p| *p != path);
+    Ok(scene)
 }
 
 /// Where what a placement puts is at time zero: its body's start, or where it is given.
@@ -368,6 +384,16 @@ impl Scene {
         Ok(self)
     }
 
+    /// The scene as a scene file: every default filled in, every setting applied, its name
+    /// given, the paths of the files it reads absolute, and the droplets, seed, end time,
+    /// accuracy and outputs it now runs with (`with_*`, [`Scene::keeping_droplets`]). A run's
+    /// output folder records it, so that the run can be repeated: read again with
+    /// [`read_scene`] from any folder, it gives the same scene. (A seed above 2^63 - 1, which
+    /// TOML cannot hold, is left out, and a comment says so.)
+    pub fn resolved_toml(&self) -> String {
+        scene_file::resolved_toml(self)
+    }
+
     /// The same scene keeping every droplet's birth and outcome in its books.
     pub fn keeping_droplets(mut self) -> Self {
         self.keep_droplets = true;
@@ -502,5 +528,205 @@ impl Scene {
     /// Every file the scene was read from.
     pub fn inputs(&self) -> &[PathBuf] {
         &self.inputs
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::Integrator;
+    use std::path::Path;
+
+    fn manifest() -> &'static Path {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+    }
+
+    /// Every scene the repository ships.
+    fn shipped_scenes() -> Vec<PathBuf> {
+        let mut scenes: Vec<PathBuf> = std::fs::read_dir(manifest().join("scenes"))
+            .expect("the scenes folder")
+            .map(|e| e.expect("a folder entry").path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        scenes.sort();
+        assert!(scenes.len() >= 20, "found only {} scenes", scenes.len());
+        scenes
+    }
+
+    /// `scene`'s resolved file written under another name in a new folder elsewhere, and the
+    /// scene read back from it (the folder lives as long as the scene is compared).
+    fn read_back(scene: &Scene) -> (Scene, PathBuf, tempfile::TempDir) {
+        let dir = tempfile::tempdir().expect("a temporary folder");
+        let path = dir.path().join("resolved.toml");
+        std::fs::write(&path, scene.resolved_toml()).expect("the resolved file is written");
+        let again = read_scene(&path).unwrap_or_else(|e| {
+            panic!(
+                "`{}`'s resolved file does not read back: {e}\n{}",
+                scene.name,
+                scene.resolved_toml()
+            )
+        });
+        (again, path, dir)
+    }
+
+    /// The scene as the run sees it: its Debug without the scene file's own path (the one
+    /// input a copy of the file changes); `with_table` keeps its resolved table.
+    fn described(scene: &Scene, path: &Path, with_table: bool) -> String {
+        let mut scene = scene.clone();
+        scene.inputs.retain(|p| p != path);
+        if !with_table {
+            scene.resolved = toml::Table::new();
+        }
+        format!("{scene:?}")
+    }
+
+    /// Whether `resolved` holds every key of `original` with its value: numbers equal as
+    /// f64 (the file may write a float as an integer), and the file keys' paths absolute
+    /// against `base`. `at` is the key so far, for the message.
+    fn covers(original: &toml::Value, resolved: &toml::Value, base: &Path, at: &str) {
+        use toml::Value::{Array, Float, Integer, String, Table};
+        match (original, resolved) {
+            (Table(o), Table(r)) => {
+                for (key, value) in o {
+                    let Some(r) = r.get(key) else { panic!("{at}.{key} is dropped") };
+                    covers(value, r, base, &format!("{at}.{key}"));
+                }
+            }
+            (Array(o), Array(r)) => {
+                assert_eq!(o.len(), r.len(), "{at} changes its length");
+                for (i, (o, r)) in o.iter().zip(r).enumerate() {
+                    covers(o, r, base, &format!("{at}[{i}]"));
+                }
+            }
+            (Integer(o), Float(r)) => assert_eq!(*o as f64, *r, "{at}"),
+            (Float(o), Float(r)) => assert_eq!(o.to_bits(), r.to_bits(), "{at}: {o} became {r}"),
+            (String(o), String(r)) if o != r => {
+                let names_file = [".file", ".model", ".models"].iter().any(|k| {
+                    at.rsplit_once('[').map_or(at, |(key, _)| key).ends_with(k) || at.ends_with(k)
+                });
+                assert!(names_file, "{at}: `{o}` became `{r}`");
+                assert_eq!(Path::new(r), std::path::absolute(base.join(o)).unwrap(), "{at}");
+            }
+            (o, r) => assert_eq!(o, r, "{at}"),
+        }
+    }
+
+    #[test]
+    fn every_scene_reads_back_from_its_resolved_file() {
+        for path in shipped_scenes() {
+            let scene = read_scene(&path).unwrap();
+            let text = scene.resolved_toml();
+            let (again, again_path, _dir) = read_back(&scene);
+            assert_eq!(again.resolved_toml(), text, "{}: not a fixed point", path.display());
+            assert_eq!(
+                described(&again, &again_path, true),
+                described(&scene, &path, true),
+                "{}: read back, the scene differs",
+                path.display()
+            );
+            // Nothing the file says is lost, even where it says a default.
+            let original: toml::Value = toml::from_str(&std::fs::read_to_string(&path).unwrap())
+                .expect("a scene file is TOML");
+            let resolved: toml::Value = toml::from_str(&text).expect("the resolved file is TOML");
+            covers(&original, &resolved, path.parent().unwrap(), &path.display().to_string());
+            assert_eq!(resolved["name"].as_str(), Some(scene.name()), "{}", path.display());
+        }
+    }
+
+    #[test]
+    fn relative_paths_become_absolute() {
+        // Read by a path relative to the working folder (the manifest's, under cargo test).
+        let relative = Path::new("scenes/wheat-canopy.toml");
+        let scene = match read_scene(relative) {
+            Ok(scene) => scene,
+            Err(_) => read_scene(&manifest().join(relative)).unwrap(),
+        };
+        let resolved: toml::Table = toml::from_str(&scene.resolved_toml()).unwrap();
+        let model = resolved["targets"][0]["rows"][0]["model"].as_str().unwrap();
+        let nozzle = resolved["nozzles"][0]["file"].as_str().unwrap();
+        for file in [model, nozzle] {
+            assert!(Path::new(file).is_absolute() && Path::new(file).is_file(), "{file}");
+        }
+        assert_eq!(resolved["name"].as_str(), Some("wheat-canopy"));
+        let (again, _, _dir) = read_back(&scene);
+        assert_eq!(again.name(), "wheat-canopy");
+        assert_eq!(again.resolved_toml(), scene.resolved_toml());
+    }
+
+    #[test]
+    fn settings_and_changes_reach_the_resolved_file() {
+        let path = manifest().join("scenes/wheat-log-wind.toml");
+        let settings: Vec<Setting> = ["air.wind.speed_m_s=2.5", "outputs.spread_factor=1.75"]
+            .iter()
+            .flat_map(|s| Setting::values(s).unwrap())
+            .collect();
+        let set = read_scene_with(&path, &settings).unwrap();
+        let resolved: toml::Table = toml::from_str(&set.resolved_toml()).unwrap();
+        assert_eq!(resolved["air"]["wind"]["speed_m_s"].as_float(), Some(2.5));
+        assert_eq!(resolved["outputs"]["spread_factor"].as_float(), Some(1.75));
+        let (again, again_path, _dir) = read_back(&set);
+        assert_eq!(described(&again, &again_path, true), described(&set, &path, true));
+        let plain = read_scene(&path).unwrap();
+        assert_ne!(described(&plain, &path, false), described(&set, &path, false));
+
+        // What a run changes after reading: droplets, seed, end time, accuracy, outputs.
+        let accuracy = Accuracy {
+            tolerance_m: 3.3e-5,
+            max_step_s: 0.0123,
+            max_steps: 54_321,
+            integrator: Integrator::Dopri5,
+            collision: Collision::Sphere,
+        };
+        let end_time_s = 0.5 * (set.spray_time_s() + set.end_time_s());
+        let changed = (set.clone().with_droplets(1234).unwrap().with_seed(987_654_321))
+            .with_end_time_s(end_time_s)
+            .unwrap()
+            .with_accuracy(accuracy)
+            .unwrap()
+            .keeping_droplets();
+        assert!(!set.keep_droplets, "the scene keeps its droplets already");
+        let (again, again_path, _dir) = read_back(&changed);
+        assert_eq!(
+            (again.droplets(), again.seed(), again.end_time_s(), again.accuracy()),
+            (1234, 987_654_321, end_time_s, &accuracy)
+        );
+        assert!(again.keep_droplets);
+        assert_eq!(described(&again, &again_path, false), described(&changed, &path, false));
+        assert_eq!(again.resolved_toml(), changed.resolved_toml());
+    }
+
+    #[test]
+    fn a_seed_beyond_toml_is_refused_by_name() {
+        let path = manifest().join("scenes/flat-plate-500mm.toml");
+        let scene = read_scene(&path).unwrap().with_seed(u64::MAX);
+        let text = scene.resolved_toml();
+        assert!(text.starts_with("# seed = 18446744073709551615 is beyond"), "{text}");
+        let e = read_scene_str(&text, manifest()).unwrap_err().to_string();
+        assert!(e.contains("seed"), "{e}");
+        let largest = scene.with_seed(i64::MAX as u64);
+        let (again, _, _dir) = read_back(&largest);
+        assert_eq!(again.seed(), i64::MAX as u64);
+    }
+
+    #[test]
+    fn floats_round_trip_through_toml() {
+        let values = [
+            0.1 + 0.2,
+            1.0 / 3.0,
+            -0.0,
+            1e-12,
+            5e-324,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            -1e22,
+            123_456_789.123_456_79,
+            2.0_f64.powi(60) + 2048.0,
+        ];
+        let mut table = toml::Table::new();
+        table.insert("x".into(), toml::Value::Array(values.map(toml::Value::Float).to_vec()));
+        let back: toml::Table = toml::from_str(&toml::to_string(&table).unwrap()).unwrap();
+        let back: Vec<u64> =
+            back["x"].as_array().unwrap().iter().map(|v| v.as_float().unwrap().to_bits()).collect();
+        assert_eq!(back, values.map(f64::to_bits));
     }
 }

@@ -16,11 +16,11 @@ use crate::geometry::{Aabb, Placement, Target, TargetShape};
 use crate::nozzle::{FamilyKind, Measure, Nozzle, NozzleModel, Origin, Parametric};
 use crate::physics::{Air, Effects, Integrator, Liquid};
 use parry3d_f64::math::Pose;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Arc;
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct SceneFile {
     name: Option<String>,
@@ -53,7 +53,7 @@ struct SceneFile {
     outputs: OutputsFile,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 struct LiquidFile {
     density_kg_m3: f64,
@@ -78,13 +78,13 @@ impl Default for LiquidFile {
     }
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct PhysicsFile {
     effects: Vec<Effect>,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 enum Effect {
     Gravity,
@@ -95,7 +95,7 @@ enum Effect {
     EntrainedAir,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 struct AccuracyFile {
     tolerance_m: f64,
@@ -119,7 +119,7 @@ impl Default for AccuracyFile {
     }
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct DomainFile {
     #[serde(deserialize_with = "exactly")]
@@ -131,7 +131,7 @@ struct DomainFile {
     periodic_sides: bool,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct GroundFile {
     z_m: f64,
@@ -147,7 +147,7 @@ struct GroundFile {
 /// A nozzle as the file has it: in `[[nozzles]]`, or as a field's boom nozzle, whose place
 /// (`position_m`, `body`) the field gives and whose fan lies along the boom at
 /// `fan_yaw_deg = 0`.
-#[derive(Clone, Deserialize)]
+#[derive(Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct NozzleEntry {
     name: Option<String>,
@@ -185,7 +185,7 @@ impl NozzleEntry {
     }
 }
 
-#[derive(Clone, Deserialize)]
+#[derive(Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct ParametricFile {
     fan_angle_deg: f64,
@@ -220,7 +220,7 @@ fn default_diameter_range_um() -> [f64; 2] {
 /// A target as the file has it: one table for every kind, so that serde's errors point at
 /// the key (an internally tagged enum would point at `[[targets]]`); which keys a kind takes
 /// is checked after.
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct TargetEntry {
     kind: TargetKind,
@@ -238,7 +238,7 @@ struct TargetEntry {
     body: Option<String>,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 enum TargetKind {
     Plate,
@@ -266,7 +266,7 @@ pub enum ScaleKind {
 /// The name of the spectrum of the droplets as born, which no target may take.
 pub const GENERATION: &str = "generation";
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct OutputsFile {
     transverse: Option<TransverseFile>,
@@ -291,7 +291,7 @@ struct OutputsFile {
     regions: Vec<RegionEntry>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct RegionEntry {
     name: String,
@@ -338,7 +338,7 @@ fn default_spread_factor() -> f64 {
     2.0
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct TransverseFile {
     target: String,
@@ -360,6 +360,10 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
 pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneError> {
     let c = Check::new(path, text);
     let file: SceneFile = c.parse()?;
+    let name = file.name.clone().unwrap_or_else(|| {
+        path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
+    });
+    let resolved = resolved(&file, &name, c.path.parent().unwrap_or(Path::new(".")));
 
     let spray_time_s = c.positive("spray_time_s", file.spray_time_s)?;
     let end_time_s = c.positive("end_time_s", file.end_time_s)?;
@@ -633,9 +637,6 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
     let weather = air_file::weather(&c, &file.air)?;
     let evaporation = air_file::evaporation(&c, weather, &air, density_kg_m3, effects.evaporation)?;
     let transverse = transverse(&c, file.outputs.transverse.as_ref(), &targets)?;
-    let name = file.name.clone().unwrap_or_else(|| {
-        path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
-    });
     let deposition = deposition(&c, &file.outputs, &targets, end_time_s)?;
     let impacts = impacts_file::impacts(&c, &file.impacts, &targets)?;
     if impacts.runs_off()
@@ -685,7 +686,85 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
         field,
         inputs,
         jets,
+        resolved,
     })
+}
+
+/// The scene file as read, with every default filled in: named `name`, the paths of the
+/// files it reads made absolute against `base` (the scene file's folder), so that it reads
+/// the same from any folder.
+fn resolved(file: &SceneFile, name: &str, base: &Path) -> toml::Table {
+    let mut table =
+        toml::Table::try_from(file).expect("a scene file read from TOML prints as TOML");
+    table.insert("name".into(), name.into());
+    let absolute = |v: Option<&mut toml::Value>| {
+        if let Some(toml::Value::String(file)) = v {
+            let joined = base.join(&*file);
+            *file = std::path::absolute(&joined).unwrap_or(joined).to_string_lossy().into_owned();
+        }
+    };
+    fn each(v: Option<&mut toml::Value>) -> impl Iterator<Item = &mut toml::Value> {
+        v.and_then(toml::Value::as_array_mut).into_iter().flatten()
+    }
+    // Every key that names a file: `NozzleEntry::file`, a plant's or row's `model`, a row's
+    // `models`.
+    for n in each(table.get_mut("nozzles")) {
+        absolute(n.get_mut("file"));
+    }
+    if let Some(boom) = table.get_mut("field").and_then(|f| f.get_mut("boom")) {
+        for key in ["nozzle", "reference_nozzle"] {
+            absolute(boom.get_mut(key).and_then(|n| n.get_mut("file")));
+        }
+    }
+    for t in each(table.get_mut("targets")) {
+        for p in each(t.get_mut("plants")) {
+            absolute(p.get_mut("model"));
+        }
+        for r in each(t.get_mut("rows")) {
+            absolute(r.get_mut("model"));
+            for m in each(r.get_mut("models")) {
+                absolute(Some(m));
+            }
+        }
+    }
+    table
+}
+
+/// `scene`'s file as it runs now: its resolved file with the droplets, seed, end time,
+/// accuracy and outputs that `Scene`'s `with_*` methods may have changed since.
+pub(super) fn resolved_toml(scene: &Scene) -> String {
+    let mut table = scene.resolved.clone();
+    let a = &scene.accuracy;
+    let accuracy = AccuracyFile {
+        tolerance_m: a.tolerance_m,
+        max_step_s: a.max_step_s,
+        max_steps: a.max_steps,
+        integrator: a.integrator,
+        collision: a.collision,
+        sampling: scene.sampling,
+    };
+    let accuracy = toml::Value::try_from(accuracy).expect("an accuracy prints as TOML");
+    table.insert("accuracy".into(), accuracy);
+    table.insert("droplets".into(), toml::Value::Integer(scene.droplets as i64));
+    table.insert("end_time_s".into(), toml::Value::Float(scene.end_time_s));
+    if let Some(outputs) = table.get_mut("outputs").and_then(toml::Value::as_table_mut) {
+        outputs.insert("droplets".into(), toml::Value::Boolean(scene.keep_droplets));
+    }
+    // TOML's integers stop at 2^63 - 1: a larger seed (`--seed`) cannot be written.
+    let refused = match i64::try_from(scene.seed) {
+        Ok(seed) => {
+            table.insert("seed".into(), toml::Value::Integer(seed));
+            String::new()
+        }
+        Err(_) => {
+            table.remove("seed");
+            format!(
+                "# seed = {} is beyond TOML's integers (at most 2^63 - 1): give it as --seed\n",
+                scene.seed
+            )
+        }
+    };
+    refused + &toml::to_string(&table).expect("a table prints as TOML")
 }
 
 /// Every nozzle's jet, when the effects name `entrained_air`: one per nozzle model, shared by

@@ -3,7 +3,6 @@
 //! the result read as any scene file is, so every check applies to the new values.
 
 use super::error::{Check, SceneError};
-use super::nozzle_file::read_text;
 use std::path::Path;
 
 /// A key of a scene file (dotted, with `[i]` for an element of an array) and its value.
@@ -69,12 +68,11 @@ fn split_top_level(s: &str) -> Vec<&str> {
     parts
 }
 
-/// The scene file's text with `settings` applied. A key must name a table that exists or
-/// can be made (`accuracy.tolerance_m` in a file without `[accuracy]`); an index must name
-/// an element that exists.
-pub(super) fn apply(path: &Path, settings: &[Setting]) -> Result<String, SceneError> {
-    let text = read_text(path)?;
-    let c = Check::new(path, &text);
+/// The text of the scene file at `path` with `settings` applied. A key must name a table
+/// that exists or can be made (`accuracy.tolerance_m` in a file without `[accuracy]`); an
+/// index must name an element that exists.
+pub(super) fn apply(path: &Path, text: &str, settings: &[Setting]) -> Result<String, SceneError> {
+    let c = Check::new(path, text);
     let mut root: toml::Table = c.parse()?;
     for s in settings {
         set(&mut root, &s.key, s.value.clone()).map_err(|problem| c.invalid(&s.key, problem))?;

@@ -52,9 +52,18 @@ impl SimulatedVolumes {
     /// Draws the diameter of every droplet of `scene`, blocks of them in parallel, and sums
     /// their volumes in droplet order, so that the sums do not depend on the thread count.
     pub fn of(scene: &Scene) -> Self {
+        Self::watched(scene, &())
+    }
+
+    /// [`SimulatedVolumes::of`], drawn until `watch` stops it: the sums are then partial,
+    /// for the caller to drop (a run of millions of droplets weighs them for seconds).
+    pub fn watched(scene: &Scene, watch: &dyn super::Watch) -> Self {
         let draws = Draws::new(scene);
         let mut per_nozzle_m3 = vec![0.0; draws.counts.len()];
         for first in (0..scene.droplets).step_by(SUM_BLOCK) {
+            if watch.stopped() {
+                break;
+            }
             let last = (first + SUM_BLOCK).min(scene.droplets);
             let drawn: Vec<(usize, (f64, f64))> = (first..last)
                 .into_par_iter()

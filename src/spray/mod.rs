@@ -3,7 +3,7 @@
 //! accumulators of every reported figure) -> runoff (films a leaf cannot hold drip off).
 //! Droplets stream through the threads in blocks; nothing per droplet is kept unless the
 //! scene asks for it, so memory does not grow with the droplet count. The stepping core does
-//! no I/O; progress is reported through a callback.
+//! no I/O; progress is reported to, and a stop asked by, the caller's [`Watch`].
 
 mod births;
 mod books;
@@ -146,21 +146,46 @@ pub struct Outcome {
 /// Droplets flown between two progress reports.
 const BLOCK: usize = 512;
 
-/// Runs a scene in its world (built once by the caller, [`build::world`]). `progress` is
-/// called with the number of droplets finished since its last call. The books depend only
+/// What a run tells its caller as it flies, and asks of it: a progress bar hears of every
+/// block of droplets flown; a notebook's Ctrl-C stops the run before its next blocks. A
+/// closure `|n: usize| ...` is a watch that never stops; `&()` watches nothing.
+pub trait Watch: Sync {
+    /// `droplets` more droplets have flown.
+    fn flown(&self, droplets: usize);
+    /// Whether to fly no more blocks. Once it says so it must keep saying so: books flown
+    /// under a stopped watch are partial, and the caller that stopped them drops them.
+    fn stopped(&self) -> bool {
+        false
+    }
+}
+
+impl<F: Fn(usize) + Sync> Watch for F {
+    fn flown(&self, droplets: usize) {
+        self(droplets)
+    }
+}
+
+impl Watch for () {
+    fn flown(&self, _: usize) {}
+}
+
+/// Runs a scene in its world (built once by the caller, [`build::world`]). `watch` hears
+/// of the droplets finished since its last call, and may stop the run. The books depend only
 /// on the scene (and its seed), not on the thread count.
-pub fn simulate(scene: &Scene, world: &World, progress: &(dyn Fn(usize) + Sync)) -> Books {
-    simulate_weighed(scene, world, &SimulatedVolumes::of(scene), progress)
+pub fn simulate(scene: &Scene, world: &World, watch: &dyn Watch) -> Books {
+    simulate_weighed(scene, world, &SimulatedVolumes::of(scene), watch)
 }
 
 /// A scene's world, from its bodies' recorded `tracks`, built while its droplets are weighed
 /// ([`SimulatedVolumes::of`]): the two need nothing of each other, so no thread waits for the build (on 2 threads it had
 /// been a serial 0.09 s of the wheat canopy's 2 s). For [`simulate_weighed`].
+/// `watch` may stop the weighing, whose sums are then partial: check it before flying.
 pub fn world_and_weights(
     scene: &Scene,
     tracks: Vec<(String, crate::geometry::Track)>,
+    watch: &dyn Watch,
 ) -> (World, SimulatedVolumes) {
-    rayon::join(|| build::world_from(scene, tracks), || SimulatedVolumes::of(scene))
+    rayon::join(|| build::world_from(scene, tracks), || SimulatedVolumes::watched(scene, watch))
 }
 
 /// [`simulate`] with the run's simulated volumes already drawn.
@@ -168,9 +193,9 @@ pub fn simulate_weighed(
     scene: &Scene,
     world: &World,
     simulated: &SimulatedVolumes,
-    progress: &(dyn Fn(usize) + Sync),
+    watch: &dyn Watch,
 ) -> Books {
-    settle(scene, world, fly(scene, world, Shard::WHOLE, simulated, progress))
+    settle(scene, world, fly(scene, world, Shard::WHOLE, simulated, watch))
 }
 
 /// A deterministic slice of a run's droplets, for a run spread over processes or machines:
@@ -224,10 +249,10 @@ pub fn fly(
     world: &World,
     shard: Shard,
     simulated: &SimulatedVolumes,
-    progress: &(dyn Fn(usize) + Sync),
+    watch: &dyn Watch,
 ) -> Books {
     let births = Births::new(scene, world, simulated);
-    let all = FlyAll { scene, world, births: &births, shard, progress };
+    let all = FlyAll { scene, world, births: &births, shard, watch };
     let accuracy = &scene.accuracy;
     let model = impact_model(scene, world);
     let impacts: &dyn ImpactModel = model.as_ref();
@@ -373,7 +398,7 @@ struct FlyAll<'a> {
     world: &'a World,
     births: &'a Births<'a>,
     shard: Shard,
-    progress: &'a (dyn Fn(usize) + Sync),
+    watch: &'a dyn Watch,
 }
 
 impl Flights for FlyAll<'_> {
@@ -389,7 +414,7 @@ impl Flights for FlyAll<'_> {
             course.fly_all(droplets.map(|i| self.births.birth(i)), &mut ledger);
         };
         let blocks: Vec<_> = self.shard.blocks(self.births.len()).collect();
-        in_blocks(&BookLayout::of(self.scene, self.world), &blocks, &fly_block, self.progress)
+        in_blocks(&BookLayout::of(self.scene, self.world), &blocks, &fly_block, self.watch)
             .in_droplet_order()
     }
 }
@@ -438,16 +463,19 @@ fn in_blocks(
     layout: &BookLayout,
     blocks: &[std::ops::Range<usize>],
     fly_block: &(dyn Fn(&mut Books, std::ops::Range<usize>) + Sync),
-    progress: &(dyn Fn(usize) + Sync),
+    watch: &dyn Watch,
 ) -> Books {
     let pool: Mutex<Vec<Books>> = Mutex::new(Vec::new());
     blocks.par_iter().for_each(|block| {
+        if watch.stopped() {
+            return;
+        }
         let taken = pool.lock().expect("no flight panics").pop();
         let mut book = taken.unwrap_or_else(|| Books::new(layout));
         let n = block.len();
         fly_block(&mut book, block.clone());
         pool.lock().expect("no flight panics").push(book);
-        progress(n);
+        watch.flown(n);
     });
     let books = pool.into_inner().expect("no flight panics");
     books.into_iter().reduce(Books::merge).unwrap_or_else(|| Books::new(layout))

@@ -71,20 +71,31 @@ pub fn listing(dir: &Path) -> Vec<String> {
 }
 
 /// Asserts that two runs' output folders hold the same files with the same bytes, but for
-/// summary.json's timing (`what` names the difference in the message).
+/// summary.json's timing and the call that made them (provenance.json's `invocation`, the
+/// resolved scene's comment), `what` naming the difference in the message.
 pub fn same_outputs(a: &Path, b: &Path, what: &str) {
     assert_eq!(listing(a), listing(b), "{what}: other files");
     for name in listing(a) {
         let (x, y) = (std::fs::read(a.join(&name)).unwrap(), std::fs::read(b.join(&name)).unwrap());
+        let without = |bytes: &[u8], keys: &[&str]| {
+            let mut v: serde_json::Value = serde_json::from_slice(bytes).unwrap();
+            for key in keys {
+                v.as_object_mut().unwrap().remove(*key);
+            }
+            v
+        };
         if name == "summary.json" {
-            let strip = |bytes: &[u8]| {
-                let mut v: serde_json::Value = serde_json::from_slice(bytes).unwrap();
-                for key in ["wall_time_s", "droplets_per_s", "threads"] {
-                    v.as_object_mut().unwrap().remove(key);
-                }
-                v
+            let timing = ["wall_time_s", "droplets_per_s", "threads"];
+            assert_eq!(without(&x, &timing), without(&y, &timing), "{what}: summary.json");
+        } else if name == "provenance.json" {
+            let call = ["invocation"];
+            assert_eq!(without(&x, &call), without(&y, &call), "{what}: provenance.json");
+        } else if name == "resolved_scene.toml" {
+            let scene = |bytes: &[u8]| {
+                let text = String::from_utf8(bytes.to_vec()).unwrap();
+                text.lines().filter(|l| !l.starts_with('#')).collect::<Vec<_>>().join("\n")
             };
-            assert_eq!(strip(&x), strip(&y), "{what}: summary.json");
+            assert_eq!(scene(&x), scene(&y), "{what}: resolved_scene.toml");
         } else {
             assert!(x == y, "{what}: {name} differs");
         }

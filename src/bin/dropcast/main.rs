@@ -11,6 +11,7 @@ use dropcast::budget::memory_limit;
 use dropcast::error::Error;
 use dropcast::fit::SheetCalibration;
 use dropcast::output::{ClaimError, OutputError, OutputFolder, PlaneReport};
+use dropcast::provenance::Provenance;
 use dropcast::run::{Prepared, RunSettings, load, prepare};
 use dropcast::{output, shards, spray};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -64,7 +65,14 @@ impl From<Error> for Failure {
         match e {
             Error::Input(m) => Failure::Input(m),
             Error::Output(m) => Failure::Output(m),
+            Error::Stopped(stopped) => Failure::Output(stopped.to_string()),
         }
+    }
+}
+
+impl From<dropcast::error::Stopped> for Failure {
+    fn from(e: dropcast::error::Stopped) -> Self {
+        Error::from(e).into()
     }
 }
 
@@ -138,9 +146,11 @@ fn run(r: &RunArgs) -> Result<(), Failure> {
     let (Prepared { scene, tracks }, folder) = prepare_run(&r.scene, r, &[])?;
     let runs = 1 + scene.has_reference_nozzle() as usize;
     let bar = progress_bar(runs * scene.droplets(), RUN_BAR);
-    let report = dropcast::run::run(&scene, tracks, &|n| bar.inc(n as u64));
+    let report = dropcast::run::run(&scene, tracks, &|n: usize| bar.inc(n as u64))?;
     bar.finish_and_clear();
-    output::write_run(folder, &report)?;
+    let program = dropcast::provenance::this_program()?;
+    let provenance = Provenance::of(&scene, &r.settings(), invocation(), &program)?;
+    output::write_run(folder, &report, &provenance)?;
     finished(&scene, &report, &r.out)
 }
 
@@ -164,6 +174,17 @@ fn finished(
         100.0 * s.fates.airborne.fraction,
         out.display()
     )
+}
+
+/// This command line as a shell would take it again, for the provenance of its outputs.
+fn invocation() -> String {
+    let word = |a: std::ffi::OsString| {
+        let a = a.to_string_lossy().into_owned();
+        let plain = !a.is_empty()
+            && a.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c));
+        if plain { a } else { format!("'{}'", a.replace('\'', r"'\''")) }
+    };
+    std::env::args_os().map(word).collect::<Vec<_>>().join(" ")
 }
 
 /// A scene's path made absolute, as a merge will read it again, so that the inputs' paths
@@ -198,7 +219,7 @@ fn run_shard(r: &RunArgs, shard: spray::Shard, weights: Option<&Path>) -> Result
     let runs = 1 + scene.has_reference_nozzle() as usize;
     let bar = progress_bar(runs * shard.droplets(scene.droplets()), RUN_BAR);
     let (manifest, books) =
-        shards::fly_shard(&scene, tracks, run, shard, weights, &|n| bar.inc(n as u64))?;
+        shards::fly_shard(&scene, tracks, run, shard, weights, &|n: usize| bar.inc(n as u64))?;
     bar.finish_and_clear();
     output::write_shard(folder, &shards::build_fingerprint()?, &manifest, &books)?;
     say!(
@@ -214,7 +235,7 @@ fn run_shard(r: &RunArgs, shard: spray::Shard, weights: Option<&Path>) -> Result
 
 /// `merge`: the shards' books added up, settled and reported as the whole run's.
 fn merge(dirs: &[PathBuf], out: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
-    let (scene, report) = shards::merge(dirs, out, limit(memory)?)?;
+    let (scene, report) = shards::merge(dirs, out, limit(memory)?, invocation())?;
     finished(&scene, &report, out)
 }
 
@@ -231,7 +252,7 @@ fn sweep(a: &args::SweepArgs) -> Result<(), Failure> {
     let bar = progress_bar(total, "{elapsed_precise} [{bar:40}] {pos}/{len} droplets (eta {eta})");
     let start = Instant::now();
     let results =
-        sweep::run(&a.scene, &cases, a.droplets, &|n| bar.inc(n as u64)).map_err(refused)?;
+        sweep::run(&a.scene, &cases, a.droplets, &|n: usize| bar.inc(n as u64)).map_err(refused)?;
     bar.finish_and_clear();
     output::write_sweep(folder, &factors, &results)?;
     say!(
