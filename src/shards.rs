@@ -100,7 +100,7 @@ pub fn fly_shard(
 /// let dir = tempfile::tempdir()?;
 /// let mut folders = Vec::new();
 /// for i in 0..2 {
-///     let run::Prepared { scene, tracks } = run::prepare(&path, &settings, None, &())?;
+///     let run::Prepared { scene, tracks } = run::prepare(&path, &settings, None, &|_| {})?;
 ///     let id = shards::identify(path.clone(), &settings, &scene)?;
 ///     let shard = Shard::new(i, 2).expect("shard 0 or 1 of 2");
 ///     let (manifest, books) = shards::fly_shard(&scene, tracks, id, shard, None, &())?;

@@ -131,8 +131,9 @@ fn results_do_not_depend_on_the_thread_count() {
     let headwind = scene("flat-plate-500mm-headwind.toml");
     run(&headwind, &one, "1");
     run(&headwind, &two, "2");
-    // Seven outputs and the marker that lists them.
-    assert_eq!(common::listing(&one).len(), 8);
+    // Seven outputs, what produced them (provenance.json, resolved_scene.toml) and the
+    // marker that lists them.
+    assert_eq!(common::listing(&one).len(), 10);
     common::same_outputs(&one, &two, "1 and 2 threads");
 }
 

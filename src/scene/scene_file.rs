@@ -359,11 +359,11 @@ pub fn read_scene(path: &Path) -> Result<Scene, SceneError> {
 /// are relative to that path.
 pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneError> {
     let c = Check::new(path, text);
-    let file: SceneFile = c.parse()?;
+    let mut file: SceneFile = c.parse()?;
     let name = file.name.clone().unwrap_or_else(|| {
         path.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
     });
-    let resolved = resolved(&file, &name, c.path.parent().unwrap_or(Path::new(".")));
+    let resolved = resolved(&mut file, &name, c.path.parent().unwrap_or(Path::new(".")));
 
     let spray_time_s = c.positive("spray_time_s", file.spray_time_s)?;
     let end_time_s = c.positive("end_time_s", file.end_time_s)?;
@@ -692,10 +692,13 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
 
 /// The scene file as read, with every default filled in: named `name`, the paths of the
 /// files it reads made absolute against `base` (the scene file's folder), so that it reads
-/// the same from any folder.
-fn resolved(file: &SceneFile, name: &str, base: &Path) -> toml::Table {
-    let mut table =
-        toml::Table::try_from(file).expect("a scene file read from TOML prints as TOML");
+/// the same from any folder. Its seed is left for [`resolved_toml`] to write: a seed the file
+/// read may lie beyond TOML's integers.
+fn resolved(file: &mut SceneFile, name: &str, base: &Path) -> toml::Table {
+    let seed = std::mem::take(&mut file.seed);
+    let table = toml::Table::try_from(&*file);
+    file.seed = seed;
+    let mut table = table.expect("a scene file read from TOML prints as TOML");
     table.insert("name".into(), name.into());
     let absolute = |v: Option<&mut toml::Value>| {
         if let Some(toml::Value::String(file)) = v {
