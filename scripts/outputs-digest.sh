@@ -2,7 +2,8 @@
 # Digests of every output of every shipped scene, and of trace, plant, a run in shards and
 # a nozzle calibration, to compare two builds byte for byte (a refactoring must leave them
 # unchanged). Timing fields are left out of summary.json, temporary paths out of what the
-# commands print.
+# commands print, and of provenance.json only the inputs' hashes are kept (its call and the
+# program's hash name the build and its folders).
 #
 #   scripts/outputs-digest.sh target/release/dropcast DROPLETS > before.txt
 #   ... change, rebuild ...
@@ -19,6 +20,8 @@ digest_folder() {
         case "$f" in
             *summary.json) sed -E '/"(wall_time_s|droplets_per_s)"/d' "$f" |
                 sha256sum | sed "s|-|$f|" ;;
+            *provenance.json) grep '"xxh3_64"' "$f" | sha256sum | sed "s|-|$f|" ;;
+            *resolved_scene.toml) grep -v '^#' "$f" | sha256sum | sed "s|-|$f|" ;;
             *) sha256sum "$f" ;;
         esac
     done)

@@ -300,3 +300,60 @@ fn a_study_with_fewer_droplets_than_nozzles_is_refused_at_once() {
         stderr(&o)
     );
 }
+
+#[test]
+fn the_resolved_scene_in_an_output_folder_reruns_the_run_from_anywhere() {
+    let dir = tempfile::tempdir().unwrap();
+    let (first, again) = (dir.path().join("first"), dir.path().join("again"));
+    let scene = manifest().join("scenes/flat-plate-500mm-headwind.toml");
+    let o = dropcast()
+        .arg("run")
+        .arg(&scene)
+        .args(["--droplets", "3000", "--seed", "5", "--set", "air.wind_m_s=[-1.5, 0, 0]"])
+        .arg("--out")
+        .arg(&first)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Moved away from the scene's folder: its files are named by absolute path.
+    let moved = write(
+        dir.path(),
+        "moved.toml",
+        &std::fs::read_to_string(first.join("resolved_scene.toml")).unwrap(),
+    );
+    let o = run(&moved, &again);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = |dir: &Path, settings: serde_json::Value| {
+        let mut v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+        let v = v.as_object_mut().unwrap();
+        assert_eq!(v.remove("run_settings").unwrap(), settings);
+        for key in ["wall_time_s", "droplets_per_s", "threads"] {
+            v.remove(key);
+        }
+        v.clone()
+    };
+    let asked =
+        serde_json::json!({"set": ["air.wind_m_s=[-1.5, 0, 0]"], "droplets": 3000, "seed": 5});
+    let own = serde_json::json!({"set": [], "droplets": null, "seed": null});
+    assert_eq!(summary(&first, asked), summary(&again, own));
+    for name in listing(&first).iter().filter(|n| n.ends_with(".csv") || n.ends_with(".svg")) {
+        let (a, b) =
+            (std::fs::read(first.join(name)).unwrap(), std::fs::read(again.join(name)).unwrap());
+        assert!(a == b, "{name} differs");
+    }
+    let provenance: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(first.join("provenance.json")).unwrap()).unwrap();
+    let invocation = provenance["invocation"].as_str().unwrap();
+    // Quoted for a shell, so that it can be pasted again.
+    assert!(
+        invocation.contains(" run ") && invocation.contains(" --set 'air.wind_m_s=[-1.5, 0, 0]' "),
+        "{invocation}"
+    );
+    let inputs = provenance["inputs"].as_array().unwrap();
+    assert!(
+        inputs.iter().any(|i| i["path"].as_str().unwrap().ends_with("11003-3bar-fitted.toml")),
+        "{inputs:?}"
+    );
+    assert!(inputs.iter().all(|i| i["xxh3_64"].as_str().unwrap().len() == 16), "{inputs:?}");
+}

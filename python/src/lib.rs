@@ -78,24 +78,25 @@ fn library_error(e: Error) -> PyErr {
     }
 }
 
-/// Where a scene comes from: a file, or TOML text whose relative paths start from a folder.
-fn read_scene(path: &Path, text: Option<&str>, settings: &[String]) -> PyResult<Scene> {
-    let mut set = Vec::new();
-    for s in settings {
-        match Setting::values(s).map_err(|e| input_error(format!("set {e}"), None, None, None))?[..]
-        {
-            [ref one] => set.push(one.clone()),
-            _ => {
-                let key = s.split_once('=').map_or(s.as_str(), |(k, _)| k.trim());
-                return Err(input_error(
-                    format!("set `{s}`: takes one value"),
-                    None,
-                    None,
-                    Some(key),
-                ));
+/// `KEY=VALUE` settings, one value each, as `Scene.set` makes them.
+fn one_each(settings: &[String]) -> PyResult<Vec<Setting>> {
+    settings
+        .iter()
+        .map(|s| {
+            let key = s.split_once('=').map_or(s.as_str(), |(k, _)| k.trim());
+            let bad = |e: String| input_error(format!("set {e}"), None, None, Some(key));
+            match Setting::values(s).map_err(bad)?[..] {
+                [ref one] => Ok(one.clone()),
+                _ => Err(bad(format!("`{s}`: takes one value"))),
             }
-        }
-    }
+        })
+        .collect()
+}
+
+/// The scene file at `path`, or the TOML `text` whose files are relative to the folder
+/// `path`, with `settings` applied.
+fn read_scene(path: &Path, text: Option<&str>, settings: &[String]) -> PyResult<Scene> {
+    let set = one_each(settings)?;
     match text {
         Some(text) => dropcast::scene::read_scene_str_with(text, path, &set),
         None => dropcast::scene::read_scene_with(path, &set),
@@ -415,12 +416,8 @@ fn sweep(
     progress: Option<Bound<'_, PyAny>>,
 ) -> PyResult<(Vec<u8>, Vec<u8>)> {
     use dropcast::sweep;
+    let base = one_each(&settings)?;
     let bad = |e: String| input_error(e.replace("--set ", "set "), Some(&path), None, None);
-    let base: Vec<Setting> = settings
-        .iter()
-        .map(|s| Setting::values(s).map(|mut v| v.remove(0)))
-        .collect::<Result<_, _>>()
-        .map_err(bad)?;
     let factors = sweep::factors(&factors).map_err(bad)?;
     let refused = |e: sweep::SweepError| input_error(e.to_string(), Some(&path), None, None);
     let cases: Vec<Vec<Setting>> = sweep::cases(&factors, grid)
