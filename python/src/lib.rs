@@ -188,10 +188,15 @@ fn fly_detached<T: Send>(
                 }
             }
             let flown = flight.join().map_err(|_| PyException::new_err("a flight panicked"))?;
-            match interrupted {
-                Some(e) => Err(e),
-                None => Ok(flown),
+            if let Some(e) = interrupted {
+                return Err(e);
             }
+            // The last count, every droplet flown, whenever the flight ended between wakes.
+            let done = watch.flown.load(Ordering::Relaxed);
+            Python::attach(|py| {
+                progress.as_ref().map_or(Ok(()), |p| p.call1(py, (done, total)).map(drop))
+            })?;
+            Ok(flown)
         })
     })
 }

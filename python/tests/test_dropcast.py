@@ -161,6 +161,8 @@ def test_a_progress_callback_hears_every_droplet():
     dropcast.run(str(PLATE), droplets=100_000, progress=lambda done, total: heard.append((done, total)))
     assert heard and all(total == 100_000 for _, total in heard)
     assert [d for d, _ in heard] == sorted(d for d, _ in heard)
+    # The last call tells of every droplet.
+    assert heard[-1] == (100_000, 100_000)
 
 
 def test_errors_name_the_file_the_line_and_the_key():
