@@ -295,6 +295,16 @@ fn sweeps_are_reproducible_on_any_thread_count() {
     let table = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     assert!(table.lines().nth(1).is_some_and(|l| l.starts_with("1,direct,")), "{table}");
     assert!(!out.join("sweep_field_method.svg").exists());
+    // The folder records its factors and the scene before them, which reads back.
+    let provenance: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("provenance.json")).unwrap()).unwrap();
+    let settings = &provenance["run_settings"];
+    assert_eq!(
+        *settings,
+        serde_json::json!({"set": ["field.method=direct"], "droplets": 200, "seed": null})
+    );
+    let swept = dropcast::scene::read_scene(&out.join("resolved_scene.toml")).unwrap();
+    assert_eq!(swept.droplets(), 200);
     assert_eq!(one, two, "the sweep's table differs between 1 and 2 threads");
     let rows: Vec<Vec<&str>> = one.lines().skip(1).map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 4, "one factor at a time: 2 + 2 cases\n{one}");

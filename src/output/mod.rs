@@ -77,22 +77,23 @@ pub fn write_run(
 ) -> Result<(), OutputError> {
     folder.write(|staging| {
         write_all(staging, report, provenance)?;
-        let path = staging.join(crate::provenance::RESOLVED_SCENE);
-        std::fs::write(&path, resolved_scene(report, provenance)).map_err(|e| fail(&path, e))?;
-        let path = staging.join("provenance.json");
-        let json = serde_json::to_string_pretty(provenance).map_err(|e| fail(&path, e))?;
-        std::fs::write(&path, json + "\n").map_err(|e| fail(&path, e))
+        write_provenance(staging, provenance, "`dropcast run` this file to run it again")
     })
 }
 
-/// The resolved scene's file: a comment that says what it is, then the scene.
-fn resolved_scene(report: &Report, provenance: &Provenance) -> String {
-    format!(
-        "# The scene `{}` as run by `{}`: every default filled in, every setting applied,\n# files named by absolute path. `dropcast run` this file to run it again.\n{}",
-        report.summary.scene,
+/// provenance.json and the resolved scene, its first lines a comment that says what it is
+/// and how to use it (`use`).
+fn write_provenance(dir: &Path, provenance: &Provenance, usage: &str) -> Result<(), OutputError> {
+    let path = dir.join(crate::provenance::RESOLVED_SCENE);
+    let scene = format!(
+        "# The scene as read by `{}`: every default filled in, the call's settings applied,\n# files named by absolute path. {usage}.\n{}",
         provenance.invocation.replace(['\n', '\r'], " "),
         provenance.resolved_scene
-    )
+    );
+    std::fs::write(&path, scene).map_err(|e| fail(&path, e))?;
+    let path = dir.join("provenance.json");
+    let json = serde_json::to_string_pretty(provenance).map_err(|e| fail(&path, e))?;
+    std::fs::write(&path, json + "\n").map_err(|e| fail(&path, e))
 }
 
 /// summary.json: the report's summary and the settings the run changed of its scene.
@@ -153,13 +154,19 @@ pub fn write_study(
     folder.write(|staging| study_report::write(staging, rows, laws))
 }
 
-/// Writes a sweep's table and figures.
+/// Writes a sweep's table and figures, and what produced them: its scene before the
+/// factors (`provenance.run_settings.set` holds them).
 pub fn write_sweep(
     folder: OutputFolder,
     factors: &[crate::sweep::Factor],
     cases: &[crate::sweep::SweepCase],
+    provenance: &Provenance,
 ) -> Result<(), OutputError> {
-    folder.write(|staging| sweep_report::write(staging, factors, cases))
+    folder.write(|staging| {
+        sweep_report::write(staging, factors, cases)?;
+        let usage = "The sweep's factors are not applied: `dropcast sweep` this file with the `--set` of provenance.json's run_settings to sweep it again";
+        write_provenance(staging, provenance, usage)
+    })
 }
 
 /// Writes the air study.

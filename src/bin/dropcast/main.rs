@@ -254,7 +254,13 @@ fn sweep(a: &args::SweepArgs) -> Result<(), Failure> {
     let results =
         sweep::run(&a.scene, &cases, a.droplets, &|n: usize| bar.inc(n as u64)).map_err(refused)?;
     bar.finish_and_clear();
-    output::write_sweep(folder, &factors, &results)?;
+    // The scene as swept, before the factors set its keys.
+    let swept = RunSettings { droplets: a.droplets, ..RunSettings::default() };
+    let scene = load(&a.scene, &swept)?;
+    let factors_set = RunSettings { settings: a.factors.clone(), ..swept };
+    let program = dropcast::provenance::this_program()?;
+    let provenance = Provenance::of(&scene, &factors_set, invocation(), &program)?;
+    output::write_sweep(folder, &factors, &results, &provenance)?;
     say!(
         "{}: {} cases, {} droplets in {:.1} s; table and figures in {}",
         a.scene.display(),
