@@ -3,7 +3,7 @@
 # a nozzle calibration, to compare two builds byte for byte (a refactoring must leave them
 # unchanged). Timing fields are left out of summary.json, temporary paths out of what the
 # commands print, and of provenance.json only the inputs' hashes are kept (its call and the
-# program's hash name the build and its folders).
+# build's commit name the build and its folders).
 #
 #   scripts/outputs-digest.sh target/release/dropcast DROPLETS > before.txt
 #   ... change, rebuild ...

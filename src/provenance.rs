@@ -41,17 +41,20 @@ pub struct InputFile {
 #[derive(Clone, Debug, Serialize)]
 pub struct Build {
     pub version: &'static str,
+    /// The git commit the library was built from (`-dirty` with uncommitted changes,
+    /// `unknown` outside a checkout), recorded by the build script.
+    pub commit: &'static str,
     /// `release`, or `debug` for a build with debug assertions (slower, the same numbers).
     pub profile: &'static str,
-    /// The file of the program (the command line's executable, the Python module's
-    /// library) and the hash of its bytes: two builds of one version differ here.
+    /// The file of the program: the command line's executable, the Python module's library.
     pub program: String,
-    pub program_xxh3_64: String,
 }
 
 impl Provenance {
     /// The provenance of a run of `scene` (read with `run_settings`), made by `invocation`
     /// in the program whose file is `program`. Refused when an input cannot be read again.
+    /// The inputs are hashed, the program is not: hashing the 114 MB release binary added
+    /// 13 % to the instructions of the flat plate's run (the commit names the build instead).
     pub fn of(
         scene: &Scene,
         run_settings: &RunSettings,
@@ -59,7 +62,6 @@ impl Provenance {
         program: &Path,
     ) -> Result<Self, Error> {
         let inputs = scene.inputs().iter().map(|p| InputFile::read(p)).collect::<Result<_, _>>()?;
-        let program_file = InputFile::read(program)?;
         Ok(Self {
             invocation,
             run_settings: run_settings.clone(),
@@ -67,9 +69,9 @@ impl Provenance {
             inputs,
             dropcast: Build {
                 version: env!("CARGO_PKG_VERSION"),
+                commit: env!("DROPCAST_COMMIT"),
                 profile: if cfg!(debug_assertions) { "debug" } else { "release" },
-                program: program_file.path,
-                program_xxh3_64: program_file.xxh3_64,
+                program: program.display().to_string(),
             },
             resolved_scene: scene.resolved_toml(),
         })
