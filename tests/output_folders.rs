@@ -357,3 +357,32 @@ fn the_resolved_scene_in_an_output_folder_reruns_the_run_from_anywhere() {
     );
     assert!(inputs.iter().all(|i| i["xxh3_64"].as_str().unwrap().len() == 16), "{inputs:?}");
 }
+
+#[test]
+fn a_studys_folder_records_its_call_and_its_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = manifest().join("scenes/flat-plate-500mm.toml");
+    let out = dir.path().join("study");
+    let small = "--droplets 20 --end-time-s 1 --collision-droplets 200 --counts 100,300 --repeats 2 --reference-droplets 2000 --stochastic-droplets 200";
+    let o = dropcast()
+        .args(["study", "accuracy"])
+        .arg(&scene)
+        .args(small.split(' '))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let provenance: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("provenance.json")).unwrap()).unwrap();
+    let invocation = provenance["invocation"].as_str().unwrap();
+    assert!(
+        invocation.contains(&format!("study accuracy {} {small}", scene.display())),
+        "{invocation}"
+    );
+    let studied = dropcast::scene::read_scene(&out.join("resolved_scene.toml")).unwrap();
+    assert_eq!(
+        studied.resolved_toml(),
+        dropcast::scene::read_scene(&scene).unwrap().resolved_toml()
+    );
+}

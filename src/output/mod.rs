@@ -145,13 +145,18 @@ pub fn write_plane_report(folder: OutputFolder, report: &PlaneReport) -> Result<
     folder.write(|staging| plane_report::write(staging, report))
 }
 
-/// Writes the accuracy-cost study.
+/// Writes the accuracy-cost study, and what produced it: its scene and its call.
 pub fn write_study(
     folder: OutputFolder,
     rows: &[crate::study::StudyRow],
     laws: &[crate::study::CountLaw],
+    provenance: &Provenance,
 ) -> Result<(), OutputError> {
-    folder.write(|staging| study_report::write(staging, rows, laws))
+    folder.write(|staging| {
+        study_report::write(staging, rows, laws)?;
+        let usage = "`dropcast study accuracy` this file with the flags of provenance.json's invocation to study it again";
+        write_provenance(staging, provenance, usage)
+    })
 }
 
 /// Writes a sweep's table and figures, and what produced them: its scene before the

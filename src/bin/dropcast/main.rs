@@ -497,7 +497,9 @@ fn study(a: &args::StudyArgs) -> Result<(), Failure> {
         let _ = writeln!(std::io::stderr(), "  {r}");
     };
     let (rows, laws) = study.run(&scene, &show)?;
-    output::write_study(folder, &rows, &laws)?;
+    let program = dropcast::provenance::this_program()?;
+    let provenance = Provenance::of(&scene, &RunSettings::default(), invocation(), &program)?;
+    output::write_study(folder, &rows, &laws, &provenance)?;
     for law in &laws {
         say!(
             "{}: error ~ N^{:.2}; {:.0} droplets for 5 %, {:.0} for 2 %",
