@@ -79,26 +79,29 @@ class Scene:
     it would run with :meth:`check`; fly it with :func:`run`.
     """
 
-    def __init__(self, path: Path, text: str | None, settings: list[str]):
+    def __init__(self, path: Path, text: str | None, settings: list[str], calls: list[str]):
         self._path = path
         self._text = text
         self._settings = settings
+        # The calls that made it, as typed: the provenance of a run names them.
+        self._calls = calls
 
     @classmethod
     def load(cls, path: PathLike) -> "Scene":
         """The scene file at ``path``; it is read (and checked) when it runs or is checked."""
-        return cls(Path(path), None, [])
+        return cls(Path(path), None, [], [f"Scene.load({str(path)!r})"])
 
     @classmethod
     def from_toml(cls, text: str, base: PathLike = ".") -> "Scene":
         """A scene given as TOML text; the files it names are relative to the folder ``base``."""
-        return cls(Path(base), text, [])
+        return cls(Path(base), text, [], [f"Scene.from_toml(<{len(text)} characters>, base={str(base)!r})"])
 
     def set(self, key: str, value: Any) -> "Scene":
         """Gives the scene key ``key`` (dotted, ``air.wind.speed_m_s``; ``nozzles[0].tilt_deg``)
         the value ``value``, as ``dropcast run --set`` does; returns the scene, for chaining.
         Checked when the scene is read, as the file's own key would be."""
         self._settings.append(f"{key}={_toml(value)}")
+        self._calls.append(f".set({key!r}, {value!r})")
         return self
 
     @property
@@ -113,13 +116,12 @@ class Scene:
         return json.loads(_dropcast.check(self._path, self._text, self._settings))
 
     def __repr__(self) -> str:
-        what = f"from_toml(base={str(self._path)!r})" if self._text is not None else f"load({str(self._path)!r})"
-        return f"Scene.{what}" + "".join(f".set({s.split('=', 1)[0]!r}, ...)" for s in self._settings)
+        return "".join(self._calls)
 
 
 def _scene(scene_or_path: Scene | PathLike, set: Mapping[str, Any] | None) -> Scene:
     scene = scene_or_path if isinstance(scene_or_path, Scene) else Scene.load(scene_or_path)
-    return Scene(scene._path, scene._text, scene._settings + _settings(set))
+    return Scene(scene._path, scene._text, scene._settings + _settings(set), scene._calls)
 
 
 def _progress(progress: bool | Callable[[int, int], None]) -> Callable[[int, int], None] | None:

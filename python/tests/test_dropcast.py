@@ -179,7 +179,7 @@ def test_errors_name_the_file_the_line_and_the_key():
     assert e.value.file.endswith("no-such-scene.toml")
 
 
-def test_a_scene_from_text_with_settings_checks_and_runs():
+def test_a_scene_from_text_with_settings_checks_and_runs(tmp_path):
     text = PLATE.read_text()
     scene = dropcast.Scene.from_toml(text, base=SCENES).set("droplets", 500).set("seed", 3)
     check = scene.check()
@@ -187,6 +187,10 @@ def test_a_scene_from_text_with_settings_checks_and_runs():
     assert check["effects"] == ["gravity", "drag"]
     r = dropcast.run(scene)
     assert r.summary["droplets_emitted"] == 500
+    assert repr(scene) == f"Scene.from_toml(<{len(text)} characters>, base={str(SCENES)!r}).set('droplets', 500).set('seed', 3)"
+    # The call is recorded as typed.
+    invocation = json.loads((r.save(tmp_path / "text") / "provenance.json").read_text())["invocation"]
+    assert invocation == f"dropcast.run({scene!r})"
     pd.testing.assert_frame_equal(r.table("transverse"), dropcast.run(str(PLATE), droplets=500, seed=3).table("transverse"))
 
 
