@@ -107,10 +107,21 @@ fn label(settings: &[Setting]) -> String {
 }
 
 /// One case's scene read (with `droplets` droplets if given) and checked.
-fn scene(path: &Path, settings: &[Setting], droplets: Option<usize>) -> Result<Scene, SweepError> {
+/// What every case of a sweep overrides of its scene: `--droplets`, `--seed`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Overrides {
+    pub droplets: Option<usize>,
+    pub seed: Option<u64>,
+}
+
+fn scene(path: &Path, settings: &[Setting], every: Overrides) -> Result<Scene, SweepError> {
     let scene = read_scene_with(path, settings)
         .map_err(|source| SweepError::Case { settings: label(settings), source })?;
-    match droplets {
+    let scene = match every.seed {
+        Some(seed) => scene.with_seed(seed),
+        None => scene,
+    };
+    match every.droplets {
         Some(n) => scene
             .with_droplets(n)
             .map_err(|source| SweepError::Droplets { settings: label(settings), source }),
@@ -132,12 +143,12 @@ pub struct Checked {
 pub fn check(
     path: &Path,
     cases: &[Vec<Setting>],
-    droplets: Option<usize>,
+    every: Overrides,
     threads: usize,
 ) -> Result<Checked, SweepError> {
     let mut checked = Checked { inputs: Vec::new(), droplets: 0, footprint: Footprint::NONE };
     for settings in cases {
-        let scene = scene(path, settings, droplets)?;
+        let scene = scene(path, settings, every)?;
         let runs = 1 + scene.has_reference_nozzle() as usize;
         checked.droplets += runs * scene.droplets();
         // A case holds its world and books while its reference nozzle flies.
@@ -163,13 +174,13 @@ pub fn check(
 pub fn run(
     path: &Path,
     cases: &[Vec<Setting>],
-    droplets: Option<usize>,
+    every: Overrides,
     watch: &dyn crate::spray::Watch,
 ) -> Result<Vec<SweepCase>, SweepError> {
     cases
         .par_iter()
         .map(|settings| {
-            let scene = scene(path, settings, droplets)?;
+            let scene = scene(path, settings, every)?;
             let world = build::world(&scene);
             let books = simulate(&scene, &world, watch);
             if watch.stopped() {

@@ -386,3 +386,62 @@ fn a_studys_folder_records_its_call_and_its_scene() {
         dropcast::scene::read_scene(&scene).unwrap().resolved_toml()
     );
 }
+
+#[test]
+fn check_takes_the_runs_changes_and_every_command_takes_threads() {
+    let scene = manifest().join("scenes/flat-plate-500mm.toml");
+    let o = dropcast()
+        .arg("check")
+        .arg(&scene)
+        .args(["--droplets", "1234", "--seed", "9", "--set", "accuracy.tolerance_m=1e-3"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let said = stdout(&o);
+    assert!(said.contains("1234 droplets, seed 9") && said.contains("tolerance 0.001 m"), "{said}");
+    let o = dropcast().args(["--threads", "0", "check"]).arg(&scene).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--threads"), "{}", stderr(&o));
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("one");
+    let o = dropcast()
+        .args(["run", "--threads", "1", "--droplets", "2000"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["threads"], 1);
+}
+
+#[test]
+fn a_sweeps_seed_is_every_cases_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = manifest().join("scenes/flat-plate-500mm-headwind.toml");
+    let sweep = |out: &str, seed: &[&str]| {
+        let out = dir.path().join(out);
+        let o = dropcast()
+            .arg("sweep")
+            .arg(&scene)
+            .args(["--set", "air.wind_m_s=[-1.0, 0, 0],[-2.0, 0, 0]", "--droplets", "1000"])
+            .args(seed)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        out
+    };
+    let (own, seeded) = (sweep("own", &[]), sweep("seeded", &["--seed", "5"]));
+    let table = |dir: &Path| std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    assert_ne!(table(&own), table(&seeded), "the seed changed nothing");
+    assert_eq!(table(&sweep("again", &["--seed", "5"])), table(&seeded));
+    let provenance: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(seeded.join("provenance.json")).unwrap()).unwrap();
+    assert_eq!(provenance["run_settings"]["seed"], 5);
+    let swept = dropcast::scene::read_scene(&seeded.join("resolved_scene.toml")).unwrap();
+    assert_eq!(swept.seed(), 5);
+}

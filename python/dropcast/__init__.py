@@ -282,18 +282,22 @@ def sweep(
     set: Mapping[str, Sequence[Any]],
     grid: bool = False,
     droplets: int | None = None,
+    seed: int | None = None,
     threads: int | None = None,
     progress: bool | Callable[[int, int], None] = False,
 ) -> pd.DataFrame:
     """Runs a scene file once per case (``dropcast sweep``): ``set`` maps each key to its
-    values; one factor at a time, or the full ``grid``. Returns sweep.csv as one tidy data
+    values; one factor at a time, or the full ``grid``; ``droplets`` and ``seed`` replace
+    every case's. Returns sweep.csv as one tidy data
     frame, one row per case with its settings as columns and its key figures; each case's
     drift curve (a field's) is in ``.attrs["drift"]`` as sweep_drift.csv, by ``case``."""
     scene = scene_or_path if isinstance(scene_or_path, Scene) else Scene.load(scene_or_path)
     if scene._text is not None:
         raise InputError("sweep() reads its scene from a file: save the TOML text and give its path")
     factors = [f"{key}=" + ",".join(_toml(v) for v in values) for key, values in set.items()]
-    table, drift = _dropcast.sweep(scene._path, scene._settings, factors, grid, droplets, threads, _progress(progress))
+    table, drift = _dropcast.sweep(
+        scene._path, scene._settings, factors, grid, droplets, seed, threads, _progress(progress)
+    )
     cases = pd.read_csv(io.BytesIO(table))
     cases.attrs["drift"] = pd.read_csv(io.BytesIO(drift))
     return cases

@@ -47,6 +47,7 @@ def sweep(
     factors: list[str],
     grid: bool,
     droplets: int | None,
+    seed: int | None,
     threads: int | None,
     progress: Callable[[int, int], None] | None,
 ) -> tuple[bytes, bytes]: ...

@@ -408,7 +408,7 @@ fn plant(
 /// scene's own `settings` first; returns sweep.csv and sweep_drift.csv (empty without a
 /// field) as bytes.
 #[pyfunction]
-#[pyo3(signature = (path, settings, factors, grid, droplets, threads, progress))]
+#[pyo3(signature = (path, settings, factors, grid, droplets, seed, threads, progress))]
 #[allow(clippy::too_many_arguments)]
 fn sweep(
     py: Python<'_>,
@@ -417,6 +417,7 @@ fn sweep(
     factors: Vec<String>,
     grid: bool,
     droplets: Option<usize>,
+    seed: Option<u64>,
     threads: Option<usize>,
     progress: Option<Bound<'_, PyAny>>,
 ) -> PyResult<(Vec<u8>, Vec<u8>)> {
@@ -431,13 +432,14 @@ fn sweep(
         .map(|case| base.iter().cloned().chain(case).collect())
         .collect();
     let pool = pool(threads)?;
+    let every = sweep::Overrides { droplets, seed };
     let checked = pool
-        .install(|| sweep::check(&path, &cases, droplets, rayon::current_num_threads()))
+        .install(|| sweep::check(&path, &cases, every, rayon::current_num_threads()))
         .map_err(refused)?;
     let limit = dropcast::budget::memory_limit(None).map_err(library_error)?;
     checked.footprint.fits(&path, limit).map_err(library_error)?;
     let results = fly_detached(py, &pool, progress.as_ref(), checked.droplets, |watch| {
-        sweep::run(&path, &cases, droplets, watch)
+        sweep::run(&path, &cases, every, watch)
     })?
     .map_err(refused)?;
     Ok(dropcast::output::sweep_tables(&factors, &results))

@@ -153,10 +153,18 @@ pub struct Organs {
     /// leaves.csv, in the order of the scene: every organ of every canopy target, but an
     /// instanced canopy's that no droplet reached.
     pub rows: Vec<OrganRow>,
-    /// ranks.csv: every organ grouped by rank, in the order of the ranks' names.
+    /// ranks.csv: every organ grouped by rank, in the order of the ranks' names, numbers
+    /// by value (`part2` before `part10`).
     pub ranks: Vec<RankRow>,
     /// Per plant with an organ in leaves.csv, keyed `target/plant`.
     pub plants: BTreeMap<String, PlantFigures>,
+}
+
+/// A rank's name as its text and the number it ends in, so that ranks sort as people
+/// count (`leaf2` before `leaf10`); names without a number first.
+fn numbered(rank: &str) -> (&str, Option<u64>, &str) {
+    let text = rank.trim_end_matches(|c: char| c.is_ascii_digit());
+    (text, rank[text.len()..].parse().ok(), rank)
 }
 
 /// Every organ of every canopy target, read once.
@@ -218,6 +226,7 @@ pub fn organs(world: &World, books: &Books) -> Organs {
         }
     }
     let mut ranks: Vec<RankRow> = ranks.into_values().collect();
+    ranks.sort_by(|a, b| numbered(&a.rank).cmp(&numbered(&b.rank)));
     ranks.iter_mut().for_each(|r| r.deposit_ul_per_cm2 = r.volume_ul / r.area_cm2);
     let top = ranks.iter().find(|r| r.rank == "leaf1").map(|r| r.deposit_ul_per_cm2);
     if let Some(top) = top.filter(|&t| t > 0.0) {
@@ -319,8 +328,15 @@ pub fn canopy_figures(
 
 #[cfg(test)]
 mod tests {
-    use super::coverage;
+    use super::{coverage, numbered};
     use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn ranks_sort_as_people_count() {
+        let mut ranks = ["part10", "stem", "part2", "leaf1", "part1", "ear", "leaf10", "leaf2"];
+        ranks.sort_by(|a, b| numbered(a).cmp(&numbered(b)));
+        assert_eq!(ranks, ["ear", "leaf1", "leaf2", "leaf10", "part1", "part2", "part10", "stem"]);
+    }
 
     /// The covered share of the unit square (periodic, so without edges) when `n` discs of
     /// radius `r` land at random, counted on a grid.

@@ -15,6 +15,10 @@ use std::path::PathBuf;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// Threads to fly droplets on (default: every core, or RAYON_NUM_THREADS). Changes the
+    /// time a command takes, never its numbers.
+    #[arg(long, global = true, value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
 }
 
 #[derive(Subcommand)]
@@ -54,7 +58,10 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Validate a scene and report what would run, without running it.
     Check {
+        /// The scene file (TOML).
         scene: PathBuf,
+        #[command(flatten)]
+        changes: SceneChanges,
         #[command(flatten)]
         memory: MemoryArgs,
     },
@@ -78,11 +85,21 @@ pub enum Command {
 /// A run's scene, output and flags: what `run` and `weights` share.
 #[derive(clap::Args)]
 pub struct RunArgs {
+    /// The scene file (TOML).
     pub scene: PathBuf,
     /// Output folder: new, empty, or a previous dropcast output, which is replaced as a
     /// whole when the run succeeds.
     #[arg(long)]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub changes: SceneChanges,
+    #[command(flatten)]
+    pub memory: MemoryArgs,
+}
+
+/// What a run or a check changes of its scene file.
+#[derive(clap::Args)]
+pub struct SceneChanges {
     /// Override the scene's droplet count.
     #[arg(long)]
     pub droplets: Option<usize>,
@@ -93,12 +110,11 @@ pub struct RunArgs {
     /// `impacts.model=stays` or `liquid.surface_tension_n_m=0.03`). Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub settings: Vec<String>,
-    #[command(flatten)]
-    pub memory: MemoryArgs,
 }
 
 #[derive(clap::Args)]
 pub struct SweepArgs {
+    /// The scene file (TOML).
     pub scene: PathBuf,
     /// A factor: a key of the scene file and its values, `KEY=V1,V2,...` (TOML values, e.g.
     /// `air.wind.speed_m_s=1,2,3` or `field.method=direct`). Repeat for more factors.
@@ -114,6 +130,9 @@ pub struct SweepArgs {
     /// Override every case's droplet count.
     #[arg(long)]
     pub droplets: Option<usize>,
+    /// Override every case's seed (as `--set seed=S` would, for every case).
+    #[arg(long)]
+    pub seed: Option<u64>,
     #[command(flatten)]
     pub memory: MemoryArgs,
 }
@@ -373,6 +392,12 @@ fn shard(text: &str) -> Result<spray::Shard, String> {
 }
 
 impl RunArgs {
+    pub fn settings(&self) -> RunSettings {
+        self.changes.settings()
+    }
+}
+
+impl SceneChanges {
     pub fn settings(&self) -> RunSettings {
         RunSettings { settings: self.settings.clone(), droplets: self.droplets, seed: self.seed }
     }

@@ -23,6 +23,13 @@ use std::time::Instant;
 fn main() -> ExitCode {
     let cli = Cli::parse();
     process::ignore_file_size_signal();
+    if let Some(threads) = cli.threads {
+        // Before any pool is used; the only pool this process builds.
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.into())
+            .build_global()
+            .expect("the global thread pool is built once, first");
+    }
     let result = match cli.command {
         Command::Run { run: r, shard: None, .. } => run(&r),
         Command::Run { run: r, shard: Some(shard), weights } => {
@@ -31,7 +38,7 @@ fn main() -> ExitCode {
         Command::Weights(r) => weights(&r),
         Command::Merge { shards, out, memory } => merge(&shards, &out, &memory),
         Command::Sweep(args) => sweep(&args),
-        Command::Check { scene, memory } => check(&scene, &memory),
+        Command::Check { scene, changes, memory } => check(&scene, &changes, &memory),
         Command::Trace(args) => trace(&args),
         Command::Plant(args) => plant(&args),
         Command::Study { command: StudyCommand::Accuracy(args) } => study(&args),
@@ -244,18 +251,19 @@ fn sweep(a: &args::SweepArgs) -> Result<(), Failure> {
     let factors = sweep::factors(&a.factors).map_err(Failure::Input)?;
     let refused = |e: sweep::SweepError| Failure::Input(format!("{}: {e}", a.scene.display()));
     let cases = sweep::cases(&factors, a.grid).map_err(refused)?;
-    let checked = sweep::check(&a.scene, &cases, a.droplets, rayon::current_num_threads())
-        .map_err(refused)?;
+    let every = sweep::Overrides { droplets: a.droplets, seed: a.seed };
+    let checked =
+        sweep::check(&a.scene, &cases, every, rayon::current_num_threads()).map_err(refused)?;
     checked.footprint.fits(&a.scene, limit(&a.memory)?)?;
     let folder = OutputFolder::claim(&a.out, &checked.inputs)?;
     let total = checked.droplets;
     let bar = progress_bar(total, "{elapsed_precise} [{bar:40}] {pos}/{len} droplets (eta {eta})");
     let start = Instant::now();
     let results =
-        sweep::run(&a.scene, &cases, a.droplets, &|n: usize| bar.inc(n as u64)).map_err(refused)?;
+        sweep::run(&a.scene, &cases, every, &|n: usize| bar.inc(n as u64)).map_err(refused)?;
     bar.finish_and_clear();
     // The scene as swept, before the factors set its keys.
-    let swept = RunSettings { droplets: a.droplets, ..RunSettings::default() };
+    let swept = RunSettings { droplets: a.droplets, seed: a.seed, ..RunSettings::default() };
     let scene = load(&a.scene, &swept)?;
     let factors_set = RunSettings { settings: a.factors.clone(), ..swept };
     let program = dropcast::provenance::this_program()?;
@@ -271,8 +279,8 @@ fn sweep(a: &args::SweepArgs) -> Result<(), Failure> {
     )
 }
 
-fn check(path: &Path, memory: &MemoryArgs) -> Result<(), Failure> {
-    let scene = load(path, &RunSettings::default())?;
+fn check(path: &Path, changes: &args::SceneChanges, memory: &MemoryArgs) -> Result<(), Failure> {
+    let scene = load(path, &changes.settings())?;
     let check = dropcast::check::check(&scene, path, limit(memory)?);
     for line in check.to_string().lines() {
         say!("{line}")?;
