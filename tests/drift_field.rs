@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{dropcast, manifest, scene_text, stderr, write};
+use common::{dropcast, json, manifest, scene_text, stderr, write};
 use dropcast::report::{BASIC_DRIFT_FIELD_CROPS, DriftCurve, drift_curve};
 use dropcast::scene::{Scene, read_scene};
 use dropcast::spray::{Books, Volume, simulate};
@@ -296,8 +296,7 @@ fn sweeps_are_reproducible_on_any_thread_count() {
     assert!(table.lines().nth(1).is_some_and(|l| l.starts_with("1,direct,")), "{table}");
     assert!(!out.join("sweep_field_method.svg").exists());
     // The folder records its factors and the scene before them, which reads back.
-    let provenance: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("provenance.json")).unwrap()).unwrap();
+    let provenance = json(&out.join("provenance.json"));
     let settings = &provenance["run_settings"];
     assert_eq!(
         *settings,

@@ -324,8 +324,7 @@ fn the_resolved_scene_in_an_output_folder_reruns_the_run_from_anywhere() {
     let o = run(&moved, &again);
     assert!(o.status.success(), "{}", stderr(&o));
     let summary = |dir: &Path, settings: serde_json::Value| {
-        let mut v: serde_json::Value =
-            serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+        let mut v = json(&dir.join("summary.json"));
         let v = v.as_object_mut().unwrap();
         assert_eq!(v.remove("run_settings").unwrap(), settings);
         for key in ["wall_time_s", "droplets_per_s", "threads"] {
@@ -342,8 +341,7 @@ fn the_resolved_scene_in_an_output_folder_reruns_the_run_from_anywhere() {
             (std::fs::read(first.join(name)).unwrap(), std::fs::read(again.join(name)).unwrap());
         assert!(a == b, "{name} differs");
     }
-    let provenance: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(first.join("provenance.json")).unwrap()).unwrap();
+    let provenance = json(&first.join("provenance.json"));
     let invocation = provenance["invocation"].as_str().unwrap();
     // Quoted for a shell, so that it can be pasted again.
     assert!(
@@ -373,8 +371,7 @@ fn a_studys_folder_records_its_call_and_its_scene() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
-    let provenance: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("provenance.json")).unwrap()).unwrap();
+    let provenance = json(&out.join("provenance.json"));
     let invocation = provenance["invocation"].as_str().unwrap();
     assert!(
         invocation.contains(&format!("study accuracy {} {small}", scene.display())),
@@ -412,8 +409,7 @@ fn check_takes_the_runs_changes_and_every_command_takes_threads() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
-    let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let summary = json(&out.join("summary.json"));
     assert_eq!(summary["threads"], 1);
 }
 
@@ -439,8 +435,7 @@ fn a_sweeps_seed_is_every_cases_seed() {
     let table = |dir: &Path| std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
     assert_ne!(table(&own), table(&seeded), "the seed changed nothing");
     assert_eq!(table(&sweep("again", &["--seed", "5"])), table(&seeded));
-    let provenance: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(seeded.join("provenance.json")).unwrap()).unwrap();
+    let provenance = json(&seeded.join("provenance.json"));
     assert_eq!(provenance["run_settings"]["seed"], 5);
     let swept = dropcast::scene::read_scene(&seeded.join("resolved_scene.toml")).unwrap();
     assert_eq!(swept.seed(), 5);
