@@ -7,7 +7,7 @@ use crate::error::{Error, Stopped};
 use crate::geometry::Track;
 use crate::report::{DriftCurve, Report, Timing, drift_curve, report};
 use crate::scene::{
-    Scene, Setting, motion_warnings, nozzle_leaving_domain, read_scene_with, survey,
+    Scene, SceneChange, Setting, motion_warnings, nozzle_leaving_domain, read_scene_with, survey,
 };
 use crate::spray::{Watch, simulate_weighed, world_and_weights};
 use std::path::Path;
@@ -27,21 +27,25 @@ pub struct RunSettings {
 /// The scene at `path` with `run`'s settings applied, each checked as the file's own key
 /// would be.
 pub fn load(path: &Path, run: &RunSettings) -> Result<Scene, Error> {
-    let mut set = Vec::new();
-    for text in &run.settings {
-        match Setting::values(text).map_err(|e| Error::Input(format!("--set {e}")))?[..] {
-            [ref one] => set.push(one.clone()),
-            _ => return Err(Error::Input(format!("--set `{text}`: run takes one value"))),
-        }
+    let set = (run.settings.iter().map(|text| Setting::one(text)))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| Error::Input(format!("--set {e}")))?;
+    let scene = read_scene_with(path, &set).map_err(|e| Error::Input(e.to_string()))?;
+    run.counted(scene).map_err(|e| Error::Input(format!("--droplets {e}")))
+}
+
+impl RunSettings {
+    /// `scene` with the run's droplet count and seed, where it gives them.
+    pub fn counted(&self, scene: Scene) -> Result<Scene, SceneChange> {
+        let scene = match self.droplets {
+            Some(n) => scene.with_droplets(n)?,
+            None => scene,
+        };
+        Ok(match self.seed {
+            Some(s) => scene.with_seed(s),
+            None => scene,
+        })
     }
-    let mut scene = read_scene_with(path, &set).map_err(|e| Error::Input(e.to_string()))?;
-    if let Some(n) = run.droplets {
-        scene = scene.with_droplets(n).map_err(|e| Error::Input(format!("--droplets {e}")))?;
-    }
-    if let Some(s) = run.seed {
-        scene = scene.with_seed(s);
-    }
-    Ok(scene)
 }
 
 /// A run ready to fly: its scene and its bodies' tracks.

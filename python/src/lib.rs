@@ -52,15 +52,10 @@ fn input_error(
     Python::attach(|py| {
         let e = InputError::new_err(message);
         let value = e.value(py);
-        let set = |name, v: Option<Py<PyAny>>| {
-            value.setattr(name, v).expect("an exception takes attributes")
-        };
-        set(
-            "file",
-            file.map(|f| f.display().to_string().into_pyobject(py).unwrap().into_any().unbind()),
-        );
-        set("line", line.map(|l| l.into_pyobject(py).unwrap().into_any().unbind()));
-        set("key", key.map(|k| k.into_pyobject(py).unwrap().into_any().unbind()));
+        (value.setattr("file", file.map(|f| f.display().to_string())))
+            .and_then(|()| value.setattr("line", line))
+            .and_then(|()| value.setattr("key", key))
+            .expect("an exception takes attributes");
         e
     })
 }
@@ -84,11 +79,7 @@ fn one_each(settings: &[String]) -> PyResult<Vec<Setting>> {
         .iter()
         .map(|s| {
             let key = s.split_once('=').map_or(s.as_str(), |(k, _)| k.trim());
-            let bad = |e: String| input_error(format!("set {e}"), None, None, Some(key));
-            match Setting::values(s).map_err(bad)?[..] {
-                [ref one] => Ok(one.clone()),
-                _ => Err(bad(format!("`{s}`: takes one value"))),
-            }
+            Setting::one(s).map_err(|e| input_error(format!("set {e}"), None, None, Some(key)))
         })
         .collect()
 }
@@ -107,22 +98,9 @@ fn read_scene(path: &Path, text: Option<&str>, settings: &[String]) -> PyResult<
 /// The path errors and checks name: the file, or `<scene text>` in the text's folder.
 fn scene_path(path: &Path, text: Option<&str>) -> PathBuf {
     match text {
-        Some(_) => path.join("<scene text>"),
+        Some(_) => dropcast::scene::text_path(path),
         None => path.to_path_buf(),
     }
-}
-
-fn with_run_settings(scene: Scene, droplets: Option<usize>, seed: Option<u64>) -> PyResult<Scene> {
-    let scene = match droplets {
-        Some(n) => scene
-            .with_droplets(n)
-            .map_err(|e| input_error(format!("droplets {e}"), None, None, Some("droplets")))?,
-        None => scene,
-    };
-    Ok(match seed {
-        Some(s) => scene.with_seed(s),
-        None => scene,
-    })
 }
 
 /// A thread pool of `threads` (all cores when `None`).
@@ -294,7 +272,9 @@ fn run(
     invocation: String,
     program: PathBuf,
 ) -> PyResult<(Run, Vec<String>)> {
-    let scene = with_run_settings(read_scene(&path, text.as_deref(), &settings)?, droplets, seed)?;
+    let asked = dropcast::run::RunSettings { settings, droplets, seed };
+    let scene = (asked.counted(read_scene(&path, text.as_deref(), &asked.settings)?))
+        .map_err(|e| input_error(format!("droplets {e}"), None, None, Some("droplets")))?;
     let pool = pool(threads)?;
     let limit = dropcast::budget::memory_limit(None).map_err(library_error)?;
     let warnings = std::sync::Mutex::new(Vec::new());
@@ -303,13 +283,8 @@ fn run(
     let Prepared { scene, tracks } = pool
         .install(|| dropcast::run::ready(scene, &named, limit, &warn))
         .map_err(library_error)?;
-    let provenance = dropcast::provenance::Provenance::of(
-        &scene,
-        &dropcast::run::RunSettings { settings, droplets, seed },
-        invocation,
-        &program,
-    )
-    .map_err(library_error)?;
+    let provenance = dropcast::provenance::Provenance::of(&scene, &asked, invocation, &program)
+        .map_err(library_error)?;
     let total = (1 + scene.has_reference_nozzle() as usize) * scene.droplets();
     let report = fly_detached(py, &pool, progress.as_ref(), total, |watch| {
         dropcast::run::run(&scene, tracks, watch)

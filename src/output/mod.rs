@@ -76,13 +76,15 @@ pub fn write_run(
     provenance: &Provenance,
 ) -> Result<(), OutputError> {
     folder.write(|staging| {
-        write_all(staging, report, provenance)?;
+        let path = staging.join("summary.json");
+        std::fs::write(&path, summary_json(report, provenance)).map_err(|e| fail(&path, e))?;
+        RUN_OUTPUTS.iter().try_for_each(|write| write(staging, report))?;
         write_provenance(staging, provenance, "`dropcast run` this file to run it again")
     })
 }
 
 /// provenance.json and the resolved scene, its first lines a comment that says what it is
-/// and how to use it (`use`).
+/// and how to use it (`usage`).
 fn write_provenance(dir: &Path, provenance: &Provenance, usage: &str) -> Result<(), OutputError> {
     let path = dir.join(crate::provenance::RESOLVED_SCENE);
     let scene = format!(
@@ -208,52 +210,48 @@ pub fn write_side_view(path: &Path, model: &PlantModel, title: &str) -> Result<(
 
 /// Writes one kind of a run's outputs into the staging folder, or nothing when the report
 /// has none of it.
-type RunWriter = fn(&Path, &Report, &Provenance) -> Result<(), OutputError>;
+type RunWriter = fn(&Path, &Report) -> Result<(), OutputError>;
 
-/// Every kind of output a run writes, in the order written: its tables (a new one is a row
-/// of [`tables`]), then the files that are not tables. A new kind is a writer here (its
-/// rows or figure made in `report/`, from the books).
+/// Every kind of output a run writes after summary.json, in the order written: its tables
+/// (a new one is a row of [`tables`]), then the files that are not tables. A new kind is a
+/// writer here (its rows or figure made in `report/`, from the books).
 const RUN_OUTPUTS: &[RunWriter] = &[
-    |dir, r, provenance| {
-        let path = dir.join("summary.json");
-        std::fs::write(&path, summary_json(r, provenance)).map_err(|e| fail(&path, e))
-    },
-    |dir, r, _| tables(r).iter().try_for_each(|table| table.write_into(dir)),
-    |dir, r, _| {
+    |dir, r| tables(r).iter().try_for_each(|table| table.write_into(dir)),
+    |dir, r| {
         r.regimes.as_ref().map_or(Ok(()), |map| {
             let path = dir.join("impacts.svg");
             plots::impact_regimes(&path, map, &r.summary.scene).map_err(|e| fail(&path, e))
         })
     },
-    |dir, r, _| {
+    |dir, r| {
         r.transverse.as_ref().map_or(Ok(()), |profile| {
             let path = dir.join("transverse.svg");
             plots::transverse(&path, profile, &r.summary.scene).map_err(|e| fail(&path, e))
         })
     },
-    |dir, r, _| {
+    |dir, r| {
         let path = dir.join("spectrum.svg");
         plots::spectra(&path, &r.spectra, SPECTRUM_BIN_M, spectrum_bins(r))
             .map_err(|e| fail(&path, e))
     },
-    |dir, r, _| {
+    |dir, r| {
         (r.films.iter().filter_map(|f| Some((f, f.tables.as_ref()?))))
             .try_for_each(|(f, t)| write_film(dir, f, t))
     },
-    |dir, r, _| if r.organs.is_empty() { Ok(()) } else { write_canopy(dir, r) },
-    |dir, r, _| match r.optional_outputs.leaves_jsonl {
+    |dir, r| if r.organs.is_empty() { Ok(()) } else { write_canopy(dir, r) },
+    |dir, r| match r.optional_outputs.leaves_jsonl {
         true => write_json_lines(&dir.join("leaves.jsonl"), &r.organs),
         false => Ok(()),
     },
-    |dir, r, _| r.ground.as_ref().map_or(Ok(()), |g| write_ground(dir, r, g)),
-    |dir, r, _| r.drift.as_ref().map_or(Ok(()), |d| write_drift(dir, r, d)),
-    |dir, r, _| {
+    |dir, r| r.ground.as_ref().map_or(Ok(()), |g| write_ground(dir, r, g)),
+    |dir, r| r.drift.as_ref().map_or(Ok(()), |d| write_drift(dir, r, d)),
+    |dir, r| {
         r.deposition.as_ref().map_or(Ok(()), |rows| {
             let path = dir.join("deposition.svg");
             plots::deposition(&path, rows, &r.summary.scene).map_err(|e| fail(&path, e))
         })
     },
-    |dir, r, _| {
+    |dir, r| {
         r.wind.as_ref().map_or(Ok(()), |(wind, rows)| {
             let path = dir.join("wind.svg");
             plots::wind(&path, wind, rows, &r.summary.scene).map_err(|e| fail(&path, e))
@@ -355,10 +353,6 @@ fn write_json_lines<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), OutputE
             w.write_all(b"\n")
         })
     })
-}
-
-fn write_all(dir: &Path, report: &Report, provenance: &Provenance) -> Result<(), OutputError> {
-    RUN_OUTPUTS.iter().try_for_each(|write| write(dir, report, provenance))
 }
 
 /// How many classes of [`SPECTRUM_BIN_M`] spectrum.csv and spectrum.svg have: up to the
@@ -498,9 +492,5 @@ fn write_buffered(
 }
 
 pub(crate) fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), OutputError> {
-    let mut w = csv::Writer::from_path(path).map_err(|e| fail(path, e))?;
-    for r in rows {
-        w.serialize(r).map_err(|e| fail(path, e))?;
-    }
-    w.flush().map_err(|e| fail(path, e))
+    write_buffered(path, |w| csv_rows(w, rows).map_err(std::io::Error::other))
 }

@@ -209,10 +209,13 @@ impl Field {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn read_scene_str(text: &str, base: &std::path::Path) -> Result<Scene, SceneError> {
-    let path = base.join("<scene text>");
-    let mut scene = scene_file::read_scene_text(&path, text)?;
-    scene.inputs.retain(|p| *p != path);
-    Ok(scene)
+    read_scene_str_with(text, base, &[])
+}
+
+/// The path a scene given as text is named by in errors and checks: `<scene text>` in the
+/// folder its files are relative to.
+pub fn text_path(base: &std::path::Path) -> std::path::PathBuf {
+    base.join("<scene text>")
 }
 
 /// Reads a scene file with some of its keys set to other values (a sweep's case). Errors
@@ -231,8 +234,12 @@ pub fn read_scene_str_with(
     base: &std::path::Path,
     settings: &[Setting],
 ) -> Result<Scene, SceneError> {
-    let path = base.join("<scene text>");
-    let text = settings::apply(&path, text, settings)?;
+    let path = text_path(base);
+    // Without settings the text is read as given, so that errors point at its own lines.
+    let text = match settings {
+        [] => std::borrow::Cow::Borrowed(text),
+        _ => settings::apply(&path, text, settings)?.into(),
+    };
     let mut scene = scene_file::read_scene_text(&path, &text)?;
     scene.inputs.retain(|p| *p != path);
     Ok(scene)

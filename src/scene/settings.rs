@@ -49,6 +49,16 @@ impl Setting {
     }
 }
 
+impl Setting {
+    /// `key=value`: exactly one setting, as a run takes it (a sweep's factor takes several).
+    pub fn one(text: &str) -> Result<Setting, String> {
+        match Self::values(text)?[..] {
+            [ref one] => Ok(one.clone()),
+            _ => Err(format!("`{text}`: a run takes one value")),
+        }
+    }
+}
+
 /// Splits at commas outside brackets and quotes.
 fn split_top_level(s: &str) -> Vec<&str> {
     let (mut parts, mut depth, mut quoted, mut start) = (Vec::new(), 0i32, false, 0);
