@@ -142,13 +142,29 @@ pub fn check(scene: &Scene, path: &Path, limit: Option<u64>) -> Check {
     }
     bodies(scene, &mut say);
     let motion = scene.motion();
-    if motion.moves() && refused.is_none() {
+    if refused.is_none() {
         let tracks = motion.tracks(scene.end_time_s());
-        say(format!(
-            "  bodies moved over {} s in steps of {} ms",
-            scene.end_time_s(),
-            1e3 * motion.step_s
-        ));
+        if motion.moves() {
+            say(format!(
+                "  bodies moved over {} s in steps of {} ms",
+                scene.end_time_s(),
+                1e3 * motion.step_s
+            ));
+            // Where each body that carries nozzles goes while they spray.
+            for (b, (name, track)) in tracks.iter().enumerate() {
+                let windows: Vec<[f64; 2]> = (0..scene.nozzles().len())
+                    .filter(|&n| scene.nozzle_bodies[n] == Some(b as u32) && scene.nozzle_moves(n))
+                    .map(|n| scene.spray_windows_s[n])
+                    .collect();
+                let Some(start) = windows.iter().map(|w| w[0]).reduce(f64::min) else { continue };
+                let end = windows.iter().map(|w| w[1]).fold(start, f64::max);
+                let (a, z) = (track.pose_at(start).translation, track.pose_at(end).translation);
+                say(format!(
+                    "  body `{name}` while its nozzles spray (t = {start} to {end} s) goes from [{:.3}, {:.3}, {:.3}] to [{:.3}, {:.3}, {:.3}] m",
+                    a.x, a.y, a.z, z.x, z.y, z.z
+                ));
+            }
+        }
         for w in motion_warnings(scene, &tracks) {
             say(format!("  warning: {w}"));
             warnings.push(w);

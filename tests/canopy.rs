@@ -314,6 +314,95 @@ fn check_shows_where_the_canopy_stands_and_warns_of_likely_mistakes() {
     );
 }
 
+/// `dropcast check` on a scene text that it refuses; returns stderr.
+fn refused(text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(dir.path(), "scene.toml", text);
+    let o = dropcast().arg("check").arg(&scene).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
+    stderr(&o)
+}
+
+#[test]
+fn a_misread_scan_is_named_before_the_domain_it_leaves() {
+    // The quick start's scan is Y-up in millimetres; each option left out is named, with
+    // the model's sizes, ahead of the domain it then leaves.
+    let scan = scene_text("quick-start.toml");
+    let err = refused(&scan.replace("up_axis = \"y\"", ""));
+    assert!(err.contains("`targets[0].plants[0].up_axis`"), "{err}");
+    assert!(
+        err.contains("rises 0.0858 m along +Y") && err.contains("set up_axis = \"y\""),
+        "{err}"
+    );
+    assert!(err.contains("z = -0.184695 m is below domain.min_m[2]"), "{err}");
+    assert!(!err.contains("position_m"), "the placement the user got right is not blamed: {err}");
+    let err = refused(&scan.replace("unit_m = 0.001", ""));
+    assert!(err.contains("`targets[0].plants[0].unit_m`"), "{err}");
+    assert!(
+        err.contains("85.8 m tall and 470 m across") && err.contains("0.470 m across"),
+        "{err}"
+    );
+    // Both wrong: the size is said first.
+    let err = refused(&scan.replace("unit_m = 0.001", "").replace("up_axis = \"y\"", ""));
+    assert!(err.contains("`targets[0].plants[0].unit_m`"), "{err}");
+    // Read as written it stands: no hint.
+    assert!(!check(&scan).contains("warning: canopy"), "{}", check(&scan));
+}
+
+#[test]
+fn check_follows_the_boom_over_the_spray_time() {
+    let scan = scene_text("quick-start.toml");
+    let boom = "position_m = [-0.5, 0.0, 0.5]";
+    let out = check(&scan);
+    assert!(
+        out.contains("body `boom` while its nozzles spray (t = 0 to 0.5 s) goes from [-0.500, 0.000, 0.500] to [0.500, 0.000, 0.500] m"),
+        "{out}"
+    );
+    assert!(!out.contains("warning: nozzle"), "{out}");
+    // A spray too short for the boom to reach the plant.
+    let short = scan
+        .replace(boom, "position_m = [-1.9, 0.0, 0.5]")
+        .replace("spray_time_s = 0.5", "spray_time_s = 0.2");
+    let out = check(&short);
+    for nozzle in ["left", "right"] {
+        assert!(out.contains(&format!("warning: nozzle `{nozzle}`: while it sprays (t = 0 to 0.2 s) its fan never passes over a target")), "{out}");
+    }
+    assert!(
+        out.contains("`plant` spans x -0.178 to 0.292 m")
+            && out.contains("spray longer (spray_time_s)"),
+        "{out}"
+    );
+    // A boom 5 m above the canopy: over it, but far above; and its fan is wider than the domain.
+    let far = scan
+        .replace(boom, "position_m = [-0.5, 0.0, 5.0]")
+        .replace("max_m = [2.0, 3.0, 1.0]", "max_m = [2.0, 3.0, 6.0]");
+    let out = check(&far);
+    assert!(
+        out.contains("passes 4.88 m above the top of canopy `plant` (z = 0.0858 m)")
+            && out.contains("lower it (bodies[0].position_m)"),
+        "{out}"
+    );
+    assert!(
+        out.contains("its fan reaches 7.03 m either side where it comes down to z = 0 m"),
+        "{out}"
+    );
+    assert!(!out.contains("never passes over"), "{out}");
+    // The domain below a raised boom: the body's place is refused, with the heights.
+    let err = refused(&scan.replace(boom, "position_m = [-0.5, 0.0, 1.5]"));
+    assert!(
+        err.contains(
+            "`bodies[0].position_m` puts nozzle `left`'s orifice outside the domain at time zero"
+        ),
+        "{err}"
+    );
+    assert!(err.contains("z = 1.5 m is above domain.max_m[2] = 1 m"), "{err}");
+    // A static nozzle beside the plant never passes over it either.
+    let beside = scan
+        .replace("velocity_m_s = [2.0, 0.0, 0.0]", "velocity_m_s = [0.0, 0.0, 0.0]")
+        .replace(boom, "position_m = [-1.5, 0.0, 0.5]");
+    assert!(check(&beside).contains("its fan never passes over a target"), "{}", check(&beside));
+}
+
 #[test]
 fn droplets_that_never_land_are_announced_and_the_step_limit_shows() {
     let dir = tempfile::tempdir().unwrap();

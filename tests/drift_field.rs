@@ -189,12 +189,10 @@ fn a_field_sprayed_in_still_air_has_no_deposit_beyond_the_fans_reach() {
 }
 
 #[test]
+#[cfg_attr(not(shared_data), ignore = "needs ../shared/data, which a clone has not")]
 fn the_basic_drift_values_are_the_shared_table() {
     let path = manifest().join("../shared/data/drift/jki_basic_drift_values_field_crops.csv");
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        eprintln!("skipped: {} is absent (a fresh clone has no ../shared)", path.display());
-        return;
-    };
+    let text = std::fs::read_to_string(&path).unwrap();
     let table: Vec<(f64, f64)> = text
         .lines()
         .filter(|l| !l.starts_with('#') && !l.starts_with("distance"))

@@ -67,12 +67,9 @@ fn column(path: &Path, name: &str) -> usize {
 }
 
 #[test]
+#[cfg_attr(not(shared_data), ignore = "needs ../shared/data, which a clone has not")]
 fn the_shared_measurements_fit_and_reproduce_the_committed_model() {
     let data = manifest().join("../shared/data/nozzles/11003-3bar-visisize");
-    if !data.is_dir() {
-        eprintln!("skipping: {} not found (../shared is absent)", data.display());
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let (model, report) = (dir.path().join("fitted.toml"), dir.path().join("report"));
     // The README's command, with the committed model's name.

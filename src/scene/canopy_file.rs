@@ -175,6 +175,19 @@ impl Placing<'_> {
         if !self.domain.contains_box(&quick) {
             let b = self.canopy.plant_bounds(&plant);
             if !self.domain.contains_box(&b) {
+                // A model read with the wrong unit or axis leaves the domain too; say why.
+                let model = &self.canopy.models[plant.model];
+                if let Some(m) = super::survey::misread(model, plant.scale) {
+                    return Err(self.c.invalid(
+                        format!("{entry}.{}", m.option),
+                        format!(
+                            "is wrong for plant `{}`: {}; as read it leaves the domain: {}",
+                            plant.name,
+                            m.hint,
+                            self.domain.crossed(&b)
+                        ),
+                    ));
+                }
                 let change =
                     vec![format!("move it ({key})"), format!("scale it down ({entry}.scale)")];
                 return Err(self.c.invalid(

@@ -581,8 +581,14 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
             Some(b) => vec![format!("{place_key} in body `{b}`'s frame"), format!("body `{b}`")],
             None => vec![place_key.clone()],
         };
-        let keys =
-            NozzleKeys { prefix: &prefix, default_name: &name, place_key: &place_key, moved_by };
+        let carrier_key = body.map(|b| format!("bodies[{b}].position_m"));
+        let keys = NozzleKeys {
+            prefix: &prefix,
+            default_name: &name,
+            place_key: &place_key,
+            carrier_key,
+            moved_by,
+        };
         nozzles.push(nozzle(&c, &keys, n, at, ground_z_m, liquid, &mut inputs)?);
         nozzle_bodies.push(body);
     }
@@ -870,6 +876,7 @@ fn boom_nozzles(
         prefix,
         default_name,
         place_key: "field.boom.height_m",
+        carrier_key: None,
         moved_by: vec!["field.boom.height_m".into()],
     };
     let key = "field.boom.nozzle";
@@ -1095,6 +1102,9 @@ struct NozzleKeys<'a> {
     /// The key refused when the orifice is misplaced: `nozzles[0].position_m`, or
     /// `field.boom.height_m` for a boom's nozzle (the field places it).
     place_key: &'a str,
+    /// The key that places the body carrying the nozzle, if one does: refused instead of
+    /// the nozzle's offset when the body itself starts outside the domain.
+    carrier_key: Option<String>,
     /// The keys that move the orifice, as a message names them.
     moved_by: Vec<String>,
 }
@@ -1173,8 +1183,13 @@ fn nozzle(
     if !domain.contains(orifice) {
         let mut change = vec![format!("move the nozzle ({})", keys.moved_by.join(", "))];
         change.extend(domain.widen().map(String::from));
+        let body_outside = !domain.contains(frame.translation.into());
+        let refused = match &keys.carrier_key {
+            Some(body_key) if body_outside => body_key.as_str(),
+            _ => keys.place_key,
+        };
         return Err(c.invalid(
-            keys.place_key,
+            refused,
             format!(
                 "puts nozzle `{name}`'s orifice outside the domain{at_start}, at {} m: {}; {}",
                 point(orifice),

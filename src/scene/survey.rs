@@ -6,7 +6,7 @@
 
 use super::Scene;
 use super::error::{Bounds, SetBy, point};
-use crate::geometry::{Aabb, Canopy};
+use crate::geometry::{Aabb, Canopy, PlantModel};
 use crate::nozzle::DiameterSampler;
 
 /// A canopy target as placed.
@@ -228,37 +228,102 @@ fn model_warnings(warnings: &mut Vec<String>, name: &str, canopy: &Canopy) {
         if hi == 0.0 {
             continue;
         }
-        let b = model.bounds();
-        let size = b.size();
-        let tallest = hi * size.z;
-        let largest = size.max_element() * hi;
-        let model_name = &model.name;
-        if largest < SHORTEST_PLANT_M || tallest > TALLEST_PLANT_M {
-            warnings.push(format!(
-                "canopy `{name}`: model `{model_name}` is {tallest:.3e} m tall and {:.3e} m across as placed: no crop is that size; check unit_m (metres per unit of the file: 0.01 for centimetres, 0.001 for millimetres)",
-                hi * size.x.max(size.y)
-            ));
-        }
-        // On its side, a plant reaches far along one horizontal axis from its base (the
-        // model's origin) and is short; a rosette is wide but centred on its base.
-        for (axis, label) in [(0, "X"), (1, "Y")] {
-            let extent = size[axis];
-            let centre = 0.5 * (b.min[axis] + b.max[axis]);
-            if extent > 1.5 * size.z && centre.abs() > 0.3 * extent {
-                warnings.push(format!(
-                    "canopy `{name}`: model `{model_name}` looks as if it lies on its side: it reaches {extent:.3} m along {label} from its base but is {:.3} m tall; if the file's up axis is Y (Blender, CloudCompare), set up_axis = \"y\"",
-                    size.z
-                ));
-                break;
-            }
+        if let Some(misread) = misread(model, hi) {
+            warnings.push(format!("canopy `{name}`: {}", misread.hint));
         }
         if model.duplicate_triangles > 0 {
             warnings.push(format!(
-                "canopy `{name}`: {} faces of model `{model_name}` repeat an earlier face of the same organ and were dropped (a copy would split one surface's deposit and slow every droplet that meets it)",
-                model.duplicate_triangles
+                "canopy `{name}`: {} faces of model `{}` repeat an earlier face of the same organ and were dropped (a copy would split one surface's deposit and slow every droplet that meets it)",
+                model.duplicate_triangles, model.name
             ));
         }
     }
+}
+
+/// A model whose shape says its file was read with the wrong unit or up axis: the reading
+/// option to change (`unit_m`, `up_axis`) and a hint with the model's sizes.
+pub(super) struct Misread {
+    pub option: &'static str,
+    pub hint: String,
+}
+
+/// How `model`, placed at `scale`, looks misread, if it does. Sizes come first: a file in
+/// millimetres read as metres is also far too wide for its domain, and the size says why.
+pub(super) fn misread(model: &PlantModel, scale: f64) -> Option<Misread> {
+    let b = model.bounds();
+    let size = b.size() * scale;
+    let (largest, tall) = (size.max_element(), size.z);
+    let m = &model.name;
+    if largest < SHORTEST_PLANT_M || tall > TALLEST_PLANT_M {
+        let (factor, way) =
+            if largest < SHORTEST_PLANT_M { (1e3, "larger") } else { (1e-3, "smaller") };
+        let unit = if largest < SHORTEST_PLANT_M {
+            "metres read as millimetres"
+        } else {
+            "millimetres read as metres"
+        };
+        return Some(Misread {
+            option: "unit_m",
+            hint: format!(
+                "model `{m}` is {} m tall and {} m across as placed: no crop is that size; a file in {unit}? check unit_m (metres per unit of the file: 0.01 for centimetres, 0.001 for millimetres): 1000 times {way}, it would be {} m across",
+                sig3(tall),
+                sig3(size.x.max(size.y)),
+                sig3(factor * size.x.max(size.y))
+            ),
+        });
+    }
+    // Plants stand on their base, the model's origin. A model that rises from its base
+    // along +Y or -Y while it reaches well below that base along Z is a Y-up file read as
+    // Z-up (or the other way round): the reading option swaps exactly these two axes.
+    let (lo, hi) = (b.min * scale, b.max * scale);
+    let below_base = -lo.z;
+    let sunk = size.y > 0.0 && below_base > 0.25 * size.z;
+    let up = if sunk && -lo.y <= 0.05 * size.y {
+        Some(("+Y", "y"))
+    } else if sunk && hi.y <= 0.05 * size.y {
+        Some(("-Y", "z"))
+    } else {
+        None
+    };
+    // A flat model lying along a horizontal axis, reaching far from its base.
+    let lying = [(0, "X"), (1, "Y")].into_iter().find(|&(axis, _)| {
+        let centre = 0.5 * (lo[axis] + hi[axis]);
+        size[axis] > 1.5 * size.z && centre.abs() > 0.3 * size[axis]
+    });
+    let hint = match (up, lying) {
+        (Some((along, axis)), _) => format!(
+            "model `{m}` lies on its side as read: it rises {} m along {along} from its base and spans {} m along Z, {} m of it below its base; if the file's up axis is {}, set up_axis = \"{axis}\"",
+            sig3(size.y),
+            sig3(size.z),
+            sig3(below_base),
+            if axis == "y" { "Y (Blender, CloudCompare)" } else { "Z" },
+        ),
+        (None, Some((1, _))) => {
+            let axis = if lo.y + hi.y > 0.0 { "y" } else { "z" };
+            format!(
+                "model `{m}` looks as if it lies on its side: it reaches {} m along Y from its base but is {} m tall; if the file's up axis is {}, set up_axis = \"{axis}\"",
+                sig3(size.y),
+                sig3(size.z),
+                if axis == "y" { "Y (Blender, CloudCompare)" } else { "Z" },
+            )
+        }
+        (None, Some(_)) => format!(
+            "model `{m}` looks as if it lies on its side: it reaches {} m along X from its base but is {} m tall; up_axis reads only Y-up or Z-up files: turn it upright where it was made",
+            sig3(size.x),
+            sig3(size.z)
+        ),
+        (None, None) => return None,
+    };
+    Some(Misread { option: "up_axis", hint })
+}
+
+/// A length as a hint gives it: three significant digits.
+fn sig3(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let decimals = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.decimals$}")
 }
 
 /// The area of every plant's triangles seen from above, m2.
@@ -277,11 +342,13 @@ fn projected_area_m2(canopy: &Canopy) -> f64 {
     canopy.plants.iter().map(|p| per_model[p.model] * p.scale * p.scale).sum()
 }
 
-/// Warnings only the bodies' recorded motion can give: a carried nozzle whose births go
-/// down to the ground during the spray (its droplets would be born under it).
+/// Warnings only the nozzles' and bodies' places over the spray time can give: a nozzle
+/// whose fan never passes over a target or sprays from far above a canopy, a fan wider than
+/// the domain, and a carried nozzle whose births go down to the ground during the spray
+/// (its droplets would be born under it). `bodies` are the bodies' recorded tracks.
 pub fn motion_warnings(scene: &Scene, bodies: &[(String, crate::geometry::Track)]) -> Vec<String> {
-    let Some(ground) = scene.ground_z_m else { return Vec::new() };
-    let mut warnings = Vec::new();
+    let mut warnings = spray_warnings(scene, bodies);
+    let Some(ground) = scene.ground_z_m else { return warnings };
     for (n, nozzle) in scene.nozzles.iter().enumerate() {
         let Some(b) = scene.nozzle_bodies[n] else { continue };
         let (name, track) = &bodies[b as usize];
@@ -297,6 +364,175 @@ pub fn motion_warnings(scene: &Scene, bodies: &[(String, crate::geometry::Track)
                 nozzle.name,
                 nozzle.model.birth_place()
             ));
+        }
+    }
+    warnings
+}
+
+/// Booms spray 0.3-1 m above a crop; from much higher, most fine droplets drift away.
+const FAR_ABOVE_CANOPY_M: f64 = 1.5;
+/// Places of each nozzle looked at over its spray window.
+const SPRAY_SAMPLES: usize = 64;
+
+/// A nozzle's place and fan at one time while it sprays.
+struct FanAt {
+    t: f64,
+    /// The centre of its births, m.
+    centre: crate::Vec3,
+    /// The fan's long axis, horizontal, unit.
+    along: crate::Vec3,
+}
+
+/// The keys that move nozzle `n`: its body's place, or its own.
+fn moved_by(scene: &Scene, n: usize) -> String {
+    match (scene.field.is_some(), scene.nozzle_bodies[n]) {
+        (true, _) => "field.boom.height_m".into(),
+        (false, Some(b)) => format!("bodies[{b}].position_m"),
+        (false, None) => format!("nozzles[{n}].position_m"),
+    }
+}
+
+/// Whether the horizontal segment from `a` to `z` passes over the box `b` (seen from above):
+/// the segment clipped to the box's X and Y slabs is not empty.
+fn crosses_from_above(a: crate::Vec3, z: crate::Vec3, b: &Aabb) -> bool {
+    let (mut enter, mut leave) = (0.0f64, 1.0f64);
+    for axis in 0..2 {
+        let (from, step) = (a[axis], z[axis] - a[axis]);
+        let (lo, hi) = (b.min[axis], b.max[axis]);
+        if step == 0.0 {
+            if from < lo || from > hi {
+                return false;
+            }
+        } else {
+            let (t0, t1) = ((lo - from) / step, (hi - from) / step);
+            enter = enter.max(t0.min(t1));
+            leave = leave.min(t0.max(t1));
+        }
+    }
+    enter <= leave
+}
+
+/// A point as a warning gives it: to the millimetre.
+fn millimetres(p: crate::Vec3) -> String {
+    format!("[{:.3}, {:.3}, {:.3}]", p.x, p.y, p.z)
+}
+
+fn spray_warnings(scene: &Scene, bodies: &[(String, crate::geometry::Track)]) -> Vec<String> {
+    let mut warnings = Vec::new();
+    let pose_of = |body: Option<u32>, t: f64| match body {
+        Some(b) => bodies.get(b as usize).map_or(scene.start_pose(Some(b)), |(_, k)| k.pose_at(t)),
+        None => parry3d_f64::math::Pose::IDENTITY,
+    };
+    let target_body = |t: &crate::geometry::Target| match t.placement {
+        crate::geometry::Placement::Fixed => None,
+        crate::geometry::Placement::Carried { body } => Some(body),
+    };
+    let floor = scene.ground_z_m.unwrap_or(scene.domain.min.z);
+    for (n, nozzle) in scene.nozzles.iter().enumerate() {
+        let model = &nozzle.model;
+        let tan_half = model.footprint.y_max_m / model.generation_depth_m;
+        let [start, end] = scene.spray_windows_s[n];
+        let fans: Vec<FanAt> = (0..SPRAY_SAMPLES)
+            .map(|k| {
+                let t = start + (end - start) * k as f64 / (SPRAY_SAMPLES - 1) as f64;
+                let pose = pose_of(scene.nozzle_bodies[n], t);
+                let along = pose.rotation * (nozzle.orientation * crate::Vec3::Y);
+                let along = crate::Vec3::new(along.x, along.y, 0.0).normalize_or_zero();
+                FanAt { t, centre: pose.transform_point(nozzle.birth_centre()), along }
+            })
+            .collect();
+        // The fan's ends where it comes down to height z, if it is above it.
+        let ends = |f: &FanAt, z: f64| {
+            let half = (f.centre.z - z) * tan_half;
+            let down = crate::Vec3::new(f.centre.x, f.centre.y, z);
+            (half > 0.0).then(|| (down - f.along * half, down + f.along * half, half))
+        };
+        let mut over_any = false;
+        // The lowest height over each canopy the fan passes over, with the canopy's name.
+        let mut lowest: Option<(f64, &str, f64)> = None;
+        for target in &scene.targets {
+            let body = target_body(target);
+            for f in &fans {
+                let b = target.shape.bounds().transformed(&pose_of(body, f.t));
+                let Some((a, z, _)) = ends(f, b.max.z) else { continue };
+                if crosses_from_above(a, z, &b) {
+                    over_any = true;
+                    let height = f.centre.z - b.max.z;
+                    if target.shape.canopy().is_some() && lowest.is_none_or(|(h, _, _)| height < h)
+                    {
+                        lowest = Some((height, &target.name, b.max.z));
+                    }
+                }
+            }
+        }
+        let name = &nozzle.name;
+        let keys = moved_by(scene, n);
+        if !scene.targets.is_empty() && !over_any {
+            let (first, last) = (&fans[0], &fans[SPRAY_SAMPLES - 1]);
+            let spans: Vec<String> = scene
+                .targets
+                .iter()
+                .map(|t| {
+                    let b = t.shape.bounds().transformed(&pose_of(target_body(t), start));
+                    format!(
+                        "`{}` spans x {} to {} m, y {} to {} m, top at z = {} m",
+                        t.name,
+                        sig3(b.min.x),
+                        sig3(b.max.x),
+                        sig3(b.min.y),
+                        sig3(b.max.y),
+                        sig3(b.max.z)
+                    )
+                })
+                .collect();
+            let path = if scene.nozzle_moves(n) {
+                format!(
+                    "its births' centre goes from {} to {} m",
+                    millimetres(first.centre),
+                    millimetres(last.centre)
+                )
+            } else {
+                format!("its births' centre is at {} m", millimetres(first.centre))
+            };
+            warnings.push(format!(
+                "nozzle `{name}`: while it sprays (t = {start} to {end} s) its fan never passes over a target: {path}; {}; move it ({keys}){}",
+                spans.join("; "),
+                if scene.nozzle_moves(n) { " or spray longer (spray_time_s)" } else { "" }
+            ));
+        }
+        if let Some((height, canopy, top)) = lowest.filter(|(h, _, _)| *h > FAR_ABOVE_CANOPY_M) {
+            warnings.push(format!(
+                "nozzle `{name}`: its {} passes {} m above the top of canopy `{canopy}` (z = {} m) at the lowest: booms spray 0.3-1 m above a crop, and from {} m up most fine droplets drift away before they reach it; lower it ({keys})",
+                model.birth_place(),
+                sig3(height),
+                sig3(top),
+                sig3(height)
+            ));
+        }
+        // A fan wider than the domain: its edges' droplets leave before they land. A field
+        // sizes its domain itself, and periodic sides wrap.
+        if scene.field.is_none() && !scene.periodic_sides {
+            let d = &scene.domain;
+            let outside = fans.iter().find_map(|f| {
+                let (a, b, half) = ends(f, floor)?;
+                let out = |p: crate::Vec3| {
+                    p.x < d.min.x || p.x > d.max.x || p.y < d.min.y || p.y > d.max.y
+                };
+                (out(a) || out(b)).then_some((f.t, a, b, half))
+            });
+            if let Some((t, a, b, half)) = outside {
+                warnings.push(format!(
+                    "nozzle `{name}`: at t = {t:.3} s its fan reaches {} m either side where it comes down to z = {} m, from {} to {} m, beyond the domain's sides (x {} to {} m, y {} to {} m): droplets at the fan's edges leave the domain before they land; widen the domain (domain.min_m, domain.max_m) or move the nozzle ({keys})",
+                    sig3(half),
+                    sig3(floor),
+                    millimetres(a),
+                    millimetres(b),
+                    d.min.x,
+                    d.max.x,
+                    d.min.y,
+                    d.max.y
+                ));
+            }
         }
     }
     warnings
