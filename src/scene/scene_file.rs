@@ -1183,7 +1183,7 @@ fn nozzle(
     if !domain.contains(orifice) {
         let mut change = vec![format!("move the nozzle ({})", keys.moved_by.join(", "))];
         change.extend(domain.widen().map(String::from));
-        let body_outside = !domain.contains(frame.translation.into());
+        let body_outside = !domain.contains(frame.translation);
         let refused = match &keys.carrier_key {
             Some(body_key) if body_outside => body_key.as_str(),
             _ => keys.place_key,
