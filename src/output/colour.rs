@@ -56,6 +56,9 @@ pub struct Scale {
     pub max: f64,
     /// The colour of zero, outside the colour map.
     pub zero_colour_rgb: [u8; 3],
+    /// Whether some values lie above `max` (below `min`) and show in its colour.
+    pub clipped_above: bool,
+    pub clipped_below: bool,
 }
 
 impl Scale {
@@ -75,7 +78,20 @@ impl Scale {
                 (percentile(1.0).clamp(LOG_BOTTOM.0 * max, LOG_BOTTOM.1 * max), max)
             }
         };
-        Self { colour_map: "viridis", quantity, kind, min, max, zero_colour_rgb: NO_DEPOSIT }
+        let (clipped_below, clipped_above) = match (positive.first(), positive.last()) {
+            (Some(lo), Some(hi)) => (*lo < min, *hi > max),
+            _ => (false, false),
+        };
+        Self {
+            colour_map: "viridis",
+            quantity,
+            kind,
+            min,
+            max,
+            zero_colour_rgb: NO_DEPOSIT,
+            clipped_above,
+            clipped_below,
+        }
     }
 
     pub fn colour(&self, value: f64) -> [u8; 3] {

@@ -218,7 +218,7 @@ fn cumulative_panels(path: &Path, points: &[PointFit], range: [f64; 2]) -> PlotR
             .build_cartesian_2d(0.0..x_max, 0.0..1.0)?;
         chart
             .configure_mesh()
-            .x_desc("diameter, um")
+            .x_desc("diameter, µm")
             .y_desc("cum. volume")
             .label_style(("sans-serif", 10))
             .draw()?;
@@ -264,7 +264,7 @@ fn speed_vs_diameter(path: &Path, points: &[PointFit]) -> PlotResult {
         .x_label_area_size(45)
         .y_label_area_size(60)
         .build_cartesian_2d(0.0..d_max, 0.0..v_max)?;
-    chart.configure_mesh().x_desc("diameter, um").y_desc("speed, m/s").draw()?;
+    chart.configure_mesh().x_desc("diameter, µm").y_desc("speed, m/s").draw()?;
     let y_max = points.iter().map(|p| p.position_m[1].abs()).fold(0.0, f64::max).max(1e-9);
     for p in points {
         let t = p.position_m[1].abs() / y_max;
@@ -290,7 +290,7 @@ fn pooled_curves(path: &Path, measured: &Spectrum, model: &Spectrum) -> PlotResu
         .x_label_area_size(45)
         .y_label_area_size(60)
         .build_cartesian_2d(0.0..d_max, 0.0..1.0)?;
-    chart.configure_mesh().x_desc("diameter, um").y_desc("cumulative volume fraction").draw()?;
+    chart.configure_mesh().x_desc("diameter, µm").y_desc("cumulative volume fraction").draw()?;
     for (label, spectrum, color) in
         [("measured, flux-weighted", measured, BLACK), ("sampled from the model", model, RED)]
     {

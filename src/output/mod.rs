@@ -416,22 +416,41 @@ fn write_canopy(dir: &Path, report: &Report) -> Result<(), OutputError> {
         write_buffered(&path, |w| ply::write(w, &film.triangles, &colours, &tables.organ))?;
     }
 
+    // Seen from above at the resolution of a patch, on a scale of what it shows. An
+    // instanced canopy's films are per model triangle, in no place in the world: its view
+    // would be empty, so it has none.
     let placed = || report.films.iter().filter(|f| f.in_world);
     let triangles: Vec<_> = placed().flat_map(|f| f.triangles.iter().copied()).collect();
     let deposit: Vec<f64> = placed().flat_map(|f| f.deposit_ul_per_cm2.iter().copied()).collect();
-    let path = dir.join("deposit_top.svg");
-    let title = format!("Deposit on {} seen from above", report.summary.scene);
-    let top_view = top_view::write_svg(&path, &triangles, &deposit, &scale, &title)
-        .map_err(|e| fail(&path, e))?;
+    let top_view = if placed().any(|f| f.canopy) {
+        let deposit = crate::report::over_patches(&triangles, &deposit);
+        let scale = colour::Scale::of(&deposit, "deposit_ul_per_cm2", report.top_view_scale);
+        let path = dir.join("deposit_top.svg");
+        let title = format!(
+            "Deposit on {} seen from above, over {} mm patches",
+            report.summary.scene,
+            1e3 * crate::report::PATCH_M
+        );
+        let view = top_view::write_svg(&path, &triangles, &deposit, &scale, &title)
+            .map_err(|e| fail(&path, e))?;
+        Some((view, scale))
+    } else {
+        None
+    };
 
     #[derive(Serialize)]
     struct Leaves<'a> {
+        /// The PLY's colours.
         colour_scale: colour::Scale,
-        top_view: top_view::TopView,
+        /// deposit_top.svg's raster and colours, when there is one.
+        top_view: Option<top_view::TopView>,
+        top_view_colour_scale: Option<colour::Scale>,
         organs: &'a [crate::report::OrganRow],
     }
     let path = dir.join("leaves.json");
-    let leaves = Leaves { colour_scale: scale, top_view, organs: &report.organs };
+    let (top_view, top_view_colour_scale) = top_view.unzip();
+    let leaves =
+        Leaves { colour_scale: scale, top_view, top_view_colour_scale, organs: &report.organs };
     let json = serde_json::to_string_pretty(&leaves).map_err(|e| fail(&path, e))?;
     std::fs::write(&path, json + "\n").map_err(|e| fail(&path, e))
 }

@@ -198,7 +198,7 @@ fn speeds(path: &Path, classes: &[&ClassRow]) -> PlotResult {
         within_tolerance(1e-6 * c.diameter_um, c.measured_speed_m_s, c.reproduced_speed_m_s)
     };
     for (label, color, inside) in
-        [("within 5 % (10 % below 100 um)", BLUE, true), ("outside", RED, false)]
+        [("within 5 % (10 % below 100 µm)", BLUE, true), ("outside", RED, false)]
     {
         let dots = (classes.iter()).filter(|c| within(c) == inside).map(|c| {
             Circle::new((c.measured_speed_m_s, c.reproduced_speed_m_s), 3, color.filled())

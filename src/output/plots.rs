@@ -51,7 +51,7 @@ pub(super) fn dv_along_fan(
         .x_label_area_size(45)
         .y_label_area_size(60)
         .build_cartesian_2d(y0..y1, 0.0..top)?;
-    chart.configure_mesh().x_desc("position along the fan, mm").y_desc("diameter, um").draw()?;
+    chart.configure_mesh().x_desc("position along the fan, mm").y_desc("diameter, µm").draw()?;
     for (k, (label, color)) in
         [("DV10", BLUE), ("DV50", RED), ("DV90", RGBColor(0, 140, 0))].into_iter().enumerate()
     {
@@ -81,7 +81,7 @@ pub fn transverse(path: &Path, profile: &TransverseProfile, scene: &str) -> Plot
         profile.gutters.iter().map(|g| g.deposit_ul_per_cm2).fold(0.0, f64::max).max(1e-12) * 1.1;
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            format!("Transverse distribution on `{}` ({scene})", profile.target),
+            format!("Transverse distribution on {} ({scene})", profile.target),
             ("sans-serif", 20),
         )
         .margin(15)
@@ -91,7 +91,7 @@ pub fn transverse(path: &Path, profile: &TransverseProfile, scene: &str) -> Plot
     chart
         .configure_mesh()
         .x_desc("distance across the fan, mm")
-        .y_desc("deposit, uL/cm2")
+        .y_desc("deposit, µL/cm²")
         .draw()?;
     let steps = profile.gutters.iter().flat_map(|g| {
         let c = 1e3 * g.gutter_center_m;
@@ -113,13 +113,21 @@ pub fn wind(path: &Path, wind: &LogProfileWind, rows: &[WindRow], scene: &str) -
     let layer = wind.layer();
     let top = rows.last().map_or(1.0, |r| r.height_m).max(1e-3);
     let fastest = rows.iter().map(|r| r.speed_m_s).fold(0.0, f64::max).max(1e-3) * 1.1;
+    // A log profile is a straight line against log height: the axis spans its decades.
+    let lowest = rows.iter().map(|r| r.height_m).find(|h| *h > 0.0).unwrap_or(top / 10.0);
+    let rows: Vec<&WindRow> = rows.iter().filter(|r| r.height_m > 0.0).collect();
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("Mean wind over the ground ({scene})"), ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d(0.0..fastest, 0.0..top)?;
-    chart.configure_mesh().x_desc("wind speed, m/s").y_desc("height above the ground, m").draw()?;
+        .build_cartesian_2d(0.0..fastest, (lowest..top).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("wind speed, m/s")
+        .y_desc("height above the ground, m (log scale)")
+        .y_label_formatter(&|v| log_tick(*v))
+        .draw()?;
     let stability = match layer.inverse_obukhov_length_per_m {
         0.0 => "neutral".to_string(),
         inv => format!("L = {:.0} m", 1.0 / inv),
@@ -187,8 +195,8 @@ pub fn spectra(path: &Path, spectra: &[(String, Spectrum)], bin_m: f64, bins: us
             .build_cartesian_2d(0.0..bin_um * bins as f64, 0.0..y1)?;
         chart
             .configure_mesh()
-            .x_desc("droplet diameter, um")
-            .y_desc(format!("{title} per {bin_um:.0} um class, %"))
+            .x_desc("droplet diameter, µm")
+            .y_desc(format!("{title} per {bin_um:.0} µm class, %"))
             .draw()?;
         for (i, (name, h)) in hist.iter().enumerate() {
             let color = PALETTE[i % PALETTE.len()];
@@ -381,4 +389,46 @@ pub fn impact_regimes(path: &Path, map: &RegimeMap, scene: &str) -> PlotResult {
     legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present()?;
     Ok(())
+}
+
+/// A tick label on a log axis: plain decimals down to 0.001, powers of ten below, without
+/// the rounding noise plotters' own labels show (0.30000000000000004).
+pub fn log_tick(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if v >= 1e-3 {
+        let digits = (-(v.log10().floor()) as i32).max(0) as usize;
+        let s = format!("{v:.digits$}");
+        if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+    } else {
+        format!("{v:.0e}")
+    }
+}
+
+/// An axis label for a scene key: the key as the user writes it, and the unit its name
+/// ends in, typeset (`air.wind.speed_m_s, m/s`).
+pub fn key_label(key: &str) -> String {
+    const UNITS: [(&str, &str); 16] = [
+        ("_kg_m3", "kg/m³"),
+        ("_g_per_l", "g/L"),
+        ("_l_min", "L/min"),
+        ("_pa_s", "Pa s"),
+        ("_n_m", "N/m"),
+        ("_m_s", "m/s"),
+        ("_percent", "%"),
+        ("_deg", "°"),
+        ("_bar", "bar"),
+        ("_um", "µm"),
+        ("_mm", "mm"),
+        ("_ms", "ms"),
+        ("_hz", "Hz"),
+        ("_c", "°C"),
+        ("_m", "m"),
+        ("_s", "s"),
+    ];
+    let name = key.rsplit('.').next().unwrap_or(key);
+    match UNITS.iter().find(|(suffix, _)| name.ends_with(suffix)) {
+        Some((_, unit)) => format!("{key}, {unit}"),
+        None => key.to_string(),
+    }
 }

@@ -222,7 +222,7 @@ fn taylor_plot(path: &Path, rows: &[TaylorRow]) -> PlotResult {
     chart
         .configure_mesh()
         .x_desc("time since release, s")
-        .y_desc("displacement variance per component, m2")
+        .y_desc("displacement variance per component, m²")
         .x_label_formatter(&|v| format!("{v:.0e}"))
         .y_label_formatter(&|v| format!("{v:.0e}"))
         .draw()?;
@@ -248,7 +248,7 @@ fn taylor_plot(path: &Path, rows: &[TaylorRow]) -> PlotResult {
         .label("long times: 2 sigma^2 T t");
     chart
         .draw_series(rows.iter().map(|r| Circle::new((r.time_s, r.variance_m2), 5, BLUE.filled())))?
-        .label("dropcast: 1 um droplets, exact Ornstein-Uhlenbeck steps")
+        .label("dropcast: 1 µm droplets, exact Ornstein-Uhlenbeck steps")
         .legend(|(x, y)| Circle::new((x + 10, y), 5, BLUE.filled()));
     legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present()?;
@@ -273,7 +273,7 @@ fn evaporation_plot(path: &Path, rows: &[EvaporationRow]) -> PlotResult {
         .x_label_area_size(45)
         .y_label_area_size(60)
         .build_cartesian_2d(0.0..longest * 1.02, 0.0..largest)?;
-    chart.configure_mesh().x_desc("time since release, s").y_desc("diameter, um").draw()?;
+    chart.configure_mesh().x_desc("time since release, s").y_desc("diameter, µm").draw()?;
     let mut starts: Vec<(f64, f64)> =
         rows.iter().map(|r| (r.start_diameter_um, r.nonvolatile_fraction)).collect();
     starts.dedup();
@@ -286,7 +286,7 @@ fn evaporation_plot(path: &Path, rows: &[EvaporationRow]) -> PlotResult {
         let points = line.iter().filter(|r| r.time_s <= SHOWN_S).map(|r| (r.time_s, r.diameter_um));
         let Some(end) = line.last() else { continue };
         let label = format!(
-            "{d0} um, {} % non-volatile: {} at {:.1} s, {:.1} um",
+            "{d0} µm, {} % non-volatile: {} at {:.1} s, {:.1} µm",
             100.0 * fraction,
             end.fate,
             end.time_s,

@@ -150,9 +150,13 @@ fn figure(
     factor: &Factor,
     cases: &[SweepCase],
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let root = SVGBackend::new(path, (1200, 520)).into_drawing_area();
+    // The drift panel only for cases with a drift curve (field scenes).
+    let with_drift = cases.iter().any(|c| c.drift.is_some());
+    let root =
+        SVGBackend::new(path, (if with_drift { 1200 } else { 600 }, 520)).into_drawing_area();
     root.fill(&WHITE)?;
-    let (left, right) = root.split_horizontally(600);
+    let (left, right) =
+        if with_drift { root.split_horizontally(600) } else { (root.clone(), root.clone()) };
     // Cases that set this factor to a number, grouped by what else they set.
     let mut series: Vec<(String, Vec<(f64, &SweepCase)>)> = Vec::new();
     for c in cases {
@@ -177,7 +181,7 @@ fn figure(
         .flat_map(|a| [a[0], a[2]])
         .filter(|v| *v > 0.0);
     let (lo, hi) = drifts.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-    if lo <= hi {
+    if with_drift && lo <= hi {
         let mut chart = ChartBuilder::on(&left)
             .caption(format!("Drift against {}", factor.key), ("sans-serif", 18))
             .margin(15)
@@ -186,9 +190,9 @@ fn figure(
             .build_cartesian_2d(xr.clone(), (lo / 2.0..hi * 2.0).log_scale())?;
         chart
             .configure_mesh()
-            .x_desc(factor.key.as_str())
+            .x_desc(super::plots::key_label(&factor.key))
             .y_desc("ground deposit, % of the applied dose")
-            .y_label_formatter(&|v| if *v >= 0.1 { format!("{v:.1}") } else { format!("{v:.0e}") })
+            .y_label_formatter(&|v| super::plots::log_tick(*v))
             .draw()?;
         for (s, (name, points)) in series.iter().enumerate() {
             for (k, d) in DRIFT_AT_M.iter().enumerate() {
@@ -217,8 +221,7 @@ fn figure(
         legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     }
 
-    // Fates span 1e-4 to 100 % of the dose: a log axis, fates that never happen left out.
-    type Fate = (&'static str, fn(&SweepCase) -> f64);
+    // Fates span 1e-4 to 100 % of the dose; fates that never happen are left out.
     let fates: [Fate; 5] = [
         ("on targets", |c| c.figures.deposited_percent),
         ("on the ground", |c| c.figures.ground_percent),
@@ -229,17 +232,42 @@ fn figure(
     let smallest = (cases.iter().flat_map(|c| fates.iter().map(move |f| f.1(c))))
         .filter(|v| *v > 0.0)
         .fold(100.0f64, f64::min);
-    let mut chart = ChartBuilder::on(&right)
+    // A log axis only where the fates span more than a decade.
+    if smallest < 10.0 {
+        fates_panel(&right, factor, xr, (smallest / 2.0..105.0).log_scale(), &series, &fates)?;
+    } else {
+        fates_panel(&right, factor, xr, 0.0..105.0, &series, &fates)?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+type Fate = (&'static str, fn(&SweepCase) -> f64);
+
+/// The fates of each series of cases against the factor, on the value axis `y`.
+fn fates_panel<Y>(
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    factor: &Factor,
+    xr: std::ops::Range<f64>,
+    y: Y,
+    series: &[(String, Vec<(f64, &SweepCase)>)],
+    fates: &[Fate],
+) -> Result<(), Box<dyn std::error::Error>>
+where
+    Y: plotters::coord::ranged1d::AsRangedCoord<Value = f64>,
+    Y::CoordDescType: plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    let mut chart = ChartBuilder::on(area)
         .caption(format!("Fates against {}", factor.key), ("sans-serif", 18))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d(xr, (smallest / 2.0..200.0).log_scale())?;
+        .build_cartesian_2d(xr, y)?;
     chart
         .configure_mesh()
-        .x_desc(factor.key.as_str())
+        .x_desc(super::plots::key_label(&factor.key))
         .y_desc("% of the emitted dose")
-        .y_label_formatter(&|v| if *v >= 0.1 { format!("{v:.1}") } else { format!("{v:.0e}") })
+        .y_label_formatter(&|v| super::plots::log_tick(*v))
         .draw()?;
     for (s, (name, points)) in series.iter().enumerate() {
         for (k, (fate, pick)) in fates.iter().enumerate() {
@@ -260,6 +288,5 @@ fn figure(
         }
     }
     legend(&mut chart, SeriesLabelPosition::LowerRight)?;
-    root.present()?;
     Ok(())
 }

@@ -187,7 +187,7 @@ where
         Rectangle::new([(0.0, lo), (1.0, hi)], RGBColor(r, g, b).filled())
     }))?;
     let label = match scale.quantity {
-        "deposit_ul_per_cm2" => "deposit, uL/cm2".to_string(),
+        "deposit_ul_per_cm2" => "deposit, µL/cm²".to_string(),
         q => q.replace('_', " "),
     };
     chart
@@ -205,7 +205,16 @@ where
         .draw()?;
 
     let (bar, (x0, y0)) = (chart.plotting_area().get_pixel_range(), area.get_base_pixel());
+    // Values beyond the bar's ends show in its end colours: say so at those ends.
+    let mark = TextStyle::from(("sans-serif", 11)).pos(Pos::new(HPos::Center, VPos::Center));
+    let centre = (bar.0.start + bar.0.end) / 2 - x0;
+    if scale.clipped_above {
+        area.draw(&Text::new("▲ more", (centre, bar.1.start - y0 - 7), mark.clone()))?;
+    }
     let (left, right, top) = (bar.0.start - x0, bar.0.end - x0, bar.1.end - y0 + 15);
+    if scale.clipped_below {
+        area.draw(&Text::new("▼ less", (centre, top + 28), mark))?;
+    }
     let [r, g, b] = scale.zero_colour_rgb;
     let swatch = [(left, top), (right, top + 15)];
     area.draw(&Rectangle::new(swatch, RGBColor(r, g, b).filled()))?;
@@ -443,7 +452,7 @@ mod tests {
             assert_eq!(png.pixel(w / 10, h / 2), NO_DEPOSIT);
             assert_eq!(png.pixel(w / 2, h / 2), viridis(1.0));
             let image_at = svg.find("<image").unwrap();
-            for label in ["x, m", "y, m", "deposit, uL/cm2", "no deposit", "test"] {
+            for label in ["x, m", "y, m", "deposit, µL/cm²", "no deposit", "test"] {
                 let at = svg.find(label).unwrap_or_else(|| panic!("no {label}"));
                 assert!(at > image_at, "{label} lies under the map");
             }

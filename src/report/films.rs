@@ -44,6 +44,38 @@ impl FilmRow {
     }
 }
 
+/// The resolution at which a canopy's deposit is shown and its thickest film read: a scan's
+/// triangles are fractions of a square millimetre, and one simulated droplet (a parcel of
+/// many) on one of them makes a film no leaf carries. Over a 5 mm cube the parcel spreads
+/// over about the area a real droplet's stain and its neighbours cover.
+pub const PATCH_M: f64 = 0.005;
+
+/// Each triangle's value per area (`per_area`, a film or a deposit) averaged, by area, over
+/// its patch: the triangles whose centroids lie in the same [`PATCH_M`] cube. Triangles
+/// larger than a patch keep their own value.
+pub fn over_patches(triangles: &[[Vec3; 3]], per_area: &[f64]) -> Vec<f64> {
+    let cell = |t: &[Vec3; 3]| {
+        let c = (t[0] + t[1] + t[2]) / (3.0 * PATCH_M);
+        (c.x.floor() as i64, c.y.floor() as i64, c.z.floor() as i64)
+    };
+    let area = |t: &[Vec3; 3]| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
+    let mut patches: std::collections::HashMap<(i64, i64, i64), (f64, f64)> =
+        std::collections::HashMap::new();
+    for (t, v) in triangles.iter().zip(per_area) {
+        let (sum, total) = patches.entry(cell(t)).or_default();
+        *sum += v * area(t);
+        *total += area(t);
+    }
+    triangles
+        .iter()
+        .zip(per_area)
+        .map(|(t, v)| match patches[&cell(t)] {
+            (sum, total) if total > 0.0 => sum / total,
+            _ => *v,
+        })
+        .collect()
+}
+
 /// One target's film: its triangles (at rest) and their deposit, which a canopy's views
 /// colour, and the film files' tables when the scene writes them. An instanced canopy has
 /// one per model instead, in the model's frame: each model triangle's film summed over the

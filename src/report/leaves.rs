@@ -26,8 +26,8 @@ pub struct OrganRow {
     pub volume_ul_se: f64,
     pub deposit_ul_per_cm2: f64,
     pub film_mean_um: f64,
-    /// The thickest film on any of its triangles; empty on an instanced canopy, whose
-    /// plants keep films per model triangle only.
+    /// The thickest film on it over a 5 mm patch ([`super::films::PATCH_M`]); empty on an
+    /// instanced canopy, whose plants keep films per model triangle only.
     pub film_max_um: Option<f64>,
     /// The expected number of real droplets the deposit stands for: each simulated droplet
     /// stands for its represented volume over its own volume, hence a fraction.
@@ -104,7 +104,8 @@ fn ul(v: Volume) -> f64 {
 struct Held {
     volume: Volume,
     upper: Volume,
-    /// The thickest film on its triangles: only an organ with films of its own has one.
+    /// The thickest film on it over a patch of [`super::films::PATCH_M`]: only an organ
+    /// with films of its own has one.
     film_max_m: Option<f64>,
     rebounds: Rebounds,
     off: Volume,
@@ -117,20 +118,24 @@ impl Held {
         let (volume, upper, film_max_m) = if placed.shares_films {
             (reached.upper + reached.lower, reached.upper, None)
         } else {
-            // Its own films, which runoff may have changed since the droplets landed.
-            let (mut volume, mut upper, mut film_max) =
-                (Volume::default(), Volume::default(), 0.0f64);
+            // Its own films, which runoff may have changed since the droplets landed; the
+            // thickest at the resolution the top view shows.
+            let (mut volume, mut upper) = (Volume::default(), Volume::default());
+            let (mut corners, mut films) = (Vec::new(), Vec::new());
             for t in placed.organ.triangles.clone() {
                 let d = books.triangles[t as usize];
                 let v = d.total().volume;
                 volume += v;
-                film_max = film_max.max(v.m3() / world.area_m2(t));
+                corners.push(world.triangle(t));
+                films.push(v.m3() / world.area_m2(t));
                 for (side, backface) in [(d.front, false), (d.back, true)] {
                     if world.is_upper_side(t, backface) {
                         upper += side.volume;
                     }
                 }
             }
+            let film_max =
+                super::films::over_patches(&corners, &films).into_iter().fold(0.0, f64::max);
             (volume, upper, Some(film_max))
         };
         let nothing = Volume::default();

@@ -21,7 +21,7 @@ pub use drift::{
     reduction as drift_reduction,
 };
 pub use droplets::DropletRow;
-pub use films::{Film, FilmRow, FilmTables};
+pub use films::{Film, FilmRow, FilmTables, PATCH_M, over_patches};
 pub use ground::{GroundCell, GroundDeposit, GroundFigures};
 pub use impacts::{BounceLine, ImpactFigures, RegimeMap, TargetImpacts};
 pub use leaves::{
