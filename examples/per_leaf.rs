@@ -6,6 +6,7 @@
 //! ```
 
 use std::error::Error;
+use std::io::Write;
 use std::path::Path;
 
 fn main() -> Result<(), Box<dyn Error>> {
@@ -15,10 +16,8 @@ fn main() -> Result<(), Box<dyn Error>> {
     let scene = dropcast::scene::read_scene(Path::new(&path))?.with_droplets(droplets.parse()?)?;
     let tracks = scene.motion().tracks(scene.end_time_s());
     let report = dropcast::run::run(&scene, tracks, &())?;
-    let mut leaves = csv::Writer::from_writer(std::io::stdout().lock());
-    for row in &report.organs {
-        leaves.serialize(row)?;
-    }
-    leaves.flush()?;
+    let tables = dropcast::output::tables(&report);
+    let leaves = tables.iter().find(|t| t.name == "leaves").ok_or("the scene has no canopy")?;
+    std::io::stdout().lock().write_all(&leaves.csv())?;
     Ok(())
 }

@@ -2,7 +2,9 @@
 
 mod common;
 
-use common::{canopy_scene_text, dropcast, manifest, scene_text, stderr, stdout, write};
+use common::{
+    PRINTED, VtkFile, canopy_scene_text, dropcast, le, manifest, scene_text, stderr, stdout, write,
+};
 use serde_json::Value;
 use std::path::Path;
 
@@ -42,10 +44,15 @@ fn wheat_leaves_add_up_to_the_canopy_and_the_books_balance() {
     let f = |v: &Value| v.as_f64().unwrap();
     let canopy_m3 = f(&s["fates"]["deposited"]["targets"]["wheat"]["volume_m3"]);
     let leaves_ul: f64 = column(&out.join("leaves.csv"), "volume_ul").iter().sum();
-    assert!((leaves_ul / (1e9 * canopy_m3) - 1.0).abs() < 1e-9, "{leaves_ul} uL vs {canopy_m3} m3");
+    // Rows printed to seven digits, against the exact books.
+    assert!(
+        (leaves_ul / (1e9 * canopy_m3) - 1.0).abs() < PRINTED,
+        "{leaves_ul} uL vs {canopy_m3} m3"
+    );
     let upper: f64 = column(&out.join("leaves.csv"), "upper_volume_ul").iter().sum();
     let lower: f64 = column(&out.join("leaves.csv"), "lower_volume_ul").iter().sum();
-    assert!(((upper + lower) / leaves_ul - 1.0).abs() < 1e-9);
+    // Two printed sums over a third.
+    assert!(((upper + lower) / leaves_ul - 1.0).abs() < 2.0 * PRINTED);
 
     let fates = &s["fates"];
     let sum: f64 = ["deposited", "ground", "left_domain", "airborne"]
@@ -58,7 +65,7 @@ fn wheat_leaves_add_up_to_the_canopy_and_the_books_balance() {
     assert!((f(&c["intercepted_fraction"]) - f(&fates["deposited"]["fraction"])).abs() < 1e-12);
     assert!((f(&c["ground_fraction"]) - f(&fates["ground"]["fraction"])).abs() < 1e-12);
     let plants: f64 = c["plants"].as_object().unwrap().values().map(|p| f(&p["volume_ul"])).sum();
-    assert!((plants / leaves_ul - 1.0).abs() < 1e-9);
+    assert!((plants / leaves_ul - 1.0).abs() < PRINTED);
     assert_eq!(c["plants"].as_object().unwrap().len(), 100);
 
     // 100 plants of 16 organs; the leaf area is the model's, plant by plant.
@@ -377,8 +384,10 @@ fn films_read_back_from_their_binary_files_and_films_false_writes_none() {
         assert_eq!(film_um.len(), triangles);
         assert!(droplets.iter().any(|&d| d > 0.0), "{target} caught nothing");
 
-        let vtu = Vtu::read(&out.join(format!("film_{target}.vtu")));
-        assert_eq!(vtu.cells, triangles);
+        let vtu = VtkFile::read(&out.join(format!("film_{target}.vtu")), "UnstructuredGrid");
+        let piece = vtu.tag("Piece");
+        assert_eq!(piece["NumberOfCells"], triangles.to_string());
+        assert_eq!(piece["NumberOfPoints"], (3 * triangles).to_string());
         let n = triangles as i64;
         assert_eq!(
             le(vtu.array("connectivity", "Int64"), i64::from_le_bytes),
@@ -389,44 +398,80 @@ fn films_read_back_from_their_binary_files_and_films_false_writes_none() {
         assert_eq!(vtu.array("types", "UInt8"), vec![5u8; triangles]);
         let points = le(vtu.array("points", "Float64"), f64::from_le_bytes);
         assert_eq!(points.len(), 9 * triangles);
+        // The CSV prints seven digits of what the binary files hold to the bit.
+        let printed = |csv: &[f64], exact: &[f64]| {
+            csv.len() == exact.len()
+                && csv.iter().zip(exact).all(|(c, e)| (c - e).abs() <= PRINTED * e.abs())
+        };
         for (k, corners) in points.chunks(9).enumerate() {
             for (axis, centroid) in centroids.iter().enumerate() {
                 let c = (corners[axis] + corners[3 + axis] + corners[6 + axis]) / 3.0;
-                assert!((c - centroid[k]).abs() < 1e-12, "{target} {k}: {c}");
+                assert!(printed(&[centroid[k]], &[c]), "{target} {k}: {c}");
             }
         }
-        assert_eq!(le(vtu.array("film_um", "Float64"), f64::from_le_bytes), film_um);
+        let vtu_film_um = le(vtu.array("film_um", "Float64"), f64::from_le_bytes);
+        assert!(printed(&film_um, &vtu_film_um), "{film_um:?} vs {vtu_film_um:?}");
         let deposit = le(vtu.array("deposit_ul_per_cm2", "Float64"), f64::from_le_bytes);
-        assert_eq!(deposit, csv_column("deposit_ul_per_cm2"));
+        assert!(printed(&csv_column("deposit_ul_per_cm2"), &deposit));
         let vtu_droplets = le(vtu.array("droplets", "UInt64"), u64::from_le_bytes);
         assert_eq!(vtu_droplets, Vec::from_iter(droplets.iter().map(|&d| d as u64)));
         let organs = le(vtu.array("organ", "Int64"), i64::from_le_bytes);
 
         if target == "plate" {
             assert!(organs.iter().all(|&o| o == -1));
+            assert!(vtu.names.is_empty(), "a plate has no organs to name");
             assert!(!out.join("film_plate.ply").exists(), "a PLY only for canopies");
             continue;
         }
-        // Each leaf is an organ of its own, numbered as in leaves.csv.
+        // Each leaf is an organ of its own, numbered as in leaves.csv, which the field data
+        // names in that order.
         assert_eq!(organs, [0, 0, 1, 1, 2, 2]);
+        let leaves = out.join("leaves.csv");
+        let leaves_rows = rows(&leaves);
+        let in_leaves_csv = |name: &str| -> Vec<String> {
+            leaves_rows.iter().map(|r| r[field(&leaves, name)].to_string()).collect()
+        };
+        assert_eq!(vtu.names("organ_names"), in_leaves_csv("organ"));
+        assert_eq!(vtu.names("organ_plants"), in_leaves_csv("plant"));
+        assert_eq!(vtu.names("organ_plants"), ["leaf0", "leaf1", "leaf2"]);
+
+        // The PLY: every value on each of a triangle's three vertices of its own.
         let ply = Ply::read(&out.join("film_leaves.ply"));
         let (vertices, faces) = (ply.element("vertex"), ply.element("face"));
-        assert_eq!(vertices.properties, ["double x", "double y", "double z"]);
-        let indices = "list uchar int vertex_indices";
-        let per_face = [indices, "uchar red", "uchar green", "uchar blue", "int organ"];
-        assert_eq!(faces.properties, per_face);
+        let per_vertex = [
+            "double x",
+            "double y",
+            "double z",
+            "float deposit_ul_per_cm2",
+            "float film_um",
+            "int organ",
+            "uchar red",
+            "uchar green",
+            "uchar blue",
+        ];
+        assert_eq!(vertices.properties, per_vertex);
+        assert_eq!(faces.properties, ["list uchar int vertex_indices"]);
         let (vertices, faces) = (&vertices.instances, &faces.instances);
         assert_eq!((vertices.len(), faces.len()), (3 * triangles, triangles));
+        let csv_deposit = csv_column("deposit_ul_per_cm2");
         for (k, face) in faces.iter().enumerate() {
             let v = (3 * k) as f64;
-            assert_eq!(face[..4], [3.0, v, v + 1.0, v + 2.0], "face {k}");
+            assert_eq!(face[..], [3.0, v, v + 1.0, v + 2.0], "face {k}");
             for (i, corner) in face[1..4].iter().enumerate() {
+                let vertex = &vertices[*corner as usize];
                 let at = 9 * k + 3 * i;
-                assert_eq!(vertices[*corner as usize], points[at..at + 3]);
+                assert_eq!(vertex[..3], points[at..at + 3]);
+                // The binary files' values as floats, the CSV's to its seven digits.
+                assert_eq!(vertex[3], deposit[k] as f32 as f64, "face {k}");
+                assert_eq!(vertex[4], vtu_film_um[k] as f32 as f64, "face {k}");
+                let float = f64::from(f32::EPSILON);
+                assert!((vertex[3] - csv_deposit[k]).abs() <= (PRINTED + float) * vertex[3]);
+                assert!((vertex[4] - film_um[k]).abs() <= (PRINTED + float) * vertex[4]);
+                assert_eq!(vertex[5], organs[k] as f64);
+                let grey = vertex[6..9] == [192.0; 3];
+                assert_eq!(grey, film_um[k] == 0.0, "face {k}: grey is no deposit");
             }
-            let grey = face[4..7] == [192.0; 3];
-            assert_eq!(grey, film_um[k] == 0.0, "face {k}: grey is no deposit");
-            assert_eq!(face[7], organs[k] as f64);
+            assert!(vertices[3 * k + 1][3..] == vertices[3 * k][3..], "one value per triangle");
         }
     }
 
@@ -442,77 +487,6 @@ fn films_read_back_from_their_binary_files_and_films_false_writes_none() {
             "{same}"
         );
     }
-}
-
-/// Little-endian values of N bytes each.
-fn le<const N: usize, T>(data: &[u8], from: fn([u8; N]) -> T) -> Vec<T> {
-    data.chunks_exact(N).map(|c| from(c.try_into().unwrap())).collect()
-}
-
-/// A VTK XML file with raw appended data (little-endian, UInt64 block headers), read as the
-/// VTK file formats document describes it: its XML header, then after `_` the blocks, each
-/// its length in bytes and its data, that each DataArray's offset points at.
-struct Vtu {
-    cells: usize,
-    /// Each array's name (the points' is "points"), type and data.
-    arrays: Vec<(String, String, Vec<u8>)>,
-}
-
-impl Vtu {
-    fn read(path: &Path) -> Self {
-        let bytes = std::fs::read(path).unwrap();
-        let tag = b"<AppendedData encoding=\"raw\">";
-        let at = bytes.windows(tag.len()).position(|w| w == tag).expect("raw appended data");
-        let header = std::str::from_utf8(&bytes[..at]).unwrap();
-        let file = attributes(header.split("<VTKFile").nth(1).unwrap());
-        assert_eq!(file["type"], "UnstructuredGrid");
-        assert_eq!(
-            (file["byte_order"].as_str(), file["header_type"].as_str()),
-            ("LittleEndian", "UInt64")
-        );
-        let underscore =
-            at + tag.len() + bytes[at + tag.len()..].iter().position(|&b| b == b'_').unwrap();
-        let data = &bytes[underscore + 1..];
-        let piece = attributes(header.split("<Piece").nth(1).unwrap());
-        let cells: usize = piece["NumberOfCells"].parse().unwrap();
-        assert_eq!(piece["NumberOfPoints"], (3 * cells).to_string());
-        let arrays = header
-            .split("<DataArray")
-            .skip(1)
-            .map(|a| {
-                let a = attributes(a.split("/>").next().unwrap());
-                assert_eq!(a["format"], "appended");
-                let offset: usize = a["offset"].parse().unwrap();
-                let length =
-                    u64::from_le_bytes(data[offset..offset + 8].try_into().unwrap()) as usize;
-                let block = data[offset + 8..offset + 8 + length].to_vec();
-                let name = a.get("Name").cloned().unwrap_or_else(|| "points".into());
-                (name, a["type"].clone(), block)
-            })
-            .collect();
-        Vtu { cells, arrays }
-    }
-
-    /// The data of the array `name`, whose type must be `ty`.
-    fn array(&self, name: &str, ty: &str) -> &[u8] {
-        let (_, t, data) =
-            self.arrays.iter().find(|a| a.0 == name).unwrap_or_else(|| panic!("no {name}"));
-        assert_eq!(t, ty, "{name}");
-        data
-    }
-}
-
-/// The attributes of an XML tag's text: `key="value"` pairs.
-fn attributes(tag: &str) -> std::collections::HashMap<String, String> {
-    let tag = tag.split('>').next().unwrap();
-    let mut pairs = std::collections::HashMap::new();
-    let mut rest = tag;
-    while let Some((key, after)) = rest.split_once("=\"") {
-        let (value, next) = after.split_once('"').unwrap();
-        pairs.insert(key.split_whitespace().last().unwrap().to_string(), value.to_string());
-        rest = next;
-    }
-    pairs
 }
 
 /// A binary little-endian PLY file, read as its format (Turk's) describes it: a header of
@@ -631,7 +605,8 @@ fn an_instanced_canopy_books_what_the_merged_one_does() {
     assert!((volume(&instanced) / volume(&merged) - 1.0).abs() < 1e-3);
     let ranks = |out: &Path| column(&out.join("ranks.csv"), "area_cm2");
     for (a, b) in ranks(&merged).iter().zip(ranks(&instanced)) {
-        assert!((a / b - 1.0).abs() < 1e-9, "rank area {a} against {b} cm2");
+        // The same areas, each printed to seven digits.
+        assert!((a / b - 1.0).abs() < 2.0 * PRINTED, "rank area {a} against {b} cm2");
     }
 
     // One film per model: each model triangle's film is the sum of its plants', and its
@@ -647,7 +622,8 @@ fn an_instanced_canopy_books_what_the_merged_one_does() {
     let deposited: f64 = per_plant.iter().map(|r| r.1).sum();
     let mut off = 0.0;
     for ((a, v), (sa, sv)) in per_model.iter().zip(&summed) {
-        assert!((a / sa - 1.0).abs() < 1e-9, "area {a} against {sa} m2");
+        // A printed area against a sum of printed areas.
+        assert!((a / sa - 1.0).abs() < 2.0 * PRINTED, "area {a} against {sa} m2");
         off += (v - sv).abs();
     }
     assert!(off <= 1e-3 * deposited, "{off:e} of {deposited:e} m3 on other model triangles");

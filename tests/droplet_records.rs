@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{dropcast, listing, scene_text, stderr, write};
+use common::{PRINTED, dropcast, listing, scene_text, stderr, write};
 use std::collections::BTreeMap;
 
 fn run(text: &str) -> (tempfile::TempDir, std::path::PathBuf) {
@@ -37,7 +37,8 @@ fn droplets_csv_lists_every_droplet_once_as_the_books_counted_it() {
         // 5 g/L of the droplet's own volume, in ng.
         let d_m = 1e-6 * number("birth_diameter_um");
         let own_ng = 5.0 * std::f64::consts::PI / 6.0 * d_m.powi(3) * 1e12;
-        assert!((number("nonvolatile_ng") / own_ng - 1.0).abs() < 1e-12, "row {i}");
+        // Both printed to seven digits, the diameter's cubed.
+        assert!((number("nonvolatile_ng") / own_ng - 1.0).abs() < 4.0 * PRINTED, "row {i}");
         if &row[col("fate")] == "deposited" {
             assert_eq!(&row[col("target")], "plate");
             assert!(row[col("triangle")].parse::<usize>().unwrap() < film_rows);
@@ -53,9 +54,9 @@ fn droplets_csv_lists_every_droplet_once_as_the_books_counted_it() {
         let booked = summary["fates"][key]["droplets"].as_u64().unwrap();
         assert_eq!(fates.get(fate).copied().unwrap_or(0), booked, "{fate}");
     }
-    // Summed in f64 from rows printed to 17 digits, against the exact books.
+    // Summed in f64 from rows printed to seven digits, against the exact books.
     let booked_ul = 1e9 * summary["fates"]["deposited"]["volume_m3"].as_f64().unwrap();
-    assert!((plate_ul / booked_ul - 1.0).abs() < 1e-12, "{plate_ul} vs {booked_ul}");
+    assert!((plate_ul / booked_ul - 1.0).abs() < PRINTED, "{plate_ul} vs {booked_ul}");
 }
 
 #[test]

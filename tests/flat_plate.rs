@@ -89,20 +89,23 @@ fn flat_plate_writes_every_output_balances_and_spreads_as_the_measured_fan() {
 
     let plate_m3 = f(&fates["deposited"]["targets"]["plate"]["volume_m3"]);
     let gutters = csv_column(&out.join("transverse.csv"), "volume_m3");
-    assert!((gutters.iter().sum::<f64>() / plate_m3 - 1.0).abs() < 1e-9);
+    // Rows printed to seven digits, against the exact books.
+    assert!((gutters.iter().sum::<f64>() / plate_m3 - 1.0).abs() < common::PRINTED);
     let fraction: f64 = csv_column(&out.join("transverse.csv"), "fraction").iter().sum();
-    assert!((fraction - 1.0).abs() < 1e-9);
+    assert!((fraction - 1.0).abs() < common::PRINTED);
     let header = std::fs::read_to_string(out.join("transverse.csv")).unwrap();
     assert!(header.starts_with("gutter_center_m,volume_m3,deposit_ul_per_cm2,fraction\n"));
     let film = csv_column(&out.join("film_plate.csv"), "volume_m3");
     assert_eq!(film.len(), 2 * 40 * 96);
-    assert!((film.iter().sum::<f64>() / plate_m3 - 1.0).abs() < 1e-9);
+    assert!((film.iter().sum::<f64>() / plate_m3 - 1.0).abs() < common::PRINTED);
     // Film thickness is volume over area: 1 uL/cm2 is a 10 um film.
     let (um, ul) = (
         csv_column(&out.join("film_plate.csv"), "film_um"),
         csv_column(&out.join("film_plate.csv"), "deposit_ul_per_cm2"),
     );
-    assert!(um.iter().zip(&ul).all(|(a, b)| (a - 10.0 * b).abs() <= 1e-9 * a.max(1e-30)));
+    // Each printed to seven digits.
+    let printed = 2.0 * common::PRINTED;
+    assert!(um.iter().zip(&ul).all(|(a, b)| (a - 10.0 * b).abs() <= printed * a.max(1e-30)));
     let vtu =
         String::from_utf8_lossy(&std::fs::read(out.join("film_plate.vtu")).unwrap()).into_owned();
     assert!(vtu.contains("NumberOfCells=\"7680\"") && vtu.contains("Name=\"film_um\""));
@@ -231,7 +234,7 @@ fn a_periodic_tile_under_one_nozzle_is_the_middle_of_an_endless_boom() {
     // Nothing leaves a tile sideways: every droplet lands on the plate that spans it.
     let s = summary(&tile_out);
     assert_eq!(f(&s["fates"]["left_domain"]["fraction"]), 0.0);
-    assert!((tiled.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+    assert!((tiled.iter().sum::<f64>() - 1.0).abs() < common::PRINTED);
     // The boom's middle catches a nozzle's worth: between seeds its total spreads by 1.3 %,
     // and the nozzles beyond the seven would add their far tails (0.5 %).
     let total: f64 = middle.iter().sum();

@@ -23,6 +23,8 @@ struct ModelMesh {
     mesh: Mesh,
     /// Each triangle's organ, numbered within the model.
     organ: Vec<u32>,
+    /// Each organ's name, in that numbering.
+    organ_names: Vec<std::sync::Arc<str>>,
     area_m2: Vec<f64>,
     front_up: Vec<bool>,
     /// Per organ: its triangles, area and lowest and highest z, in the model's frame.
@@ -95,7 +97,8 @@ impl Instances {
         let models: Vec<ModelMesh> = canopy
             .models
             .iter()
-            .map(|m| {
+            .zip(canopy.organ_names())
+            .map(|(m, organ_names)| {
                 let (mut vertices, mut indices) = (Vec::new(), Vec::new());
                 let (mut organ, mut organs) = (Vec::new(), Vec::new());
                 for (k, o) in m.organs.iter().enumerate() {
@@ -126,6 +129,7 @@ impl Instances {
                 let model = ModelMesh {
                     name: stem.map_or(m.name.clone(), |s| s.to_string_lossy().into_owned()),
                     organ,
+                    organ_names,
                     area_m2: normals.iter().map(|n| 0.5 * n.length()).collect(),
                     front_up: normals.iter().map(|n| n.z >= 0.0).collect(),
                     organs,
@@ -186,15 +190,13 @@ impl Instances {
     /// Every plant's organs, in the world's numbering of triangles, named as `canopy` (the
     /// one they were built from) names them.
     pub(super) fn organs<'c>(&'c self, canopy: &'c Canopy) -> impl Iterator<Item = Organ> + 'c {
-        let names = canopy.organ_names();
         self.plants.iter().zip(&canopy.plants).flat_map(move |(plant, placed)| {
             let name: std::sync::Arc<str> = placed.name.as_str().into();
             let model = &self.models[plant.model as usize];
             let first = plant.first_triangle;
-            let names = names[plant.model as usize].clone();
-            model.organs.iter().zip(names).map(move |((range, _, _), organ)| Organ {
+            model.organs.iter().zip(&model.organ_names).map(move |((range, _, _), organ)| Organ {
                 plant: name.clone(),
-                name: organ,
+                name: organ.clone(),
                 triangles: first + range.start..first + range.end,
             })
         })
@@ -283,7 +285,7 @@ impl Instances {
     }
 
     /// Per model: its name, its triangles in its own frame, each one's organ (numbered within
-    /// the model), area and film book (counted from the canopy's first), and the summed
+    /// the model) and the organs' names, area and film book (counted from the canopy's first), and the summed
     /// square of its plants' scales (the model triangle's area over all its plants is its
     /// own times that).
     pub(super) fn model_films(&self) -> Vec<ModelFilm> {
@@ -296,6 +298,7 @@ impl Instances {
                     .map(|t| model.mesh.triangle(t))
                     .collect(),
                 organ: model.organ.clone(),
+                organ_names: model.organ_names.clone(),
                 area_m2: model.area_m2.clone(),
                 first_film: model.first_film,
                 plants_scale2: self
@@ -373,6 +376,7 @@ pub struct ModelFilm {
     pub name: String,
     pub triangles: Vec<[Vec3; 3]>,
     pub organ: Vec<u32>,
+    pub organ_names: Vec<std::sync::Arc<str>>,
     pub area_m2: Vec<f64>,
     pub first_film: u32,
     pub plants_scale2: f64,

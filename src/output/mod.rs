@@ -2,6 +2,7 @@
 //! replaced whole after it (`folder.rs`).
 
 mod colour;
+mod decimal;
 mod fit_report;
 mod folder;
 mod obj;
@@ -13,6 +14,7 @@ mod side_view;
 mod study_report;
 mod sweep_report;
 mod top_view;
+mod vti;
 mod vtu;
 
 pub use folder::{ClaimError, MARKER, OutputFolder, claim_file, write_file};
@@ -293,7 +295,7 @@ impl<'a> Table<'a> {
 
 fn csv_rows<T: Serialize>(out: &mut dyn Write, rows: &[T]) -> csv::Result<()> {
     let mut w = csv::Writer::from_writer(out);
-    rows.iter().try_for_each(|row| w.serialize(row))?;
+    rows.iter().try_for_each(|row| w.serialize(decimal::Carried(row)))?;
     Ok(w.flush()?)
 }
 
@@ -345,11 +347,12 @@ pub fn tables(report: &Report) -> Vec<Table<'_>> {
     tables
 }
 
-/// One JSON object per row, one per line.
+/// One JSON object per row, one per line, its numbers as a table's.
 fn write_json_lines<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), OutputError> {
     write_buffered(path, |w| {
         rows.iter().try_for_each(|row| {
-            serde_json::to_writer(&mut *w, row).map_err(std::io::Error::other)?;
+            serde_json::to_writer(&mut *w, &decimal::Carried(row))
+                .map_err(std::io::Error::other)?;
             w.write_all(b"\n")
         })
     })
@@ -386,7 +389,8 @@ fn write_drift(
     plots::drift(&path, &curves, &title).map_err(|e| fail(&path, e))
 }
 
-/// ground_top.svg: the ground's deposit map.
+/// ground_top.svg: the ground's deposit map; its whole cells as rasters, ground.asc (with
+/// ground.prj when the scene names the map's CRS) and ground.vti.
 fn write_ground(
     dir: &Path,
     report: &Report,
@@ -398,9 +402,52 @@ fn write_ground(
     let path = dir.join("ground_top.svg");
     let title = format!("Deposit on the ground of {}", report.summary.scene);
     top_view::write_svg(&path, &ground.triangles, &deposit, &scale, &title)
-        .map(|_| ())
-        .map_err(|e| fail(&path, e))
+        .map_err(|e| fail(&path, e))?;
+    let Some(raster) = &ground.raster else { return Ok(()) };
+    write_buffered(&dir.join("ground.asc"), |w| write_asc(w, ground, raster))?;
+    if let Some(wkt) = &raster.crs_wkt {
+        let path = dir.join("ground.prj");
+        std::fs::write(&path, wkt).map_err(|e| fail(&path, e))?;
+    }
+    let [nx, ny] = raster.cells;
+    let whole: Vec<&crate::report::GroundCell> =
+        (0..ny).flat_map(|j| (0..nx).map(move |i| &ground.cells[raster.cell(i, j)])).collect();
+    let deposit: Vec<f64> = whole.iter().map(|c| c.deposit_ul_per_cm2).collect();
+    let se: Vec<f64> = whole.iter().map(|c| c.deposit_se_ul_per_cm2).collect();
+    let droplets: Vec<u64> = whole.iter().map(|c| c.droplets).collect();
+    let fields = [
+        ("deposit_ul_per_cm2", vtu::Values::Float64(&deposit)),
+        ("deposit_se_ul_per_cm2", vtu::Values::Float64(&se)),
+        ("droplets", vtu::Values::UInt64(&droplets)),
+    ];
+    write_buffered(&dir.join("ground.vti"), |w| {
+        vti::write(w, raster.cells, raster.cell_m, raster.min_m, &fields)
+    })
 }
+
+/// ground.asc: ESRI's ASCII grid of the deposit, uL/cm2, rows from north (the largest Y)
+/// to south, its lower-left corner in map coordinates. Every cell written was collected:
+/// NODATA_value is there for readers that expect it.
+fn write_asc(
+    out: &mut impl Write,
+    ground: &crate::report::GroundDeposit,
+    raster: &crate::report::GroundRaster,
+) -> std::io::Result<()> {
+    let [nx, ny] = raster.cells;
+    let [x, y] = raster.map_min_m;
+    writeln!(out, "ncols {nx}\nnrows {ny}\nxllcorner {x}\nyllcorner {y}")?;
+    writeln!(out, "cellsize {}\nNODATA_value {ASC_NODATA}", raster.cell_m)?;
+    for j in (0..ny).rev() {
+        let row: Vec<String> = (0..nx)
+            .map(|i| decimal::text(ground.cells[raster.cell(i, j)].deposit_ul_per_cm2))
+            .collect();
+        writeln!(out, "{}", row.join(" "))?;
+    }
+    Ok(())
+}
+
+/// ground.asc's NODATA_value, which no deposit can be.
+const ASC_NODATA: f64 = -9999.0;
 
 /// leaves.json, a PLY per canopy coloured by deposit (with film files), and the top view.
 fn write_canopy(dir: &Path, report: &Report) -> Result<(), OutputError> {
@@ -410,10 +457,17 @@ fn write_canopy(dir: &Path, report: &Report) -> Result<(), OutputError> {
 
     for film in canopies() {
         let Some(tables) = &film.tables else { continue };
-        let colours: Vec<[u8; 3]> =
-            film.deposit_ul_per_cm2.iter().map(|&d| scale.colour(d)).collect();
+        let faces: Vec<ply::Face> = (film.deposit_ul_per_cm2.iter().zip(&tables.rows))
+            .zip(&tables.organ)
+            .map(|((&deposit_ul_per_cm2, row), &organ)| ply::Face {
+                colour: scale.colour(deposit_ul_per_cm2),
+                deposit_ul_per_cm2,
+                film_um: row.film_um,
+                organ,
+            })
+            .collect();
         let path = dir.join(format!("film_{}.ply", film.target));
-        write_buffered(&path, |w| ply::write(w, &film.triangles, &colours, &tables.organ))?;
+        write_buffered(&path, |w| ply::write(w, &film.triangles, &faces))?;
     }
 
     let placed = || report.films.iter().filter(|f| f.in_world);
@@ -473,8 +527,17 @@ fn write_film(dir: &Path, film: &Film, tables: &FilmTables) -> Result<(), Output
         ("droplets", vtu::Values::UInt64(&droplets)),
         ("organ", vtu::Values::Int64(&tables.organ)),
     ];
+    // ParaView shows field data beside the cells: what each `organ` number is.
+    let names = |of: fn(&crate::report::OrganName) -> &str| tables.organ_names.iter().map(of);
+    let lists = match tables.organ_names.is_empty() {
+        true => Vec::new(),
+        false => vec![
+            vtu::Names { name: "organ_names", names: names(|o| &o.organ).collect() },
+            vtu::Names { name: "organ_plants", names: names(|o| &o.plant).collect() },
+        ],
+    };
     let path = dir.join(format!("film_{name}.vtu"));
-    write_buffered(&path, |w| vtu::write(w, &film.triangles, &fields))
+    write_buffered(&path, |w| vtu::write(w, &film.triangles, &fields, &lists))
 }
 
 /// Writes `path` through a buffer.

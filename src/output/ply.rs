@@ -1,43 +1,55 @@
-//! Binary PLY (little-endian) with per-face colour and organ id, which Blender and MeshLab
-//! open.
+//! Binary PLY (little-endian) of a canopy's film, which Blender, MeshLab and CloudCompare
+//! open. Everything is per vertex, each triangle with three of its own: MeshLab keeps only
+//! the vertex and face properties it knows, and CloudCompare reads per-vertex colours and
+//! takes per-vertex scalar properties as scalar fields, but ignores what faces carry.
 
 use crate::Vec3;
 use std::io::Write;
 
-/// Triangles that share no vertices, each with its colour and organ.
-pub fn write(
-    out: &mut impl Write,
-    triangles: &[[Vec3; 3]],
-    colours: &[[u8; 3]],
-    organs: &[i64],
-) -> std::io::Result<()> {
+/// One triangle's values, which its three vertices carry.
+pub struct Face {
+    pub colour: [u8; 3],
+    pub deposit_ul_per_cm2: f64,
+    pub film_um: f64,
+    /// -1 outside organs.
+    pub organ: i64,
+}
+
+/// Triangles that share no vertices, each with its values.
+pub fn write(out: &mut impl Write, triangles: &[[Vec3; 3]], faces: &[Face]) -> std::io::Result<()> {
     let n = triangles.len();
     // PLY's int is 32 bits: the vertex indices, and the organs (fewer than the triangles).
     let vertices = i32::try_from(3 * n)
         .map_err(|_| std::io::Error::other(format!("{n} triangles: too many for PLY")))?;
     writeln!(
         out,
-        "ply\nformat binary_little_endian 1.0\ncomment dropcast deposit, colour by deposit_ul_per_cm2"
+        "ply\nformat binary_little_endian 1.0\ncomment dropcast deposit, colour by deposit_ul_per_cm2; organ numbered as in leaves.csv, -1 outside organs"
     )?;
     writeln!(
         out,
         "element vertex {vertices}\nproperty double x\nproperty double y\nproperty double z"
     )?;
-    writeln!(out, "element face {n}\nproperty list uchar int vertex_indices")?;
     writeln!(
         out,
-        "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty int organ\nend_header"
+        "property float deposit_ul_per_cm2\nproperty float film_um\nproperty int organ\nproperty uchar red\nproperty uchar green\nproperty uchar blue"
     )?;
-    for x in triangles.iter().flatten().flat_map(|p| [p.x, p.y, p.z]) {
-        out.write_all(&x.to_le_bytes())?;
+    writeln!(out, "element face {n}\nproperty list uchar int vertex_indices\nend_header")?;
+    for (corners, face) in triangles.iter().zip(faces) {
+        for p in corners {
+            for x in [p.x, p.y, p.z] {
+                out.write_all(&x.to_le_bytes())?;
+            }
+            out.write_all(&(face.deposit_ul_per_cm2 as f32).to_le_bytes())?;
+            out.write_all(&(face.film_um as f32).to_le_bytes())?;
+            out.write_all(&(face.organ as i32).to_le_bytes())?;
+            out.write_all(&face.colour)?;
+        }
     }
-    for ((v, c), &organ) in (0..vertices).step_by(3).zip(colours).zip(organs) {
+    for v in (0..vertices).step_by(3) {
         out.write_all(&[3])?;
         for i in v..v + 3 {
             out.write_all(&i.to_le_bytes())?;
         }
-        out.write_all(c)?;
-        out.write_all(&(organ as i32).to_le_bytes())?;
     }
     Ok(())
 }

@@ -2,6 +2,7 @@
 //! sweep_drift.csv and sweep_drift.svg (each case's drift curve), and one figure per factor
 //! with numeric values, sweep_<key>.svg.
 
+use super::decimal::text;
 use super::plots::{PALETTE, legend};
 use super::{OutputError, fail};
 use crate::sweep::{Factor, SweepCase};
@@ -93,7 +94,7 @@ fn cases_table(
         .map(String::from),
     );
     w.write_record(&header)?;
-    let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+    let opt = |v: Option<f64>| v.map_or(String::new(), text);
     for (i, c) in cases.iter().enumerate() {
         let mut row = vec![(i + 1).to_string()];
         for f in factors {
@@ -121,7 +122,7 @@ fn cases_table(
                 f.evaporated_percent,
                 f.mean_steps_per_droplet,
             ]
-            .map(|v| v.to_string()),
+            .map(text),
         );
         w.write_record(&row)?;
     }
@@ -134,8 +135,9 @@ fn drift_table(w: &mut csv::Writer<Vec<u8>>, cases: &[SweepCase]) -> Result<(), 
     for (i, c) in cases.iter().enumerate() {
         for r in c.drift.iter().flat_map(|d| &d.rows) {
             w.write_record(
-                [(i + 1) as f64, r.distance_m, r.deposit_percent_of_dose, r.ci_low, r.ci_high]
-                    .map(|v| v.to_string()),
+                [(i + 1).to_string()].into_iter().chain(
+                    [r.distance_m, r.deposit_percent_of_dose, r.ci_low, r.ci_high].map(text),
+                ),
             )?;
         }
     }

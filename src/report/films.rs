@@ -5,6 +5,7 @@ use crate::Vec3;
 use crate::geometry::{ModelFilm, World};
 use crate::spray::{Books, TriangleDeposit};
 use serde::Serialize;
+use std::sync::Arc;
 
 /// A row of film_<target>.csv: one triangle.
 #[derive(Clone, Debug, Serialize)]
@@ -70,6 +71,15 @@ pub struct FilmTables {
     /// Each triangle's organ, numbered within the target in the order of leaves.csv (within
     /// the model, for a model's film); -1 outside organs (plates).
     pub organ: Vec<i64>,
+    /// What each organ number names: its plant and its name, as leaves.csv has them; for a
+    /// model's film, the model's name and its organ's.
+    pub organ_names: Vec<OrganName>,
+}
+
+#[derive(Clone, Debug)]
+pub struct OrganName {
+    pub plant: Arc<str>,
+    pub organ: Arc<str>,
 }
 
 /// Every target's film; without film files, only a canopy's top view needs them.
@@ -78,11 +88,12 @@ pub(super) fn films(world: &World, books: &Books, tables: bool) -> Vec<Film> {
         return Vec::new();
     }
     let mut organ = vec![-1i64; world.film_count()];
-    let mut next = vec![0i64; world.names().len()];
+    let mut names = vec![Vec::new(); world.names().len()];
     for o in world.organs().iter().filter(|o| !o.shares_films) {
-        let id = &mut next[o.target as usize];
-        organ[o.organ.triangles.start as usize..o.organ.triangles.end as usize].fill(*id);
-        *id += 1;
+        let target = &mut names[o.target as usize];
+        let id = target.len() as i64;
+        organ[o.organ.triangles.start as usize..o.organ.triangles.end as usize].fill(id);
+        target.push(OrganName { plant: o.organ.plant.clone(), organ: o.organ.name.clone() });
     }
     let mut films = Vec::new();
     for (t, name) in world.names().iter().enumerate() {
@@ -107,10 +118,11 @@ pub(super) fn films(world: &World, books: &Books, tables: bool) -> Vec<Film> {
                     })
                     .collect(),
                 organ: organ[range.start as usize..range.end as usize].to_vec(),
+                organ_names: names[t].clone(),
             });
             Film {
                 target: name.clone(),
-                canopy: next[t] > 0,
+                canopy: !names[t].is_empty(),
                 in_world: true,
                 triangles,
                 deposit_ul_per_cm2,
@@ -137,6 +149,9 @@ fn model_film(target: &str, m: ModelFilm, first_film: u32, books: &Books, tables
             .map(|(i, corners)| FilmRow::of(i as u32, corners, area(i), book(i)))
             .collect(),
         organ: m.organ.iter().map(|&o| o as i64).collect(),
+        organ_names: (m.organ_names.iter())
+            .map(|organ| OrganName { plant: m.name.as_str().into(), organ: organ.clone() })
+            .collect(),
     });
     Film {
         target: format!("{target}.{}", m.name),

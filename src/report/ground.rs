@@ -1,8 +1,10 @@
-//! The ground's deposit map (ground.csv, the ground's top view) and its coefficients of
-//! variation, the boom-quality measures: across the travel (along Y) and along it (along X).
+//! The ground's deposit map (ground.csv, the ground's top view, its whole cells as a raster
+//! for ground.asc and ground.vti) and its coefficients of variation, the boom-quality
+//! measures: across the travel (along Y) and along it (along X).
 
 use super::film;
 use crate::Vec3;
+use crate::scene::MapReference;
 use crate::spray::GroundBook;
 use serde::Serialize;
 
@@ -51,13 +53,54 @@ pub struct GroundDeposit {
     pub cells: Vec<GroundCell>,
     /// Two triangles per cell, in the order of `cells`.
     pub triangles: Vec<[Vec3; 3]>,
+    /// The whole cells, when there is one.
+    pub raster: Option<GroundRaster>,
 }
 
+/// The map's whole cells as a raster of square cells (ground.asc, ground.vti): a last column
+/// or row that the domain cuts is left out, as a raster's cells are all one size.
+#[derive(Clone, Debug)]
+pub struct GroundRaster {
+    /// Whole cells along X and along Y.
+    pub cells: [usize; 2],
+    /// Cells per row of [`GroundDeposit::cells`], the cut one included.
+    pub row_cells: usize,
+    pub cell_m: f64,
+    /// The lower corner of the first cell: in the scene, the ground's height with it.
+    pub min_m: [f64; 3],
+    /// The same corner in map coordinates (easting, northing), m.
+    pub map_min_m: [f64; 2],
+    pub crs_wkt: Option<String>,
+}
+
+impl GroundRaster {
+    /// The index in [`GroundDeposit::cells`] of the raster's cell `i` along X, `j` along Y.
+    pub fn cell(&self, i: usize, j: usize) -> usize {
+        j * self.row_cells + i
+    }
+}
+
+/// A cell is whole when the domain leaves it its size, to a billionth (a domain of a whole
+/// number of cells sums their widths with rounding).
+const WHOLE: f64 = 1.0 - 1e-9;
+
 impl GroundDeposit {
-    pub fn of(book: &GroundBook, ground_z_m: f64) -> Self {
+    pub fn of(book: &GroundBook, ground_z_m: f64, reference: &MapReference) -> Self {
         let m = &book.map;
         let [nx, ny] = m.cells;
         let edge = |axis: usize, i: usize| (m.min_m[axis] + i as f64 * m.cell_m).min(m.max_m[axis]);
+        let whole = |axis: usize| {
+            let n = m.cells[axis];
+            n - usize::from(edge(axis, n) - edge(axis, n - 1) < WHOLE * m.cell_m)
+        };
+        let raster = (whole(0) > 0 && whole(1) > 0).then(|| GroundRaster {
+            cells: [whole(0), whole(1)],
+            row_cells: nx,
+            cell_m: m.cell_m,
+            min_m: [m.min_m[0], m.min_m[1], ground_z_m],
+            map_min_m: [0, 1].map(|axis| reference.origin_m[axis] + m.min_m[axis]),
+            crs_wkt: reference.crs_wkt.clone(),
+        });
         let (mut cells, mut triangles) = (Vec::with_capacity(nx * ny), Vec::new());
         for j in 0..ny {
             for i in 0..nx {
@@ -112,7 +155,7 @@ impl GroundDeposit {
             longitudinal_cv_noise_percent: noise_cv_percent(&by_column, m_all),
             median_cell_se_percent: median_relative_se_percent(by_row.iter().flatten().copied()),
         };
-        Self { figures, cells, triangles }
+        Self { figures, cells, triangles, raster }
     }
 }
 

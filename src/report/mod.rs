@@ -21,8 +21,8 @@ pub use drift::{
     reduction as drift_reduction,
 };
 pub use droplets::DropletRow;
-pub use films::{Film, FilmRow, FilmTables};
-pub use ground::{GroundCell, GroundDeposit, GroundFigures};
+pub use films::{Film, FilmRow, FilmTables, OrganName};
+pub use ground::{GroundCell, GroundDeposit, GroundFigures, GroundRaster};
 pub use impacts::{BounceLine, ImpactFigures, RegimeMap, TargetImpacts};
 pub use leaves::{
     CanopyFigures, OrganRow, Organs, PlantFigures, RankRow, organ_volumes_ul, organs,
@@ -302,7 +302,8 @@ pub fn report(scene: &Scene, world: &World, books: &Books, timing: Timing) -> Re
         .collect();
 
     let transverse = books.transverse.as_ref().map(|t| TransverseProfile::of(t, scene));
-    let ground = books.ground_map.as_ref().map(|g| GroundDeposit::of(g, scene.ground_z_m()));
+    let ground = (books.ground_map.as_ref())
+        .map(|g| GroundDeposit::of(g, scene.ground_z_m(), &scene.map_reference));
     let leaves::Organs { rows: organs, ranks, plants } = leaves::organs(world, books);
     let canopy = leaves::canopy_figures(scene, world, books, plants, organs.len());
     let drift = drift::curve(scene, books);

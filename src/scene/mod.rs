@@ -99,6 +99,8 @@ pub struct Scene {
     pub(crate) deposition: Option<Deposition>,
     /// The grid that collects the ground's deposit, if the scene asks for one.
     pub(crate) ground_map: Option<GroundMap>,
+    /// Where the ground map lies on a map (ground.asc, ground.prj).
+    pub(crate) map_reference: MapReference,
     /// The drift trial the scene lays out, if it has a `[field]`.
     pub(crate) field: Option<Field>,
     /// Every file the scene was read from: the scene file, nozzle files and OBJ models.
@@ -285,6 +287,17 @@ pub struct GroundMap {
 
 impl GroundMap {
     pub const MAX_CELLS: usize = 1_000_000;
+}
+
+/// Where the scene lies on a map: the map coordinates of its origin (`[ground]
+/// origin_easting_m`, `origin_northing_m`) and the map's coordinate reference system as
+/// well-known text (`crs_wkt`), for ground.asc and ground.prj. Kept beside the map, not in
+/// it: the books never need it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MapReference {
+    /// Easting and northing of the scene's x = 0, y = 0, m.
+    pub origin_m: [f64; 2],
+    pub crs_wkt: Option<String>,
 }
 
 /// Each region's deposition over time (deposition.csv): every target, the ground, and the

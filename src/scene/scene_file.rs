@@ -10,7 +10,7 @@ use super::field_file::{self, FieldFile};
 use super::impacts_file::{self, ImpactsFile};
 use super::nozzle_file::{check_held, diameter_range, l_min_to_m3_s, read_nozzle_file, read_text};
 use super::{Accuracy, Collision};
-use super::{Deposition, GroundMap, GroundRegion, Scene, SceneError, Transverse};
+use super::{Deposition, GroundMap, GroundRegion, MapReference, Scene, SceneError, Transverse};
 use crate::Vec3;
 use crate::geometry::{Aabb, Placement, Target, TargetShape};
 use crate::nozzle::{FamilyKind, Measure, Nozzle, NozzleModel, Origin, Parametric};
@@ -142,6 +142,13 @@ struct GroundFile {
     cv_min_m: Option<[f64; 2]>,
     #[serde(default, deserialize_with = "some_exactly")]
     cv_max_m: Option<[f64; 2]>,
+    /// The map's coordinate reference system as well-known text, written verbatim into
+    /// ground.prj beside ground.asc.
+    crs_wkt: Option<String>,
+    /// The map coordinates of the scene's origin (default 0), which ground.asc's corner is
+    /// given in.
+    origin_easting_m: Option<f64>,
+    origin_northing_m: Option<f64>,
 }
 
 /// A nozzle as the file has it: in `[[nozzles]]`, or as a field's boom nozzle, whose place
@@ -465,9 +472,9 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
         Some(z) => Some(c.within("ground.z_m", z, domain.min.z, domain.max.z)?),
         None => None,
     };
-    let ground_map = match &file.ground {
-        Some(g) => ground_map(&c, g, &domain)?,
-        None => None,
+    let (ground_map, map_reference) = match &file.ground {
+        Some(g) => (ground_map(&c, g, &domain)?, map_reference(&c, g)?),
+        None => (None, MapReference::default()),
     };
 
     // A field's boom is its scene's one body and carries every nozzle.
@@ -683,6 +690,7 @@ pub(super) fn read_scene_text(path: &Path, text: &str) -> Result<Scene, SceneErr
         write_films: file.outputs.films,
         deposition,
         ground_map,
+        map_reference,
         field,
         inputs,
         jets,
@@ -943,6 +951,79 @@ fn ground_map(c: &Check, g: &GroundFile, domain: &Aabb) -> Result<Option<GroundM
         cv_min_m,
         cv_max_m,
     }))
+}
+
+/// Map coordinates beyond any projected coordinate reference system's on Earth (UTM's
+/// northings reach 1e7 m, Web Mercator's 2e7 m).
+const MAX_MAP_COORDINATE_M: f64 = 1e8;
+
+/// Where the ground map lies on a map: only a map that is written (`cell_mm`) has a place.
+fn map_reference(c: &Check, g: &GroundFile) -> Result<MapReference, SceneError> {
+    let keys = [
+        ("ground.crs_wkt", g.crs_wkt.is_some()),
+        ("ground.origin_easting_m", g.origin_easting_m.is_some()),
+        ("ground.origin_northing_m", g.origin_northing_m.is_some()),
+    ];
+    if let (None, Some((key, _))) = (g.cell_mm, keys.iter().find(|(_, set)| *set)) {
+        return Err(c.invalid(*key, "places the ground map on a map: it needs ground.cell_mm"));
+    }
+    let coordinate = |key: &str, v: Option<f64>| match v {
+        Some(v) => c.within(key, v, -MAX_MAP_COORDINATE_M, MAX_MAP_COORDINATE_M),
+        None => Ok(0.0),
+    };
+    let origin_m = [
+        coordinate("ground.origin_easting_m", g.origin_easting_m)?,
+        coordinate("ground.origin_northing_m", g.origin_northing_m)?,
+    ];
+    let crs_wkt = match &g.crs_wkt {
+        Some(text) => {
+            if let Some(problem) = wkt_problem(text) {
+                return Err(c.invalid(
+                    "ground.crs_wkt",
+                    format!("is not well-known text of a coordinate reference system (PROJCS[...], PROJCRS[...]): {problem}"),
+                ));
+            }
+            Some(text.clone())
+        }
+        None => None,
+    };
+    Ok(MapReference { origin_m, crs_wkt })
+}
+
+/// What makes `text` no WKT: a keyword opening brackets that close at its end, quotes
+/// closed, no control characters but line breaks and tabs. The CRS itself is for GIS to read.
+fn wkt_problem(text: &str) -> Option<String> {
+    let text = text.trim();
+    let keyword = text.find(['[', '(']).map_or(text, |open| &text[..open]);
+    if keyword.is_empty() || !keyword.chars().all(|c| c.is_ascii_uppercase() || c == '_') {
+        return Some("it must start with a keyword in capitals and a bracket".into());
+    }
+    if let Some(c) = text.chars().find(|c| c.is_control() && !matches!(c, '\n' | '\r' | '\t')) {
+        return Some(format!("it holds the control character {c:?}"));
+    }
+    let (mut depth, mut quoted) = (0usize, false);
+    for (at, ch) in text.char_indices() {
+        match ch {
+            // WKT doubles a quote inside a quoted string: two toggles.
+            '"' => quoted = !quoted,
+            '[' | '(' if !quoted => depth += 1,
+            ']' | ')' if !quoted => {
+                depth = match depth.checked_sub(1) {
+                    Some(d) => d,
+                    None => return Some(format!("a bracket at character {at} closes nothing")),
+                };
+                if depth == 0 && at + 1 < text.len() {
+                    return Some(format!("text follows its closing bracket at character {at}"));
+                }
+            }
+            _ => {}
+        }
+    }
+    match (quoted, depth) {
+        (true, _) => Some("a quoted name is not closed".into()),
+        (false, 0) => None,
+        (false, d) => Some(format!("{d} brackets are not closed")),
+    }
 }
 
 /// Names become file names (`film_<name>.csv`): letters, digits, `-`, `_` and `.`, not

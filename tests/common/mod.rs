@@ -11,6 +11,12 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+/// How far, relatively, a number a table prints may lie from the value it stands for: tables
+/// print seven significant digits (src/output/decimal.rs), within half a unit of the
+/// seventh, 5e-7 of the value; a sum of such numbers of one sign lies as near its value.
+/// The 1 % over it is room for the sum's own f64 rounding.
+pub const PRINTED: f64 = 5.05e-7;
+
 /// Runs `f` on a pool of `threads` threads.
 pub fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
     rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(f)
@@ -162,4 +168,110 @@ kind = "canopy"
 name = "{name}"
 {entries}"#
     )
+}
+
+/// Little-endian values of N bytes each.
+pub fn le<const N: usize, T>(data: &[u8], from: fn([u8; N]) -> T) -> Vec<T> {
+    data.chunks_exact(N).map(|c| from(c.try_into().unwrap())).collect()
+}
+
+/// A VTK XML file with raw appended data (little-endian, UInt64 block headers), read as the
+/// VTK file formats document describes it: its XML header, then after `_` the blocks, each
+/// its length in bytes and its data, that each DataArray's offset points at.
+pub struct VtkFile {
+    /// The XML before the appended data.
+    header: String,
+    /// Each array's name (an unnamed one's is "points"), type and data.
+    arrays: Vec<(String, String, Vec<u8>)>,
+    /// The field data's string arrays (ASCII: each name's bytes as char codes, each name
+    /// ended by a 0), by name.
+    pub names: Vec<(String, Vec<String>)>,
+}
+
+impl VtkFile {
+    /// The file at `path`, whose data set must be of `kind` (`UnstructuredGrid`).
+    pub fn read(path: &Path, kind: &str) -> Self {
+        let bytes = std::fs::read(path).unwrap();
+        let tag = b"<AppendedData encoding=\"raw\">";
+        let at = bytes.windows(tag.len()).position(|w| w == tag).expect("raw appended data");
+        let header = std::str::from_utf8(&bytes[..at]).unwrap().to_string();
+        let file = attributes(header.split("<VTKFile").nth(1).unwrap());
+        assert_eq!(file["type"], kind);
+        assert_eq!(
+            (file["byte_order"].as_str(), file["header_type"].as_str()),
+            ("LittleEndian", "UInt64")
+        );
+        assert!(header.contains(&format!("<{kind}")) && bytes.ends_with(b"</VTKFile>\n"));
+        let underscore =
+            at + tag.len() + bytes[at + tag.len()..].iter().position(|&b| b == b'_').unwrap();
+        let data = &bytes[underscore + 1..];
+        let arrays = header
+            .split("<DataArray")
+            .skip(1)
+            .map(|a| {
+                let a = attributes(a.split("/>").next().unwrap());
+                assert_eq!(a["format"], "appended");
+                let offset: usize = a["offset"].parse().unwrap();
+                let length =
+                    u64::from_le_bytes(data[offset..offset + 8].try_into().unwrap()) as usize;
+                let block = data[offset + 8..offset + 8 + length].to_vec();
+                let name = a.get("Name").cloned().unwrap_or_else(|| "points".into());
+                (name, a["type"].clone(), block)
+            })
+            .collect();
+        let names = header
+            .split("<Array ")
+            .skip(1)
+            .map(|a| {
+                let attributes = attributes(a);
+                let kind = (attributes["type"].as_str(), attributes["format"].as_str());
+                assert_eq!(kind, ("String", "ascii"));
+                let text = a.split_once('>').unwrap().1.split("</Array>").next().unwrap();
+                let codes: Vec<u8> =
+                    text.split_whitespace().map(|c| c.parse::<i8>().unwrap() as u8).collect();
+                let mut names: Vec<String> = codes
+                    .split(|&c| c == 0)
+                    .map(|n| String::from_utf8(n.to_vec()).unwrap())
+                    .collect();
+                assert_eq!(names.pop().as_deref(), Some(""), "every name ends with a 0");
+                assert_eq!(names.len().to_string(), attributes["NumberOfTuples"]);
+                (attributes["Name"].clone(), names)
+            })
+            .collect();
+        VtkFile { header, arrays, names }
+    }
+
+    /// The attributes of the header's first tag `name` (`Piece`).
+    pub fn tag(&self, name: &str) -> std::collections::HashMap<String, String> {
+        let open = format!("<{name} ");
+        attributes(self.header.split(&open).nth(1).unwrap_or_else(|| panic!("no {name}")))
+    }
+
+    /// The data of the array `name`, whose type must be `ty`.
+    pub fn array(&self, name: &str, ty: &str) -> &[u8] {
+        let (_, t, data) =
+            self.arrays.iter().find(|a| a.0 == name).unwrap_or_else(|| panic!("no {name}"));
+        assert_eq!(t, ty, "{name}");
+        data
+    }
+
+    /// The field data's list of names `name`.
+    pub fn names(&self, name: &str) -> &[String] {
+        let (_, names) =
+            self.names.iter().find(|n| n.0 == name).unwrap_or_else(|| panic!("no {name}"));
+        names
+    }
+}
+
+/// The attributes of an XML tag's text: `key="value"` pairs.
+fn attributes(tag: &str) -> std::collections::HashMap<String, String> {
+    let tag = tag.split('>').next().unwrap();
+    let mut pairs = std::collections::HashMap::new();
+    let mut rest = tag;
+    while let Some((key, after)) = rest.split_once("=\"") {
+        let (value, next) = after.split_once('"').unwrap();
+        pairs.insert(key.split_whitespace().last().unwrap().to_string(), value.to_string());
+        rest = next;
+    }
+    pairs
 }
