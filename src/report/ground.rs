@@ -211,7 +211,43 @@ pub fn cv_percent(values: &[f64]) -> Option<f64> {
 
 #[cfg(test)]
 mod tests {
-    use super::cv_percent;
+    use super::{GroundDeposit, cv_percent};
+    use crate::scene::{GroundMap, MapReference};
+    use crate::spray::GroundBook;
+
+    /// The raster of a map of `cell_m` cells over [lo, hi] on both axes.
+    fn raster_of(lo: f64, hi: f64, cell_m: f64) -> Option<super::GroundRaster> {
+        let n = (((hi - lo) / cell_m).ceil() as usize).max(1);
+        let map = GroundMap {
+            min_m: [lo; 2],
+            max_m: [hi; 2],
+            cell_m,
+            cells: [n; 2],
+            cv_min_m: [lo; 2],
+            cv_max_m: [hi; 2],
+        };
+        let book = GroundBook {
+            cells: vec![Default::default(); n * n],
+            squares: vec![Default::default(); n * n],
+            map,
+        };
+        let reference = MapReference { origin_m: [500_000.0, 0.5], crs_wkt: None };
+        GroundDeposit::of(&book, 0.0, &reference).raster
+    }
+
+    #[test]
+    fn the_raster_leaves_out_cells_the_domain_cuts_but_not_those_rounding_shaves() {
+        // 0.6 m / 0.1 m is 5.999999999999999 in floats, and its last edge lands a rounding
+        // off: six whole cells.
+        let r = raster_of(-0.3, 0.3, 0.1).unwrap();
+        assert_eq!((r.cells, r.row_cells), ([6, 6], 6));
+        assert_eq!(r.map_min_m, [499_999.7, 0.2]);
+        // 2 m in 60 mm cells: 33 whole and one of 20 mm, left out.
+        let r = raster_of(-1.0, 1.0, 0.06).unwrap();
+        assert_eq!((r.cells, r.row_cells, r.cell(1, 2)), ([33, 33], 34, 69));
+        // A domain narrower than a cell has no whole cell.
+        assert!(raster_of(-0.01, 0.01, 0.05).is_none());
+    }
 
     #[test]
     fn the_cv_of_an_even_profile_is_zero_and_of_a_two_level_one_is_known() {
