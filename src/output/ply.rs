@@ -1,7 +1,7 @@
 //! Binary PLY (little-endian) of a canopy's film, which Blender, MeshLab and CloudCompare
-//! open. Everything is per vertex, each triangle with three of its own: MeshLab keeps only
-//! the vertex and face properties it knows, and CloudCompare reads per-vertex colours and
-//! takes per-vertex scalar properties as scalar fields, but ignores what faces carry.
+//! open. Everything is per vertex, each triangle with three of its own: MeshLab dropped a
+//! face's organ and CloudCompare cannot use a face's colour, while both show per-vertex
+//! colours and take per-vertex scalar properties as scalar fields.
 
 use crate::Vec3;
 use std::io::Write;
