@@ -593,3 +593,68 @@ fn a_scene_changed_through_the_library_keeps_the_files_ranges() {
         scene.spray_time_s()
     );
 }
+
+/// `dropcast check` of a shipped scene with `--set` flags, refused; its stderr.
+fn refused_setting(settings: &[&str]) -> String {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/quick-start.toml");
+    let mut command = Command::new(env!("CARGO_BIN_EXE_dropcast"));
+    command.arg("check").arg(&scene);
+    for s in settings {
+        command.args(["--set", s]);
+    }
+    let o = command.output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    String::from_utf8(o.stderr).unwrap()
+}
+
+#[test]
+fn a_bad_setting_is_named_by_its_flag_in_the_files_words() {
+    // The scene is rewritten with the settings applied; its errors point at the flag, with
+    // the user's key, and never at a line of the rewritten text nor at a Rust type.
+    for (setting, says) in [
+        ("air.wind=3", "--set air.wind=3: `air.wind`: invalid type: integer `3`, expected a table"),
+        (
+            "air.wind.speed_m_s=abc",
+            "`air.wind.speed_m_s`: invalid type: string \"abc\", expected a number",
+        ),
+        ("air.wind_m_s=[1,2]", "--set air.wind_m_s=[1, 2]: `air.wind_m_s`: invalid length 2"),
+        (
+            "nozzles[0].tilt_deg=200",
+            "--set nozzles[0].tilt_deg=200: `nozzles[0].tilt_deg` must lie in [-90, 90]",
+        ),
+        ("nozzles[5].tilt_deg=1", "--set nozzles[5].tilt_deg=1: `nozzles` has 2 elements, not 6"),
+        ("physics.effects=[\"gravity\",\"wind\"]", "`physics.effects[1]`: unknown variant `wind`"),
+    ] {
+        let err = refused_setting(&["droplets=300000", setting]);
+        assert!(err.contains(says), "{setting}: {err}");
+        assert!(
+            err.contains("scenes/quick-start.toml: --set"),
+            "no line of the rewritten file: {err}"
+        );
+        for internal in ["WindFile", "f64", "struct"] {
+            assert!(!err.contains(internal), "{setting}: {err}");
+        }
+    }
+    // An error about a key no flag set points at the key's own line in the user's file.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/quick-start.toml"),
+    )
+    .unwrap()
+    .replace("\"../assets/", &format!("\"{}/assets/", env!("CARGO_MANIFEST_DIR")))
+    .replace("name = \"right\"\n", "name = \"right\"\ntilt_deg = 95.0\n");
+    let line = 1 + text.lines().position(|l| l.starts_with("tilt_deg")).unwrap();
+    let scene = dir.path().join("tilted.toml");
+    std::fs::write(&scene, &text).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_dropcast"))
+        .arg("check")
+        .arg(&scene)
+        .args(["--set", "seed=2"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(
+        err.contains(&format!("tilted.toml:{line}: `nozzles[1].tilt_deg` must lie in [-90, 90]")),
+        "{err}"
+    );
+}

@@ -28,6 +28,15 @@ pub enum SceneError {
     #[error("{path}:{line}: {problem}")]
     Line { path: PathBuf, line: usize, problem: String },
 
+    /// The scene as a whole is wrong where no key or line can be named (a key that
+    /// `--set` settings leave missing): the message says which.
+    #[error("{}: {problem}", path.display())]
+    Whole { path: PathBuf, problem: String },
+
+    /// A value given with `--set` (a run's or a sweep's setting) is wrong: change the flag.
+    #[error("{}: --set {setting}: {problem}", path.display())]
+    Setting { path: PathBuf, setting: String, key: String, problem: String },
+
     /// A file the scene names is wrong: fix that file (or the scene's key that names it).
     #[error("{}: `{key}` names {kind} with an error: {source}", located(scene, *line))]
     InFile {
@@ -59,10 +68,87 @@ impl SceneError {
                 (path, Some(*line), None)
             }
             SceneError::Invalid { path, line, key, .. } => (path, *line, Some(key.as_str())),
+            SceneError::Setting { path, key, .. } => (path, None, Some(key.as_str())),
+            SceneError::Whole { path, .. } => (path, None, None),
             SceneError::InFile { scene, line, key, .. } => (scene, *line, Some(key.as_str())),
         };
         Place { file, line, key }
     }
+}
+
+/// A parser's message in the file's terms: serde names the Rust types it expected
+/// (`expected struct WindFile`, `expected f64`), which a scene's author never wrote.
+fn plain(message: &str) -> String {
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(at) = rest.find("expected ") {
+        let (before, after) = rest.split_at(at + "expected ".len());
+        out.push_str(before);
+        let word_end =
+            |t: &str| t.find(|c: char| !(c.is_alphanumeric() || c == '_')).unwrap_or(t.len());
+        let (said, tail) = if let Some(t) = after.strip_prefix("struct ") {
+            ("a table", &t[word_end(t)..])
+        } else if let Some(t) = after.strip_prefix("internally tagged enum ") {
+            ("a table with its `family`", &t[word_end(t)..])
+        } else if let Some(t) = after.strip_prefix("enum ") {
+            ("one of the names the key takes", &t[word_end(t)..])
+        } else {
+            let n = word_end(after);
+            match &after[..n] {
+                "f64" | "f32" => ("a number", &after[n..]),
+                "u64" | "u32" | "usize" | "u8" | "u16" => ("a whole number >= 0", &after[n..]),
+                "i64" | "i32" => ("a whole number", &after[n..]),
+                "bool" => ("true or false", &after[n..]),
+                _ => ("", after),
+            }
+        };
+        out.push_str(said);
+        rest = tail;
+    }
+    out.push_str(rest);
+    out
+}
+
+/// The dotted key (`nozzles[1].tilt_deg`) whose value holds byte `offset` of `text`, the
+/// innermost one, if any.
+pub(super) fn key_at(text: &str, offset: usize) -> Option<String> {
+    use toml::de::{DeTable, DeValue};
+    fn inside(value: &toml::Spanned<DeValue>, prefix: String, offset: usize) -> Option<String> {
+        // A `[table]`'s span is its header alone: its keys lie outside it.
+        let deeper = match value.get_ref() {
+            DeValue::Table(t) => in_table(t, &prefix, offset),
+            DeValue::Array(a) => {
+                a.iter().enumerate().find_map(|(i, v)| inside(v, format!("{prefix}[{i}]"), offset))
+            }
+            _ => None,
+        };
+        let span = value.span();
+        deeper.or_else(|| (span.start..=span.end).contains(&offset).then_some(prefix))
+    }
+    fn in_table(t: &DeTable, prefix: &str, offset: usize) -> Option<String> {
+        t.iter().find_map(|(k, v)| {
+            let key = if prefix.is_empty() {
+                k.get_ref().to_string()
+            } else {
+                format!("{prefix}.{}", k.get_ref())
+            };
+            let on_key = (k.span().start..=k.span().end).contains(&offset);
+            if on_key { Some(key) } else { inside(v, key, offset) }
+        })
+    }
+    let root = DeTable::parse(text).ok()?;
+    in_table(root.get_ref(), "", offset)
+}
+
+/// The byte offset of a 1-based line and column.
+pub(super) fn offset_of(text: &str, line: usize, column: usize) -> usize {
+    let start: usize = text.split_inclusive('\n').take(line.saturating_sub(1)).map(str::len).sum();
+    (start + column.saturating_sub(1)).min(text.len())
+}
+
+/// The line of `key` in `text`, as errors point at it.
+pub(super) fn line_of(text: &str, key: &str) -> Option<usize> {
+    key_line(text, key)
 }
 
 fn located(path: &Path, line: Option<usize>) -> String {
@@ -95,7 +181,7 @@ impl<'a> Check<'a> {
                 path: self.path.into(),
                 line,
                 column,
-                message: e.message().trim_end().to_string(),
+                message: plain(e.message().trim_end()),
             }
         })
     }

@@ -226,8 +226,10 @@ pub fn read_scene_with(path: &std::path::Path, settings: &[Setting]) -> Result<S
     if settings.is_empty() {
         return read_scene(path);
     }
-    let text = settings::apply(path, &nozzle_file::read_text(path)?, settings)?;
+    let original = nozzle_file::read_text(path)?;
+    let text = settings::apply(path, &original, settings)?;
     scene_file::read_scene_text(path, &text)
+        .map_err(|e| settings::relocate(e, (&original, &text), settings))
 }
 
 /// [`read_scene_str`] with some keys set to other values, as [`read_scene_with`] sets them.
@@ -238,11 +240,12 @@ pub fn read_scene_str_with(
 ) -> Result<Scene, SceneError> {
     let path = text_path(base);
     // Without settings the text is read as given, so that errors point at its own lines.
-    let text = match settings {
+    let applied = match settings {
         [] => std::borrow::Cow::Borrowed(text),
         _ => settings::apply(&path, text, settings)?.into(),
     };
-    let mut scene = scene_file::read_scene_text(&path, &text)?;
+    let mut scene = scene_file::read_scene_text(&path, &applied)
+        .map_err(|e| settings::relocate(e, (text, &applied), settings))?;
     scene.inputs.retain(|p| *p != path);
     Ok(scene)
 }

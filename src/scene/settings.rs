@@ -2,7 +2,7 @@
 //! (`--set air.wind.speed_m_s=1,2,3`). The file is parsed, the keys set in its tables, and
 //! the result read as any scene file is, so every check applies to the new values.
 
-use super::error::{Check, SceneError};
+use super::error::{Check, SceneError, key_at, line_of, offset_of};
 use std::path::Path;
 
 /// A key of a scene file (dotted, with `[i]` for an element of an array) and its value.
@@ -85,9 +85,62 @@ pub(super) fn apply(path: &Path, text: &str, settings: &[Setting]) -> Result<Str
     let c = Check::new(path, text);
     let mut root: toml::Table = c.parse()?;
     for s in settings {
-        set(&mut root, &s.key, s.value.clone()).map_err(|problem| c.invalid(&s.key, problem))?;
+        set(&mut root, &s.key, s.value.clone()).map_err(|problem| SceneError::Setting {
+            path: path.into(),
+            setting: s.to_string(),
+            key: s.key.clone(),
+            problem,
+        })?;
     }
     Ok(toml::to_string(&root).expect("a parsed table prints"))
+}
+
+/// An error in the text that `apply` made, pointed back at what the user wrote: the
+/// `--set` whose key it is about, or the line of the scene file that holds the key (the
+/// made text is printed anew, so its lines are no one's).
+pub(super) fn relocate(
+    e: SceneError,
+    (original, applied): (&str, &str),
+    settings: &[Setting],
+) -> SceneError {
+    let by = |key: &str| {
+        settings.iter().rev().find(|s| {
+            key == s.key || [".", "["].iter().any(|sep| key.starts_with(&format!("{}{sep}", s.key)))
+        })
+    };
+    let from_flag = |path: std::path::PathBuf, s: &Setting, problem: String| SceneError::Setting {
+        path,
+        setting: s.to_string(),
+        key: s.key.clone(),
+        problem,
+    };
+    match e {
+        SceneError::Invalid { path, key, problem, .. } => match by(&key) {
+            Some(s) => from_flag(path, s, format!("`{key}` {problem}")),
+            None => SceneError::Invalid { line: line_of(original, &key), path, key, problem },
+        },
+        SceneError::InFile { scene, key, kind, source, .. } => match by(&key) {
+            Some(s) => from_flag(scene, s, format!("`{key}` names {kind} with an error: {source}")),
+            None => SceneError::InFile { line: line_of(original, &key), scene, key, kind, source },
+        },
+        SceneError::Syntax { path, line, column, message } => {
+            let key = key_at(applied, offset_of(applied, line, column));
+            match key.as_deref().and_then(|k| by(k).map(|s| (k, s))) {
+                Some((k, s)) => from_flag(path, s, format!("`{k}`: {message}")),
+                None => {
+                    // Where the key sits in the user's file, else the file's own words only.
+                    let line = key.as_deref().and_then(|k| line_of(original, k));
+                    match (key, line) {
+                        (Some(key), Some(line)) => {
+                            SceneError::Invalid { path, line: Some(line), key, problem: message }
+                        }
+                        _ => SceneError::Whole { path, problem: message },
+                    }
+                }
+            }
+        }
+        other => other,
+    }
 }
 
 fn set(root: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {

@@ -24,6 +24,9 @@ pub struct Cli {
 #[derive(Subcommand)]
 pub enum Command {
     /// Run a scene and write its outputs to a directory.
+    #[command(
+        after_help = "Example:\n  dropcast run scenes/flat-plate-500mm.toml --out out/flat-plate\n  dropcast run scenes/wheat-canopy.toml --out out/wheat --droplets 100000 --set air.wind_m_s=[2,0,0]"
+    )]
     Run {
         #[command(flatten)]
         run: RunArgs,
@@ -40,9 +43,15 @@ pub enum Command {
     /// stand for depends on all their diameters), and write the weights for the run's
     /// shards (`run --shard I/N --weights DIR`). Takes the shards' flags, and refuses what
     /// they would refuse.
+    #[command(
+        after_help = "Example:\n  dropcast weights scenes/wheat-canopy.toml --out weights\n  dropcast run scenes/wheat-canopy.toml --shard 0/4 --weights weights --out shard-0"
+    )]
     Weights(RunArgs),
     /// Combine the shards of a run (`run --shard I/N`) into the outputs of the whole run,
     /// the same to the bit as a single run's.
+    #[command(
+        after_help = "Example:\n  dropcast merge shard-0 shard-1 shard-2 shard-3 --out out/wheat"
+    )]
     Merge {
         /// The shards' output folders, every shard of the run once.
         #[arg(required = true)]
@@ -55,8 +64,14 @@ pub enum Command {
     },
     /// Run a scene once per case, setting some of its keys, and write a table and figures of
     /// the key outputs against each factor.
+    #[command(
+        after_help = "Example:\n  dropcast sweep scenes/drift-boom.toml --set air.wind.speed_m_s=2,3,5 --out out/wind-sweep"
+    )]
     Sweep(SweepArgs),
     /// Validate a scene and report what would run, without running it.
+    #[command(
+        after_help = "Example:\n  dropcast check scenes/quick-start.toml\n  dropcast check scenes/drift-boom.toml --set field.boom.height_m=0.4"
+    )]
     Check {
         /// The scene file (TOML).
         scene: PathBuf,
@@ -67,10 +82,15 @@ pub enum Command {
     },
     /// Fly one droplet in still or moving air down to the ground (or until --end-time-s) and
     /// print JSON.
+    #[command(
+        after_help = "Example:\n  dropcast trace --diameter-um 100 --height-m 0.5 --wind-m-s 2"
+    )]
     Trace(TraceArgs),
     /// Build a crop plant from architecture tables as OBJ, one group per organ.
+    #[command(after_help = "Example:\n  dropcast plant --crop wheat --bbch 39 --out wheat.obj")]
     Plant(PlantArgs),
     /// Studies of the simulator itself.
+    #[command(after_help = "Example:\n  dropcast study accuracy --out out/accuracy")]
     Study {
         #[command(subcommand)]
         command: StudyCommand,
@@ -79,6 +99,14 @@ pub enum Command {
     Nozzle {
         #[command(subcommand)]
         command: NozzleCommand,
+    },
+    /// Print a shell's completions of dropcast's commands and flags.
+    #[command(
+        after_help = "Example:\n  dropcast completions bash > ~/.local/share/bash-completion/completions/dropcast\n  dropcast completions zsh > ~/.zfunc/_dropcast\n  dropcast completions fish > ~/.config/fish/completions/dropcast.fish"
+    )]
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
     },
 }
 
@@ -147,10 +175,13 @@ pub struct MemoryArgs {
 #[derive(Subcommand)]
 pub enum StudyCommand {
     /// What accuracy costs in time: integrators, droplet counts.
+    #[command(after_help = "Example:\n  dropcast study accuracy --out out/accuracy")]
     Accuracy(StudyArgs),
     /// The air's effects against their laws: tracers' spread in homogeneous turbulence
     /// against Taylor's, droplets' diameters as they evaporate at 20 C and 50 %.
+    #[command(after_help = "Example:\n  dropcast study air --out out/air")]
     Air {
+        /// Output folder, as for `run`.
         #[arg(long)]
         out: PathBuf,
         /// Tracers at each time of the dispersion study.
@@ -223,9 +254,15 @@ pub struct PlantArgs {
 #[derive(Subcommand)]
 pub enum NozzleCommand {
     /// Fit a nozzle model from droplet-by-droplet measurements and write a fit report.
+    #[command(
+        after_help = "Example:\n  dropcast nozzle fit --csv droplets.csv --generation-plane-mm 305 --pressure-bar 3 --flow-rate-l-min 1.18 --name \"my 110-03\" --out my-nozzle.toml --report fit-report"
+    )]
     Fit(FitArgs),
     /// Give a measured nozzle model births where its sheet breaks up, calibrated so that
     /// its measuring plane is reproduced, and report the plane as reproduced.
+    #[command(
+        after_help = "Example:\n  dropcast nozzle calibrate my-nozzle.toml --fan-angle-deg 110 --co-flow-m-s 0.9 --out my-nozzle-breakup.toml --report calibration"
+    )]
     Calibrate(CalibrateArgs),
 }
 
@@ -292,8 +329,10 @@ pub struct FitArgs {
     /// Depth of the measuring plane below the orifice: the model's generation plane.
     #[arg(long)]
     pub generation_plane_mm: f64,
+    /// The pressure the nozzle was measured at.
     #[arg(long)]
     pub pressure_bar: f64,
+    /// The nozzle's flow rate at that pressure (measured, or the catalogue's).
     #[arg(long)]
     pub flow_rate_l_min: f64,
     /// Name of the nozzle model.

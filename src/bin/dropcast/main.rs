@@ -45,6 +45,7 @@ fn main() -> ExitCode {
         Command::Study { command: StudyCommand::Air { out, tracers } } => air_study(&out, tracers),
         Command::Nozzle { command: NozzleCommand::Fit(args) } => nozzle_fit(&args),
         Command::Nozzle { command: NozzleCommand::Calibrate(args) } => nozzle_calibrate(&args),
+        Command::Completions { shell } => completions(shell),
     };
     let (code, message) = match result {
         Ok(()) | Err(Failure::Closed) => return ExitCode::SUCCESS,
@@ -103,6 +104,15 @@ macro_rules! say {
     };
 }
 
+/// The shell's completion script, printed as every output line is (a closed pipe is no
+/// error).
+fn completions(shell: clap_complete::Shell) -> Result<(), Failure> {
+    use clap::CommandFactory;
+    let mut script = Vec::new();
+    clap_complete::generate(shell, &mut Cli::command(), "dropcast", &mut script);
+    say!("{}", String::from_utf8_lossy(&script).trim_end())
+}
+
 fn say(line: std::fmt::Arguments) -> Result<(), Failure> {
     let mut out = std::io::stdout().lock();
     out.write_fmt(line).and_then(|()| out.write_all(b"\n")).map_err(|e| {
@@ -141,20 +151,43 @@ fn prepare_run(
     Ok((prepared, folder))
 }
 
-fn progress_bar(droplets: usize, template: &str) -> ProgressBar {
-    ProgressBar::new(droplets as u64).with_style(
-        ProgressStyle::with_template(template).expect("valid template").progress_chars("=> "),
-    )
+/// A command's progress on a terminal (nothing elsewhere), in at most 80 columns. Its clock
+/// starts with the first droplets flown: before them every droplet is drawn once to weigh
+/// it, and an estimate from that pause would read minutes for a run of seconds.
+struct Progress {
+    bar: ProgressBar,
+    flying: std::sync::Once,
 }
 
-const RUN_BAR: &str = "{elapsed_precise} [{bar:40}] {pos}/{len} droplets ({per_sec}, eta {eta})";
+impl Progress {
+    fn new(droplets: usize) -> Self {
+        // 8 + 30 + 5 + 14 + 9 + 6 + 4 columns, for up to a billion droplets and an hour.
+        const TEMPLATE: &str =
+            "{elapsed_precise} [{bar:28}] {percent:>3}% {human_pos:>13} droplets, eta {eta:>3}";
+        let style = ProgressStyle::with_template(TEMPLATE).expect("valid template");
+        let bar = ProgressBar::new(droplets as u64).with_style(style.progress_chars("=> "));
+        Self { bar, flying: std::sync::Once::new() }
+    }
+
+    fn flown(&self, n: usize) {
+        self.flying.call_once(|| {
+            self.bar.reset_elapsed();
+            self.bar.reset_eta();
+        });
+        self.bar.inc(n as u64);
+    }
+
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
 
 fn run(r: &RunArgs) -> Result<(), Failure> {
     let (Prepared { scene, tracks }, folder) = prepare_run(&r.scene, r, &[])?;
     let runs = 1 + scene.has_reference_nozzle() as usize;
-    let bar = progress_bar(runs * scene.droplets(), RUN_BAR);
-    let report = dropcast::run::run(&scene, tracks, &|n: usize| bar.inc(n as u64))?;
-    bar.finish_and_clear();
+    let bar = Progress::new(runs * scene.droplets());
+    let report = dropcast::run::run(&scene, tracks, &|n: usize| bar.flown(n))?;
+    bar.finish();
     let program = dropcast::provenance::this_program()?;
     let provenance = Provenance::of(&scene, &r.settings(), invocation(), &program)?;
     output::write_run(folder, &report, &provenance)?;
@@ -224,10 +257,10 @@ fn run_shard(r: &RunArgs, shard: spray::Shard, weights: Option<&Path>) -> Result
     let (Prepared { scene, tracks }, folder) = prepare_run(&path, r, reads.as_slice())?;
     let run = shards::identify(path, &r.settings(), &scene)?;
     let runs = 1 + scene.has_reference_nozzle() as usize;
-    let bar = progress_bar(runs * shard.droplets(scene.droplets()), RUN_BAR);
+    let bar = Progress::new(runs * shard.droplets(scene.droplets()));
     let (manifest, books) =
-        shards::fly_shard(&scene, tracks, run, shard, weights, &|n: usize| bar.inc(n as u64))?;
-    bar.finish_and_clear();
+        shards::fly_shard(&scene, tracks, run, shard, weights, &|n: usize| bar.flown(n))?;
+    bar.finish();
     output::write_shard(folder, &shards::build_fingerprint()?, &manifest, &books)?;
     say!(
         "{}: shard {} of {}, {} droplets in {:.2} s; books in {}",
@@ -257,11 +290,10 @@ fn sweep(a: &args::SweepArgs) -> Result<(), Failure> {
     checked.footprint.fits(&a.scene, limit(&a.memory)?)?;
     let folder = OutputFolder::claim(&a.out, &checked.inputs)?;
     let total = checked.droplets;
-    let bar = progress_bar(total, "{elapsed_precise} [{bar:40}] {pos}/{len} droplets (eta {eta})");
+    let bar = Progress::new(total);
     let start = Instant::now();
-    let results =
-        sweep::run(&a.scene, &cases, every, &|n: usize| bar.inc(n as u64)).map_err(refused)?;
-    bar.finish_and_clear();
+    let results = sweep::run(&a.scene, &cases, every, &|n: usize| bar.flown(n)).map_err(refused)?;
+    bar.finish();
     // The scene as swept, before the factors set its keys.
     let swept = RunSettings { droplets: a.droplets, seed: a.seed, ..RunSettings::default() };
     let scene = load(&a.scene, &swept)?;
