@@ -130,10 +130,14 @@ impl Family {
 }
 
 /// The family names a parametric nozzle can be fitted with.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum FamilyKind {
+    /// Log-normal, fitted to DV10, DV50 and DV90.
     LogNormal,
+    /// Rosin-Rammler, fitted to DV10, DV50 and DV90.
     RosinRammler,
 }
 

@@ -369,11 +369,24 @@ impl NozzleModel {
 
 /// How a nozzle's droplet diameters are drawn: by number, as the spray makes them, or by
 /// volume (`[accuracy] sampling`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Deserialize,
+    serde::Serialize,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Sampling {
+    /// As the spray makes them: most droplets are fine.
     #[default]
     Number,
+    /// In proportion to their volume, each weighted back: the coarse droplets that carry
+    /// the dose are drawn as often as their volume says.
     Volume,
 }
 

@@ -168,12 +168,18 @@ impl Stepper for DormandPrince {
 }
 
 /// The integrator a scene asks for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Integrator {
+    /// Adaptive exponential steps.
     Exponential,
+    /// Explicit Euler, fixed steps of `max_step_s`.
     Euler,
+    /// Classical Runge-Kutta of order 4, fixed steps of `max_step_s`.
     Rk4,
+    /// Dormand-Prince 5(4), adaptive.
     Dopri5,
 }
 

@@ -19,10 +19,14 @@ pub struct Accuracy {
 
 /// How a droplet meets surfaces: by its centre's path (a ray per step), or by its sphere
 /// swept along it, which touches a surface up to one radius earlier.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Collision {
+    /// The centre's path: a ray per step.
     Ray,
+    /// The droplet's sphere swept along its path.
     Sphere,
 }
 

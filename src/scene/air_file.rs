@@ -11,28 +11,45 @@ use crate::physics::{
     Air, Effects, Evaporation, Liquid, STANDARD_GRAVITY_M_S2, SurfaceLayer, Turbulence,
     TurbulenceField, UniformWind, WindField, wet_bulb_depression_k,
 };
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub(super) struct AirFile {
+    /// The air's density (standard air's by default).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub density_kg_m3: f64,
+    /// Dynamic viscosity.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub viscosity_pa_s: f64,
-    /// A uniform wind: the shorthand of `[air.wind] profile = "uniform"`.
+    /// A uniform wind: the shorthand of `[air.wind] profile = "uniform"` (default: still
+    /// air); not with `[air.wind]`.
+    #[schemars(extend("x-bound" = super::scene_file::point_bound()))]
     #[serde(deserialize_with = "super::scene_file::some_exactly")]
     pub wind_m_s: Option<[f64; 3]>,
+    /// The wind: uniform, or the surface layer's log profile.
     pub wind: Option<WindFile>,
+    /// Homogeneous turbulence, for a uniform wind when `physics.effects` lists turbulence.
     pub turbulence: Option<TurbulenceFile>,
+    /// The air's temperature, for evaporation; with `relative_humidity_percent`.
+    #[schemars(range(min = -20, max = 50))]
     pub temperature_c: Option<f64>,
+    /// The air's humidity, for evaporation; with `temperature_c`.
+    #[schemars(range(min = 0, max = 100))]
     pub relative_humidity_percent: Option<f64>,
 }
 
 /// Homogeneous turbulence, for a uniform wind.
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct TurbulenceFile {
+    /// The gusts' standard deviations along X, Y and Z.
+    #[schemars(extend("x-bound" = "each > 0 and at most 20"))]
     #[serde(deserialize_with = "super::error::exactly")]
     sigma_m_s: [f64; 3],
+    /// How long a gust lasts (the Lagrangian integral time).
+    #[schemars(range(min = 1e-4, max = 1e4))]
     lagrangian_time_s: f64,
 }
 
@@ -51,29 +68,70 @@ impl Default for AirFile {
     }
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct WindFile {
+    /// The wind's shape over height.
     profile: Profile,
+    /// The uniform wind.
+    #[schemars(
+        extend("x-required" = "required for the uniform profile; refused by the log one"),
+        extend("x-bound" = super::scene_file::point_bound())
+    )]
     #[serde(default, deserialize_with = "super::scene_file::some_exactly")]
     velocity_m_s: Option<[f64; 3]>,
+    /// The log profile's speed at `reference_height_m`. The keys below are the log
+    /// profile's; the uniform one refuses them.
+    #[schemars(
+        extend("x-required" = "required for the log profile"),
+        range(min = 0, max = MAX_WIND_SPEED_M_S)
+    )]
     speed_m_s: Option<f64>,
+    /// Where `speed_m_s` is measured, above the ground.
+    #[schemars(
+        extend("x-required" = "required for the log profile"),
+        extend("exclusiveMinimum" = 0),
+        extend("x-bound" = "above displacement_height_m + roughness_length_m")
+    )]
     reference_height_m: Option<f64>,
+    /// The surface's aerodynamic roughness.
+    #[schemars(
+        extend("x-required" = "required for the log profile"),
+        range(min = 1e-6, max = MAX_ROUGHNESS_M)
+    )]
     roughness_length_m: Option<f64>,
+    /// Where the log profile's zero lies above the ground (about 2/3 of a crop's height).
+    #[schemars(range(min = 0, max = 100))]
     #[serde(default)]
     displacement_height_m: f64,
     /// The direction the wind blows toward, counterclockwise from +X.
+    #[schemars(extend("x-bound" = "finite"))]
     #[serde(default)]
     toward_deg: f64,
+    /// The Obukhov length of the layer's stability: negative unstable, positive stable
+    /// (default: neutral).
+    #[schemars(extend("x-bound" = "|L| >= 1"))]
     obukhov_length_m: Option<f64>,
+    /// The canopy's top, below which the wind decays (default: the canopy targets' top);
+    /// needs `canopy_attenuation`.
+    #[schemars(
+        extend("exclusiveMinimum" = 0),
+        extend(
+            "x-bound" = "above displacement_height_m + roughness_length_m, at most reference_height_m"
+        )
+    )]
     canopy_height_m: Option<f64>,
+    /// How fast the wind decays inside the canopy (Cionco's coefficient; none: no decay).
+    #[schemars(range(min = 1e-3, max = 20))]
     canopy_attenuation: Option<f64>,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Clone, Copy, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 enum Profile {
+    /// The same wind everywhere: `velocity_m_s`.
     Uniform,
+    /// The surface layer's log profile over the ground, with stability and a canopy.
     Log,
 }
 

@@ -12,29 +12,52 @@ use crate::bodies::{
 };
 use parry3d_f64::glamx::{DQuat, EulerRot};
 use parry3d_f64::math::Pose;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct BodyEntry {
+    /// Unique among the bodies; nozzles and targets name it in `body`.
+    #[schemars(extend("x-bound" = super::scene_file::NAME))]
     name: String,
+    /// How the body moves.
     kind: KindName,
+    /// Where the body is at time zero (default: the origin, or the first waypoint).
+    #[schemars(extend("x-bound" = super::scene_file::point_bound()))]
     #[serde(default, deserialize_with = "super::scene_file::some_exactly")]
     position_m: Option<[f64; 3]>,
     /// Roll, pitch and yaw at time zero.
+    #[schemars(extend("x-bound" = super::scene_file::point_bound()))]
     #[serde(default, deserialize_with = "super::scene_file::some_exactly")]
     rotation_deg: Option<[f64; 3]>,
+    /// A kinematic body's constant velocity; not with `waypoints`.
+    #[schemars(extend("x-bound" = super::scene_file::point_bound()))]
     #[serde(default, deserialize_with = "super::scene_file::some_exactly")]
     velocity_m_s: Option<[f64; 3]>,
-    /// `[time_s, x_m, y_m, z_m]` each.
+    /// A kinematic body's path, `[time_s, x_m, y_m, z_m]` each, times rising from 0.
     waypoints: Option<Vec<[f64; 4]>>,
+    /// A kinematic body's spin about `spin_axis`.
+    #[schemars(range(min = -1e4, max = 1e4))]
     spin_rpm: Option<f64>,
+    /// The spin's axis (default +Z); needs `spin_rpm`.
+    #[schemars(extend("x-bound" = "not zero"))]
     #[serde(default, deserialize_with = "super::scene_file::some_exactly")]
     spin_axis: Option<[f64; 3]>,
+    /// A kinematic body's periodic sways about its path.
     sway: Option<Vec<SwayEntry>>,
+    /// A kinematic body rides the `[terrain]` on its wheels.
     ride: Option<RideEntry>,
+    /// A dynamic body's mass.
+    #[schemars(
+        extend("x-required" = "required for a dynamic body"),
+        range(min = 1e-6, max = 1e9)
+    )]
     mass_kg: Option<f64>,
+    /// A dynamic body's boxes, for its inertia.
+    #[schemars(extend("x-required" = "at least one for a dynamic body"))]
     boxes: Option<Vec<BoxEntry>>,
+    /// A dynamic body's hinge to its parent body, a spring and a damper.
     hinge: Option<HingeEntry>,
 }
 
@@ -59,87 +82,144 @@ impl BodyEntry {
     }
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Clone, Copy, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 enum KindName {
+    /// At rest where it is placed.
     Fixed,
+    /// Moves as prescribed: velocity or waypoints, spin, sway, ride.
     Kinematic,
+    /// Moved by rapier: a mass, boxes and a hinge to its parent.
     Dynamic,
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct SwayEntry {
+    /// What the sway turns or moves.
     mode: ModeName,
+    /// A turning mode's amplitude.
+    #[schemars(extend("x-required" = "required for roll, pitch and yaw"), range(min = 0, max = MAX_SWAY_DEG))]
     amplitude_deg: Option<f64>,
+    /// Heave's amplitude.
+    #[schemars(extend("x-required" = "required for heave"), range(min = 0, max = 10))]
     amplitude_m: Option<f64>,
+    /// How often the sway repeats.
+    #[schemars(
+        range(min = 0, max = 1e3),
+        extend("x-bound" = format!("at least {MIN_POSES_PER_PERIOD} poses a period at dynamics.step_ms"))
+    )]
     frequency_hz: f64,
+    /// Where in its period the sway is at time zero.
+    #[schemars(extend("x-bound" = "finite"))]
     #[serde(default)]
     phase_deg: f64,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Clone, Copy, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 enum ModeName {
+    /// About the body's X.
     Roll,
+    /// About the body's Y.
     Pitch,
+    /// About the body's Z.
     Yaw,
+    /// Up and down.
     Heave,
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RideEntry {
+    /// From the rear wheels to the front ones.
+    #[schemars(range(min = 0.01, max = 100))]
     wheelbase_m: f64,
+    /// From the left wheels to the right ones.
+    #[schemars(range(min = 0.01, max = 100))]
     track_m: f64,
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct BoxEntry {
+    /// In the body's frame (default: its origin).
+    #[schemars(extend("x-bound" = super::scene_file::point_bound()))]
     #[serde(default, deserialize_with = "super::scene_file::some_exactly")]
     center_m: Option<[f64; 3]>,
+    /// The box's size along the body's X, Y and Z; its mass is spread evenly in the boxes.
+    #[schemars(inner(range(min = 1e-4, max = MAX_COORDINATE_M)))]
     #[serde(deserialize_with = "exactly")]
     size_m: [f64; 3],
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct HingeEntry {
+    /// Another body, which the hinge joins this one to.
     parent: String,
+    /// The hinge's point.
+    #[schemars(extend("x-bound" = super::scene_file::point_bound()))]
     #[serde(deserialize_with = "exactly")]
     anchor_m: [f64; 3],
+    /// The hinge's axis.
+    #[schemars(extend("x-bound" = "not zero"))]
     #[serde(deserialize_with = "exactly")]
     axis: [f64; 3],
+    /// The spring's torque per radian turned.
+    #[schemars(range(min = 0, max = 1e12))]
     stiffness_n_m_per_rad: f64,
+    /// The damper's torque per radian per second.
+    #[schemars(range(min = 0, max = 1e12))]
     damping_n_m_s_per_rad: f64,
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct TerrainEntry {
+    /// The heightfield's centre on the ground (needs `[ground]`, its base).
+    #[schemars(extend("x-bound" = "finite"))]
     #[serde(deserialize_with = "exactly")]
     center_m: [f64; 2],
+    /// The heightfield's size along X and Y.
+    #[schemars(inner(range(min = 1e-3, max = MAX_COORDINATE_M)))]
     #[serde(deserialize_with = "exactly")]
     size_m: [f64; 2],
+    /// The heightfield's square cells.
+    #[schemars(
+        extend("exclusiveMinimum" = 0),
+        extend("x-bound" = format!("at most {MAX_TERRAIN_CELLS:e} cells"))
+    )]
     cell_mm: f64,
+    /// Raised-cosine bumps on the flat base.
     #[serde(default)]
     bumps: Vec<BumpEntry>,
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct BumpEntry {
+    /// The bump's centre on the ground.
+    #[schemars(extend("x-bound" = "finite"))]
     #[serde(deserialize_with = "exactly")]
     center_m: [f64; 2],
+    /// The bump's full length along X and Y.
+    #[schemars(extend("x-bound" = "each > 0"))]
     #[serde(deserialize_with = "exactly")]
     size_m: [f64; 2],
+    /// At its centre; negative for a dip.
+    #[schemars(range(min = -10, max = 10))]
     height_m: f64,
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct DynamicsEntry {
+    /// The step between recorded poses (1 ms without `[dynamics]`).
+    #[schemars(
+        range(min = SHORTEST_STEP_MS, max = 100),
+        extend("x-bound" = format!("at most {MAX_SAMPLES:e} poses in end_time_s"))
+    )]
     step_ms: f64,
 }
 

@@ -46,6 +46,7 @@ use super::obj_file::{ObjOptions, UpAxis, read_obj};
 use crate::Vec3;
 use crate::geometry::{Aabb, Canopy, PlacedPlant};
 use rand::{RngExt, SeedableRng};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -69,50 +70,89 @@ fn default_scale() -> f64 {
     1.0
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct PlantEntry {
+    /// The plant's name in outputs (default `plant<i>`); unique in its canopy.
     name: Option<String>,
+    /// An OBJ file, relative to the scene file.
     model: String,
     #[serde(default = "default_up")]
     up_axis: UpAxis,
+    /// Metres per file unit (0.01 for a file in centimetres).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     #[serde(default = "default_unit")]
     unit_m: f64,
+    /// Split each group into its connected components (for files with a single group).
     #[serde(default)]
     split_components: bool,
+    /// Where the model's origin goes; the whole plant must lie inside the domain.
+    #[schemars(extend("x-bound" = super::scene_file::point_bound()))]
     #[serde(deserialize_with = "exactly")]
     position_m: [f64; 3],
+    /// Turns the plant about the vertical.
+    #[schemars(extend("x-bound" = "finite"))]
     #[serde(default)]
     yaw_deg: f64,
+    /// Scales the model about its origin.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     #[serde(default = "default_scale")]
     scale: f64,
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RowEntry {
+    /// An OBJ file, relative to the scene file; or give `models`.
+    #[schemars(extend("x-required" = "required unless models is given"))]
     model: Option<String>,
+    /// Several OBJ files, each plant one of them drawn from `seed`; or give `model`.
+    #[schemars(extend("x-required" = "required unless model is given"))]
     models: Option<Vec<String>>,
     #[serde(default = "default_up")]
     up_axis: UpAxis,
+    /// Metres per file unit (0.01 for a file in centimetres).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     #[serde(default = "default_unit")]
     unit_m: f64,
+    /// Split each group into its connected components (for files with a single group).
     #[serde(default)]
     split_components: bool,
+    /// The first plant of the first row; every plant must lie inside the domain.
+    #[schemars(extend("x-bound" = super::scene_file::point_bound()))]
     #[serde(deserialize_with = "exactly")]
     origin_m: [f64; 3],
+    /// Rows run this way, counterclockwise from +X; the next row is to the left.
+    #[schemars(extend("x-bound" = "finite"))]
     #[serde(default)]
     row_direction_deg: f64,
+    /// How many rows.
+    #[schemars(
+        range(min = 1),
+        extend("x-bound" = format!("rows x plants_per_row at most {MAX_PLANTS}"))
+    )]
     rows: usize,
+    /// Between neighbouring rows.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     row_spacing_m: f64,
+    /// How many plants in each row.
+    #[schemars(range(min = 1))]
     plants_per_row: usize,
+    /// Between neighbouring plants of a row.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     plant_spacing_m: f64,
+    /// Each plant turned at random about the vertical (else along the row).
     #[serde(default)]
     random_yaw: bool,
+    /// Each plant moved at random by up to this, along and across the row.
+    #[schemars(range(min = 0))]
     #[serde(default)]
     jitter_m: f64,
+    /// The row's random draws: yaw, jitter and the plants' models.
     #[serde(default)]
     seed: u64,
+    /// Scales every model about its origin.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     #[serde(default = "default_scale")]
     scale: f64,
 }

@@ -8,40 +8,74 @@ use super::scene_file::NozzleEntry;
 use super::{Field, FieldMethod, SceneError};
 use crate::Vec3;
 use crate::geometry::Aabb;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct FieldFile {
-    /// The treated strip's depth along the wind, upwind of the edge at x = 0.
+    /// The treated strip's depth along the wind, upwind of the edge at x = 0 (needs
+    /// `[ground]`).
+    #[schemars(extend("exclusiveMinimum" = 0), range(max = MAX_DEPTH_M))]
     depth_m: f64,
+    /// How the boom's deposit is found (`direct` when the field has targets).
     #[serde(default)]
     method: FieldMethod,
+    /// The boom and its nozzle.
     pub(super) boom: BoomFile,
     /// Distances of the ground collectors downwind of the edge.
+    #[schemars(extend("x-bound" = "each > 0, rising strictly, at most 1000"))]
     #[serde(default = "iso_collectors_m")]
     collectors_m: Vec<f64>,
+    /// The collectors' width along the wind.
+    #[schemars(
+        extend("exclusiveMinimum" = 0),
+        extend("x-bound" = "at most twice the first collector's distance")
+    )]
     #[serde(default = "default_collector_width_m")]
     collector_width_m: f64,
     /// Distances of the masts downwind of the edge.
+    #[schemars(extend(
+        "x-bound" = format!("each > 0, rising strictly, at most 1000; at most {MAX_MASTS} masts")
+    ))]
     #[serde(default)]
     masts_m: Vec<f64>,
+    /// The masts' height bands.
+    #[schemars(
+        extend("exclusiveMinimum" = 0),
+        extend("x-bound" = format!("at most {MAX_MAST_BANDS} bands up to mast_top_m"))
+    )]
     #[serde(default = "default_mast_band_m")]
     mast_band_m: f64,
+    /// The masts' top above the ground.
+    #[schemars(range(max = TOP_M), extend("x-bound" = "at least mast_band_m"))]
     #[serde(default = "default_mast_top_m")]
     mast_top_m: f64,
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct BoomFile {
+    /// Between the boom's nozzles.
+    #[schemars(
+        extend("exclusiveMinimum" = 0),
+        extend(
+            "x-bound" = format!("divides depth_m into a whole number of nozzles, at most {MAX_NOZZLES}")
+        )
+    )]
     pub(super) nozzle_spacing_m: f64,
     /// Of the nozzles above the ground.
+    #[schemars(range(min = 0.05, max = 10))]
     pub(super) height_m: f64,
     /// Along +Y, across the wind.
+    #[schemars(range(min = 0, max = 20))]
     pub(super) speed_m_s: f64,
     /// The boom's width: the strip is sprayed in depth_m / swath_m passes (default one).
+    #[schemars(extend(
+        "x-bound" = "from nozzle_spacing_m to depth_m; whole passes of whole nozzle spacings"
+    ))]
     pub(super) swath_m: Option<f64>,
+    /// The boom's nozzle, placed by the field (no `position_m`, no `body`).
     pub(super) nozzle: NozzleEntry,
     /// A second nozzle the first is compared with, for its drift reduction.
     pub(super) reference_nozzle: Option<NozzleEntry>,

@@ -18,39 +18,62 @@ use super::SceneError;
 use super::error::Check;
 use crate::geometry::Target;
 use crate::physics::Wetting;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-#[derive(Deserialize, Serialize, Default)]
+#[derive(Deserialize, Serialize, Default, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct ImpactsFile {
+    /// The impact model.
     #[serde(default)]
     model: ModelKey,
+    /// The speed along a surface's normal below which droplets stay.
+    #[schemars(
+        extend("x-required" = "required with model = \"sticks_below_speed\", refused otherwise"),
+        extend("exclusiveMinimum" = 0)
+    )]
     stick_below_m_s: Option<f64>,
+    /// Surfaces matched to organs by name: the first entry whose pattern matches applies.
+    #[schemars(extend("x-required" = "one for every organ and plate with model = \"outcomes\""))]
     #[serde(default)]
     surfaces: Vec<SurfaceEntry>,
 }
 
-#[derive(Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 enum ModelKey {
+    /// Every droplet that touches stays.
     #[default]
     Stays,
+    /// Adhere, bounce or shatter by the regimes, with each surface's wetting.
     Outcomes,
+    /// Stays below `stick_below_m_s` along the surface's normal; bounces off at half its
+    /// speed above it.
     SticksBelowSpeed,
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct SurfaceEntry {
+    /// The organs' names (a plate's: its target's); `*` is any run of characters.
+    #[schemars(extend("x-bound" = "not empty"))]
     organs: String,
+    /// A class of leaf surface; or give `contact_angle_deg`.
+    #[schemars(extend("x-required" = "with model = \"outcomes\", this or contact_angle_deg"))]
     wettability: Option<Wettability>,
+    /// Water's static contact angle on the surface; or give `wettability`.
+    #[schemars(range(min = 0, max = 180))]
     contact_angle_deg: Option<f64>,
+    /// Water's angle on the surface's wax, smooth (default 105).
+    #[schemars(range(min = 0, max = 180))]
     wax_contact_angle_deg: Option<f64>,
+    /// Film beyond this runs off (none: holds any amount).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     max_retained_ul_per_cm2: Option<f64>,
 }
 
 /// Classes of leaf surfaces, each with water's static contact angle (degrees) we give it.
-#[derive(Clone, Copy, Deserialize, Serialize)]
+#[derive(Clone, Copy, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 enum Wettability {
     /// Most broad leaves without heavy wax (bean, cotton, sugar beet): 60 degrees.

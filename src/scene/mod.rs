@@ -13,6 +13,7 @@ mod impacts_file;
 mod nozzle_file;
 mod obj_file;
 mod plant_table;
+pub mod reference;
 mod scene_file;
 mod settings;
 mod survey;
@@ -28,6 +29,7 @@ pub use nozzle_file::{
 };
 pub use obj_file::{ObjOptions, UpAxis, read_obj};
 pub use plant_table::{PlantSource, default_tables, read_plant_table};
+pub use reference::reference_markdown;
 pub use scene_file::{GENERATION, OptionalOutputs, ScaleKind, read_scene};
 pub use settings::Setting;
 pub use survey::{CanopySurvey, Survey, motion_warnings, nozzle_leaving_domain, survey};
@@ -135,7 +137,17 @@ pub struct Field {
 }
 
 /// How a field's deposit is found.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Deserialize,
+    serde::Serialize,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum FieldMethod {
     /// One nozzle on the boom at the edge is flown, and its deposit, shifted to every

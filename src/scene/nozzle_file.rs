@@ -43,46 +43,75 @@ use crate::nozzle::{
     Footprint, Measure, Modes, NearField, NozzleModel, Origin, SheetBirth, SupportingPoint,
 };
 use crate::physics::Liquid;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// A nozzle file as it is on disk; `dropcast nozzle fit` writes one with
 /// [`write_nozzle_file`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct NozzleFile {
+    /// What the model is and the plane its points lie in.
     pub nozzle: Header,
+    /// Where droplets are born in the generation plane.
     pub footprint: FootprintFile,
+    /// Births where the sheet breaks up, calibrated to the plane (`dropcast nozzle
+    /// calibrate`); without it droplets are born in the generation plane.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub near_field: Option<NearFieldFile>,
+    /// The supporting points: spectra, speeds and angles measured in the plane.
+    #[schemars(extend("x-required" = "at least one"))]
     pub points: Vec<PointFile>,
 }
 
 /// Births on the sheet: where it breaks and the air the births were calibrated in.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct NearFieldFile {
+    /// Where `breakup_distance_mm` comes from.
     pub breakup: BreakupFile,
+    /// Along the sheet from the orifice.
+    #[schemars(
+        extend("exclusiveMinimum" = 0),
+        extend("x-bound" = "above the generation plane (below nozzle.generation_plane_below_nozzle_m)")
+    )]
     pub breakup_distance_mm: f64,
+    /// The fan's nominal angle.
+    #[schemars(range(min = 1, max = 170))]
     pub fan_angle_deg: f64,
+    /// The sheet's speed over the Bernoulli speed sqrt(2 p / rho_l).
+    #[schemars(range(min = 0.1, max = 1))]
     pub discharge_coefficient: f64,
+    /// The instrument's air stream along the spray.
+    #[schemars(range(min = 0))]
     pub measured_in_co_flow_m_s: f64,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum BreakupFile {
+    /// Dombrowski and Johns's breakup length of the sheet.
     DombrowskiJohns,
+    /// A distance stated (measured, or chosen).
     Stated,
 }
 
 /// How a point's droplets leave the sheet, by diameter.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BirthFile {
+    /// The table's diameters; the columns below hold one value each.
+    #[schemars(extend("x-bound" = "each > 0, rising strictly"))]
     pub diameter_um: Vec<f64>,
+    /// The mean speed droplets of each diameter are born at.
+    #[schemars(extend("x-bound" = "each >= 0"))]
     pub speed_mean_m_s: Vec<f64>,
+    /// The standard deviation of that speed.
+    #[schemars(extend("x-bound" = "each >= 0"))]
     pub speed_sd_m_s: Vec<f64>,
+    /// How far each diameter's flight turns from the sheet's ray.
+    #[schemars(extend("x-bound" = "finite"))]
     pub ray_offset_deg: Vec<f64>,
 }
 
@@ -113,98 +142,190 @@ impl BirthFile {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Header {
+    /// The model's name in outputs.
     pub name: String,
+    /// Where the values come from.
     pub provenance: String,
+    /// The pressure the model holds for.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub pressure_bar: f64,
+    /// The nozzle's flow rate at `pressure_bar`.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub flow_rate_l_min: f64,
+    /// The plane the points lie in, below the orifice.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub generation_plane_below_nozzle_m: f64,
+    /// The diameters drawn, [smallest, largest].
+    #[schemars(extend("x-bound" = super::scene_file::diameter_range_bound()))]
     #[serde(deserialize_with = "exactly")]
     pub diameter_range_um: [f64; 2],
 }
 
 /// Along the fan give either `sigma_y0_mm` (the seed's truncated normal) or a measured
 /// profile of droplet number flux, `profile_y_mm` with `profile_flux` (relative units).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FootprintFile {
+    /// The fan's edge along it, from its centre.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub y_max_mm: f64,
+    /// The spread across the fan (an ellipse's, narrowing to its edge).
+    #[schemars(range(min = 0))]
     pub sigma_x0_mm: f64,
+    /// The truncated normal along the fan; or give `profile_y_mm` and `profile_flux`.
+    #[schemars(
+        extend("x-required" = "required unless profile_y_mm and profile_flux are given"),
+        extend("exclusiveMinimum" = 0)
+    )]
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sigma_y0_mm: Option<f64>,
+    /// Where a measured profile of droplet number flux along the fan is given.
+    #[schemars(
+        extend("x-required" = "required with profile_flux"),
+        extend("x-bound" = "rising strictly, within (-y_max_mm, y_max_mm)")
+    )]
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub profile_y_mm: Option<Vec<f64>>,
+    /// The profile's flux there (relative units), one per `profile_y_mm`.
+    #[schemars(
+        extend("x-required" = "required with profile_y_mm"),
+        extend("x-bound" = "each >= 0, not all zero")
+    )]
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub profile_flux: Option<Vec<f64>>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PointFile {
+    /// x, y in the generation plane, in the nozzle's frame.
+    #[schemars(extend("x-bound" = "finite"))]
     #[serde(deserialize_with = "exactly")]
     pub position_mm: [f64; 2],
+    /// The point's diameter distribution.
     pub diameter: DiameterFile,
+    /// Speeds by diameter.
     pub speed: SpeedFile,
+    /// Flight angles by diameter.
     pub angle: AngleFile,
+    /// How the point's droplets leave the sheet.
+    #[schemars(extend("x-required" = "required with [near_field], refused without"))]
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub birth: Option<BirthFile>,
 }
 
 /// A diameter distribution; `measure` says whether it describes number or volume.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "family", rename_all = "snake_case", deny_unknown_fields)]
 pub enum DiameterFile {
+    /// `median_um`, `sigma_ln`.
     LogNormal {
+        /// Whether the distribution describes number or volume.
         measure: MeasureFile,
+        /// The distribution's median diameter.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         median_um: f64,
+        /// The standard deviation of the diameters' logarithm.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         sigma_ln: f64,
     },
+    /// `scale_um`, `shape`.
     RosinRammler {
+        /// Whether the distribution describes number or volume.
         measure: MeasureFile,
+        /// The distribution's scale diameter.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         scale_um: f64,
+        /// The distribution's shape parameter.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         shape: f64,
     },
+    /// `scale_um`, `shape`.
     Gamma {
+        /// Whether the distribution describes number or volume.
         measure: MeasureFile,
+        /// The distribution's scale diameter.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         scale_um: f64,
+        /// The distribution's shape parameter.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         shape: f64,
     },
+    /// `scale_um`, `shape`.
     LogLogistic {
+        /// Whether the distribution describes number or volume.
         measure: MeasureFile,
+        /// The distribution's scale diameter.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         scale_um: f64,
+        /// The distribution's shape parameter.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         shape: f64,
     },
+    /// `scale_um`, `shape`.
     NukiyamaTanasawa {
+        /// Whether the distribution describes number or volume.
         measure: MeasureFile,
+        /// The distribution's scale diameter.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         scale_um: f64,
+        /// The distribution's shape parameter.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         shape: f64,
     },
+    /// `median_um`, `max_um` (above the median), `delta`.
     UpperLimitLogNormal {
+        /// Whether the distribution describes number or volume.
         measure: MeasureFile,
+        /// The distribution's median diameter.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         median_um: f64,
+        /// The largest diameter, above median_um.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         max_um: f64,
+        /// The spread parameter.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         delta: f64,
     },
+    /// `scale_um`, `p`, `q`.
     GeneralizedGamma {
+        /// Whether the distribution describes number or volume.
         measure: MeasureFile,
+        /// The distribution's scale diameter.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         scale_um: f64,
+        /// The first shape parameter.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         p: f64,
+        /// The second shape parameter.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         q: f64,
     },
+    /// One weight, median and sigma per mode; the weights add up to 1.
     LogNormalMixture {
+        /// Whether the distribution describes number or volume.
         measure: MeasureFile,
+        /// Each mode's share, adding up to 1.
+        #[schemars(extend("x-bound" = format!("each > 0; 1 to {} modes", Modes::MAX)))]
         weights: Vec<f64>,
+        /// Each mode's median diameter.
+        #[schemars(extend("x-bound" = format!("each > 0; 1 to {} modes", Modes::MAX)))]
         medians_um: Vec<f64>,
+        /// Each mode's standard deviation of the logarithm.
+        #[schemars(extend("x-bound" = format!("each > 0; 1 to {} modes", Modes::MAX)))]
         sigmas_ln: Vec<f64>,
     },
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum MeasureFile {
+    /// The distribution of droplet counts.
     Number,
+    /// The distribution of droplet volume.
     Volume,
 }
 
@@ -340,19 +461,31 @@ impl DiameterFile {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SpeedFile {
+    /// The table's diameters; the columns below hold one value each.
+    #[schemars(extend("x-bound" = "each > 0, rising strictly"))]
     pub diameter_um: Vec<f64>,
+    /// The mean speed of droplets of each diameter, crossing the plane.
+    #[schemars(extend("x-bound" = "finite"))]
     pub mean_m_s: Vec<f64>,
+    /// The standard deviation of that speed.
+    #[schemars(extend("x-bound" = "each >= 0"))]
     pub sd_m_s: Vec<f64>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AngleFile {
+    /// The table's diameters; the columns below hold one value each.
+    #[schemars(extend("x-bound" = "each > 0, rising strictly"))]
     pub diameter_um: Vec<f64>,
+    /// The flight's angle from the vertical, in the plane of the fan.
+    #[schemars(extend("x-bound" = "finite"))]
     pub mean_deg: Vec<f64>,
+    /// The standard deviation of that angle.
+    #[schemars(extend("x-bound" = "each >= 0"))]
     pub sd_deg: Vec<f64>,
 }
 

@@ -16,10 +16,22 @@ use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 /// Which axis of the file points up. Many exports (Blender, CloudCompare) are Y-up.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Hash,
+    serde::Deserialize,
+    serde::Serialize,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum UpAxis {
+    /// The file's Y points up (turned so that it becomes Z).
     Y,
+    /// The file's Z points up, as dropcast's does.
     Z,
 }
 

@@ -31,42 +31,141 @@ use super::SceneError;
 use crate::crops::{Architecture, Crop, Ear, LeafRank, RosetteLeaf, Shoot};
 use std::path::{Path, PathBuf};
 
-const CEREAL_LEAF: [&str; 8] = [
-    "phytomer",
-    "blade_length_cm",
-    "blade_width_cm",
-    "collar_height_cm",
-    "insertion_angle_deg",
-    "tip_angle_deg",
+/// A column of a plant table: its name, the values the reader takes and what it holds.
+/// The scene reference lists them; `tests/scene_reference.rs` holds the reader to them.
+pub struct Column {
+    pub name: &'static str,
+    pub values: Values,
+    pub about: &'static str,
+}
+
+/// The values a column takes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Values {
+    /// A whole number from this up to [`MAX_ROWS`].
+    Count(u32),
+    /// A number in [lo, hi].
+    Within(f64, f64),
+    /// A number > 0 and at most this.
+    Positive(f64),
+    /// 0 or 1.
+    Flag,
+    /// `main`, then `t1`, `t2`, ... in order.
+    ShootName,
+}
+
+impl Column {
+    const fn new(name: &'static str, values: Values, about: &'static str) -> Self {
+        Self { name, values, about }
+    }
+
+    /// What the column holds, as a scene key's value would be.
+    pub fn kind(&self) -> super::reference::Kind {
+        use super::reference::Kind;
+        match self.values {
+            Values::Count(_) | Values::Flag => Kind::Integer,
+            Values::Within(..) | Values::Positive(_) => Kind::Number,
+            Values::ShootName => Kind::String,
+        }
+    }
+
+    /// The values it takes, as the reference writes them.
+    pub fn range_text(&self) -> String {
+        match self.values {
+            Values::Count(lo) => format!(">= {lo} and <= {MAX_ROWS}"),
+            Values::Within(lo, hi) => format!(">= {lo} and <= {hi}"),
+            Values::Positive(hi) => format!("> 0 and <= {hi}"),
+            Values::Flag => "0 or 1".into(),
+            Values::ShootName => "`main`, `t1`, `t2`, ... in order".into(),
+        }
+    }
+}
+
+const AZIMUTH: Column = Column::new(
     "azimuth_deg",
-    "senescent",
+    Values::Within(-360.0, 360.0),
+    "Around the stem, from the shoot's own azimuth.",
+);
+const TIP_ANGLE: Column =
+    Column::new("tip_angle_deg", Values::Within(0.0, 180.0), "The midrib's angle at the tip.");
+const SENESCENT: Column = Column::new("senescent", Values::Flag, "1 for a dead leaf.");
+
+pub(super) const CEREAL_LEAF: [Column; 8] = [
+    Column::new(
+        "phytomer",
+        Values::Count(1),
+        "The leaf's rank from the base (1 = the first leaf), rising from row to row.",
+    ),
+    Column::new("blade_length_cm", Values::Positive(300.0), "The blade's length."),
+    Column::new("blade_width_cm", Values::Positive(30.0), "The blade's largest width."),
+    Column::new(
+        "collar_height_cm",
+        Values::Within(0.0, 500.0),
+        "Height of the collar (ligule), where the blade leaves the sheath, along the stem.",
+    ),
+    Column::new(
+        "insertion_angle_deg",
+        Values::Within(0.0, 180.0),
+        "The midrib's angle at the collar; it turns at a constant rate to the tip's.",
+    ),
+    TIP_ANGLE,
+    AZIMUTH,
+    SENESCENT,
 ];
-const ROSETTE_LEAF: [&str; 9] = [
-    "leaf",
-    "petiole_length_cm",
-    "petiole_angle_deg",
-    "blade_length_cm",
-    "blade_width_cm",
-    "blade_angle_deg",
-    "tip_angle_deg",
-    "azimuth_deg",
-    "senescent",
+pub(super) const ROSETTE_LEAF: [Column; 9] = [
+    Column::new("leaf", Values::Count(1), "The leaf's number, rising from row to row."),
+    Column::new("petiole_length_cm", Values::Within(0.0, 300.0), "The petiole's length."),
+    Column::new("petiole_angle_deg", Values::Within(0.0, 90.0), "The petiole's angle."),
+    Column::new("blade_length_cm", Values::Positive(300.0), "The blade's length."),
+    Column::new("blade_width_cm", Values::Positive(300.0), "The blade's largest width."),
+    Column::new(
+        "blade_angle_deg",
+        Values::Within(0.0, 180.0),
+        "The midrib's angle at the blade's base.",
+    ),
+    TIP_ANGLE,
+    Column::new("azimuth_deg", Values::Within(-360.0, 360.0), "Around the plant's axis."),
+    SENESCENT,
 ];
-const SHOOT: [&str; 10] = [
-    "shoot",
-    "leaves_lacking",
-    "leaf_size_ratio",
-    "height_ratio",
-    "tilt_deg",
-    "azimuth_deg",
-    "stem_diameter_mm",
-    "ear_base_cm",
-    "ear_length_cm",
-    "ear_width_cm",
+pub(super) const SHOOT: [Column; 10] = [
+    Column::new(
+        "shoot",
+        Values::ShootName,
+        "The shoot's name: the main stem first, then the tillers.",
+    ),
+    Column::new(
+        "leaves_lacking",
+        Values::Count(0),
+        "The main stem's phytomers this shoot lacks at its base (0 for the main stem); it keeps at least one leaf.",
+    ),
+    Column::new(
+        "leaf_size_ratio",
+        Values::Positive(10.0),
+        "Its leaves' lengths and widths relative to the main stem's.",
+    ),
+    Column::new(
+        "height_ratio",
+        Values::Positive(10.0),
+        "Its collar heights relative to the main stem's.",
+    ),
+    Column::new(
+        "tilt_deg",
+        Values::Within(0.0, 80.0),
+        "Lean from the vertical, toward its azimuth.",
+    ),
+    Column::new("azimuth_deg", Values::Within(-360.0, 360.0), "The direction it leans toward."),
+    Column::new("stem_diameter_mm", Values::Positive(100.0), "The stem's diameter."),
+    Column::new(
+        "ear_base_cm",
+        Values::Within(0.0, 500.0),
+        "Where the ear starts, along the stem (0 with no ear).",
+    ),
+    Column::new("ear_length_cm", Values::Within(0.0, 100.0), "The ear's length (0: no ear)."),
+    Column::new("ear_width_cm", Values::Within(0.0, 20.0), "The ear's width; > 0 for an ear."),
 ];
 
 /// More rows than this is no plant.
-const MAX_ROWS: usize = 1000;
+pub const MAX_ROWS: usize = 1000;
 
 /// The default tables, by crop: (BBCH, leaf table, shoots table).
 const WHEAT: [(u32, &str, &str, &str); 4] = [
@@ -258,8 +357,9 @@ impl<'a> Table<'a> {
         self.columns.iter().any(|c| c == column)
     }
 
-    /// Checks the header holds exactly `wanted`, in any order.
-    fn expect(&self, wanted: &[&str]) -> Result<(), SceneError> {
+    /// Checks the header holds exactly the `wanted` columns, in any order.
+    fn expect(&self, wanted: &[Column]) -> Result<(), SceneError> {
+        let wanted: Vec<&str> = wanted.iter().map(|c| c.name).collect();
         let line = |problem: String| SceneError::Line {
             path: self.path.into(),
             line: self.header_line,
@@ -502,8 +602,10 @@ mod tests {
     #[test]
     fn shoots_come_main_first_and_keep_a_leaf() {
         let leaves = format!("{HEADER}\n10,24.6,1.3,35,11,15,0,0\n11,15,1.4,37,12,5,180,0\n");
-        let shoots =
-            format!("{}\nmain,0,1,1,0,0,5,0,0,0\nt1,3,0.9,0.9,8,100,4,0,0,0\n", SHOOT.join(","));
+        let shoots = format!(
+            "{}\nmain,0,1,1,0,0,5,0,0,0\nt1,3,0.9,0.9,8,100,4,0,0,0\n",
+            SHOOT.map(|c| c.name).join(",")
+        );
         let read =
             |s: &str| architecture(Path::new("l.csv"), &leaves, Some((Path::new("s.csv"), s)));
         assert!(read(&shoots).is_ok());

@@ -16,52 +16,88 @@ use crate::geometry::{Aabb, Placement, Target, TargetShape};
 use crate::nozzle::{FamilyKind, Measure, Nozzle, NozzleModel, Origin, Parametric};
 use crate::physics::{Air, Effects, Integrator, Liquid};
 use parry3d_f64::math::Pose;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Arc;
 
-#[derive(Deserialize, Serialize)]
+/// The scene file; its fields' doc comments and `schemars` attributes are the scene
+/// reference (`reference.rs`), and `tests/scene_reference.rs` holds them to the checks.
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
-struct SceneFile {
+pub(super) struct SceneFile {
+    /// The scene's name in outputs; the file's name without `.toml` when not given.
     name: Option<String>,
+    /// The seed of every droplet's random stream: the same seed flies the same droplets.
     seed: u64,
+    /// Droplets simulated, shared among the nozzles by their flow rates.
+    #[schemars(range(min = 1, max = u32::MAX), extend("x-bound" = "at least one per nozzle"))]
     droplets: u64,
+    /// How long the nozzles spray.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     spray_time_s: f64,
+    /// When the run ends: droplets still in flight then are booked as airborne.
+    #[schemars(extend("exclusiveMinimum" = 0), extend("x-bound" = "at least spray_time_s"))]
     end_time_s: f64,
+    /// The air: its properties, wind, turbulence and weather.
     #[serde(default)]
     air: AirFile,
+    /// The sprayed liquid (water unless given).
     #[serde(default)]
     liquid: LiquidFile,
+    /// What happens where droplets meet surfaces.
     #[serde(default)]
     impacts: ImpactsFile,
+    /// The effects that act on droplets in flight.
     physics: PhysicsFile,
+    /// How accurately flights are integrated.
     #[serde(default)]
     accuracy: AccuracyFile,
-    /// Required, except in a field scene, whose field implies it.
+    /// The box droplets fly in; one that leaves it is lost.
+    #[schemars(extend("x-required" = "required unless [field] is given, which implies it"))]
     domain: Option<DomainFile>,
+    /// The ground plane, where droplets that reach it land.
     ground: Option<GroundFile>,
+    /// The nozzles.
+    #[schemars(extend("x-required" = "at least one, unless [field] is given"))]
     #[serde(default)]
     nozzles: Vec<NozzleEntry>,
+    /// A drift trial (ISO 22866): a boom sprays a strip upwind of collectors and masts.
     field: Option<FieldFile>,
+    /// Surfaces that collect spray: plates and canopies.
     #[serde(default)]
     targets: Vec<TargetEntry>,
+    /// Rigid bodies that carry nozzles and targets.
     #[serde(default)]
     bodies: Vec<BodyEntry>,
+    /// An uneven ground that riding bodies follow.
     terrain: Option<TerrainEntry>,
+    /// How often the bodies' poses are recorded (and dynamic bodies stepped).
     dynamics: Option<DynamicsEntry>,
+    /// Which outputs to write, and how.
     #[serde(default)]
     outputs: OutputsFile,
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 struct LiquidFile {
+    /// The liquid's density (water's by default).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     density_kg_m3: f64,
-    /// What does not evaporate (active ingredient, adjuvants, tracer), as a concentration
-    /// or as a fraction of the liquid's volume.
+    /// What does not evaporate (active ingredient, adjuvants, tracer), as a concentration;
+    /// or give `nonvolatile_fraction`.
+    #[schemars(range(min = 0), extend("x-bound" = "at most density_kg_m3"))]
     nonvolatile_g_per_l: Option<f64>,
+    /// What does not evaporate, as a fraction of the liquid's volume; or give
+    /// `nonvolatile_g_per_l`.
+    #[schemars(range(min = 0, max = 1))]
     nonvolatile_fraction: Option<f64>,
+    /// From a superspreader's to above water's.
+    #[schemars(range(min = 0.015, max = 0.08))]
     surface_tension_n_m: f64,
+    /// Dynamic viscosity, from water's to a thick oil's.
+    #[schemars(range(min = 2e-4, max = 1))]
     viscosity_pa_s: f64,
 }
 
@@ -78,31 +114,48 @@ impl Default for LiquidFile {
     }
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct PhysicsFile {
+    /// The effects named act; buoyancy needs gravity, and turbulence, evaporation and
+    /// entrained air need drag.
     effects: Vec<Effect>,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Clone, Copy, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 enum Effect {
     Gravity,
+    /// The air's drag (Holterman's law).
     Drag,
+    /// The air's buoyancy.
     Buoyancy,
+    /// Gusts: the Langevin model of `[air.turbulence]` or of the log profile.
     Turbulence,
+    /// The d^2 law, driven by the air's temperature and humidity.
     Evaporation,
+    /// The air the fan entrains (needs nozzle models with a `[near_field]`).
     EntrainedAir,
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 struct AccuracyFile {
+    /// Position error allowed per step.
+    #[schemars(range(min = Accuracy::TIGHTEST_TOLERANCE_M, max = Accuracy::LOOSEST_TOLERANCE_M))]
     tolerance_m: f64,
+    /// Longest step: bounds the chord a step cuts from the curved path (fixed-step
+    /// integrators take steps of this length).
+    #[schemars(range(min = Accuracy::SHORTEST_MAX_STEP_S, max = Accuracy::LONGEST_STEP_S))]
     max_step_s: f64,
+    /// Steps after which a droplet is stopped and booked as airborne.
+    #[schemars(range(min = 1))]
     max_steps: u32,
+    /// The integration scheme.
     integrator: Integrator,
+    /// How droplets meet surfaces.
     collision: Collision,
+    /// How droplet diameters are drawn.
     sampling: crate::nozzle::Sampling,
 }
 
@@ -119,11 +172,15 @@ impl Default for AccuracyFile {
     }
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct DomainFile {
+    /// The lowest corner.
+    #[schemars(extend("x-bound" = point_bound()))]
     #[serde(deserialize_with = "exactly")]
     min_m: [f64; 3],
+    /// The highest corner, above `min_m` on every axis.
+    #[schemars(extend("x-bound" = point_bound()))]
     #[serde(deserialize_with = "exactly")]
     max_m: [f64; 3],
     /// The sides wrap: the domain is one tile of an endless field.
@@ -131,41 +188,74 @@ struct DomainFile {
     periodic_sides: bool,
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct GroundFile {
+    /// The ground's height.
+    #[schemars(extend("x-bound" = "within the domain's heights"))]
     z_m: f64,
     /// Collect the ground's deposit in square cells of this size over the domain.
+    #[schemars(
+        extend("exclusiveMinimum" = 0),
+        extend("x-bound" = format!("at most {} cells over the domain", GroundMap::MAX_CELLS))
+    )]
     cell_mm: Option<f64>,
-    /// The rectangle whose coefficients of variation are reported (default: the whole map).
+    /// The lower corner of the rectangle whose coefficients of variation are reported
+    /// (default: the whole map); needs `cell_mm`.
+    #[schemars(extend("x-bound" = "within the domain"))]
     #[serde(default, deserialize_with = "some_exactly")]
     cv_min_m: Option<[f64; 2]>,
+    /// The upper corner of that rectangle, above `cv_min_m` on both axes.
+    #[schemars(extend("x-bound" = "within the domain"))]
     #[serde(default, deserialize_with = "some_exactly")]
     cv_max_m: Option<[f64; 2]>,
+}
+
+/// How far a point may lie from the origin, as the reference says it.
+pub(super) fn point_bound() -> String {
+    format!("each component within {MAX_COORDINATE_M:e} m of the origin")
 }
 
 /// A nozzle as the file has it: in `[[nozzles]]`, or as a field's boom nozzle, whose place
 /// (`position_m`, `body`) the field gives and whose fan lies along the boom at
 /// `fan_yaw_deg = 0`.
-#[derive(Clone, Deserialize, Serialize)]
+#[derive(Clone, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct NozzleEntry {
+    /// The nozzle's name in outputs (default `nozzle<i>`; on a boom `boom`, `reference`).
     name: Option<String>,
-    /// Required in `[[nozzles]]`.
+    /// The orifice (in the carrying body's frame); a boom's nozzle takes none.
+    #[schemars(
+        extend("x-required" = "required in [[nozzles]]; refused on a boom"),
+        extend("x-bound" = "inside the domain")
+    )]
     #[serde(default, deserialize_with = "some_exactly")]
     position_m: Option<[f64; 3]>,
+    /// Turns the fan about the vertical: at 0 it lies along Y (on a boom, along the boom).
+    #[schemars(extend("x-bound" = "finite"))]
     #[serde(default)]
     fan_yaw_deg: f64,
+    /// Tilts the spray from straight down.
+    #[schemars(range(min = -90, max = 90))]
     #[serde(default)]
     tilt_deg: f64,
     /// A nozzle file, relative to the scene file.
+    #[schemars(extend("x-required" = "required unless parametric is given"))]
     file: Option<String>,
+    /// A model made from catalogue values, instead of a file.
+    #[schemars(extend("x-required" = "required unless file is given"))]
     parametric: Option<ParametricFile>,
     /// Checked against the model's pressure: a model holds for the pressure it was made at.
+    #[schemars(
+        extend("exclusiveMinimum" = 0),
+        extend("x-bound" = "within 1 % of the model's pressure")
+    )]
     pressure_bar: Option<f64>,
     /// Overrides the model's flow rate (e.g. the one measured on the rig).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     flow_rate_l_min: Option<f64>,
-    /// The body that carries the nozzle; its position and angles are then in the body's frame.
+    /// The body that carries the nozzle; its position and angles are then in the body's
+    /// frame. A boom's nozzle takes none.
     body: Option<String>,
 }
 
@@ -185,23 +275,47 @@ impl NozzleEntry {
     }
 }
 
-#[derive(Clone, Deserialize, Serialize)]
+#[derive(Clone, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct ParametricFile {
+    /// The fan's nominal angle.
+    #[schemars(range(min = 1, max = 170))]
     fan_angle_deg: f64,
+    /// The nozzle's flow rate at `pressure_bar`.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     flow_rate_l_min: f64,
+    /// The pressure the catalogue values hold for.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pressure_bar: f64,
+    /// 10 % of the volume is in droplets smaller than this.
+    #[schemars(extend("exclusiveMinimum" = 0), extend("x-bound" = "below dv50_um"))]
     dv10_um: f64,
+    /// The volume median diameter.
+    #[schemars(extend("exclusiveMinimum" = 0), extend("x-bound" = "below dv90_um"))]
     dv50_um: f64,
+    /// 90 % of the volume is in droplets smaller than this.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     dv90_um: f64,
+    /// The distribution fitted to the three percentiles.
     #[serde(default = "default_family")]
     family: FamilyKind,
+    /// Where droplets are born, below the orifice.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     #[serde(default = "default_breakup_m")]
     generation_plane_below_nozzle_m: f64,
+    /// Droplets leave at this fraction of the Bernoulli speed of the pressure.
+    #[schemars(range(min = 0, max = 1))]
     #[serde(default = "default_velocity_coefficient")]
     velocity_coefficient: f64,
+    /// The diameters drawn, [smallest, largest]; they must hold most of the spectrum.
+    #[schemars(extend("x-bound" = diameter_range_bound()))]
     #[serde(default = "default_diameter_range_um", deserialize_with = "exactly")]
     diameter_range_um: [f64; 2],
+}
+
+/// What a diameter range must be, as the reference says it.
+pub(super) fn diameter_range_bound() -> String {
+    format!("0 < smallest < largest <= {}", super::nozzle_file::LARGEST_DIAMETER_UM)
 }
 
 fn default_family() -> FamilyKind {
@@ -220,28 +334,52 @@ fn default_diameter_range_um() -> [f64; 2] {
 /// A target as the file has it: one table for every kind, so that serde's errors point at
 /// the key (an internally tagged enum would point at `[[targets]]`); which keys a kind takes
 /// is checked after.
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct TargetEntry {
+    /// What the target is.
     kind: TargetKind,
+    /// Names its outputs (`film_<name>.csv`); unique, whatever the case.
+    #[schemars(extend("x-bound" = NAME))]
     name: String,
+    /// A plate's centre; the plate is horizontal.
+    #[schemars(extend("x-required" = "required for a plate"), extend("x-bound" = "inside the domain"))]
     #[serde(default, deserialize_with = "some_exactly")]
     center_m: Option<[f64; 3]>,
+    /// A plate's size along X and Y.
+    #[schemars(
+        extend("x-required" = "required for a plate"),
+        extend("x-bound" = "each > 0; inside the domain")
+    )]
     #[serde(default, deserialize_with = "some_exactly")]
     size_m: Option<[f64; 2]>,
+    /// A plate's square cells, each a film and a pixel of its deposit.
+    #[schemars(
+        extend("x-required" = "required for a plate"),
+        extend("exclusiveMinimum" = 0),
+        extend("x-bound" = "at most 10 000 cells along a side")
+    )]
     cell_mm: Option<f64>,
+    /// A canopy's single plants.
     plants: Option<Vec<PlantEntry>>,
+    /// A canopy's rows of plants.
     rows: Option<Vec<RowEntry>>,
-    /// A canopy's plants share their models' meshes (for fields of plants).
+    /// A canopy's plants share their models' meshes (for fields of plants); not for a
+    /// carried canopy, nor with runoff.
     instanced: Option<bool>,
     /// The body that carries the target; its shape is then given in the body's frame.
     body: Option<String>,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+/// What a name must be, as the reference says it.
+pub(super) const NAME: &str = "1 to 64 letters, digits, `-`, `_` or `.`, not starting with `.`";
+
+#[derive(Clone, Copy, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 enum TargetKind {
+    /// A horizontal plate: `center_m`, `size_m`, `cell_mm`.
     Plate,
+    /// Plants from OBJ models: `[[targets.plants]]`, `[[targets.rows]]`.
     Canopy,
 }
 
@@ -254,7 +392,7 @@ where
 
 /// How deposit values map onto the colour map of the top view (`[outputs]
 /// top_view_scale`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ScaleKind {
     /// Equal colour steps for equal differences, from zero up.
@@ -266,12 +404,17 @@ pub enum ScaleKind {
 /// The name of the spectrum of the droplets as born, which no target may take.
 pub const GENERATION: &str = "generation";
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct OutputsFile {
+    /// The plate whose gutters give the transverse distribution (default: the first plate
+    /// no body carries, 25 mm gutters).
     transverse: Option<TransverseFile>,
+    /// A stain's diameter over its droplet's, for coverage.
+    #[schemars(range(min = 1, max = 10))]
     #[serde(default = "default_spread_factor")]
     spread_factor: f64,
+    /// How deposit maps onto the top view's colours.
     #[serde(default = "default_top_view_scale")]
     top_view_scale: ScaleKind,
     /// Write droplets.csv: every droplet's birth and fate.
@@ -285,18 +428,30 @@ struct OutputsFile {
     leaves_jsonl: bool,
     /// Write deposition.csv/svg: each region's deposition rate over time, in intervals of
     /// this length.
+    #[schemars(
+        extend("exclusiveMinimum" = 0),
+        extend("x-bound" = format!("at most {} intervals in end_time_s", Deposition::MAX_INTERVALS))
+    )]
     deposition_interval_s: Option<f64>,
-    /// Rectangles of the ground that deposition.csv reports apart.
+    /// Rectangles of the ground that deposition.csv reports apart; need
+    /// `deposition_interval_s`.
+    #[schemars(extend("x-bound" = format!("at most {} regions", Deposition::MAX_REGIONS)))]
     #[serde(default)]
     regions: Vec<RegionEntry>,
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RegionEntry {
+    /// Unlike any target's or other region's, and not `ground`.
+    #[schemars(extend("x-bound" = NAME))]
     name: String,
+    /// The rectangle's lower corner on the ground.
+    #[schemars(extend("x-bound" = "finite"))]
     #[serde(deserialize_with = "exactly")]
     min_m: [f64; 2],
+    /// Its upper corner, above `min_m` on both axes.
+    #[schemars(extend("x-bound" = "finite"))]
     #[serde(deserialize_with = "exactly")]
     max_m: [f64; 2],
 }
@@ -338,10 +493,16 @@ fn default_spread_factor() -> f64 {
     2.0
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct TransverseFile {
+    /// A plate no body carries.
     target: String,
+    /// The patternator's gutters across the plate (along Y).
+    #[schemars(
+        extend("exclusiveMinimum" = 0),
+        extend("x-bound" = format!("at most {MAX_GUTTERS} gutters across the plate"))
+    )]
     #[serde(default = "default_gutter_mm")]
     gutter_width_mm: f64,
 }
