@@ -28,7 +28,8 @@ pub(super) struct AirFile {
     #[schemars(extend("x-bound" = super::scene_file::point_bound()))]
     #[serde(deserialize_with = "super::scene_file::some_exactly")]
     pub wind_m_s: Option<[f64; 3]>,
-    /// The wind: uniform, or the surface layer's log profile.
+    /// The wind: uniform (`velocity_m_s`), or the surface layer's log profile (every other
+    /// key, which the uniform profile refuses).
     pub wind: Option<WindFile>,
     /// Homogeneous turbulence, for a uniform wind when `physics.effects` lists turbulence.
     pub turbulence: Option<TurbulenceFile>,
@@ -80,8 +81,7 @@ pub(super) struct WindFile {
     )]
     #[serde(default, deserialize_with = "super::scene_file::some_exactly")]
     velocity_m_s: Option<[f64; 3]>,
-    /// The log profile's speed at `reference_height_m`. The keys below are the log
-    /// profile's; the uniform one refuses them.
+    /// The log profile's speed at `reference_height_m`.
     #[schemars(
         extend("x-required" = "required for the log profile"),
         range(min = 0, max = MAX_WIND_SPEED_M_S)

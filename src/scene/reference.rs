@@ -505,7 +505,10 @@ fn file_markdown(out: &mut String, file: File) {
         if in_section.is_empty() {
             continue;
         }
-        out.push_str(&format!("\n### `{}`\n\n", s.header));
+        match s.path.is_empty() {
+            true => out.push_str("\n### Top level\n\n"),
+            false => out.push_str(&format!("\n### `{}`\n\n", s.header)),
+        }
         if !s.about.is_empty() {
             out.push_str(&format!("{}\n\n", s.about));
         }

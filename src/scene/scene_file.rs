@@ -1,6 +1,7 @@
 //! The scene file (TOML). Unknown keys are rejected; every value is checked and the error
 //! names the file and the key. `scenes/flat-plate-500mm.toml` shows every section, and
-//! README.md lists the keys with their defaults.
+//! docs/src/scene-reference.md, generated from these structs (`reference.rs`), lists every
+//! key.
 
 use super::air_file::{self, AirFile};
 use super::bodies_file::{self, BodyEntry, DynamicsEntry, TerrainEntry};
@@ -211,9 +212,9 @@ struct GroundFile {
     cv_max_m: Option<[f64; 2]>,
 }
 
-/// How far a point may lie from the origin, as the reference says it.
+/// The reach of a point's (or vector's) components, as the reference says it.
 pub(super) fn point_bound() -> String {
-    format!("each component within {MAX_COORDINATE_M:e} m of the origin")
+    format!("each component within ±{MAX_COORDINATE_M:e}")
 }
 
 /// A nozzle as the file has it: in `[[nozzles]]`, or as a field's boom nozzle, whose place
