@@ -236,7 +236,7 @@ pub(super) struct NozzleEntry {
     #[schemars(extend("x-bound" = "finite"))]
     #[serde(default)]
     fan_yaw_deg: f64,
-    /// Tilts the spray from straight down.
+    /// Tilts the spray from straight down, about the fan's long axis.
     #[schemars(range(min = -90, max = 90))]
     #[serde(default)]
     tilt_deg: f64,
