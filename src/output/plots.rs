@@ -408,27 +408,9 @@ pub fn log_tick(v: f64) -> String {
 /// An axis label for a scene key: the key as the user writes it, and the unit its name
 /// ends in, typeset (`air.wind.speed_m_s, m/s`).
 pub fn key_label(key: &str) -> String {
-    const UNITS: [(&str, &str); 16] = [
-        ("_kg_m3", "kg/m³"),
-        ("_g_per_l", "g/L"),
-        ("_l_min", "L/min"),
-        ("_pa_s", "Pa s"),
-        ("_n_m", "N/m"),
-        ("_m_s", "m/s"),
-        ("_percent", "%"),
-        ("_deg", "°"),
-        ("_bar", "bar"),
-        ("_um", "µm"),
-        ("_mm", "mm"),
-        ("_ms", "ms"),
-        ("_hz", "Hz"),
-        ("_c", "°C"),
-        ("_m", "m"),
-        ("_s", "s"),
-    ];
     let name = key.rsplit('.').next().unwrap_or(key);
-    match UNITS.iter().find(|(suffix, _)| name.ends_with(suffix)) {
-        Some((_, unit)) => format!("{key}, {unit}"),
+    match crate::scene::reference::unit_of_name(name) {
+        Some(unit) => format!("{key}, {unit}"),
         None => key.to_string(),
     }
 }

@@ -412,6 +412,11 @@ pub fn unit(name: &str, kind: &Kind) -> Option<&'static str> {
     if let Some((_, u)) = NO_SUFFIX.iter().find(|(n, _)| *n == name) {
         return Some(u);
     }
+    unit_of_name(name)
+}
+
+/// The unit a key's name ends in (`speed_m_s`: m/s), typeset, if it ends in one.
+pub fn unit_of_name(name: &str) -> Option<&'static str> {
     UNITS.iter().find(|(suffix, _)| name.ends_with(suffix)).map(|(_, u)| *u)
 }
 

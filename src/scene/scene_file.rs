@@ -211,11 +211,15 @@ struct GroundFile {
     #[serde(default, deserialize_with = "some_exactly")]
     cv_max_m: Option<[f64; 2]>,
     /// The map's coordinate reference system as well-known text, written verbatim into
-    /// ground.prj beside ground.asc.
+    /// ground.prj beside ground.asc; needs `cell_mm`.
+    #[schemars(extend("x-bound" = "WKT: a keyword and bracketed parameters, e.g. PROJCS[...]"))]
     crs_wkt: Option<String>,
-    /// The map coordinates of the scene's origin (default 0), which ground.asc's corner is
-    /// given in.
+    /// The easting of the scene's origin on the map (default 0), which ground.asc's corner
+    /// is given in; needs `cell_mm`.
+    #[schemars(range(min = -MAX_MAP_COORDINATE_M, max = MAX_MAP_COORDINATE_M))]
     origin_easting_m: Option<f64>,
+    /// The northing of the scene's origin on the map (default 0); needs `cell_mm`.
+    #[schemars(range(min = -MAX_MAP_COORDINATE_M, max = MAX_MAP_COORDINATE_M))]
     origin_northing_m: Option<f64>,
 }
 
