@@ -1,6 +1,7 @@
 //! `dropcast nozzle fit` as a user runs it: on the shared VisiSize data, and on a plain CSV
-//! drawn from a known model.
+//! drawn from a known model; the plain CSV as spreadsheets and instruments export it.
 
+use dropcast::fit::{MeasuredDroplet, read_plain_csv};
 use dropcast::nozzle::{DiameterSampler, Family, Measure};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -289,4 +290,178 @@ fn a_device_given_as_measurements_is_refused_without_reading_it() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("/dev/zero") && err.contains("not a regular file"), "{err}");
+}
+
+/// Four droplets at three points, with weights, in no order: what every export below holds.
+const PLAIN: &str = "x_mm,y_mm,diameter_um,speed_m_s,angle_deg,weight
+0,200,310.5,8.25,30,2
+0,-200,250,7.5,-30,1.5
+0,0,120.25,5,0,1
+0,200,95,3.5,12.5,0.5
+";
+
+type Read = (Vec<([f64; 2], Vec<MeasuredDroplet>)>, [f64; 2]);
+
+/// `text` read as the plain CSV `name`: each point's position and droplets, and the range.
+fn read_text(name: &str, text: &str) -> Result<Read, String> {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
+    std::fs::write(&path, text).unwrap();
+    let (points, range) = read_plain_csv(&path).map_err(|e| e.to_string())?;
+    for p in &points {
+        assert!(p.source == path && p.duration == 1.0 && p.report.is_none(), "{p:?}");
+    }
+    Ok((points.into_iter().map(|p| (p.position_m, p.droplets)).collect(), range))
+}
+
+fn reads_as_plain(name: &str, text: &str) {
+    assert_eq!(read_text(name, text), read_text("plain.csv", PLAIN), "{text:?}");
+}
+
+/// [`PLAIN`] with each field rewritten by `field` and each line ended by `end`.
+fn each_field(field: impl Fn(&str) -> String, end: &str) -> String {
+    PLAIN.lines().map(|l| l.split(',').map(&field).collect::<Vec<_>>().join(",") + end).collect()
+}
+
+/// Asserts that `text`, as `bad.csv`, is refused with a message containing `want`.
+fn refused_with(text: &str, want: &str) {
+    let err = read_text("bad.csv", text).unwrap_err();
+    assert!(err.contains(want), "{err}");
+}
+
+#[test]
+fn a_plain_csv_reads_as_it_always_has() {
+    // The values as the reader before the csv crate computed them, bit for bit: sorted by
+    // y, rows at one position one point, the range widened by 0.1 %.
+    let droplet = |d: f64, speed_m_s, angle: f64, weight| MeasuredDroplet {
+        diameter_m: 1e-6 * d,
+        speed_m_s,
+        angle_rad: angle.to_radians(),
+        weight,
+    };
+    let want = vec![
+        ([0.0, 1e-3 * -200.0], vec![droplet(250.0, 7.5, -30.0, 1.5)]),
+        ([0.0, 0.0], vec![droplet(120.25, 5.0, 0.0, 1.0)]),
+        ([0.0, 1e-3 * 200.0], vec![droplet(310.5, 8.25, 30.0, 2.0), droplet(95.0, 3.5, 12.5, 0.5)]),
+    ];
+    let range = [1e-6 * 95.0 * 0.999, 1e-6 * 310.5 * 1.001];
+    assert_eq!(read_text("plain.csv", PLAIN).unwrap(), (want.clone(), range));
+    // Without the weight column every droplet weighs 1.
+    let unweighted: String =
+        PLAIN.lines().map(|l| l.rsplit_once(',').unwrap().0.to_string() + "\n").collect();
+    let (points, _) = read_text("unweighted.csv", &unweighted).unwrap();
+    assert!(points.iter().flat_map(|p| &p.1).all(|d| d.weight == 1.0), "{points:?}");
+    assert_eq!(points.len(), want.len());
+}
+
+#[test]
+fn a_byte_order_mark_is_skipped() {
+    reads_as_plain("bom.csv", &format!("\u{feff}{PLAIN}"));
+}
+
+#[test]
+fn semicolons_with_decimal_commas_read_as_the_plain_file() {
+    let european = PLAIN.replace(',', ";").replace('.', ",");
+    assert!(european.contains("310,5;8,25"), "{european}");
+    reads_as_plain("european.csv", &european);
+}
+
+#[test]
+fn quoted_names_and_fields_read_as_the_plain_file() {
+    let quoted = each_field(|f| format!("\"{f}\""), "\n");
+    assert!(quoted.starts_with("\"x_mm\",\"y_mm\""), "{quoted}");
+    reads_as_plain("quoted.csv", &quoted);
+    // Spaces around the quotes, which csv then reads as text.
+    reads_as_plain("spaced-quotes.csv", &quoted.replace(',', " , ").replace('\n', " \n"));
+}
+
+#[test]
+fn crlf_line_ends_read_as_the_plain_file() {
+    reads_as_plain("crlf.csv", &PLAIN.replace('\n', "\r\n"));
+}
+
+#[test]
+fn tabs_read_as_the_plain_file() {
+    reads_as_plain("tabs.tsv", &PLAIN.replace(',', "\t"));
+}
+
+#[test]
+fn spaces_blank_lines_and_columns_in_any_order_read_as_the_plain_file() {
+    let spaced = each_field(|f| format!("  {f} "), "\n\n  \n");
+    reads_as_plain("spaced.csv", &spaced);
+    // Columns found by name: the plain file's columns in reverse.
+    let reversed: String =
+        PLAIN.lines().map(|l| l.split(',').rev().collect::<Vec<_>>().join(",") + "\n").collect();
+    assert!(reversed.starts_with("weight,angle_deg"), "{reversed}");
+    reads_as_plain("reversed.csv", &reversed);
+    // Excel in a European locale: all of it at once, with an empty row as `;;;;;`.
+    let excel = format!(
+        "\u{feff}{}\r\n;;;;;\r\n",
+        PLAIN.replace(',', ";").replace('.', ",").replace('\n', "\r\n").replacen(
+            "x_mm;y_mm",
+            "\"x_mm\";\"y_mm\"",
+            1
+        )
+    );
+    reads_as_plain("excel.csv", &excel);
+}
+
+#[test]
+fn a_header_of_unknown_names_or_separator_is_refused_on_its_line() {
+    let text = "x_mm|y_mm|diameter_um|speed_m_s|angle_deg\n0|0|120|5|1\n";
+    refused_with(text, "bad.csv:1: no separator in `x_mm|y_mm");
+    refused_with(text, "separated by `,`, `;` or tabs");
+    let text = "\n\nx_mm,y_mm,diameter,speed_m_s,angle_deg\n0,0,120,5,1\n";
+    refused_with(text, "bad.csv:3: unknown column `diameter`");
+    refused_with(
+        "x_mm;y_mm;diameter_um;speed_m_s\n0;0;120;5\n",
+        "bad.csv:1: no `angle_deg` column",
+    );
+    let text = "x_mm,y_mm,diameter_um,speed_m_s,angle_deg,x_mm\n0,0,120,5,1,0\n";
+    refused_with(text, "bad.csv:1: `x_mm` is named twice");
+    refused_with("", "bad.csv:1: no header");
+}
+
+#[test]
+fn a_missing_field_names_its_line_and_column() {
+    // Line 4 behind a byte-order mark and a blank line with CRLF ends, where csv's own
+    // line count is off.
+    refused_with(
+        "\u{feff}x_mm,y_mm,diameter_um,speed_m_s,angle_deg,weight\r\n0,0,120,5,1,1\r\n\r\n0,0,120,5,1\r\n",
+        "bad.csv:4: expected 6 fields, got 5: no `weight`",
+    );
+    refused_with(
+        "x_mm;y_mm;diameter_um;speed_m_s;angle_deg\n\n\n0;0;120\n",
+        "bad.csv:4: expected 5 fields, got 3: no `speed_m_s`, `angle_deg`",
+    );
+    refused_with(
+        "x_mm,y_mm,diameter_um,speed_m_s,angle_deg\n0,0,120,5,1,\n",
+        "bad.csv:2: expected 5 fields, got 6",
+    );
+}
+
+#[test]
+fn a_field_not_a_number_names_its_line_and_column() {
+    refused_with(
+        "x_mm;y_mm;diameter_um;speed_m_s;angle_deg\r\n0;0;120,5;5;1\r\n\r\n \r\n0;0;120;abc;1\r\n",
+        "bad.csv:5: speed_m_s: expected a finite number, got `abc`",
+    );
+    // A decimal comma only where `;` separates the fields.
+    refused_with(
+        &PLAIN.replace(',', "\t").replace("310.5", "310,5"),
+        "bad.csv:2: diameter_um: expected a finite number, got `310,5`",
+    );
+    refused_with(
+        "x_mm,y_mm,diameter_um,speed_m_s,angle_deg\n0,0,\"120,5\",5,1\n",
+        "bad.csv:2: diameter_um: expected a finite number, got `120,5`",
+    );
+    // Out of range and non-finite values as before.
+    refused_with(
+        "x_mm;y_mm;diameter_um;speed_m_s;angle_deg\n0;0;120;5;inf\n",
+        "bad.csv:2: angle_deg: expected a finite number, got `inf`",
+    );
+    refused_with(
+        "angle_deg\tx_mm\ty_mm\tdiameter_um\tspeed_m_s\n1\t0\t0\t120\t-5\n",
+        "bad.csv:2: needs diameter_um > 0, speed_m_s >= 0",
+    );
 }

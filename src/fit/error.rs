@@ -39,7 +39,19 @@ pub(super) fn number(
     field: &str,
     what: &str,
 ) -> Result<f64, MeasurementError> {
-    match field.trim().trim_matches('"').parse::<f64>() {
+    number_as(path, line, field, what, field.trim().trim_matches('"'))
+}
+
+/// As [`number`], parsing `text`, the field rewritten for the file's locale (a decimal
+/// comma), while the message quotes the field as the file has it.
+pub(super) fn number_as(
+    path: &std::path::Path,
+    line: usize,
+    field: &str,
+    what: &str,
+    text: &str,
+) -> Result<f64, MeasurementError> {
+    match text.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
         _ => Err(line_error(
             path,
