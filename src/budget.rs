@@ -6,7 +6,7 @@
 //! the books (one per busy thread and the one they merge into: per triangle, per organ, and
 //! the classes of their distributions), and per droplet only what a scene asks to keep
 //! (droplets.csv). The sizes of the types come from the compiler, the BVH's from parry's
-//! layout. README, "Memory", gives it against measured peak resident memory.
+//! layout. docs/src/robustness.md, "Memory", gives it against measured peak resident memory.
 
 use crate::Vec3;
 use crate::report::{DropletRow, FilmRow, GroundCell};

@@ -22,7 +22,7 @@ fn small_field(dir: &Path, name: &str, edit: impl Fn(String) -> String) -> Scene
         .replace("collector_width_m = 0.5", "collector_width_m = 1.0")
         .replace("end_time_s = 300.0", "end_time_s = 30.0")
         // Superposition is exact for the same air under every nozzle; the fans' jets are
-        // not (the flown nozzle does not see its neighbours': README, "Field drift trials").
+        // not (the flown nozzle does not see its neighbours': docs/src/field-drift.md).
         .replace(", \"entrained_air\"]", "]");
     read_scene(&write(dir, name, &edit(text))).unwrap()
 }

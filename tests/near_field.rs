@@ -48,8 +48,7 @@ fn births_on_the_sheet_reproduce_the_measuring_plane() {
         // DV50 and DV90 within 3 % (item 2) wherever at least 2000 droplets drawn by volume
         // cross (|y| up to 250 mm here), so that sampling is not the difference. DV10 within
         // 6 %: item 2 asks 3 %, which 17 of these 18 points meet; at 254 mm it is 5 % fine,
-        // where the fines beside it that should land farther out cannot (README, "The near
-        // field").
+        // where the fines beside it that should land farther out cannot (docs/src/near-field.md).
         if q.droplets < 2000 {
             continue;
         }
@@ -66,7 +65,7 @@ fn births_on_the_sheet_reproduce_the_measuring_plane() {
     }
     // Mean speeds per class: within 5 % (10 % below 100 um) for at least 90 % of the classes
     // with 200 droplets or more; the rest are classes whose measured speed lies below what
-    // the air there lets a droplet of their size have (README, Known limits).
+    // the air there lets a droplet of their size have (docs/src/known-limits.md).
     let counted: Vec<_> =
         reproduced.iter().flat_map(|p| &p.classes).filter(|c| c.droplets >= 200).collect();
     let within = counted

@@ -73,7 +73,7 @@ fn the_shared_measurements_fit_and_reproduce_the_committed_model() {
     let data = manifest().join("../shared/data/nozzles/11003-3bar-visisize");
     let dir = tempfile::tempdir().unwrap();
     let (model, report) = (dir.path().join("fitted.toml"), dir.path().join("report"));
-    // The README's command, with the committed model's name.
+    // The book's command (docs/src/nozzle-fitting.md), with the committed model's name.
     let out = dropcast(&[
         "nozzle",
         "fit",
@@ -97,7 +97,7 @@ fn the_shared_measurements_fit_and_reproduce_the_committed_model() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 
     // Everything but the provenance (which names the data folder) and the near field
-    // (the README's command adds it with `--fan-angle-deg 110 --co-flow-m-s 0.9`, 40 s in
+    // (the book's command adds it with `--fan-angle-deg 110 --co-flow-m-s 0.9`, 40 s in
     // release: tests/near_field.rs checks the shipped one) matches the asset.
     assert!(
         without_near_field(&model)

@@ -1,4 +1,4 @@
-//! The promises of README's "Robustness" for the surfaces added after the first: bodies,
+//! The promises of docs/src/robustness.md for the surfaces added after the first: bodies,
 //! air, fields, sweeps, shards, weights and merge. No command writes over what it reads, no
 //! derived count aborts before it is bounded, a file-size limit is an error and not a
 //! silent death, files one command writes for another are checked, motions the poses

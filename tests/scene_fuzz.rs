@@ -48,7 +48,7 @@ const SCENES: [(&str, &[(&str, Kind)]); 5] = [
             ("bodies[0].ride.wheelbase_m", Number),
             ("bodies[0].ride.track_m", Number),
             // Not the tractor's spin: the boom it whirls round lies on the 20 mm terrain,
-            // and rapier's contacts then take minutes to step (README, "Known limits").
+            // and rapier's contacts then take minutes to step (docs/src/known-limits.md).
             ("bodies[0].sway", Tables(&["mode", "amplitude_deg", "amplitude_m", "frequency_hz"])),
             ("bodies[1].mass_kg", Number),
             ("bodies[1].boxes", Tables(&["size_m", "center_m"])),

@@ -73,7 +73,7 @@ leaves.head()
 #
 # Where the model departs: in field dye trials on winter wheat the upper leaves receive at
 # least as much per area as the ones below them; the built-in tables give the lower ranks
-# too much (README, "Canopies"; filed as the wheat-canopy issue).
+# too much (docs/src/canopies.md; filed as the wheat-canopy issue).
 
 # %%
 ranks = run.table("ranks")

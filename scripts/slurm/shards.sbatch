@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # One shard of a dropcast run per array task: task I of an array of N flies
 # `dropcast run SCENE --shard I/N` into OUT/shards/shard-I, for merge.sbatch to combine.
-# scripts/slurm/submit.sh submits both; see README.md, "Runs across machines".
+# scripts/slurm/submit.sh submits both; see docs/src/clusters.md.
 #
 # Environment (submit.sh sets it; sbatch passes it on with --export=ALL):
 #   DROPCAST        the dropcast binary (default: dropcast on PATH)

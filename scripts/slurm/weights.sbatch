@@ -2,7 +2,7 @@
 # The weights of a dropcast run, once for all its shards: `dropcast weights SCENE` into
 # OUT/weights, which every task of shards.sbatch then reads (`run --shard I/N --weights`)
 # instead of drawing every droplet of the run itself. submit.sh submits it before the
-# shards; see README.md, "Runs across machines".
+# shards; see docs/src/clusters.md.
 #
 # Environment: DROPCAST, DROPCAST_SCENE and DROPCAST_OUT as for shards.sbatch.
 # Arguments: the shards' flags, the same (--droplets, --seed, --set KEY=VALUE,

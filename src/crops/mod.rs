@@ -3,7 +3,7 @@
 //! wheat and sugar beet at key growth stages, interpolated between them). Each organ is a
 //! named group: `{shoot}.leaf{k}` (k counted from the top: `main.leaf1` is the flag leaf),
 //! `{shoot}.stem`, `{shoot}.ear`; a rosette's `leaf{n}.blade` and `leaf{n}.petiole`; a
-//! senescent leaf's name ends in `.senescent`. README.md documents the tables and sources.
+//! senescent leaf's name ends in `.senescent`. docs/src/plants.md documents the tables and sources.
 
 mod architecture;
 mod cereal;

@@ -37,7 +37,7 @@ use crate::spray::{ArrivalBook, Books, SpectrumBook, Tally};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// summary.json. Field names carry their units; README.md documents each.
+/// summary.json. Field names carry their units; docs/src/outputs.md documents each.
 #[derive(Debug, Serialize)]
 pub struct Summary {
     pub scene: String,

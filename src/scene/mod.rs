@@ -278,7 +278,7 @@ pub enum SceneChange {
     #[error("must lie in [{}, {}] (at least one droplet per nozzle of `{scene}`), got {got}", allowed.start(), allowed.end())]
     Droplets { scene: String, allowed: RangeInclusive<usize>, got: usize },
     /// An accuracy a scene file could not ask for: keep it within the file's ranges
-    /// (`[accuracy]` in the README).
+    /// (`[accuracy]` in docs/src/scene-reference.md).
     #[error("accuracy.{key} must lie in [{}, {}], got {got}", allowed.start(), allowed.end())]
     Accuracy { key: &'static str, allowed: RangeInclusive<f64>, got: f64 },
     /// A run may end sooner than its scene, but not before the spraying stops.

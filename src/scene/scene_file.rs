@@ -432,7 +432,7 @@ struct OutputsFile {
     /// Write droplets.csv: every droplet's birth and fate.
     #[serde(default)]
     droplets: bool,
-    /// Write film_<target>.csv, .vtu and .ply: every triangle's film.
+    /// Write `film_<target>.csv`, `.vtu` and `.ply`: every triangle's film.
     #[serde(default = "default_films")]
     films: bool,
     /// Write leaves.jsonl: leaves.csv as JSON lines.

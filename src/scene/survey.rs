@@ -214,7 +214,7 @@ fn field_warnings(warnings: &mut Vec<String>, scene: &Scene, field: &super::Fiel
     }
     if field.method == super::FieldMethod::Superposition && scene.jets.is_some() {
         warnings.push(
-            "field.method = \"superposition\" with entrained_air: the flown nozzle sprays in its own jet, not in its neighbours' too, so drift comes out higher than the whole boom's (README, \"Field drift trials\"); method = \"direct\" flies every nozzle in every jet".to_string(),
+            "field.method = \"superposition\" with entrained_air: the flown nozzle sprays in its own jet, not in its neighbours' too, so drift comes out higher than the whole boom's (docs/src/field-drift.md); method = \"direct\" flies every nozzle in every jet".to_string(),
         );
     }
 }

@@ -231,7 +231,7 @@ pub struct PlantArgs {
     /// Growth stage on the BBCH scale (wheat 21-69, sugar beet 12-19 and 31-39).
     #[arg(long, required_unless_present = "table", conflicts_with = "table")]
     pub bbch: Option<u32>,
-    /// A leaf architecture table (CSV) to build instead of a crop's (see README, "Canopies").
+    /// A leaf architecture table (CSV) to build instead of a crop's (docs/src/plants.md says its columns).
     #[arg(long)]
     pub table: Option<PathBuf>,
     /// The shoots table (CSV) that goes with a cereal's --table: main stem and tillers.
