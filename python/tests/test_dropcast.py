@@ -7,6 +7,7 @@ import json
 import os
 import shutil
 import subprocess
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -170,7 +171,14 @@ def test_errors_name_the_file_the_line_and_the_key():
     with pytest.raises(dropcast.InputError) as e:
         scene.check()
     assert e.value.key == "accuracy.tolerance_m" and e.value.file == str(PLATE)
-    assert isinstance(e.value.line, int) and "accuracy.tolerance_m" in str(e.value)
+    # The value came from a setting, not from a line of the file: the error names the setting.
+    assert e.value.line is None and "accuracy.tolerance_m=5.0" in str(e.value)
+    bad = Path(tempfile.mkdtemp()) / "bad.toml"
+    bad.write_text(PLATE.read_text().replace("tolerance_m = ", "tolerance_m = 5.0 #").replace('"../assets/', f'"{SCENES.parent}/assets/'))
+    with pytest.raises(dropcast.InputError) as e:
+        dropcast.Scene.load(bad).set("seed", 2).check()
+    line = 1 + next(i for i, l in enumerate(bad.read_text().splitlines()) if "tolerance_m = 5.0" in l)
+    assert (e.value.key, e.value.line) == ("accuracy.tolerance_m", line), str(e.value)
     with pytest.raises(dropcast.InputError, match="at least one droplet per nozzle") as e:
         dropcast.run(str(PLATE), droplets=0)
     assert e.value.key == "droplets"
