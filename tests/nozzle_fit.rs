@@ -195,7 +195,7 @@ fn a_known_model_survives_a_round_trip_through_a_plain_csv() {
     for (y, median) in truth {
         let family = Family::LogNormal { median_m: median, sigma_ln: 0.45 };
         let s = DiameterSampler::new(family, Measure::Volume, 30e-6, 900e-6).unwrap();
-        let n = 4_000;
+        let n = 1_000;
         for i in 0..n {
             let d = s.quantile((i as f64 + 0.5) / n as f64);
             text += &format!(

@@ -428,6 +428,8 @@ fn spray_warnings(scene: &Scene, bodies: &[(String, crate::geometry::Track)]) ->
         crate::geometry::Placement::Carried { body } => Some(body),
     };
     let floor = scene.ground_z_m.unwrap_or(scene.domain.min.z);
+    // Each target's box in its own frame, once: a field's canopy has a million plants.
+    let boxes: Vec<Aabb> = scene.targets.iter().map(|t| t.shape.bounds()).collect();
     for (n, nozzle) in scene.nozzles.iter().enumerate() {
         let model = &nozzle.model;
         let tan_half = model.footprint.y_max_m / model.generation_depth_m;
@@ -448,12 +450,13 @@ fn spray_warnings(scene: &Scene, bodies: &[(String, crate::geometry::Track)]) ->
             (half > 0.0).then(|| (down - f.along * half, down + f.along * half, half))
         };
         let mut over_any = false;
-        // The lowest height over each canopy the fan passes over, with the canopy's name.
+        // The lowest height of the births over a canopy the fan passes over: the height,
+        // the canopy's name and its top.
         let mut lowest: Option<(f64, &str, f64)> = None;
-        for target in &scene.targets {
+        for (target, at_rest) in scene.targets.iter().zip(&boxes) {
             let body = target_body(target);
             for f in &fans {
-                let b = target.shape.bounds().transformed(&pose_of(body, f.t));
+                let b = at_rest.transformed(&pose_of(body, f.t));
                 let Some((a, z, _)) = ends(f, b.max.z) else { continue };
                 if crosses_from_above(a, z, &b) {
                     over_any = true;
@@ -472,8 +475,9 @@ fn spray_warnings(scene: &Scene, bodies: &[(String, crate::geometry::Track)]) ->
             let spans: Vec<String> = scene
                 .targets
                 .iter()
-                .map(|t| {
-                    let b = t.shape.bounds().transformed(&pose_of(target_body(t), start));
+                .zip(&boxes)
+                .map(|(t, at_rest)| {
+                    let b = at_rest.transformed(&pose_of(target_body(t), start));
                     format!(
                         "`{}` spans x {} to {} m, y {} to {} m, top at z = {} m",
                         t.name,

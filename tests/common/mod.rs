@@ -51,6 +51,17 @@ pub fn scene_text(name: &str) -> String {
     text.replace("\"../assets/", &format!("\"{}/assets/", manifest().display()))
 }
 
+/// The files of `dir` whose names end in `.ext`, in order.
+pub fn files(dir: &Path, ext: &str) -> Vec<PathBuf> {
+    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == ext))
+        .collect();
+    found.sort();
+    found
+}
+
 /// Writes `text` as `name` into `dir`, returning its path.
 pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let path = dir.join(name);

@@ -421,7 +421,7 @@ fn the_committed_page_is_the_generated_one() {
     assert!(
         committed == generated,
         "docs/src/scene-reference.md differs from what the scene's structs generate: \
-         regenerate it with `DROPCAST_BLESS=1 cargo test --test scene_reference` and commit it"
+         regenerate it with `DROPCAST_BLESS=1 cargo test --test documents` and commit it"
     );
 }
 
@@ -528,15 +528,7 @@ fn every_key_of_the_shipped_files_is_in_the_reference() {
             }
         }
     };
-    let toml_files = |dir: &str| -> Vec<PathBuf> {
-        let mut files: Vec<PathBuf> = std::fs::read_dir(root().join(dir))
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-            .collect();
-        files.sort();
-        files
-    };
+    let toml_files = |dir: &str| crate::common::files(&root().join(dir), "toml");
     let scenes = toml_files("scenes");
     assert!(scenes.len() > 10);
     listed(File::Scene, scenes);

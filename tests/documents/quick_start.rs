@@ -2,9 +2,7 @@
 //! byte, and its commands, run from a folder laid out as a clone is, write the files it
 //! tells the user to open.
 
-mod common;
-
-use common::{dropcast, manifest, stderr};
+use crate::common::{dropcast, manifest, stderr};
 
 /// The fenced block that follows the marker line `marker` in `text`, without its fences.
 fn block_after<'a>(text: &'a str, marker: &str) -> &'a str {
@@ -50,7 +48,7 @@ fn the_readmes_quick_start_runs_as_written() {
     {
         assert!(out.join(file).is_file(), "{file} missing");
     }
-    let summary = common::json(&out.join("summary.json"));
+    let summary = crate::common::json(&out.join("summary.json"));
     let deposited = summary["fates"]["deposited"]["fraction"].as_f64().unwrap();
     assert!(deposited > 0.01, "the plant caught {deposited} of the spray");
     let leaves = std::fs::read_to_string(out.join("leaves.csv")).unwrap();

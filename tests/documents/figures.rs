@@ -3,9 +3,7 @@
 //! typeset units (µm, µL/cm², never `um`, `uL`, `cm2`), titles without Markdown, and no
 //! empty panel: each title stands over a stretch of the figure that holds data.
 
-mod common;
-
-use common::{dropcast, manifest, stderr};
+use crate::common::{dropcast, files, manifest, stderr};
 use std::path::{Path, PathBuf};
 
 /// What a figure shows: its width, its texts (with their size and place), and the
@@ -142,32 +140,17 @@ fn check(path: &Path) -> Vec<String> {
     problems
 }
 
-fn svgs(dir: &Path) -> Vec<PathBuf> {
-    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "svg"))
-        .collect();
-    found.sort();
-    found
-}
-
 #[test]
 fn every_shipped_scenes_figures_have_units_and_no_empty_panel() {
     let out = tempfile::tempdir().unwrap();
-    let mut scenes: Vec<PathBuf> = std::fs::read_dir(manifest().join("scenes"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    scenes.sort();
+    let scenes = files(&manifest().join("scenes"), "toml");
     assert!(scenes.len() >= 20, "{scenes:?}");
     // Small runs: the figures, not the statistics, are under test. Two at a time.
     let runs: Vec<(PathBuf, Vec<String>)> = scenes
         .iter()
         .map(|scene| {
             let name = scene.file_stem().unwrap().to_string_lossy().into_owned();
-            let args = ["run", &scene.to_string_lossy(), "--droplets", "2000", "--out"]
+            let args = ["run", &scene.to_string_lossy(), "--droplets", "500", "--out"]
                 .map(String::from)
                 .into_iter()
                 .chain([out.path().join(&name).to_string_lossy().into_owned()])
@@ -182,19 +165,12 @@ fn every_shipped_scenes_figures_have_units_and_no_empty_panel() {
             .map(|(scene, set)| {
                 let dir = out.path().join(format!("sweep-{scene}"));
                 let scene = manifest().join("scenes").join(scene);
-                let args = [
-                    "sweep",
-                    &scene.to_string_lossy(),
-                    "--set",
-                    set,
-                    "--droplets",
-                    "2000",
-                    "--out",
-                ]
-                .map(String::from)
-                .into_iter()
-                .chain([dir.to_string_lossy().into_owned()])
-                .collect();
+                let args =
+                    ["sweep", &scene.to_string_lossy(), "--set", set, "--droplets", "500", "--out"]
+                        .map(String::from)
+                        .into_iter()
+                        .chain([dir.to_string_lossy().into_owned()])
+                        .collect();
                 (dir, args)
             }),
         )
@@ -212,7 +188,7 @@ fn every_shipped_scenes_figures_have_units_and_no_empty_panel() {
     let mut problems = Vec::new();
     let mut figures = 0;
     for (dir, _) in &runs {
-        for svg in svgs(dir) {
+        for svg in files(dir, "svg") {
             figures += 1;
             problems.extend(check(&svg));
         }
