@@ -32,7 +32,7 @@ use crate::crops::{Architecture, Crop, Ear, LeafRank, RosetteLeaf, Shoot};
 use std::path::{Path, PathBuf};
 
 /// A column of a plant table: its name, the values the reader takes and what it holds.
-/// The scene reference lists them; `tests/documents/scene_reference.rs` holds the reader to them.
+/// The scene reference lists them; `tests/suite/scene_reference.rs` holds the reader to them.
 pub struct Column {
     pub name: &'static str,
     pub values: Values,

@@ -23,7 +23,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 /// The scene file; its fields' doc comments and `schemars` attributes are the scene
-/// reference (`reference.rs`), and `tests/documents/scene_reference.rs` holds them to the checks.
+/// reference (`reference.rs`), and `tests/suite/scene_reference.rs` holds them to the checks.
 #[derive(Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct SceneFile {

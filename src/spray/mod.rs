@@ -286,7 +286,7 @@ pub fn fly_one(
 
 /// As [`fly_one`], with terms the caller composed: a [`Term`] the library does not have (a
 /// force of one's own, `(scene_terms, MyForce)`) flies through the same loop as a scene's
-/// (tests/seams.rs flies a lift of half of gravity).
+/// (tests/suite/seams.rs flies a lift of half of gravity).
 pub fn fly_one_with<F: Term>(
     terms: F,
     wind: impl Into<WindField>,

@@ -1,8 +1,7 @@
 //! `dropcast trace` within bounds: the scene file's ranges for its flags, an end time, and a
 //! step limit it checks before it flies.
 
-mod common;
-use common::{run_within, stderr, stdout};
+use crate::common::{run_within, stderr, stdout};
 use serde_json::Value;
 use std::process::Output;
 use std::time::Duration;

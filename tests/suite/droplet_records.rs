@@ -1,9 +1,7 @@
 //! droplets.csv: every droplet's birth and fate, written only when a scene asks for it, and
 //! agreeing with the books it was booked into.
 
-mod common;
-
-use common::{PRINTED, dropcast, listing, scene_text, stderr, write};
+use crate::common::{PRINTED, dropcast, listing, scene_text, stderr, write};
 use std::collections::BTreeMap;
 
 fn run(text: &str) -> (tempfile::TempDir, std::path::PathBuf) {

@@ -1,9 +1,7 @@
 //! The ground as a collecting surface: ground.csv holds exactly what the books booked on
 //! the ground, cell by cell, and summary.json its coefficients of variation.
 
-mod common;
-
-use common::{PRINTED, VtkFile, dropcast, le, stderr, write};
+use crate::common::{PRINTED, VtkFile, dropcast, le, stderr, write};
 use std::path::{Path, PathBuf};
 
 const SCENE: &str = r#"seed = 3
@@ -208,7 +206,7 @@ fn a_ground_map_off_the_map_has_no_prj_and_its_origin_at_the_scenes() {
 fn a_cells_standard_error_is_the_spread_between_two_seeds() {
     use dropcast::report::{Timing, report};
     use dropcast::scene::read_scene;
-    let scene = read_scene(&common::manifest().join("scenes/boom-steady.toml"))
+    let scene = read_scene(&crate::common::manifest().join("scenes/boom-steady.toml"))
         .unwrap()
         .with_droplets(200_000)
         .unwrap();

@@ -1,8 +1,6 @@
 //! The seed's validation case run as a user runs it: `dropcast run` on the committed scenes,
 //! on the fitted nozzle model and on the seed's own setup.
 
-mod common;
-
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -90,21 +88,21 @@ fn flat_plate_writes_every_output_balances_and_spreads_as_the_measured_fan() {
     let plate_m3 = f(&fates["deposited"]["targets"]["plate"]["volume_m3"]);
     let gutters = csv_column(&out.join("transverse.csv"), "volume_m3");
     // Rows printed to seven digits, against the exact books.
-    assert!((gutters.iter().sum::<f64>() / plate_m3 - 1.0).abs() < common::PRINTED);
+    assert!((gutters.iter().sum::<f64>() / plate_m3 - 1.0).abs() < crate::common::PRINTED);
     let fraction: f64 = csv_column(&out.join("transverse.csv"), "fraction").iter().sum();
-    assert!((fraction - 1.0).abs() < common::PRINTED);
+    assert!((fraction - 1.0).abs() < crate::common::PRINTED);
     let header = std::fs::read_to_string(out.join("transverse.csv")).unwrap();
     assert!(header.starts_with("gutter_center_m,volume_m3,deposit_ul_per_cm2,fraction\n"));
     let film = csv_column(&out.join("film_plate.csv"), "volume_m3");
     assert_eq!(film.len(), 2 * 40 * 96);
-    assert!((film.iter().sum::<f64>() / plate_m3 - 1.0).abs() < common::PRINTED);
+    assert!((film.iter().sum::<f64>() / plate_m3 - 1.0).abs() < crate::common::PRINTED);
     // Film thickness is volume over area: 1 uL/cm2 is a 10 um film.
     let (um, ul) = (
         csv_column(&out.join("film_plate.csv"), "film_um"),
         csv_column(&out.join("film_plate.csv"), "deposit_ul_per_cm2"),
     );
     // Each printed to seven digits.
-    let printed = 2.0 * common::PRINTED;
+    let printed = 2.0 * crate::common::PRINTED;
     assert!(um.iter().zip(&ul).all(|(a, b)| (a - 10.0 * b).abs() <= printed * a.max(1e-30)));
     let vtu =
         String::from_utf8_lossy(&std::fs::read(out.join("film_plate.vtu")).unwrap()).into_owned();
@@ -136,8 +134,8 @@ fn results_do_not_depend_on_the_thread_count() {
     run(&headwind, &two, "2");
     // Seven outputs, what produced them (provenance.json, resolved_scene.toml) and the
     // marker that lists them.
-    assert_eq!(common::listing(&one).len(), 10);
-    common::same_outputs(&one, &two, "1 and 2 threads");
+    assert_eq!(crate::common::listing(&one).len(), 10);
+    crate::common::same_outputs(&one, &two, "1 and 2 threads");
 }
 
 #[test]
@@ -159,7 +157,7 @@ fn a_headwind_moves_deposit_off_the_plate_and_downwind() {
 /// A scene of the fitted 110-03 at 1 m over a 1.0 m x 0.5 m plate at 0.5 m with 25 mm
 /// gutters across, in a domain `y_m` wide across the fan; one nozzle per entry of `nozzles_y_m`.
 fn boom_over_plate(droplets: usize, y_m: [f64; 2], periodic: bool, nozzles_y_m: &[f64]) -> String {
-    let nozzle = common::manifest().join("assets/nozzles/11003-3bar-fitted.toml");
+    let nozzle = crate::common::manifest().join("assets/nozzles/11003-3bar-fitted.toml");
     let nozzles: String = nozzles_y_m
         .iter()
         .enumerate()
@@ -208,13 +206,13 @@ fn a_periodic_tile_under_one_nozzle_is_the_middle_of_an_endless_boom() {
     // open boom of seven nozzles, whose fans (about 1.4 m wide at the plate) reach the
     // middle from three nozzles either side.
     let dir = tempfile::tempdir().unwrap();
-    let tile = common::write(
+    let tile = crate::common::write(
         dir.path(),
         "tile.toml",
         &boom_over_plate(20_000, [-0.25, 0.25], true, &[0.0]),
     );
     let boom: Vec<f64> = (-3..=3).map(|k| 0.5 * k as f64).collect();
-    let open = common::write(
+    let open = crate::common::write(
         dir.path(),
         "open.toml",
         &boom_over_plate(140_000, [-3.0, 3.0], false, &boom),
@@ -234,7 +232,7 @@ fn a_periodic_tile_under_one_nozzle_is_the_middle_of_an_endless_boom() {
     // Nothing leaves a tile sideways: every droplet lands on the plate that spans it.
     let s = summary(&tile_out);
     assert_eq!(f(&s["fates"]["left_domain"]["fraction"]), 0.0);
-    assert!((tiled.iter().sum::<f64>() - 1.0).abs() < common::PRINTED);
+    assert!((tiled.iter().sum::<f64>() - 1.0).abs() < crate::common::PRINTED);
     // The boom's middle catches a nozzle's worth: between seeds its total spreads by 1.3 %,
     // and the nozzles beyond the seven would add their far tails (0.5 %).
     let total: f64 = middle.iter().sum();

@@ -6,9 +6,7 @@
 //! The cases are drawn from a fixed seed, so a failure is one a rerun finds again;
 //! `PROPTEST_CASES=2000 cargo test --release --test scene_fuzz` tries more of them.
 
-mod common;
-
-use common::{scene_text, stderr, stdout};
+use crate::common::{scene_text, stderr, stdout};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed, TestRunner};
 use std::process::{Command, Stdio};
@@ -346,7 +344,8 @@ fn check_ends_in_exit_0_or_2_within_its_estimate_whatever_the_newer_sections_hol
 #[test]
 fn a_sweep_ends_in_exit_0_or_2_whatever_its_factors_hold() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = common::write(dir.path(), "plate.toml", &scene_text("flat-plate-500mm.toml"));
+    let scene =
+        crate::common::write(dir.path(), "plate.toml", &scene_text("flat-plate-500mm.toml"));
     // The plate's keys, and the wind's of the field (which the plate's own wind conflicts
     // with, or takes the place of).
     let keys: Vec<(&str, Kind)> = SCENES[4].1.iter().chain(&SCENES[1].1[11..17]).copied().collect();
@@ -365,7 +364,7 @@ fn a_sweep_ends_in_exit_0_or_2_whatever_its_factors_hold() {
             }
             args.extend(["--droplets".into(), "20".into(), "--out".into(), out.into()]);
             let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
-            let o = common::run_within(&args, std::time::Duration::from_secs(120));
+            let o = crate::common::run_within(&args, std::time::Duration::from_secs(120));
             let (code, err) = (o.status.code(), stderr(&o));
             prop_assert!(
                 matches!(code, Some(0 | 2)),

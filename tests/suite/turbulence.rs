@@ -2,11 +2,9 @@
 //! inhomogeneous surface layer, tracers in homogeneous turbulence spread by Taylor's law,
 //! the spread of falling droplets follows Csanady's time scales and has converged at the
 //! loosest tolerance, and so has a nozzle's drift deposit downwind. (Thread counts:
-//! tests/evaporation.rs runs a turbulent scene.)
+//! tests/suite/evaporation.rs runs a turbulent scene.)
 
-mod common;
-
-use common::{accuracy, at_rest, open_air, scene_text, write};
+use crate::common::{accuracy, at_rest, open_air, scene_text, write};
 use dropcast::Vec3;
 use dropcast::physics::{
     Air, Effects, Liquid, STANDARD_GRAVITY_M_S2, State, SurfaceLayer, Terms, Turbulence,

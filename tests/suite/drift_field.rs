@@ -2,9 +2,7 @@
 //! collectors' books balance exactly, still air carries nothing past the fan, bad fields are
 //! refused by key, and sweeps give the same table on any thread count.
 
-mod common;
-
-use common::{dropcast, json, manifest, scene_text, stderr, write};
+use crate::common::{dropcast, json, manifest, scene_text, stderr, write};
 use dropcast::report::{BASIC_DRIFT_FIELD_CROPS, DriftCurve, drift_curve};
 use dropcast::scene::{Scene, read_scene};
 use dropcast::spray::{Books, Volume, simulate};
@@ -221,7 +219,7 @@ fn bad_fields_are_refused_by_key() {
             "reaches into the field",
         ),
         // The fitted nozzle's sheet breaks up 31 mm below its orifice: any boom height the
-        // field allows keeps its births above the ground (tests/near_field.rs).
+        // field allows keeps its births above the ground (tests/suite/near_field.rs).
         ("height_m = 0.5", "height_m = 0.02", "field.boom.height_m", "must lie in [0.05, 10]"),
         (
             "[ground]",
@@ -346,7 +344,7 @@ fn a_drift_trial_in_shards_that_read_its_weights_is_the_single_run() {
     let o = dropcast().arg("merge").args(&shards).arg("--out").arg(&merged).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     run(&["run".as_ref(), path.as_ref(), "--out".as_ref(), single.as_ref()]);
-    common::same_outputs(&single, &merged, "a drift trial's shards with its weights");
+    crate::common::same_outputs(&single, &merged, "a drift trial's shards with its weights");
 }
 
 #[test]

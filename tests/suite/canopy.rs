@@ -1,8 +1,6 @@
 //! Canopy scenes as a user runs them: per-leaf books that balance, and the outputs.
 
-mod common;
-
-use common::{
+use crate::common::{
     PRINTED, VtkFile, canopy_scene_text, dropcast, le, manifest, scene_text, stderr, stdout, write,
 };
 use serde_json::Value;
@@ -566,10 +564,10 @@ fn films_read_back_from_their_binary_files_and_films_false_writes_none() {
 
     // Without films the run writes everything else, and the canopy's views are the same.
     run(&scene, &lean, &["--droplets", "1000", "--set", "outputs.films=false"]);
-    let all = common::listing(&out);
+    let all = crate::common::listing(&out);
     let others: Vec<&String> = all.iter().filter(|f| !f.starts_with("film_")).collect();
     assert_eq!(all.len(), others.len() + 5, "{all:?}");
-    assert_eq!(common::listing(&lean).iter().collect::<Vec<_>>(), others);
+    assert_eq!(crate::common::listing(&lean).iter().collect::<Vec<_>>(), others);
     for same in ["leaves.csv", "leaves.json", "deposit_top.svg", "spectrum.csv"] {
         assert!(
             std::fs::read(out.join(same)).unwrap() == std::fs::read(lean.join(same)).unwrap(),

@@ -2,9 +2,7 @@
 //! targets, exact books and thread-independent results with moving bodies, and rapier's
 //! suspension at rest and in free swing.
 
-mod common;
-
-use common::{manifest, on_threads, write};
+use crate::common::{manifest, on_threads, write};
 use dropcast::bodies::roll_pitch_yaw;
 use dropcast::report::{Timing, report};
 use dropcast::scene::{Scene, read_scene};

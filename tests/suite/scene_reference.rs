@@ -421,7 +421,7 @@ fn the_committed_page_is_the_generated_one() {
     assert!(
         committed == generated,
         "docs/src/scene-reference.md differs from what the scene's structs generate: \
-         regenerate it with `DROPCAST_BLESS=1 cargo test --test documents` and commit it"
+         regenerate it with `DROPCAST_BLESS=1 cargo test --test suite` and commit it"
     );
 }
 

@@ -2,9 +2,7 @@
 //! the surface's wettability and the liquid's surface tension, daughters and runoff that
 //! conserve the dose exactly, and the same books on any thread count.
 
-mod common;
-
-use common::{dropcast, manifest, on_threads, stderr, write};
+use crate::common::{dropcast, manifest, on_threads, stderr, write};
 use dropcast::scene::read_scene;
 use dropcast::spray::{Books, Shard, SimulatedVolumes, Volume, fly, settle, simulate};
 use serde_json::Value;
@@ -215,7 +213,7 @@ fn shards_merged_are_the_single_run_to_the_bit() {
             assert!(!merged.exists());
         }
         run(&args);
-        common::same_outputs(&single, &merged, &format!("{n} shards merged"));
+        crate::common::same_outputs(&single, &merged, &format!("{n} shards merged"));
     }
     // Weights of another run (here, of another seed) are refused, and nothing is written.
     let shard = out("other-seed");

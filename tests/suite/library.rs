@@ -1,8 +1,7 @@
 //! The library as its users call it: a scene run through the public API gives what the
 //! command line writes for it.
 
-mod common;
-use common::{dropcast, manifest, stderr};
+use crate::common::{dropcast, manifest, stderr};
 use std::process::Command;
 
 #[test]

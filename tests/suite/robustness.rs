@@ -4,9 +4,7 @@
 //! silent death, files one command writes for another are checked, motions the poses
 //! cannot show are refused, and a nozzle carried out of the domain is an error at `check`.
 
-mod common;
-
-use common::{listing, run_within, scene_text, stderr, write};
+use crate::common::{listing, run_within, scene_text, stderr, write};
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -349,7 +347,7 @@ fn a_spin_that_bodies_csv_cannot_show_is_warned_of_and_runs() {
     let scene = turntable(dir.path(), 10_000.0, None);
     let o = run(&[os("check"), scene.as_os_str()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let said = common::stdout(&o);
+    let said = crate::common::stdout(&o);
     assert!(said.contains("6.0 recorded poses a period") && said.contains("13 %"), "{said}");
     assert!(said.contains("bodies.csv has a row every 10 ms"), "{said}");
     assert!(said.contains("-2000.0000 rpm instead of 10000.0000 rpm"), "{said}");

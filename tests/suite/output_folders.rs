@@ -2,9 +2,7 @@
 //! replaces a previous output in one step, refuses a second run on the same folder, and
 //! ends quietly when its reader closes the pipe.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use std::path::Path;
 use std::process::{Output, Stdio};
 use std::time::Duration;

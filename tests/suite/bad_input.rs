@@ -24,7 +24,7 @@ fn fails(edit: impl Fn(String) -> String) -> String {
         .output()
         .unwrap();
     assert_eq!(result.status.code(), Some(2), "{}", String::from_utf8_lossy(&result.stdout));
-    assert_eq!(common::listing(dir.path()), ["bad.toml"], "a refused run leaves nothing");
+    assert_eq!(crate::common::listing(dir.path()), ["bad.toml"], "a refused run leaves nothing");
     let err = String::from_utf8(result.stderr).unwrap();
     assert!(err.contains("bad.toml"), "names no file: {err}");
     err
@@ -207,8 +207,7 @@ fn a_malformed_nozzle_file_is_named_with_its_key() {
     assert!(err.contains("points[0].speed.sd_m_s[0]") && err.contains(">= 0"), "{err}");
 }
 
-mod common;
-use common::{dropcast, manifest, run_within, scene_text, stderr, stdout, write};
+use crate::common::{dropcast, manifest, run_within, scene_text, stderr, stdout, write};
 use std::time::Duration;
 
 /// `dropcast check` on `text`, which must be refused within a few seconds (no hang, no

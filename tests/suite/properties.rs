@@ -1,9 +1,7 @@
 //! Property tests over random scenes: the books balance exactly and results do not depend
 //! on the thread count.
 
-mod common;
-
-use common::on_threads;
+use crate::common::on_threads;
 use dropcast::scene::read_scene;
 use dropcast::spray::simulate;
 use proptest::prelude::*;

@@ -1,9 +1,7 @@
 //! Plants built from architecture tables: the default wheat at BBCH 39 against the field's
 //! architecture, tables refused where they are wrong, seeds, and rows of several variants.
 
-mod common;
-
-use common::{canopy_scene_text, dropcast, stderr, stdout, write};
+use crate::common::{canopy_scene_text, dropcast, stderr, stdout, write};
 use dropcast::crops::{Crop, Plant, at_stage, build};
 use dropcast::scene::{default_tables, read_plant_table, read_scene};
 

@@ -2,9 +2,7 @@
 //! fraction ends at its residue's diameter, and a scene's books balance exactly, for the
 //! dose and for the liquid, with the same bits on any thread count.
 
-mod common;
-
-use common::{accuracy, at_rest, on_threads, open_air, scene_text, write};
+use crate::common::{accuracy, at_rest, on_threads, open_air, scene_text, write};
 use dropcast::Vec3;
 use dropcast::physics::{
     Air, Effects, Evaporation, Liquid, STANDARD_GRAVITY_M_S2, Terms, wet_bulb_depression_k,

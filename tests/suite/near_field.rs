@@ -1,16 +1,15 @@
 //! The spray's near field: the shipped fitted nozzle born where its sheet breaks up,
 //! calibrated to its measuring plane, and the air its fan entrains.
 
-mod common;
-
-use common::{dropcast, on_threads, scene_text, stderr, write};
+use crate::common::{dropcast, on_threads, scene_text, stderr, write};
 use dropcast::nozzle::{MeasuringAir, Origin, induced_jet};
 use dropcast::physics::{Air, Liquid};
 use dropcast::scene::{read_nozzle_file, read_scene};
 use dropcast::spray::simulate;
 
 fn fitted() -> dropcast::nozzle::NozzleModel {
-    read_nozzle_file(&common::manifest().join("assets/nozzles/11003-3bar-fitted.toml")).unwrap()
+    read_nozzle_file(&crate::common::manifest().join("assets/nozzles/11003-3bar-fitted.toml"))
+        .unwrap()
 }
 
 /// The VisiSize tunnel's air: 20 C, and the 0.9 m/s co-flow the points were measured in.

@@ -98,7 +98,7 @@ fn the_shared_measurements_fit_and_reproduce_the_committed_model() {
 
     // Everything but the provenance (which names the data folder) and the near field
     // (the book's command adds it with `--fan-angle-deg 110 --co-flow-m-s 0.9`, 40 s in
-    // release: tests/near_field.rs checks the shipped one) matches the asset.
+    // release: tests/suite/near_field.rs checks the shipped one) matches the asset.
     assert!(
         without_near_field(&model)
             == without_near_field(&manifest().join("assets/nozzles/11003-3bar-fitted.toml")),

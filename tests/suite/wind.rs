@@ -2,9 +2,7 @@
 //! profile puts it; scenes read the profile, take a canopy's height from its targets, and
 //! give the same books on any thread count.
 
-mod common;
-
-use common::{manifest, on_threads, write};
+use crate::common::{manifest, on_threads, write};
 use dropcast::Vec3;
 use dropcast::geometry::{Aabb, World};
 use dropcast::physics::{
