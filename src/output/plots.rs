@@ -391,15 +391,26 @@ pub fn impact_regimes(path: &Path, map: &RegimeMap, scene: &str) -> PlotResult {
     Ok(())
 }
 
+/// A tick label to a thousandth of `span`, trailing zeros trimmed. Plotters would print a
+/// tick at zero with rounding noise as -0.0, and log ticks as Debug: 0.30000000000000004.
+pub fn tick(v: f64, span: f64) -> String {
+    let step = 1e-3 * span;
+    if v.abs() < step {
+        return "0".into();
+    }
+    let digits = (-step.log10().floor()).clamp(0.0, 17.0) as usize;
+    let s = format!("{v:.digits$}");
+    if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+}
+
 /// A tick label on a log axis: plain decimals down to 0.001, powers of ten below, without
 /// the rounding noise plotters' own labels show (0.30000000000000004).
 pub fn log_tick(v: f64) -> String {
     if v == 0.0 {
         "0".into()
     } else if v >= 1e-3 {
-        let digits = (-(v.log10().floor()) as i32).max(0) as usize;
-        let s = format!("{v:.digits$}");
-        if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+        // To the tick's own first digit.
+        tick(v, 1e3 * v)
     } else {
         format!("{v:.0e}")
     }

@@ -5,6 +5,7 @@
 //! `data:png` URI).
 
 use super::colour::{Scale, viridis};
+use super::plots::tick;
 use crate::Vec3;
 use crate::scene::ScaleKind;
 use base64::Engine;
@@ -222,18 +223,6 @@ where
     let style = TextStyle::from(("sans-serif", 12)).pos(Pos::new(HPos::Left, VPos::Center));
     area.draw(&Text::new("no deposit", (right + 8, top + 7), style))?;
     Ok(())
-}
-
-/// A tick label to a thousandth of `span`, trailing zeros trimmed. Plotters would print a
-/// tick at zero with rounding noise as -0.0, and log ticks as Debug: 0.30000000000000004.
-fn tick(v: f64, span: f64) -> String {
-    let step = 1e-3 * span;
-    if v.abs() < step {
-        return "0".into();
-    }
-    let digits = (-step.log10().floor()).clamp(0.0, 17.0) as usize;
-    let s = format!("{v:.digits$}");
-    if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
 }
 
 /// The raster over ranges `x`, `y` of a map `w` x `h` pixels large: at full resolution if

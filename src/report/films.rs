@@ -60,17 +60,19 @@ pub fn over_patches(triangles: &[[Vec3; 3]], per_area: &[f64]) -> Vec<f64> {
         (c.x.floor() as i64, c.y.floor() as i64, c.z.floor() as i64)
     };
     let area = |t: &[Vec3; 3]| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
+    let cells: Vec<(i64, i64, i64)> = triangles.iter().map(cell).collect();
     let mut patches: std::collections::HashMap<(i64, i64, i64), (f64, f64)> =
         std::collections::HashMap::new();
-    for (t, v) in triangles.iter().zip(per_area) {
-        let (sum, total) = patches.entry(cell(t)).or_default();
-        *sum += v * area(t);
-        *total += area(t);
+    for ((t, v), c) in triangles.iter().zip(per_area).zip(&cells) {
+        let a = area(t);
+        let (sum, total) = patches.entry(*c).or_default();
+        *sum += v * a;
+        *total += a;
     }
-    triangles
+    cells
         .iter()
         .zip(per_area)
-        .map(|(t, v)| match patches[&cell(t)] {
+        .map(|(c, v)| match patches[c] {
             (sum, total) if total > 0.0 => sum / total,
             _ => *v,
         })

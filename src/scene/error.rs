@@ -146,11 +146,6 @@ pub(super) fn offset_of(text: &str, line: usize, column: usize) -> usize {
     (start + column.saturating_sub(1)).min(text.len())
 }
 
-/// The line of `key` in `text`, as errors point at it.
-pub(super) fn line_of(text: &str, key: &str) -> Option<usize> {
-    key_line(text, key)
-}
-
 fn located(path: &Path, line: Option<usize>) -> String {
     match line {
         Some(line) => format!("{}:{line}", path.display()),
@@ -408,7 +403,7 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
 
 /// The line of a key path such as `targets[0].size_m[1]` in a TOML text: of the deepest part
 /// of the path the file has (the table, for a key that is missing).
-fn key_line(text: &str, key: &str) -> Option<usize> {
+pub(super) fn key_line(text: &str, key: &str) -> Option<usize> {
     use toml::de::{DeTable, DeValue};
     let root = DeTable::parse(text).ok()?;
     let mut span = None;

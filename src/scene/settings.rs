@@ -2,7 +2,7 @@
 //! (`--set air.wind.speed_m_s=1,2,3`). The file is parsed, the keys set in its tables, and
 //! the result read as any scene file is, so every check applies to the new values.
 
-use super::error::{Check, SceneError, key_at, line_of, offset_of};
+use super::error::{Check, SceneError, key_at, key_line, offset_of};
 use std::path::Path;
 
 /// A key of a scene file (dotted, with `[i]` for an element of an array) and its value.
@@ -117,11 +117,11 @@ pub(super) fn relocate(
     match e {
         SceneError::Invalid { path, key, problem, .. } => match by(&key) {
             Some(s) => from_flag(path, s, format!("`{key}` {problem}")),
-            None => SceneError::Invalid { line: line_of(original, &key), path, key, problem },
+            None => SceneError::Invalid { line: key_line(original, &key), path, key, problem },
         },
         SceneError::InFile { scene, key, kind, source, .. } => match by(&key) {
             Some(s) => from_flag(scene, s, format!("`{key}` names {kind} with an error: {source}")),
-            None => SceneError::InFile { line: line_of(original, &key), scene, key, kind, source },
+            None => SceneError::InFile { line: key_line(original, &key), scene, key, kind, source },
         },
         SceneError::Syntax { path, line, column, message } => {
             let key = key_at(applied, offset_of(applied, line, column));
@@ -129,7 +129,7 @@ pub(super) fn relocate(
                 Some((k, s)) => from_flag(path, s, format!("`{k}`: {message}")),
                 None => {
                     // Where the key sits in the user's file, else the file's own words only.
-                    let line = key.as_deref().and_then(|k| line_of(original, k));
+                    let line = key.as_deref().and_then(|k| key_line(original, k));
                     match (key, line) {
                         (Some(key), Some(line)) => {
                             SceneError::Invalid { path, line: Some(line), key, problem: message }
