@@ -86,6 +86,9 @@ pub struct World {
     names: Vec<String>,
     organs: Vec<PlacedOrgan>,
     ground_z: f64,
+    /// The box of every target surface over the run (moving ones over their sweeps); `None`
+    /// without targets.
+    surfaces: Option<Aabb>,
     domain: Aabb,
     /// The masts' curtains the flights are watched through; none in most scenes.
     curtains: Curtains,
@@ -213,7 +216,7 @@ impl World {
             .collect();
         let mut gathers = gathers.into_iter();
         let (_, _, fixed) = gathers.next().expect("the fixed mesh is always gathered");
-        Self {
+        let mut world = Self {
             fixed: Mesh::new(fixed.vertices, fixed.indices),
             carried: gathers
                 .map(|(body, first_triangle, g)| {
@@ -241,10 +244,16 @@ impl World {
             names: targets.iter().map(|t| t.name.clone()).collect(),
             organs,
             ground_z,
+            surfaces: None,
             domain,
             curtains: Curtains::default(),
             tile: None,
-        }
+        };
+        let fixed = world.fixed.bounds().into_iter();
+        let carried = world.carried.iter().map(|c| c.swept);
+        let instanced = world.instanced.iter().filter_map(|c| c.plants.bounds());
+        world.surfaces = fixed.chain(carried).chain(instanced).reduce(Aabb::union);
+        world
     }
 
     /// The same world with periodic sides: the domain is one tile of an endless field, and
@@ -310,6 +319,20 @@ impl World {
             // A path bending at `a` leaves its chord by at most a h^2 / 8.
             .map(|c| (8.0 * tolerance_m / c.largest_acceleration_m_s2).sqrt())
             .fold(f64::INFINITY, f64::min)
+    }
+
+    /// How far `p` is from anything a droplet could meet there: the ground, or the box of
+    /// the targets' surfaces (zero inside it; with periodic sides, the height above or
+    /// below it, since the targets repeat sideways). A bound, not a distance to the nearest
+    /// triangle: one box test per step.
+    #[inline]
+    pub fn clearance_m(&self, p: Vec3) -> f64 {
+        let ground = p.z - self.ground_z;
+        let Some(b) = &self.surfaces else { return ground };
+        let below = (b.min - p).max(Vec3::ZERO);
+        let above = (p - b.max).max(Vec3::ZERO);
+        let gap = if self.tile.is_some() { below.z + above.z } else { (below + above).length() };
+        ground.min(gap)
     }
 
     /// The first crossing of the segment `from -> to`, travelled from time `t0` to `t1`: a

@@ -5,7 +5,7 @@
 //! non-volatile fraction, at the liquid's density) stays as a residue the droplet never
 //! shrinks below; a droplet without one evaporates to nothing.
 
-use super::{Air, Droplet, Stepped, Term};
+use super::{Air, Droplet, Leeway, Stepped, Term};
 use crate::Vec3;
 
 /// lambda of the d^2 law, m2/(s K): a still droplet lives d0^2 / (lambda dT_wb).
@@ -109,7 +109,8 @@ impl Term for Evaporation {
     /// no step taking more than a tenth of d^2, and a droplet that evaporates to nothing
     /// ending its last step where it vanishes.
     #[inline]
-    fn longest_step_s(&self, _: &(), droplet: &Droplet, air: Vec3, tolerance_m: f64) -> f64 {
+    fn longest_step_s(&self, _: &(), droplet: &Droplet, air: Vec3, leeway: Leeway) -> f64 {
+        let tolerance_m = leeway.tolerance_m;
         if self.at_residue(droplet) {
             return f64::INFINITY;
         }

@@ -28,12 +28,21 @@ pub use impact::{
 pub use integrators::{DormandPrince, ExplicitEuler, Exponential, Integrator, Lane, Rk4, Stepper};
 pub use motion::{Advance, Frozen, Motion};
 pub use stream::Stream;
-pub use terms::{Stepped, SuSp, Term, Terms, WithTerms};
+pub use terms::{Leeway, Stepped, SuSp, Term, Terms, WithTerms};
 pub use turbulence::{Statistics, Turbulence, TurbulenceField};
 pub use wind::{LogProfileWind, SurfaceLayer, UniformWind, VON_KARMAN, Wind, WindField};
 
 #[cfg(test)]
 pub(crate) use motion::tests as testing;
+
+/// The cube root of a positive finite x to 0.2 %: a guess from its exponent's bits, one
+/// Newton step. Enough to choose a step (the controller keeps a margin of 10 %), where the
+/// library's cube root took 5 % of a canopy run.
+#[inline]
+pub fn rough_cbrt(x: f64) -> f64 {
+    let guess = f64::from_bits(x.to_bits() / 3 + 0x2A9F_7893_782D_A1CE);
+    guess - (guess - x / (guess * guess)) * (1.0 / 3.0)
+}
 
 /// Standard gravity, m/s2, acting along -Z.
 pub const STANDARD_GRAVITY_M_S2: f64 = 9.806_65;
@@ -88,4 +97,16 @@ pub struct Effects {
     pub evaporation: bool,
     /// The air each fan drags with it, added to the wind.
     pub entrained_air: bool,
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_rough_cube_root_is_within_its_bound() {
+        for k in -400..400 {
+            let x = 1.07f64.powi(k);
+            let r = super::rough_cbrt(x);
+            assert!((r / x.cbrt() - 1.0).abs() < 2e-3, "{x}: {r}");
+        }
+    }
 }

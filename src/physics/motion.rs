@@ -8,10 +8,11 @@
 //! first order; freezing them at a predicted midpoint (x2) is second order, and their
 //! distance is the error estimate that chooses the steps. Both positions still err by h^3
 //! terms, x1 by -2 times what x2 errs: the step keeps (x1 + 2 x2)/3, which cancels that
-//! term, and so errs well within its estimate. A step that draws noise (turbulence) keeps
-//! x2: its error is the gust's sampling, which the steps' bound on the gust sets, and the
-//! drift study's loosest tolerance landed droplets farther off with it. Without an
-//! implicit term the frozen step is the exact ballistic one.
+//! term, and so errs well within its estimate. Turbulent steps too: the gust is held over
+//! the step and its change added after it (`turbulence.rs`), so the step itself draws no
+//! noise; keeping x2 alone had left the drift nozzle's deposit at 5 m three standard
+//! errors low at a tolerance of 1e-2. Without an implicit term the frozen step is the exact
+//! ballistic one.
 
 use super::{Droplet, Lane, State, SuSp, Term, Wind};
 use crate::Vec3;
@@ -70,7 +71,7 @@ impl<F: Term, W: Wind> Motion<F, W> {
     }
 
     /// The exponential step over `h` from time `t`: the second-order velocity and the
-    /// extrapolated position (x2 for noisy terms). Finite for every finite state and h > 0.
+    /// extrapolated position. Finite for every finite state and h > 0.
     #[inline]
     pub fn relax(&self, frozen: &Frozen<F::Frozen>, s: &State, t: f64, h: f64) -> Advance {
         let lane = (frozen, s, t, h);
@@ -119,9 +120,7 @@ impl<F: Term, W: Wind> Motion<F, W> {
     ) -> Advance {
         let mut state = relax::<F>(s, f_mid, air_mid, h);
         let apart = state.position - predicted[1].position;
-        if !F::STOCHASTIC {
-            state.position -= apart * (1.0 / 3.0);
-        }
+        state.position -= apart * (1.0 / 3.0);
         Advance { state, error_m: apart.length() }
     }
 }

@@ -58,6 +58,16 @@ pub struct Stepped {
     pub noise: Vec3,
 }
 
+/// How far a step may let what a term holds fixed take the droplet off its path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Leeway {
+    /// The scene's tolerance, m.
+    pub tolerance_m: f64,
+    /// How far the droplet is from anything it could meet (the ground, the targets' box),
+    /// m: off its step's chord by less than that, it meets nothing the chord misses.
+    pub clearance_m: f64,
+}
+
 /// One physical effect on a droplet in flight.
 pub trait Term: Copy + Send + Sync {
     /// Whether the term can have `sp > 0`. Without any such term, flight is ballistic and
@@ -93,16 +103,30 @@ pub trait Term: Copy + Send + Sync {
     fn at_birth(&self, _droplet: &mut Droplet) {}
 
     /// The longest step the term allows from the droplet's state, s: what the term holds
-    /// fixed over a step must not move the droplet further than `tolerance_m` from its path.
+    /// fixed over a step must not move the droplet further from its path than `leeway`
+    /// allows.
     #[inline]
     fn longest_step_s(
         &self,
         _frozen: &Self::Frozen,
         _droplet: &Droplet,
         _air_m_s: Vec3,
-        _tolerance_m: f64,
+        _leeway: Leeway,
     ) -> f64 {
         f64::INFINITY
+    }
+
+    /// Moves the advanced state `after` of an accepted step by what the term knows changed
+    /// over it while the integrator held it fixed (the gust), before the step's path is
+    /// cast: the term's own part of the step. May draw from the droplet's stream.
+    #[inline]
+    fn carry(
+        &self,
+        _frozen: &Self::Frozen,
+        _droplet: &mut Droplet,
+        _step: &Stepped,
+        _after: &mut State,
+    ) {
     }
 
     /// Changes the droplet over an accepted step, once its motion has been stepped.
@@ -147,9 +171,15 @@ impl<A: Term, B: Term> Term for (A, B) {
     }
 
     #[inline]
-    fn longest_step_s(&self, frozen: &Self::Frozen, d: &Droplet, air: Vec3, tol: f64) -> f64 {
-        let a = self.0.longest_step_s(&frozen.0, d, air, tol);
-        a.min(self.1.longest_step_s(&frozen.1, d, air, tol))
+    fn longest_step_s(&self, frozen: &Self::Frozen, d: &Droplet, air: Vec3, l: Leeway) -> f64 {
+        let a = self.0.longest_step_s(&frozen.0, d, air, l);
+        a.min(self.1.longest_step_s(&frozen.1, d, air, l))
+    }
+
+    #[inline]
+    fn carry(&self, frozen: &Self::Frozen, d: &mut Droplet, step: &Stepped, after: &mut State) {
+        self.0.carry(&frozen.0, d, step, after);
+        self.1.carry(&frozen.1, d, step, after);
     }
 
     #[inline]

@@ -78,7 +78,7 @@ impl<'w> Jets<'w> {
 
     /// The jets' air at `p` at time `t`, m/s, in the air `ambient` that sweeps them.
     #[inline]
-    fn velocity_at(&self, p: Vec3, t: f64, ambient: Vec3) -> Vec3 {
+    pub(super) fn velocity_at(&self, p: Vec3, t: f64, ambient: Vec3) -> Vec3 {
         let mut sum = Vec3::ZERO;
         for c in &self.carried {
             let (at, turn) = match c.carrier {

@@ -10,8 +10,8 @@ use super::{Birth, Fate, Outcome, Parcel, Volume};
 use crate::Vec3;
 use crate::geometry::{Contact, Crossing, CurtainCrossing, World};
 use crate::physics::{
-    Advance, Droplet, Frozen, Lane, Motion, Regime, SHATTER_RETAINED, State, Stepped, Stepper,
-    Term, Wind,
+    Advance, Droplet, Frozen, Lane, Leeway, Motion, Regime, SHATTER_RETAINED, State, Stepped,
+    Stepper, Term, Wind, rough_cbrt,
 };
 use crate::scene::{Accuracy, Collision};
 
@@ -48,15 +48,33 @@ pub struct Flight<'c, 'a, F: Term, W, S> {
     frozen: F::Frozen,
     t: f64,
     h: f64,
-    /// The noise of the step being tried: kept when a step is rejected, so that the retry,
-    /// and the path, are as if the rejected step had never been tried.
-    noise: Option<Vec3>,
+    /// What the step being tried holds and allows, kept while it is retried after a
+    /// rejection (the droplet has not moved): its noise, so that the retry, and the path, are
+    /// as if the rejected step had never been tried; the terms' air and bound, so that a
+    /// retry does not work them out again.
+    held: Option<Held>,
     steps: u32,
     rejected_steps: u32,
     /// The last step tried and its error estimate, if it was accepted (an error of 0 if
     /// not): the trend of the error, which the next step anticipates.
     last_step_s: f64,
     last_error_m: f64,
+}
+
+/// What a step holds and allows from where the droplet stands.
+#[derive(Clone, Copy)]
+struct Held {
+    /// The step's three standard normal draws (zero unless a term reads them).
+    noise: Vec3,
+    /// The air the terms that change the droplet see over the step (zero without them).
+    air: Vec3,
+    /// The longest step those terms allow.
+    longest_s: f64,
+}
+
+impl Held {
+    /// For flights with no term that draws noise or changes the droplet.
+    const NOTHING: Held = Held { noise: Vec3::ZERO, air: Vec3::ZERO, longest_s: f64::INFINITY };
 }
 
 /// A step about to be tried: its length, what it holds fixed, and where it starts.
@@ -108,7 +126,7 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
             }
         }
         let mut last = Last(None);
-        self.fly_all(std::iter::once((*birth, droplet)), &mut last);
+        self.fly_all(&mut std::iter::once((*birth, droplet)), &mut last);
         last.0.expect("every flight ends")
     }
 
@@ -123,14 +141,15 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
     /// BENCHMARKS.md). A lane whose droplet has met its fate boards the next. So droplets end
     /// in any order, each one's impacts and fates told in the order they happen, and each
     /// droplet's arithmetic is what it is alone, to the bit. Not inlined into its caller, so
-    /// that the steps and the integrator are inlined here.
+    /// that the steps and the integrator are inlined here. The droplets come through a `dyn`
+    /// iterator, one call per droplet boarded: a generic one compiled the loop again for
+    /// every caller's iterator, twice the code of every composed flight loop.
     #[inline(never)]
     pub fn fly_all(
         &self,
-        droplets: impl Iterator<Item = (Birth, Droplet)>,
+        droplets: &mut dyn Iterator<Item = (Birth, Droplet)>,
         ledger: &mut dyn Ledger,
     ) {
-        let mut droplets = droplets;
         let mut board = |ledger: &mut dyn Ledger| {
             let (birth, droplet) = droplets.next()?;
             ledger.birth(&birth);
@@ -194,7 +213,7 @@ impl<'a, F: Term, W: Wind, S: Stepper> Course<'a, F, W, S> {
             frozen,
             droplet,
             t,
-            noise: None,
+            held: None,
             steps: 0,
             rejected_steps: 0,
             last_step_s: 0.0,
@@ -446,29 +465,40 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
     #[inline(always)]
     fn attempt(&mut self) -> Attempt<F::Frozen> {
         let c = self.course;
-        let mut step = self.h.min(c.end_time_s - self.t);
-        let noise = if F::STOCHASTIC {
-            *self.noise.get_or_insert_with(|| self.droplet.standard_normals())
+        let held = if F::STOCHASTIC || F::CHANGES {
+            match self.held {
+                Some(held) => held,
+                None => {
+                    let held = self.hold();
+                    *self.held.insert(held)
+                }
+            }
         } else {
-            Vec3::ZERO
+            Held::NOTHING
         };
+        let step = self.h.min(c.end_time_s - self.t).min(held.longest_s);
+        let frozen = Frozen { terms: self.frozen, noise: held.noise };
+        Attempt { step_s: step, frozen, start: self.droplet.state, air: held.air }
+    }
+
+    /// What the next step holds and allows: the noise it draws, and what the terms that
+    /// change the droplet hold fixed over it bounds it.
+    #[inline(always)]
+    fn hold(&mut self) -> Held {
+        let c = self.course;
+        let noise = if F::STOCHASTIC { self.droplet.standard_normals() } else { Vec3::ZERO };
+        if !F::CHANGES {
+            return Held { noise, ..Held::NOTHING };
+        }
         let frozen = Frozen { terms: self.frozen, noise };
         let state = self.droplet.state;
-        // What the terms hold fixed over the step bounds it; they change the droplet after it.
-        let air = if F::CHANGES {
-            let air = c.motion.air_seen(&frozen, &state, self.t);
-            let tolerance = c.accuracy.tolerance_m;
-            step = step.min(c.motion.terms.longest_step_s(
-                &self.frozen,
-                &self.droplet,
-                air,
-                tolerance,
-            ));
-            air
-        } else {
-            Vec3::ZERO
+        let air = c.motion.air_seen(&frozen, &state, self.t);
+        let leeway = Leeway {
+            tolerance_m: c.accuracy.tolerance_m,
+            clearance_m: c.world.clearance_m(state.position),
         };
-        Attempt { step_s: step, frozen, start: state, air }
+        let longest_s = c.motion.terms.longest_step_s(&self.frozen, &self.droplet, air, leeway);
+        Held { noise, air, longest_s }
     }
 
     /// What a step the stepper advanced leads to: rejected, accepted, or a contact or a fate
@@ -512,7 +542,13 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         }
         self.steps += 1;
         (self.last_step_s, self.last_error_m) = (step, advance.error_m);
-        self.noise = None;
+        self.held = None;
+        let mut after = advance.state;
+        let stepped = Stepped { before: state, air_m_s: air, step_s: step, noise };
+        if F::CHANGES {
+            c.motion.terms.carry(&self.frozen, &mut self.droplet, &stepped, &mut after);
+        }
+        let to = after.position;
         let (t0, t1) = (self.t, self.t + step);
         let crossing = match c.accuracy.collision {
             Collision::Ray => c.world.first_crossing(from, to, t0, t1),
@@ -523,7 +559,7 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
         if let Some(crossing) = crossing {
             let (fate, fraction) = match crossing {
                 Crossing::Surface(contact) => {
-                    return Step::Impacted(self.meet(contact, &state, &advance.state, step));
+                    return Step::Impacted(self.meet(contact, &state, &after, step));
                 }
                 Crossing::Ground { fraction } => (Fate::Ground, fraction),
                 Crossing::Exit { fraction } => (Fate::LeftDomain, fraction),
@@ -531,10 +567,9 @@ impl<F: Term, W: Wind, S: Stepper> Flight<'_, '_, F, W, S> {
             let (time_s, position) = (t0 + fraction * step, from + (to - from) * fraction);
             return Step::Ended(self.end(fate, time_s, position, false, false));
         }
-        self.droplet.state = advance.state;
+        self.droplet.state = after;
         self.t = t1;
         if F::CHANGES {
-            let stepped = Stepped { before: state, air_m_s: air, step_s: step, noise };
             c.motion.terms.change(&self.frozen, &mut self.droplet, &stepped);
             self.frozen = c.motion.terms.freeze(&self.droplet);
         }
@@ -663,15 +698,6 @@ fn with_trend(
     (growth * trend.clamp(1.0, MAX_TREND)).min(MAX_GROWTH)
 }
 
-/// The cube root of a positive finite x to 0.2 %: a guess from its exponent's bits, one
-/// Newton step. Enough to choose the next step (the controller keeps a margin of 10 %), where
-/// the library's cube root took 5 % of a canopy run.
-#[inline]
-fn rough_cbrt(x: f64) -> f64 {
-    let guess = f64::from_bits(x.to_bits() / 3 + 0x2A9F_7893_782D_A1CE);
-    guess - (guess - x / (guess * guess)) * (1.0 / 3.0)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -695,15 +721,6 @@ mod tests {
 
     fn open_air() -> World {
         World::build(&[], 0.0, Aabb { min: Vec3::splat(-1e3), max: Vec3::splat(1e3) })
-    }
-
-    #[test]
-    fn the_rough_cube_root_is_within_its_bound() {
-        for k in -400..400 {
-            let x = 1.07f64.powi(k);
-            let r = rough_cbrt(x);
-            assert!((r / x.cbrt() - 1.0).abs() < 2e-3, "{x}: {r}");
-        }
     }
 
     #[test]
@@ -878,10 +895,10 @@ mod tests {
             })
             .collect();
         let mut together = Told::default();
-        course.fly_all(droplets.iter().cloned(), &mut together);
+        course.fly_all(&mut droplets.iter().cloned(), &mut together);
         let mut alone = Told::default();
         for d in &droplets {
-            course.fly_all(std::iter::once(d.clone()), &mut alone);
+            course.fly_all(&mut std::iter::once(d.clone()), &mut alone);
         }
         // The same records for each droplet, in its own order; droplets interleaved.
         let of = |told: &Told, i: u32| -> Vec<String> {

@@ -340,8 +340,10 @@ trait Flights {
 }
 
 /// Composes the course of `job`'s flights: the terms (as [`WithTerms`]), then the wind
-/// field and the integrator's stepper, so that each combination gets its own compiled
-/// flight loop.
+/// field and the integrator's stepper. The exponential scheme, which every scene flies by
+/// default, gets a flight loop compiled for each combination; the schemes that are there to
+/// show what accuracy costs see the wind through one match per evaluation ([`AnyWind`]), a
+/// quarter of the loops to compile.
 struct Compose<'a, J> {
     wind: WindField,
     /// The fans' jets, when the scene names `entrained_air`.
@@ -356,29 +358,30 @@ impl<J: Flights> WithTerms for Compose<'_, J> {
     type Output = J::Output;
     fn with<F: Term>(self, terms: F) -> J::Output {
         use entrained::Entrained;
-        match (self.wind, self.jets) {
-            (WindField::Uniform(wind), None) => self.stepper(&Motion { terms, wind }),
-            (WindField::LogProfile(wind), None) => self.stepper(&Motion { terms, wind }),
-            (WindField::Uniform(wind), Some(jets)) => {
-                self.stepper(&Motion { terms, wind: Entrained { wind, jets } })
-            }
-            (WindField::LogProfile(wind), Some(jets)) => {
-                self.stepper(&Motion { terms, wind: Entrained { wind, jets } })
-            }
+        let any = AnyWind { wind: self.wind, jets: self.jets };
+        match self.accuracy.integrator {
+            Integrator::Exponential => match (self.wind, self.jets) {
+                (WindField::Uniform(wind), None) => {
+                    self.course(&Motion { terms, wind }, Exponential)
+                }
+                (WindField::LogProfile(wind), None) => {
+                    self.course(&Motion { terms, wind }, Exponential)
+                }
+                (WindField::Uniform(wind), Some(jets)) => {
+                    self.course(&Motion { terms, wind: Entrained { wind, jets } }, Exponential)
+                }
+                (WindField::LogProfile(wind), Some(jets)) => {
+                    self.course(&Motion { terms, wind: Entrained { wind, jets } }, Exponential)
+                }
+            },
+            Integrator::Euler => self.course(&Motion { terms, wind: any }, ExplicitEuler),
+            Integrator::Rk4 => self.course(&Motion { terms, wind: any }, Rk4),
+            Integrator::Dopri5 => self.course(&Motion { terms, wind: any }, DormandPrince),
         }
     }
 }
 
 impl<J: Flights> Compose<'_, J> {
-    fn stepper<F: Term, W: Wind>(self, motion: &Motion<F, W>) -> J::Output {
-        match self.accuracy.integrator {
-            Integrator::Exponential => self.course(motion, Exponential),
-            Integrator::Euler => self.course(motion, ExplicitEuler),
-            Integrator::Rk4 => self.course(motion, Rk4),
-            Integrator::Dopri5 => self.course(motion, DormandPrince),
-        }
-    }
-
     fn course<F: Term, W: Wind, S: Stepper>(self, motion: &Motion<F, W>, stepper: S) -> J::Output {
         let end_time_s = self.job.end_time_s();
         self.job.fly(Course {
@@ -389,6 +392,27 @@ impl<J: Flights> Compose<'_, J> {
             impacts: self.impacts,
             end_time_s,
         })
+    }
+}
+
+/// A scene's wind and its fans' jets as one type, chosen at each evaluation.
+#[derive(Clone, Copy)]
+struct AnyWind<'a> {
+    wind: WindField,
+    jets: Option<&'a entrained::Jets<'a>>,
+}
+
+impl Wind for AnyWind<'_> {
+    #[inline]
+    fn velocity_at(&self, position: Vec3, time_s: f64) -> Vec3 {
+        let ambient = match self.wind {
+            WindField::Uniform(w) => w.velocity_at(position, time_s),
+            WindField::LogProfile(w) => w.velocity_at(position, time_s),
+        };
+        match self.jets {
+            Some(jets) => ambient + jets.velocity_at(position, time_s, ambient),
+            None => ambient,
+        }
     }
 }
 
@@ -411,7 +435,7 @@ impl Flights for FlyAll<'_> {
     fn fly<F: Term, W: Wind, S: Stepper>(self, course: Course<'_, F, W, S>) -> Books {
         let fly_block = |books: &mut Books, droplets: std::ops::Range<usize>| {
             let mut ledger = Booking { books, world: self.world };
-            course.fly_all(droplets.map(|i| self.births.birth(i)), &mut ledger);
+            course.fly_all(&mut droplets.map(|i| self.births.birth(i)), &mut ledger);
         };
         let blocks: Vec<_> = self.shard.blocks(self.births.len()).collect();
         in_blocks(&BookLayout::of(self.scene, self.world), &blocks, &fly_block, self.watch)

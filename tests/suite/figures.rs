@@ -150,7 +150,10 @@ fn every_shipped_scenes_figures_have_units_and_no_empty_panel() {
         .iter()
         .map(|scene| {
             let name = scene.file_stem().unwrap().to_string_lossy().into_owned();
-            let args = ["run", &scene.to_string_lossy(), "--droplets", "500", "--out"]
+            // A direct boom shares its droplets among 40 nozzles: at 500 which collectors
+            // catch one is luck, and its curve can span less than the panel's check asks.
+            let droplets = if name == "drift-boom-direct" { "5000" } else { "500" };
+            let args = ["run", &scene.to_string_lossy(), "--droplets", droplets, "--out"]
                 .map(String::from)
                 .into_iter()
                 .chain([out.path().join(&name).to_string_lossy().into_owned()])

@@ -1,17 +1,18 @@
 //! Turbulent dispersion: the Langevin model keeps well-mixed tracers well mixed in an
 //! inhomogeneous surface layer, tracers in homogeneous turbulence spread by Taylor's law,
-//! the spread of falling droplets follows Csanady's time scales and has converged at the
-//! loosest tolerance, and so has a nozzle's drift deposit downwind. (Thread counts:
+//! droplets with inertia see the gust's variance filtered by their lag at short steps and
+//! long ones alike, the spread of falling droplets follows Csanady's time scales and has
+//! converged at the loosest tolerance, and so has a nozzle's drift deposit downwind. (Thread counts:
 //! tests/suite/evaporation.rs runs a turbulent scene.)
 
 use crate::common::{accuracy, at_rest, open_air, scene_text, write};
 use dropcast::Vec3;
 use dropcast::physics::{
-    Air, Effects, Liquid, STANDARD_GRAVITY_M_S2, State, SurfaceLayer, Terms, Turbulence,
-    TurbulenceField, WindField,
+    Air, Drag, DragLaw, Droplet, Effects, Exponential, Liquid, Motion, STANDARD_GRAVITY_M_S2,
+    State, Stream, SurfaceLayer, Terms, Turbulence, TurbulenceField, UniformWind, WindField,
 };
-use dropcast::scene::read_scene;
-use dropcast::spray::{Fate, fly_one, simulate};
+use dropcast::scene::{Accuracy, read_scene};
+use dropcast::spray::{Course, EverythingStays, Fate, Step, fly_one, simulate};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal, Uniform};
@@ -166,6 +167,59 @@ fn tracers_in_homogeneous_turbulence_spread_by_taylors_law() {
         assert!(
             rel.abs() < 0.05,
             "t = {t} s: variance {variance:.3e} m2 against Taylor's limit {limit:.3e} ({exact:.3e} exact)"
+        );
+    }
+}
+
+#[test]
+fn droplets_see_the_gusts_variance_filtered_by_their_lag_at_steps_short_and_long() {
+    // A droplet relaxing in tau toward an Ornstein-Uhlenbeck gust (variance sigma^2, time
+    // T) has, once steady, the velocity variance sigma^2 / (1 + tau / T). The joint step of
+    // gust and droplet gives it at steps of a tenth of T and of ten T alike (a step that held
+    // the gust could not: it saw the gust as white noise).
+    let (sigma, time_scale) = (0.02, 0.05);
+    let field = TurbulenceField::Homogeneous {
+        sigma_m_s: Vec3::splat(sigma),
+        lagrangian_time_s: time_scale,
+    };
+    let (air, water) = (Air::default(), Liquid::default());
+    let drag = Drag { air, liquid: water };
+    let terms = (((), drag), Turbulence::new(field, air, water, 0.0));
+    let motion = Motion { terms, wind: UniformWind(Vec3::ZERO) };
+    let world = open_air();
+    // 60 um: tau 11 ms at rest. Its slips here (Re 0.03) shorten tau by 3.5 %, which raises
+    // the variance by 0.6 %.
+    let diameter = 60e-6;
+    let tau = DragLaw::new(diameter, &air, &water).relaxation_time_s(0.0);
+    let expected = sigma * sigma / (1.0 + tau / time_scale);
+    let droplets = 8000;
+    for step_s in [0.1 * time_scale, 10.0 * time_scale] {
+        let accuracy = Accuracy { max_step_s: step_s, ..accuracy(1e-3) };
+        let course = Course {
+            motion: &motion,
+            stepper: Exponential,
+            world: &world,
+            accuracy: &accuracy,
+            impacts: &EverythingStays,
+            end_time_s: 40.0 * time_scale,
+        };
+        let mut sum = 0.0;
+        for i in 0..droplets {
+            let b = at_rest(i, Vec3::ZERO, diameter);
+            let mut rng = Stream::seed_from_u64(7);
+            rng.restart(u64::from(i));
+            let state = State { position: b.position, velocity: b.velocity };
+            let mut flight = course.start(&b, Droplet::new(state, diameter, 0.0, rng));
+            while !matches!(flight.step(), Step::Ended(_)) {}
+            sum += flight.droplet().state.velocity.length_squared();
+        }
+        // 24 000 squared components: the variance is known to sqrt(2 / 24 000) = 0.9 %, so
+        // 3 % is over three of its standard errors.
+        let variance = sum / (3.0 * droplets as f64);
+        let rel = variance / expected - 1.0;
+        assert!(
+            rel.abs() < 0.03,
+            "steps of {step_s} s: variance {variance:.3e} m2/s2 against {expected:.3e} ({rel:+.3})"
         );
     }
 }
