@@ -39,6 +39,11 @@ struct PlacedJet {
 struct Carried<'w> {
     carrier: Option<&'w Track>,
     jets: Vec<PlacedJet>,
+    /// When any of its jets blows: from the first spray window's start to the last one's
+    /// end plus its front's travel over the jet's reach. Outside it the carrier's pose is
+    /// not looked up (a drift trial's fines fly for minutes after the boom has passed; the
+    /// pose's lookup was a sixth of the run).
+    blowing_s: [f64; 2],
 }
 
 /// Every spraying nozzle's jet.
@@ -68,9 +73,18 @@ impl<'w> Jets<'w> {
                 (Some(a), Some(b)) => std::ptr::eq(a, b),
                 _ => false,
             };
+            // The front's travel time is its table's, held beyond the table's last distance.
+            let blowing_s = [
+                placed.window_s[0],
+                placed.window_s[1] + placed.jet.front_time_s(placed.jet.reach_m()),
+            ];
             match carried.iter_mut().find(same) {
-                Some(c) => c.jets.push(placed),
-                None => carried.push(Carried { carrier, jets: vec![placed] }),
+                Some(c) => {
+                    c.blowing_s =
+                        [c.blowing_s[0].min(blowing_s[0]), c.blowing_s[1].max(blowing_s[1])];
+                    c.jets.push(placed);
+                }
+                None => carried.push(Carried { carrier, jets: vec![placed], blowing_s }),
             }
         }
         Some(Self { carried })
@@ -81,6 +95,9 @@ impl<'w> Jets<'w> {
     pub(super) fn velocity_at(&self, p: Vec3, t: f64, ambient: Vec3) -> Vec3 {
         let mut sum = Vec3::ZERO;
         for c in &self.carried {
+            if t < c.blowing_s[0] || t > c.blowing_s[1] {
+                continue;
+            }
             let (at, turn) = match c.carrier {
                 None => (p, DMat3::IDENTITY),
                 Some(track) => {
