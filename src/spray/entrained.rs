@@ -52,6 +52,26 @@ pub(crate) struct Jets<'w> {
     carried: Vec<Carried<'w>>,
 }
 
+impl PlacedJet {
+    /// When the jet blows: its spray window, and after it the front's travel over its
+    /// reach (the travel time is the table's, held beyond its last distance).
+    fn blowing_s(&self) -> [f64; 2] {
+        [self.window_s[0], self.window_s[1] + self.jet.front_time_s(self.jet.reach_m())]
+    }
+}
+
+impl<'w> Carried<'w> {
+    fn new(carrier: Option<&'w Track>, jet: PlacedJet) -> Self {
+        Self { carrier, blowing_s: jet.blowing_s(), jets: vec![jet] }
+    }
+
+    fn add(&mut self, jet: PlacedJet) {
+        let [start, end] = jet.blowing_s();
+        self.blowing_s = [self.blowing_s[0].min(start), self.blowing_s[1].max(end)];
+        self.jets.push(jet);
+    }
+}
+
 impl<'w> Jets<'w> {
     /// The scene's jets, when it names `entrained_air`.
     pub fn of(scene: &Scene, world: &'w World) -> Option<Self> {
@@ -73,18 +93,9 @@ impl<'w> Jets<'w> {
                 (Some(a), Some(b)) => std::ptr::eq(a, b),
                 _ => false,
             };
-            // The front's travel time is its table's, held beyond the table's last distance.
-            let blowing_s = [
-                placed.window_s[0],
-                placed.window_s[1] + placed.jet.front_time_s(placed.jet.reach_m()),
-            ];
             match carried.iter_mut().find(same) {
-                Some(c) => {
-                    c.blowing_s =
-                        [c.blowing_s[0].min(blowing_s[0]), c.blowing_s[1].max(blowing_s[1])];
-                    c.jets.push(placed);
-                }
-                None => carried.push(Carried { carrier, jets: vec![placed], blowing_s }),
+                Some(c) => c.add(placed),
+                None => carried.push(Carried::new(carrier, placed)),
             }
         }
         Some(Self { carried })
@@ -178,7 +189,7 @@ mod tests {
             into_nozzle: DMat3::IDENTITY,
             window_s: [0.0, f64::INFINITY],
         };
-        Jets { carried: vec![Carried { carrier: None, jets: vec![placed] }] }
+        Jets { carried: vec![Carried::new(None, placed)] }
     }
 
     fn air(wind: Vec3, p: Vec3) -> Vec3 {
