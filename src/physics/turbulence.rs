@@ -70,6 +70,16 @@ pub struct Statistics {
     pub lagrangian_time_s: Vec3,
 }
 
+impl Statistics {
+    /// Thomson's drift correction for the gust `gust`, m/s2:
+    /// 1/2 d(sigma_i^2)/dz (delta_i3 + u_i w / sigma_i^2).
+    #[inline]
+    fn drift(&self, gust: Vec3) -> Vec3 {
+        let s2 = self.sigma_m_s * self.sigma_m_s;
+        0.5 * self.dvariance_dz * (Vec3::new(0.0, 0.0, 1.0) + gust * gust.z / s2)
+    }
+}
+
 /// The turbulence term: the gust a droplet sees (kept in [`Droplet::gust_m_s`]) and its
 /// Langevin step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -132,10 +142,7 @@ impl Turbulence {
         step_s: f64,
         noise: Vec3,
     ) -> Vec3 {
-        let s2 = at.sigma_m_s * at.sigma_m_s;
-        let w = gust.z;
-        // Thomson's drift correction, 1/2 d(sigma_i^2)/dz (delta_i3 + u_i w / sigma_i^2).
-        let drift = 0.5 * at.dvariance_dz * (Vec3::new(0.0, 0.0, 1.0) + gust * w / s2);
+        let drift = at.drift(gust);
         let decay = Vec3::new(
             (-step_s / times_s.x).exp(),
             (-step_s / times_s.y).exp(),
@@ -294,12 +301,8 @@ impl Term for Turbulence {
         let slip = (step.air_m_s - velocity).length();
         let times = Self::crossing_times_s(&at, self.fall_speed_m_s(law, slip));
         let drag = DragRate::new(law.relaxation_rate_per_s(slip), step.step_s);
-        let w = gust.z;
-        // Thomson's drift correction, 1/2 d(sigma_i^2)/dz (delta_i3 + u_i w / sigma_i^2), held
-        // at the step's start: the gust's mean tends to g0 + drift T.
-        let s2 = at.sigma_m_s * at.sigma_m_s;
-        let drift = 0.5 * at.dvariance_dz * (Vec3::new(0.0, 0.0, 1.0) + *gust * w / s2);
-        let pull = drift * times - *gust;
+        // Thomson's drift held at the step's start: the gust's mean tends to g0 + drift T.
+        let pull = at.drift(*gust) * times - *gust;
         let more = [droplet.standard_normals(), droplet.standard_normals()];
         let mut next = *gust;
         for i in 0..3 {
